@@ -1,0 +1,78 @@
+//! The commands, run on a parsed and validated configuration.
+
+use anyhow::{Context as _, Result};
+
+use crate::cli::{Command, Opts, RenderConfig};
+use crate::error::bad_input;
+use crate::render::{check_extent, check_workgroup, RenderDesc, Renderer};
+use crate::scene::Scene;
+use crate::vulkan::{adapters, choose, Device, DeviceSelector, Instance, InstanceDesc};
+use crate::{output, vulkan};
+
+pub fn run(opts: Opts) -> Result<()> {
+    match opts.command {
+        Command::Devices => devices(opts.device.as_ref()),
+        Command::Render(render_opts) => {
+            let config = render_opts.into_config()?;
+            render(&config, opts.device.as_ref())
+        }
+    }
+}
+
+fn devices(selector: Option<&DeviceSelector>) -> Result<()> {
+    let instance = Instance::new(&InstanceDesc::default())?;
+    let all = adapters(&instance)?;
+    if all.is_empty() {
+        return Err(vulkan::VkError::NoDevice.into());
+    }
+    let chosen = choose(&all, selector).ok().map(|a| a.index);
+    for a in &all {
+        println!(
+            "{}: {}  [{}, Vulkan {}, timestamps {}{}]{}",
+            a.index,
+            a.name,
+            a.kind_name(),
+            a.api_version_string(),
+            if a.timestamps { "yes" } else { "no" },
+            if a.timestamps {
+                format!(", {} ns/tick", a.limits.timestamp_period)
+            } else {
+                String::new()
+            },
+            if chosen == Some(a.index) { "  (chosen)" } else { "" },
+        );
+    }
+    Ok(())
+}
+
+fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()> {
+    let device = Device::open(selector)?;
+    check_extent(&device, config.width, config.height).map_err(bad_input)?;
+    check_workgroup(&device, config.workgroup).map_err(bad_input)?;
+    let mut desc = RenderDesc::seed(config.width, config.height);
+    desc.workgroup = config.workgroup;
+    let mut renderer = Renderer::new(&device, &desc)?;
+    let scene = Scene::seed();
+    for (time, path) in &config.frames {
+        let frame = renderer
+            .frame(&scene.params(*time, config.width, config.height))
+            .with_context(|| format!("rendering t = {time}"))?;
+        output::write_png(path, frame.width, frame.height, &frame.rgba, config.force)?;
+        match frame.gpu_ms {
+            Some(ms) => println!(
+                "wrote {} ({}x{}, t = {time:.3} s, GPU {ms:.2} ms on {})",
+                path.display(),
+                frame.width,
+                frame.height,
+                device.adapter.name
+            ),
+            None => println!(
+                "wrote {} ({}x{}, t = {time:.3} s; this device has no timestamps)",
+                path.display(),
+                frame.width,
+                frame.height
+            ),
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,271 @@
+//! The renderer: owns the pipeline, the storage image and the buffers, and
+//! turns frame parameters into pixels and a GPU time.
+
+mod params;
+
+pub use params::Params;
+
+use std::sync::Arc;
+
+use anyhow::{Context as _, Result};
+use ash::vk;
+
+use crate::vulkan::{
+    shader, Buffer, BufferDesc, Commands, ComputePipeline, Device, Image, ImageDesc,
+    PipelineDesc, TimestampPool,
+};
+
+/// The default workgroup: 64 invocations, a multiple of every common
+/// subgroup size (lavapipe's is 8).
+pub const DEFAULT_WORKGROUP: [u32; 2] = [8, 8];
+
+/// What a renderer is made for.
+#[derive(Clone, Debug)]
+pub struct RenderDesc {
+    pub width: u32,
+    pub height: u32,
+    pub workgroup: [u32; 2],
+    /// SPIR-V of the frame's compute shader.
+    pub spirv: Vec<u32>,
+}
+
+impl RenderDesc {
+    /// The seed scene's shader as compiled by `build.rs`.
+    pub fn seed(width: u32, height: u32) -> Self {
+        Self {
+            width,
+            height,
+            workgroup: DEFAULT_WORKGROUP,
+            spirv: shader::precompiled("seed.comp").expect("build.rs compiles seed.comp"),
+        }
+    }
+}
+
+/// One rendered frame, read back to the host.
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    /// RGBA8, rows top to bottom, tightly packed.
+    pub rgba: Vec<u8>,
+    /// GPU time of the frame's dispatches, where the device has timestamps.
+    pub gpu_ms: Option<f64>,
+}
+
+/// Checks an image size against the device before anything is allocated.
+pub fn check_extent(device: &Device, width: u32, height: u32) -> Result<(), String> {
+    let max = device.adapter.limits.max_image_dimension2_d;
+    if width == 0 || height == 0 {
+        return Err(format!("the image size {width}x{height} is empty"));
+    }
+    if width > max || height > max {
+        return Err(format!(
+            "the image size {width}x{height} is beyond this device's limit of {max} pixels a side \
+             ({})",
+            device.adapter.name
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a workgroup size against the device's compute limits.
+pub fn check_workgroup(device: &Device, [x, y]: [u32; 2]) -> Result<(), String> {
+    let limits = &device.adapter.limits;
+    let [max_x, max_y, _] = limits.max_compute_work_group_size;
+    let max_inv = limits.max_compute_work_group_invocations;
+    if x == 0 || y == 0 {
+        return Err(format!("the workgroup {x}x{y} is empty"));
+    }
+    if x > max_x || y > max_y {
+        return Err(format!(
+            "the workgroup {x}x{y} is beyond this device's maxComputeWorkGroupSize of {max_x}x{max_y}"
+        ));
+    }
+    if u64::from(x) * u64::from(y) > u64::from(max_inv) {
+        return Err(format!(
+            "the workgroup {x}x{y} has {} invocations, beyond this device's \
+             maxComputeWorkGroupInvocations of {max_inv}",
+            u64::from(x) * u64::from(y)
+        ));
+    }
+    Ok(())
+}
+
+pub struct Renderer {
+    device: Arc<Device>,
+    pipeline: ComputePipeline,
+    image: Image,
+    params: Buffer,
+    readback: Buffer,
+    commands: Commands,
+    timestamps: Option<TimestampPool>,
+}
+
+impl Renderer {
+    pub fn new(device: &Arc<Device>, desc: &RenderDesc) -> Result<Self> {
+        check_extent(device, desc.width, desc.height).map_err(anyhow::Error::msg)?;
+        check_workgroup(device, desc.workgroup).map_err(anyhow::Error::msg)?;
+        let pipeline = ComputePipeline::new(
+            device,
+            &PipelineDesc {
+                name: "frame",
+                spirv: &desc.spirv,
+                bindings: &[
+                    vk::DescriptorType::STORAGE_IMAGE,
+                    vk::DescriptorType::UNIFORM_BUFFER,
+                ],
+                workgroup: desc.workgroup,
+            },
+        )?;
+        let image = Image::new(
+            device,
+            &ImageDesc::storage_2d("frame image", desc.width, desc.height),
+        )?;
+        let params = Buffer::new(
+            device,
+            &BufferDesc::uniform("params", std::mem::size_of::<Params>() as u64),
+        )?;
+        let readback = Buffer::new(
+            device,
+            &BufferDesc::readback(
+                "readback",
+                u64::from(desc.width) * u64::from(desc.height) * 4,
+            ),
+        )?;
+        pipeline.bind_storage_image(0, image.view);
+        pipeline.bind_buffer(1, vk::DescriptorType::UNIFORM_BUFFER, params.raw);
+        Ok(Self {
+            commands: Commands::new(device, "frame commands")?,
+            timestamps: TimestampPool::new(device, "frame timestamps", 2)?,
+            device: device.clone(),
+            pipeline,
+            image,
+            params,
+            readback,
+        })
+    }
+
+    pub fn device(&self) -> &Arc<Device> {
+        &self.device
+    }
+
+    /// Renders one frame and reads it back.
+    pub fn frame(&mut self, params: &Params) -> Result<Frame> {
+        let vk::Extent2D { width, height } = self.image.extent;
+        let mut params = *params;
+        params.counts[2] = width;
+        params.counts[3] = height;
+        self.params.write(params.as_bytes());
+
+        let cmd = self.commands.begin()?;
+        self.record(cmd);
+        self.commands.submit_and_wait().context("rendering a frame")?;
+
+        let gpu_ms = match &self.timestamps {
+            Some(t) => {
+                let stamps = t.read_ns()?;
+                Some(TimestampPool::elapsed_ns(&stamps, 0, 1) / 1e6)
+            }
+            None => None,
+        };
+        let size = (width * height * 4) as usize;
+        Ok(Frame {
+            width,
+            height,
+            rgba: self.readback.mapped()[..size].to_vec(),
+            gpu_ms,
+        })
+    }
+
+    fn record(&self, cmd: vk::CommandBuffer) {
+        let d = &self.device.raw;
+        let vk::Extent2D { width, height } = self.image.extent;
+        let range = Image::color_range();
+        let to_general = vk::ImageMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::empty())
+            .dst_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .old_layout(vk::ImageLayout::UNDEFINED)
+            .new_layout(vk::ImageLayout::GENERAL)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(self.image.raw)
+            .subresource_range(range);
+        let to_transfer = vk::ImageMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ)
+            .old_layout(vk::ImageLayout::GENERAL)
+            .new_layout(vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(self.image.raw)
+            .subresource_range(range);
+        let to_host = vk::BufferMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .buffer(self.readback.raw)
+            .offset(0)
+            .size(vk::WHOLE_SIZE);
+        let copy = vk::BufferImageCopy::default()
+            .buffer_row_length(0)
+            .buffer_image_height(0)
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            });
+        // SAFETY: cmd is recording; every handle is owned by self and alive.
+        unsafe {
+            if let Some(t) = &self.timestamps {
+                t.reset(cmd);
+            }
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_general],
+            );
+            if let Some(t) = &self.timestamps {
+                t.write(cmd, 0, vk::PipelineStageFlags::TOP_OF_PIPE);
+            }
+            self.pipeline.dispatch(cmd, width, height);
+            if let Some(t) = &self.timestamps {
+                t.write(cmd, 1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+            }
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_transfer],
+            );
+            d.cmd_copy_image_to_buffer(
+                cmd,
+                self.image.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.readback.raw,
+                &[copy],
+            );
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[to_host],
+                &[],
+            );
+        }
+    }
+}

@@ -1,0 +1,87 @@
+//! GLSL to SPIR-V through shaderc, shared by `build.rs` (which compiles every
+//! shipped shader so a GLSL error fails the build) and by the renderer's
+//! run-time path (scene code generated at run time). Include files are looked
+//! up in a table of (name, source) pairs, so the same resolver serves files on
+//! disk at build time and sources embedded in the binary at run time.
+
+/// One compile request: the file's name (for messages and relative includes),
+/// its source, and `#define`s.
+pub struct CompileRequest<'a> {
+    pub name: &'a str,
+    pub source: &'a str,
+    pub defines: &'a [(&'a str, &'a str)],
+}
+
+/// Compiles a compute shader. `includes` maps include names (relative to the
+/// shader root, e.g. `inc/sdf.glsl`) to their sources. On failure the error is
+/// shaderc's message, which names file and line.
+pub fn compile_compute(
+    req: &CompileRequest<'_>,
+    includes: &dyn Fn(&str) -> Option<String>,
+) -> Result<Vec<u32>, String> {
+    let compiler = shaderc::Compiler::new()
+        .map_err(|e| format!("could not start the shaderc compiler: {e}"))?;
+    let mut options =
+        shaderc::CompileOptions::new()
+        .map_err(|e| format!("could not create shaderc options: {e}"))?;
+    options.set_target_env(
+        shaderc::TargetEnv::Vulkan,
+        shaderc::EnvVersion::Vulkan1_2 as u32,
+    );
+    options.set_source_language(shaderc::SourceLanguage::GLSL);
+    options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+    options.set_warnings_as_errors();
+    for (k, v) in req.defines {
+        options.add_macro_definition(k, Some(v));
+    }
+    options.set_include_callback(|requested, kind, requester, _depth| {
+        let name = resolve_include(requested, kind, requester);
+        match includes(&name) {
+            Some(content) => Ok(shaderc::ResolvedInclude {
+                resolved_name: name,
+                content,
+            }),
+            None => Err(format!("include file `{requested}` not found (looked for `{name}`)")),
+        }
+    });
+    let artifact = compiler
+        .compile_into_spirv(
+            req.source,
+            shaderc::ShaderKind::Compute,
+            req.name,
+            "main",
+            Some(&options),
+        )
+        .map_err(|e| e.to_string())?;
+    Ok(artifact.as_binary().to_vec())
+}
+
+/// `#include "x"` is relative to the including file's folder; `#include <x>`
+/// is relative to the shader root.
+fn resolve_include(requested: &str, kind: shaderc::IncludeType, requester: &str) -> String {
+    match kind {
+        shaderc::IncludeType::Standard => requested.to_string(),
+        shaderc::IncludeType::Relative => {
+            let dir = match requester.rfind('/') {
+                Some(i) => &requester[..=i],
+                None => "",
+            };
+            normalize(&format!("{dir}{requested}"))
+        }
+    }
+}
+
+/// Folds `a/../b` and `./` so that names match the include table's keys.
+fn normalize(path: &str) -> String {
+    let mut parts: Vec<&str> = Vec::new();
+    for part in path.split('/') {
+        match part {
+            "" | "." => {}
+            ".." => {
+                parts.pop();
+            }
+            p => parts.push(p),
+        }
+    }
+    parts.join("/")
+}

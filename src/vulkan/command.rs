@@ -1,0 +1,90 @@
+//! A command pool with one primary command buffer and the fence that says
+//! when its last submission finished.
+
+use std::sync::Arc;
+
+use ash::vk;
+
+use super::{Check, Device, VkResult};
+
+pub struct Commands {
+    device: Arc<Device>,
+    pool: vk::CommandPool,
+    pub cmd: vk::CommandBuffer,
+    fence: vk::Fence,
+}
+
+impl Commands {
+    pub fn new(device: &Arc<Device>, name: &str) -> VkResult<Self> {
+        let pool_info = vk::CommandPoolCreateInfo::default()
+            .queue_family_index(device.queue_family)
+            .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
+        // SAFETY: valid create infos on a live device; on failure what was
+        // made so far is released by Drop (null handles are ignored).
+        let mut this = Self {
+            device: device.clone(),
+            pool: unsafe { device.raw.create_command_pool(&pool_info, None) }
+                .check(format!("creating command pool `{name}`"))?,
+            cmd: vk::CommandBuffer::null(),
+            fence: vk::Fence::null(),
+        };
+        let alloc = vk::CommandBufferAllocateInfo::default()
+            .command_pool(this.pool)
+            .level(vk::CommandBufferLevel::PRIMARY)
+            .command_buffer_count(1);
+        this.cmd = unsafe { device.raw.allocate_command_buffers(&alloc) }
+            .check(format!("allocating command buffer `{name}`"))?[0];
+        this.fence = unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default(), None) }
+            .check(format!("creating fence `{name}`"))?;
+        device.set_name(this.pool, name);
+        device.set_name(this.cmd, name);
+        device.set_name(this.fence, &format!("{name} fence"));
+        Ok(this)
+    }
+
+    /// Resets the command buffer and begins a one-time recording.
+    pub fn begin(&self) -> VkResult<vk::CommandBuffer> {
+        let info = vk::CommandBufferBeginInfo::default()
+            .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+        // SAFETY: the previous submission was waited for in submit_and_wait.
+        unsafe {
+            self.device
+                .raw
+                .reset_command_buffer(self.cmd, vk::CommandBufferResetFlags::empty())
+                .check("resetting a command buffer")?;
+            self.device
+                .raw
+                .begin_command_buffer(self.cmd, &info)
+                .check("beginning a command buffer")?;
+        }
+        Ok(self.cmd)
+    }
+
+    /// Ends recording, submits, and waits for the GPU to finish.
+    pub fn submit_and_wait(&self) -> VkResult<()> {
+        let cmds = [self.cmd];
+        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        // SAFETY: the buffer is in the recording state (begin was called).
+        unsafe {
+            let d = &self.device.raw;
+            d.end_command_buffer(self.cmd)
+                .check("ending a command buffer")?;
+            d.reset_fences(&[self.fence]).check("resetting a fence")?;
+            d.queue_submit(self.device.queue, &submit, self.fence)
+                .check("submitting a frame")?;
+            d.wait_for_fences(&[self.fence], true, u64::MAX)
+                .check("waiting for a frame")?;
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Commands {
+    fn drop(&mut self) {
+        // SAFETY: submissions are always waited for, so nothing is in flight.
+        unsafe {
+            self.device.raw.destroy_fence(self.fence, None);
+            self.device.raw.destroy_command_pool(self.pool, None);
+        }
+    }
+}

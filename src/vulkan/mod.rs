@@ -1,0 +1,70 @@
+//! The Vulkan layer: one file per object kind, each owning its handles and
+//! releasing them on drop. Every resource holds an `Arc<Device>`, so the
+//! device (and the allocator inside it, dropped first) outlives everything
+//! made from it, and the instance outlives the device.
+
+mod buffer;
+mod command;
+mod device;
+mod image;
+mod instance;
+mod pipeline;
+mod query;
+pub mod shader;
+
+pub use buffer::{Buffer, BufferDesc};
+pub use command::Commands;
+pub use device::{adapters, choose, Adapter, Device, DeviceSelector};
+pub use image::{Image, ImageDesc};
+pub use instance::{Instance, InstanceDesc};
+pub use pipeline::{ComputePipeline, PipelineDesc};
+pub use query::TimestampPool;
+
+use ash::vk;
+
+/// What can go wrong below the renderer. Device loss is kept apart because
+/// the only thing to do about it is to stop and say so.
+#[derive(Debug, thiserror::Error)]
+pub enum VkError {
+    #[error(
+        "could not load the Vulkan loader ({0}); install the Debian packages libvulkan1 and \
+         mesa-vulkan-drivers (scripts/setup.sh does)"
+    )]
+    Loader(String),
+    #[error(
+        "no Vulkan device found; install the Debian package mesa-vulkan-drivers for lavapipe, \
+         the CPU driver (scripts/setup.sh does)"
+    )]
+    NoDevice,
+    /// `--device` named nothing that exists: the user's mistake, not the system's.
+    #[error("{0}")]
+    NoSuchDevice(String),
+    #[error("the Vulkan device was lost while {0}")]
+    DeviceLost(String),
+    #[error("{what} failed: {result:?}")]
+    Call { what: String, result: vk::Result },
+    #[error("could not allocate memory for `{name}`: {source}")]
+    Alloc {
+        name: String,
+        source: gpu_allocator::AllocationError,
+    },
+}
+
+pub type VkResult<T> = Result<T, VkError>;
+
+/// Attaches what was being done to a raw Vulkan result.
+pub(crate) trait Check<T> {
+    fn check(self, what: impl Into<String>) -> VkResult<T>;
+}
+
+impl<T> Check<T> for Result<T, vk::Result> {
+    fn check(self, what: impl Into<String>) -> VkResult<T> {
+        self.map_err(|result| match result {
+            vk::Result::ERROR_DEVICE_LOST => VkError::DeviceLost(what.into()),
+            result => VkError::Call {
+                what: what.into(),
+                result,
+            },
+        })
+    }
+}
