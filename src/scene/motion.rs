@@ -28,6 +28,21 @@ impl View {
             tan_half_fov: (hfov_degrees.to_radians() * 0.5).tan(),
         }
     }
+
+    /// The pixel (x right, y down, centres at +0.5) a world point lands on
+    /// in a `width` x `height` image, as the shader casts rays; `None`
+    /// behind the eye.
+    pub fn project(&self, point: Vec3, width: u32, height: u32) -> Option<(f32, f32)> {
+        let d = point - self.eye;
+        let z = d.dot(self.forward);
+        if z <= 0.0 {
+            return None;
+        }
+        let u = d.dot(self.right) / z / self.tan_half_fov;
+        let v = d.dot(self.up) / z / self.tan_half_fov;
+        let (w, h) = (width as f32, height as f32);
+        Some(((u * w + w) * 0.5, (h - v * w) * 0.5))
+    }
 }
 
 /// The seed's camera: circles the Y axis at a fixed distance and height,
@@ -108,6 +123,18 @@ mod tests {
         }
         // 90 degrees horizontally: tan(45) = 1.
         assert!((cam.at(0.0).tan_half_fov - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn the_target_projects_to_the_image_centre() {
+        let v = OrbitCamera::seed().at(1.0);
+        let (x, y) = v.project(Vec3::ZERO, 640, 360).unwrap();
+        assert!((x - 320.0).abs() < 1e-3 && (y - 180.0).abs() < 1e-3);
+        // 90 degrees across: a point at 45 degrees right of the axis is on the edge.
+        let edge = v.eye + v.forward + v.right;
+        let (x, _) = v.project(edge, 640, 360).unwrap();
+        assert!((x - 640.0).abs() < 1e-2);
+        assert!(v.project(v.eye - v.forward, 640, 360).is_none());
     }
 
     #[test]

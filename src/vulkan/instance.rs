@@ -3,6 +3,7 @@
 
 use std::ffi::{c_void, CStr};
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::Arc;
 
 use ash::{ext::debug_utils, vk};
 
@@ -37,12 +38,29 @@ struct Counters {
     warnings: AtomicU32,
 }
 
+/// A handle on an instance's validation counts that outlives the instance,
+/// so that messages sent while the device and instance are destroyed (leaked
+/// objects are reported then) can still be read.
+#[derive(Clone)]
+pub struct ValidationCounts(Arc<Counters>);
+
+impl ValidationCounts {
+    pub fn errors(&self) -> u32 {
+        self.0.errors.load(Ordering::Relaxed)
+    }
+
+    pub fn warnings(&self) -> u32 {
+        self.0.warnings.load(Ordering::Relaxed)
+    }
+}
+
 pub struct Instance {
     pub entry: ash::Entry,
     pub raw: ash::Instance,
     messenger: Option<(debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
-    /// Boxed so the callback's user-data pointer stays valid when `Instance` moves.
-    counters: Box<Counters>,
+    /// Shared so the callback's user-data pointer stays valid when `Instance`
+    /// moves, and readable after it is gone.
+    counters: Arc<Counters>,
     validation: bool,
 }
 
@@ -89,7 +107,7 @@ impl Instance {
             vec![]
         };
 
-        let counters = Box::<Counters>::default();
+        let counters = Arc::<Counters>::default();
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()
             .message_severity(
                 vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
@@ -101,7 +119,7 @@ impl Instance {
                     | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
             )
             .pfn_user_callback(Some(on_message))
-            .user_data(&*counters as *const Counters as *mut c_void);
+            .user_data(Arc::as_ptr(&counters) as *mut c_void);
 
         let app_info = vk::ApplicationInfo::default()
             .application_name(c"marcher")
@@ -164,9 +182,9 @@ impl Instance {
         self.counters.errors.load(Ordering::Relaxed)
     }
 
-    /// Validation warnings reported so far.
-    pub fn validation_warnings(&self) -> u32 {
-        self.counters.warnings.load(Ordering::Relaxed)
+    /// The counts, readable after the instance is dropped.
+    pub fn validation_counts(&self) -> ValidationCounts {
+        ValidationCounts(self.counters.clone())
     }
 }
 
@@ -194,7 +212,7 @@ unsafe extern "system" fn on_message(
     user_data: *mut c_void,
 ) -> vk::Bool32 {
     // SAFETY: the layer passes valid data for the duration of the call, and
-    // user_data is the boxed Counters, alive until the messenger is destroyed.
+    // user_data points into the Arc'd Counters, alive until the messenger is destroyed.
     let message = unsafe {
         data.as_ref()
             .and_then(|d| d.message_as_c_str())

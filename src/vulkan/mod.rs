@@ -16,7 +16,7 @@ pub use buffer::{Buffer, BufferDesc};
 pub use command::Commands;
 pub use device::{adapters, choose, Adapter, Device, DeviceSelector};
 pub use image::{Image, ImageDesc};
-pub use instance::{Instance, InstanceDesc};
+pub use instance::{Instance, InstanceDesc, ValidationCounts};
 pub use pipeline::{ComputePipeline, PipelineDesc};
 pub use query::TimestampPool;
 

@@ -1,0 +1,72 @@
+//! Shared helpers for the integration tests, which run on whatever Vulkan
+//! device the loader offers (lavapipe in CI).
+#![allow(dead_code)]
+
+use std::sync::Arc;
+
+use marcher::render::{Frame, RenderDesc, Renderer};
+use marcher::scene::Scene;
+use marcher::vulkan::Device;
+
+/// Opens the default device and checks that validation is really on, so
+/// that "zero validation errors" means something.
+pub fn device() -> Arc<Device> {
+    let device = Device::open(None).expect("a Vulkan device (run scripts/setup.sh)");
+    if std::env::var("MARCHER_VALIDATION").as_deref() != Ok("0") {
+        assert!(
+            device.instance.validation(),
+            "tests expect VK_LAYER_KHRONOS_validation (Debian package vulkan-validationlayers)"
+        );
+    }
+    device
+}
+
+/// Renders one frame of `scene` at time `t` and checks no validation error
+/// was reported while doing so.
+pub fn render(device: &Arc<Device>, scene: &Scene, width: u32, height: u32, t: f32) -> Frame {
+    let mut renderer = Renderer::new(device, &RenderDesc::seed(width, height)).unwrap();
+    let frame = renderer.frame(&scene.params(t, width, height)).unwrap();
+    drop(renderer);
+    assert_no_validation_errors(device);
+    frame
+}
+
+pub fn assert_no_validation_errors(device: &Device) {
+    assert_eq!(
+        device.instance.validation_errors(),
+        0,
+        "validation errors were reported (see the log above)"
+    );
+}
+
+/// RGB of pixel (x, y) as floats in 0..255.
+pub fn rgb(frame: &Frame, x: u32, y: u32) -> [f32; 3] {
+    let i = ((y * frame.width + x) * 4) as usize;
+    let p = &frame.rgba[i..i + 3];
+    [f32::from(p[0]), f32::from(p[1]), f32::from(p[2])]
+}
+
+/// Mean RGB over a (2r+1)^2 window centred on (x, y), clipped to the image.
+pub fn mean_rgb(frame: &Frame, x: f32, y: f32, r: i32) -> [f32; 3] {
+    let mut sum = [0.0; 3];
+    let mut n = 0.0;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let px = x as i32 + dx;
+            let py = y as i32 + dy;
+            if px < 0 || py < 0 || px >= frame.width as i32 || py >= frame.height as i32 {
+                continue;
+            }
+            let c = rgb(frame, px as u32, py as u32);
+            for k in 0..3 {
+                sum[k] += c[k];
+            }
+            n += 1.0;
+        }
+    }
+    sum.map(|s| s / n)
+}
+
+pub fn luminance([r, g, b]: [f32; 3]) -> f32 {
+    0.2126 * r + 0.7152 * g + 0.0722 * b
+}

@@ -1,0 +1,129 @@
+//! Structural checks on the seed scene that a black, blank or wrong image
+//! cannot pass. Places are found by projecting world points with the
+//! scene's own camera, not by pixel coordinates copied from a render.
+
+mod common;
+
+use common::{luminance, mean_rgb, rgb};
+use glam::Vec3;
+use marcher::scene::Scene;
+
+const W: u32 = 320;
+const H: u32 = 180;
+const T: f32 = 1.0;
+
+#[test]
+fn sky_is_dark() {
+    let device = common::device();
+    let frame = common::render(&device, &Scene::seed(), W, H, T);
+    // The camera looks down at the scene; the top tenth of the image is sky.
+    let mut max = 0.0f32;
+    for y in 0..H / 10 {
+        for x in 0..W {
+            max = max.max(rgb(&frame, x, y).into_iter().fold(0.0, f32::max));
+        }
+    }
+    assert!(max < 8.0, "sky pixel as bright as {max}");
+    // ...and not because the image is black: the bottom tenth is lit ground.
+    let mut sum = 0.0;
+    for y in H - H / 10..H {
+        for x in 0..W {
+            sum += luminance(rgb(&frame, x, y));
+        }
+    }
+    let ground = sum / (W * (H / 10)) as f32;
+    assert!(ground > 60.0, "the ground below is dark too ({ground:.0})");
+}
+
+#[test]
+fn sponges_are_red_dominant() {
+    let device = common::device();
+    let scene = Scene::seed();
+    let frame = common::render(&device, &scene, W, H, T);
+    let view = scene.camera.at(T);
+    for x in [-6.0, 0.0, 6.0] {
+        let (px, py) = view.project(Vec3::new(x, 0.0, 0.0), W, H).unwrap();
+        let [r, g, b] = mean_rgb(&frame, px, py, 2);
+        assert!(
+            r > 100.0 && r > 2.0 * b && r > 4.0 * g,
+            "sponge at x = {x} (pixel {px:.0},{py:.0}) is not red-dominant: {r:.0},{g:.0},{b:.0}"
+        );
+    }
+}
+
+/// Where the ray from the light through `p` meets the ground plane.
+fn shadow_on_ground(light: Vec3, p: Vec3) -> Vec3 {
+    let ground = -3.0;
+    let s = (light.y - ground) / (light.y - p.y);
+    light + (p - light) * s
+}
+
+#[test]
+fn ground_is_lit_and_the_shadow_is_darker() {
+    let device = common::device();
+    let scene = Scene::seed();
+    let frame = common::render(&device, &scene, W, H, T);
+    let view = scene.camera.at(T);
+    let shadow = shadow_on_ground(scene.light.at(T), Vec3::ZERO);
+    // Three units toward the camera from the shadow's centre, clear of
+    // every sponge's shadow.
+    let lit = shadow + Vec3::new(0.0, 0.0, 3.0);
+    let (sx, sy) = view.project(shadow, W, H).unwrap();
+    let (lx, ly) = view.project(lit, W, H).unwrap();
+    let dark = luminance(mean_rgb(&frame, sx, sy, 1));
+    let bright = luminance(mean_rgb(&frame, lx, ly, 1));
+    assert!(bright > 90.0, "lit ground at ({lx:.0},{ly:.0}) is only {bright:.0}");
+    assert!(
+        dark < 0.5 * bright,
+        "the shadow at ({sx:.0},{sy:.0}) ({dark:.0}) is not clearly darker than lit ground ({bright:.0})"
+    );
+
+    // The same place without shadows is lit: the darkness is the shadow's.
+    let mut unshadowed = Scene::seed();
+    unshadowed.settings.shadows = false;
+    let frame = common::render(&device, &unshadowed, W, H, T);
+    let without = luminance(mean_rgb(&frame, sx, sy, 1));
+    assert!(without > 2.0 * dark, "turning shadows off left {without:.0} (was {dark:.0})");
+}
+
+#[test]
+fn glow_makes_pixels_beside_a_sponge_pinker_and_leaves_the_rest() {
+    let device = common::device();
+    let with = common::render(&device, &Scene::seed(), W, H, T);
+    let mut scene = Scene::seed();
+    scene.settings.glow = false;
+    let without = common::render(&device, &scene, W, H, T);
+
+    let red = |x: u32, y: u32| {
+        let [r, g, b] = rgb(&without, x, y);
+        r > 40.0 && r > 2.0 * (g + b)
+    };
+    // Pixels within 2 of a sponge pixel but not on a sponge in either image.
+    let (mut beside, mut beside_gain, mut far, mut far_change) = (0, 0.0, 0, 0.0f32);
+    for y in 2..H - 2 {
+        for x in 2..W - 2 {
+            if red(x, y) {
+                continue;
+            }
+            let near = (y - 2..=y + 2).any(|yy| (x - 2..=x + 2).any(|xx| red(xx, yy)));
+            let [_, g1, b1] = rgb(&with, x, y);
+            let [_, g0, b0] = rgb(&without, x, y);
+            if near {
+                beside += 1;
+                beside_gain += (g1 + b1) - (g0 + b0);
+            } else {
+                let ten = (y.saturating_sub(10)..(y + 10).min(H))
+                    .any(|yy| (x.saturating_sub(10)..(x + 10).min(W)).any(|xx| red(xx, yy)));
+                if !ten {
+                    far += 1;
+                    far_change = far_change.max(((g1 + b1) - (g0 + b0)).abs());
+                }
+            }
+        }
+    }
+    assert!(beside > 100, "too few pixels beside the sponges ({beside})");
+    let gain = beside_gain / beside as f32;
+    assert!(gain > 20.0, "glow adds only {gain:.1} to green + blue beside the sponges");
+    assert!(far > 10_000);
+    assert!(far_change <= 1.0, "glow changed a pixel far from any sponge by {far_change}");
+}
