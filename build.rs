@@ -47,7 +47,12 @@ fn main() {
                 let spv = out.join(format!("{}.spv", name.replace('/', "_")));
                 let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
                 std::fs::write(&spv, bytes).unwrap();
-                writeln!(spirv, "    ({name:?}, include_bytes!({:?})),", spv.display()).unwrap();
+                writeln!(
+                    spirv,
+                    "    ({name:?}, include_bytes!({:?})),",
+                    spv.display()
+                )
+                .unwrap();
             }
             Err(message) => {
                 // cargo shows a failing build script's stderr in full.
@@ -73,7 +78,11 @@ fn collect(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) {
             path.extension().and_then(|e| e.to_str()),
             Some("comp" | "glsl")
         ) {
-            let name = path.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/");
+            let name = path
+                .strip_prefix(root)
+                .unwrap()
+                .to_string_lossy()
+                .replace('\\', "/");
             out.push((name, path));
         }
     }

@@ -39,7 +39,11 @@ fn devices(selector: Option<&DeviceSelector>) -> Result<()> {
             } else {
                 String::new()
             },
-            if chosen == Some(a.index) { "  (chosen)" } else { "" },
+            if chosen == Some(a.index) {
+                "  (chosen)"
+            } else {
+                ""
+            },
         );
     }
     Ok(())

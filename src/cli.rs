@@ -11,7 +11,11 @@ use crate::output;
 use crate::vulkan::DeviceSelector;
 
 #[derive(Parser, Debug)]
-#[command(name = "marcher", version, about = "A ray-marching renderer for SDF scenes, on Vulkan compute")]
+#[command(
+    name = "marcher",
+    version,
+    about = "A ray-marching renderer for SDF scenes, on Vulkan compute"
+)]
 pub struct Opts {
     /// Device to use: an index or part of a name, as `marcher devices` lists them.
     #[arg(long, global = true, value_name = "NAME|INDEX")]
@@ -63,7 +67,9 @@ fn parse_workgroup(s: &str) -> Result<[u32; 2], String> {
     let x: u32 = x.trim().parse().map_err(|_| bad())?;
     let y: u32 = y.trim().parse().map_err(|_| bad())?;
     if x == 0 || y == 0 {
-        return Err(format!("the workgroup `{s}` is empty; both sides must be at least 1"));
+        return Err(format!(
+            "the workgroup `{s}` is empty; both sides must be at least 1"
+        ));
     }
     Ok([x, y])
 }

@@ -120,7 +120,10 @@ mod tests {
         let kept = image::open(&path).unwrap().to_rgba8();
         assert_eq!(kept.as_raw(), &[1, 2, 3, 255]);
         write_png(&path, 1, 1, &[9, 9, 9, 255], true).unwrap();
-        assert_eq!(image::open(&path).unwrap().to_rgba8().as_raw(), &[9, 9, 9, 255]);
+        assert_eq!(
+            image::open(&path).unwrap().to_rgba8().as_raw(),
+            &[9, 9, 9, 255]
+        );
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(names.len(), 1, "temporary files left behind");
     }

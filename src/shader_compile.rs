@@ -21,8 +21,7 @@ pub fn compile_compute(
 ) -> Result<Vec<u32>, String> {
     let compiler = shaderc::Compiler::new()
         .map_err(|e| format!("could not start the shaderc compiler: {e}"))?;
-    let mut options =
-        shaderc::CompileOptions::new()
+    let mut options = shaderc::CompileOptions::new()
         .map_err(|e| format!("could not create shaderc options: {e}"))?;
     options.set_target_env(
         shaderc::TargetEnv::Vulkan,
@@ -41,7 +40,9 @@ pub fn compile_compute(
                 resolved_name: name,
                 content,
             }),
-            None => Err(format!("include file `{requested}` not found (looked for `{name}`)")),
+            None => Err(format!(
+                "include file `{requested}` not found (looked for `{name}`)"
+            )),
         }
     });
     let artifact = compiler

@@ -15,7 +15,10 @@ mod common;
 use marcher::render::Frame;
 use marcher::scene::Scene;
 
-const GOLDEN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/golden/seed_160x90_t1.png");
+const GOLDEN: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/tests/golden/seed_160x90_t1.png"
+);
 const W: u32 = 160;
 const H: u32 = 90;
 /// Mean per-pixel difference (mean over RGB, 0..255).
@@ -34,7 +37,12 @@ fn diff(frame: &Frame, golden: &image::RgbaImage) -> Diff {
         .rgba
         .chunks(4)
         .zip(golden.as_raw().chunks(4))
-        .map(|(a, b)| (0..3).map(|k| (f32::from(a[k]) - f32::from(b[k])).abs()).sum::<f32>() / 3.0)
+        .map(|(a, b)| {
+            (0..3)
+                .map(|k| (f32::from(a[k]) - f32::from(b[k])).abs())
+                .sum::<f32>()
+                / 3.0
+        })
         .collect();
     let mean = d.iter().sum::<f32>() / d.len() as f32;
     d.sort_by(f32::total_cmp);
@@ -53,7 +61,9 @@ fn seed_matches_golden() {
     if std::env::var_os("MARCHER_UPDATE_GOLDEN").is_some() {
         marcher::output::write_png(GOLDEN.as_ref(), W, H, &frame.rgba, true).unwrap();
     }
-    let golden = image::open(GOLDEN).expect("tests/golden/seed_160x90_t1.png").to_rgba8();
+    let golden = image::open(GOLDEN)
+        .expect("tests/golden/seed_160x90_t1.png")
+        .to_rgba8();
     let d = diff(&frame, &golden);
     assert!(
         within(&d),
@@ -89,4 +99,29 @@ fn tolerances_catch_changes() {
             d.p99
         );
     }
+}
+
+/// Against the seed program's own frame (WebGL, t = 1, 640x360), which CI
+/// has beside the checkout in `shared/`. On lavapipe the mean difference is
+/// about 1.1 levels of 255 and the 99th percentile about 26: the ground,
+/// light and sponge faces agree to the level, and what differs is the halo's
+/// brightest pixel at the silhouettes and the shading inside the cavities.
+#[test]
+fn close_to_the_seed_programs_own_frame() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/seed-frame-t1.png");
+    let Ok(seed) = image::open(path) else {
+        eprintln!("skipped: {path} is not here");
+        return;
+    };
+    let seed = seed.to_rgba8();
+    let device = common::device();
+    let frame = common::render(&device, &Scene::seed(), 640, 360, 1.0);
+    let d = diff(&frame, &seed);
+    eprintln!("against the seed's frame: mean {:.3}, p99 {:.3}", d.mean, d.p99);
+    assert!(
+        d.mean <= 1.5 && d.p99 <= 32.0,
+        "mean {:.3}, p99 {:.3} against the seed's frame",
+        d.mean,
+        d.p99
+    );
 }

@@ -72,7 +72,10 @@ fn ground_is_lit_and_the_shadow_is_darker() {
     let (lx, ly) = view.project(lit, W, H).unwrap();
     let dark = luminance(mean_rgb(&frame, sx, sy, 1));
     let bright = luminance(mean_rgb(&frame, lx, ly, 1));
-    assert!(bright > 90.0, "lit ground at ({lx:.0},{ly:.0}) is only {bright:.0}");
+    assert!(
+        bright > 90.0,
+        "lit ground at ({lx:.0},{ly:.0}) is only {bright:.0}"
+    );
     assert!(
         dark < 0.5 * bright,
         "the shadow at ({sx:.0},{sy:.0}) ({dark:.0}) is not clearly darker than lit ground ({bright:.0})"
@@ -83,7 +86,10 @@ fn ground_is_lit_and_the_shadow_is_darker() {
     unshadowed.settings.shadows = false;
     let frame = common::render(&device, &unshadowed, W, H, T);
     let without = luminance(mean_rgb(&frame, sx, sy, 1));
-    assert!(without > 2.0 * dark, "turning shadows off left {without:.0} (was {dark:.0})");
+    assert!(
+        without > 2.0 * dark,
+        "turning shadows off left {without:.0} (was {dark:.0})"
+    );
 }
 
 #[test]
@@ -123,7 +129,13 @@ fn glow_makes_pixels_beside_a_sponge_pinker_and_leaves_the_rest() {
     }
     assert!(beside > 100, "too few pixels beside the sponges ({beside})");
     let gain = beside_gain / beside as f32;
-    assert!(gain > 20.0, "glow adds only {gain:.1} to green + blue beside the sponges");
+    assert!(
+        gain > 20.0,
+        "glow adds only {gain:.1} to green + blue beside the sponges"
+    );
     assert!(far > 10_000);
-    assert!(far_change <= 1.0, "glow changed a pixel far from any sponge by {far_change}");
+    assert!(
+        far_change <= 1.0,
+        "glow changed a pixel far from any sponge by {far_change}"
+    );
 }

@@ -40,7 +40,10 @@ fn run_time_compile_errors_name_the_file_and_line() {
     assert!(err.contains("broken.comp:4"), "{err}");
     assert!(err.contains("undefined_thing"), "{err}");
     // Includes resolve against the shipped sources and generated ones.
-    let extra = vec![("gen/x.glsl".to_string(), "float f() { return 1.0; }\n".to_string())];
+    let extra = vec![(
+        "gen/x.glsl".to_string(),
+        "float f() { return 1.0; }\n".to_string(),
+    )];
     let ok = "#version 460\nlayout(local_size_x = 1) in;\n#include <gen/x.glsl>\n#include <inc/sdf.glsl>\nvoid main() { float y = f() + sdBox(vec3(0), vec3(1)); }\n";
     shader::compile("ok.comp", ok, &extra, &[]).unwrap();
     let missing = "#version 460\n#include <inc/nope.glsl>\nvoid main() {}\n";
@@ -51,7 +54,11 @@ fn run_time_compile_errors_name_the_file_and_line() {
 #[test]
 fn gpu_time_is_measured_and_workgroups_do_not_change_the_image() {
     let device = common::device();
-    assert!(device.adapter.timestamps, "{} has no timestamps", device.adapter.name);
+    assert!(
+        device.adapter.timestamps,
+        "{} has no timestamps",
+        device.adapter.name
+    );
     let scene = Scene::seed();
     let mut images = Vec::new();
     for workgroup in [[8, 8], [16, 8], [32, 4], [1, 1]] {
@@ -63,7 +70,10 @@ fn gpu_time_is_measured_and_workgroups_do_not_change_the_image() {
         assert!(ms > 0.0 && ms < 10_000.0, "GPU time {ms} ms");
         images.push(frame.rgba);
     }
-    assert!(images.windows(2).all(|w| w[0] == w[1]), "the workgroup changed the picture");
+    assert!(
+        images.windows(2).all(|w| w[0] == w[1]),
+        "the workgroup changed the picture"
+    );
     // Every pixel was written: the edge column and row are not left empty.
     assert!(images[0].chunks(4).all(|p| p[3] == 255));
     common::assert_no_validation_errors(&device);
@@ -80,7 +90,11 @@ fn devices_open_and_close_without_leaks() {
         r.frame(&Scene::seed().params(0.0, 8, 8)).unwrap();
         drop(r);
         drop(device);
-        assert_eq!(counts.errors(), 0, "errors while releasing (leaked objects?)");
+        assert_eq!(
+            counts.errors(),
+            0,
+            "errors while releasing (leaked objects?)"
+        );
     }
 }
 
@@ -94,7 +108,12 @@ fn a_leaked_object_is_reported() {
     }
     let counts = device.instance.validation_counts();
     // SAFETY: a valid fence, deliberately never destroyed.
-    let _fence = unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default(), None) }.unwrap();
+    let _fence = unsafe {
+        device
+            .raw
+            .create_fence(&vk::FenceCreateInfo::default(), None)
+    }
+    .unwrap();
     drop(device);
     assert!(counts.errors() > 0, "the leaked fence was not reported");
 }

@@ -11,8 +11,8 @@ use anyhow::{Context as _, Result};
 use ash::vk;
 
 use crate::vulkan::{
-    shader, Buffer, BufferDesc, Commands, ComputePipeline, Device, Image, ImageDesc,
-    PipelineDesc, TimestampPool,
+    shader, Buffer, BufferDesc, Commands, ComputePipeline, Device, Image, ImageDesc, PipelineDesc,
+    TimestampPool,
 };
 
 /// The default workgroup: 64 invocations, a multiple of every common
@@ -158,7 +158,9 @@ impl Renderer {
 
         let cmd = self.commands.begin()?;
         self.record(cmd);
-        self.commands.submit_and_wait().context("rendering a frame")?;
+        self.commands
+            .submit_and_wait()
+            .context("rendering a frame")?;
 
         let gpu_ms = match &self.timestamps {
             Some(t) => {

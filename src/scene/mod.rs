@@ -89,7 +89,12 @@ impl Scene {
             cam_up: view.up.extend(0.0).to_array(),
             cam_fwd: view.forward.extend(0.0).to_array(),
             light_pos: light.extend(1.0).to_array(),
-            light_color: [self.light_color[0], self.light_color[1], self.light_color[2], 1.0],
+            light_color: [
+                self.light_color[0],
+                self.light_color[1],
+                self.light_color[2],
+                1.0,
+            ],
             glow: [r, g, b, s.glow_intensity],
             phong: [s.ambient, s.diffuse, s.specular, s.shininess],
             march: [

@@ -34,8 +34,12 @@ impl Commands {
             .command_buffer_count(1);
         this.cmd = unsafe { device.raw.allocate_command_buffers(&alloc) }
             .check(format!("allocating command buffer `{name}`"))?[0];
-        this.fence = unsafe { device.raw.create_fence(&vk::FenceCreateInfo::default(), None) }
-            .check(format!("creating fence `{name}`"))?;
+        this.fence = unsafe {
+            device
+                .raw
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+        }
+        .check(format!("creating fence `{name}`"))?;
         device.set_name(this.pool, name);
         device.set_name(this.cmd, name);
         device.set_name(this.fence, &format!("{name} fence"));

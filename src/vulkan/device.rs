@@ -81,13 +81,16 @@ impl std::str::FromStr for DeviceSelector {
 /// Lists the physical devices the loader sees.
 pub fn adapters(instance: &Instance) -> VkResult<Vec<Adapter>> {
     // SAFETY: plain queries on a live instance.
-    let devices = unsafe { instance.raw.enumerate_physical_devices() }
-        .check("listing physical devices")?;
+    let devices =
+        unsafe { instance.raw.enumerate_physical_devices() }.check("listing physical devices")?;
     let mut out = Vec::with_capacity(devices.len());
     for (index, raw) in devices.into_iter().enumerate() {
         let props = unsafe { instance.raw.get_physical_device_properties(raw) };
-        let families =
-            unsafe { instance.raw.get_physical_device_queue_family_properties(raw) };
+        let families = unsafe {
+            instance
+                .raw
+                .get_physical_device_queue_family_properties(raw)
+        };
         let compute = families
             .iter()
             .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE));
@@ -131,7 +134,10 @@ pub fn choose(adapters: &[Adapter], selector: Option<&DeviceSelector>) -> Result
     };
     match (found, selector) {
         (Some(a), _) if a.compute_family.is_some() => Ok(a.clone()),
-        (Some(a), _) => Err(format!("device {} ({}) has no compute queue", a.index, a.name)),
+        (Some(a), _) => Err(format!(
+            "device {} ({}) has no compute queue",
+            a.index, a.name
+        )),
         (None, None) => Err("no Vulkan device with a compute queue".into()),
         (None, Some(DeviceSelector::Index(i))) => Err(format!(
             "there is no device {i}; the devices are: {}",

@@ -220,17 +220,25 @@ unsafe extern "system" fn on_message(
             .unwrap_or_default()
     };
     let counters = unsafe { (user_data as *const Counters).as_ref() };
-    let validation = kind.contains(vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION);
+    if !kind.intersects(
+        vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION
+            | vk::DebugUtilsMessageTypeFlagsEXT::PERFORMANCE,
+    ) {
+        // The loader's own chatter (a driver manifest it could not read,
+        // say); what matters of it reaches the user as an error result.
+        log::info!("vulkan loader: {message}");
+        return vk::FALSE;
+    }
     if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
         if let Some(c) = counters {
             c.errors.fetch_add(1, Ordering::Relaxed);
         }
-        log::error!("vulkan {}: {message}", if validation { "validation" } else { "error" });
+        log::error!("vulkan validation: {message}");
     } else {
         if let Some(c) = counters {
             c.warnings.fetch_add(1, Ordering::Relaxed);
         }
-        log::warn!("vulkan: {message}");
+        log::warn!("vulkan validation: {message}");
     }
     vk::FALSE
 }

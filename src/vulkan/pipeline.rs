@@ -113,7 +113,11 @@ impl ComputePipeline {
                     size: 4,
                 },
             ];
-            let data: Vec<u8> = desc.workgroup.iter().flat_map(|v| v.to_le_bytes()).collect();
+            let data: Vec<u8> = desc
+                .workgroup
+                .iter()
+                .flat_map(|v| v.to_le_bytes())
+                .collect();
             let spec = vk::SpecializationInfo::default()
                 .map_entries(&entries)
                 .data(&data);

@@ -40,14 +40,22 @@ impl TimestampPool {
             pool,
             count,
             period_ns: f64::from(device.adapter.limits.timestamp_period),
-            valid_mask: if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 },
+            valid_mask: if bits >= 64 {
+                u64::MAX
+            } else {
+                (1u64 << bits) - 1
+            },
         }))
     }
 
     /// Resets every query; record before the first `write` of a frame.
     pub fn reset(&self, cmd: vk::CommandBuffer) {
         // SAFETY: cmd is recording outside a render pass.
-        unsafe { self.device.raw.cmd_reset_query_pool(cmd, self.pool, 0, self.count) };
+        unsafe {
+            self.device
+                .raw
+                .cmd_reset_query_pool(cmd, self.pool, 0, self.count)
+        };
     }
 
     pub fn write(&self, cmd: vk::CommandBuffer, index: u32, stage: vk::PipelineStageFlags) {

@@ -1,0 +1,288 @@
+//! The `marcher` binary end to end: what a user runs and what they see when
+//! they get it wrong. Every bad input gets one line, exit code 2 (1 for a
+//! system without Vulkan), and no file written.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn marcher(args: &[&str]) -> Output {
+    marcher_env(args, &[])
+}
+
+fn marcher_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
+    cmd.args(args).env("RUST_LOG", "warn");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// A clean failure: the code, one line naming the problem, no panic.
+fn assert_fails(o: &Output, code: i32, needle: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(code), "stderr: {err}");
+    assert!(err.contains(needle), "expected `{needle}` in: {err}");
+    assert!(!err.contains("panicked"), "panicked: {err}");
+    assert_eq!(err.trim().lines().count(), 1, "more than one line: {err}");
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn devices_lists_lavapipe_with_timestamps() {
+    let o = marcher(&["devices"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    let line = out
+        .lines()
+        .find(|l| l.contains("llvmpipe"))
+        .unwrap_or_else(|| panic!("no lavapipe in: {out}"));
+    assert!(
+        line.contains("CPU") && line.contains("Vulkan 1.") && line.contains("timestamps yes"),
+        "{line}"
+    );
+}
+
+#[test]
+fn render_writes_a_png_and_reports_gpu_time_without_validation_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("seed.png");
+    let o = marcher_env(
+        &[
+            "render",
+            "--width",
+            "64",
+            "--height",
+            "36",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &[("MARCHER_VALIDATION", "1")],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("GPU "), "{}", stdout(&o));
+    // The validation layer's messages are logged as errors or warnings.
+    assert!(
+        !stderr(&o).to_lowercase().contains("vulkan"),
+        "{}",
+        stderr(&o)
+    );
+    let img = image::open(&out).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (64, 36));
+    assert!(
+        img.pixels().any(|p| p[0] > 150 && p[1] < 50),
+        "no red sponge in the render"
+    );
+    assert_eq!(files_in(dir.path()), ["seed.png"]);
+}
+
+#[test]
+fn existing_files_are_kept_without_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("seed.png");
+    std::fs::write(&out, b"precious").unwrap();
+    let o = marcher(&[
+        "render",
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_fails(&o, 2, "--force");
+    assert_eq!(std::fs::read(&out).unwrap(), b"precious");
+    let o = marcher(&[
+        "render",
+        "--width",
+        "16",
+        "--height",
+        "16",
+        "--force",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(image::open(&out).is_ok());
+    assert_eq!(files_in(dir.path()), ["seed.png"]);
+}
+
+#[test]
+fn sequences_are_numbered_and_move_in_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("frame.png");
+    let o = marcher(&[
+        "render",
+        "--width",
+        "48",
+        "--height",
+        "27",
+        "--frames",
+        "3",
+        "--fps",
+        "4",
+        "-o",
+        base.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        files_in(dir.path()),
+        ["frame_0000.png", "frame_0001.png", "frame_0002.png"]
+    );
+    let a = image::open(dir.path().join("frame_0000.png"))
+        .unwrap()
+        .to_rgb8();
+    let b = image::open(dir.path().join("frame_0001.png"))
+        .unwrap()
+        .to_rgb8();
+    assert_ne!(
+        a.as_raw(),
+        b.as_raw(),
+        "the camera and light did not move between frames"
+    );
+
+    // One existing frame stops the whole sequence before anything is written.
+    std::fs::remove_file(dir.path().join("frame_0000.png")).unwrap();
+    let o = marcher(&[
+        "render",
+        "--width",
+        "48",
+        "--height",
+        "27",
+        "--frames",
+        "3",
+        "-o",
+        base.to_str().unwrap(),
+    ]);
+    assert_fails(&o, 2, "frame_0001.png");
+    assert_eq!(files_in(dir.path()), ["frame_0001.png", "frame_0002.png"]);
+}
+
+#[test]
+fn bad_sizes_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let out = out.to_str().unwrap();
+    assert_fails(&marcher(&["render", "--width", "0", "-o", out]), 2, "empty");
+    assert_fails(
+        &marcher(&["render", "--height", "0", "-o", out]),
+        2,
+        "empty",
+    );
+    // Beyond maxImageDimension2D, checked before anything is allocated.
+    assert_fails(
+        &marcher(&["render", "--width", "100000", "--height", "8", "-o", out]),
+        2,
+        "beyond this device's limit",
+    );
+    assert_fails(
+        &marcher(&["render", "--fps", "0", "--frames", "2", "-o", out]),
+        2,
+        "--fps",
+    );
+    assert_fails(
+        &marcher(&["render", "--frames", "0", "-o", out]),
+        2,
+        "--frames",
+    );
+    assert!(files_in(dir.path()).is_empty());
+}
+
+#[test]
+fn bad_workgroups_name_the_limit() {
+    let o = marcher(&[
+        "render",
+        "--workgroup",
+        "64x64",
+        "-o",
+        "/tmp/never-written-marcher.png",
+    ]);
+    assert_fails(&o, 2, "maxComputeWorkGroupInvocations");
+    let o = marcher(&[
+        "render",
+        "--workgroup",
+        "16",
+        "-o",
+        "/tmp/never-written-marcher.png",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("WIDTHxHEIGHT"), "{}", stderr(&o));
+    assert!(!Path::new("/tmp/never-written-marcher.png").exists());
+}
+
+#[test]
+fn a_missing_output_folder_is_named() {
+    let o = marcher(&["render", "-o", "/nonexistent/marcher/seed.png"]);
+    assert_fails(&o, 2, "/nonexistent/marcher");
+}
+
+#[test]
+fn an_unknown_device_lists_the_real_ones() {
+    let o = marcher(&["--device", "7", "devices"]);
+    // `devices` itself lists everything; choosing is for rendering.
+    assert!(o.status.success());
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let o = marcher(&["--device", "7", "render", "-o", out.to_str().unwrap()]);
+    assert_fails(&o, 2, "there is no device 7");
+    assert!(stderr(&o).contains("llvmpipe"));
+    let o = marcher(&[
+        "render",
+        "--device",
+        "no-such-gpu",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_fails(&o, 2, "no device's name contains `no-such-gpu`");
+    // By name, case-insensitively.
+    let o = marcher(&[
+        "render",
+        "--device",
+        "LLVMPIPE",
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn no_vulkan_loader_says_what_to_install() {
+    let o = marcher_env(
+        &["devices"],
+        &[("MARCHER_VULKAN_LOADER", "/nonexistent/libvulkan.so.1")],
+    );
+    assert_fails(&o, 1, "libvulkan1");
+}
+
+#[test]
+fn no_vulkan_device_says_what_to_install() {
+    // A loader that finds no driver at all.
+    let o = marcher_env(
+        &["devices"],
+        &[
+            ("VK_ICD_FILENAMES", "/nonexistent/icd.json"),
+            ("VK_DRIVER_FILES", "/nonexistent/icd.json"),
+        ],
+    );
+    assert_fails(&o, 1, "mesa-vulkan-drivers");
+}
