@@ -33,6 +33,12 @@ fn folder_of(path: &Path) -> &Path {
 /// Checks, before any rendering, that `path` can be written: its folder
 /// exists, it is not a folder itself, and it does not exist unless `force`.
 pub fn check_writable(path: &Path, force: bool) -> Result<()> {
+    if path.file_name().is_none() {
+        return Err(bad_input(format!(
+            "the output `{}` names no file",
+            path.display()
+        )));
+    }
     let folder = folder_of(path);
     if !folder.is_dir() {
         return Err(bad_input(format!(

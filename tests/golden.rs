@@ -117,7 +117,10 @@ fn close_to_the_seed_programs_own_frame() {
     let device = common::device();
     let frame = common::render(&device, &Scene::seed(), 640, 360, 1.0);
     let d = diff(&frame, &seed);
-    eprintln!("against the seed's frame: mean {:.3}, p99 {:.3}", d.mean, d.p99);
+    eprintln!(
+        "against the seed's frame: mean {:.3}, p99 {:.3}",
+        d.mean, d.p99
+    );
     assert!(
         d.mean <= 1.5 && d.p99 <= 32.0,
         "mean {:.3}, p99 {:.3} against the seed's frame",

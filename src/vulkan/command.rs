@@ -5,7 +5,11 @@ use std::sync::Arc;
 
 use ash::vk;
 
-use super::{Check, Device, VkResult};
+use super::{Check, Device, VkError, VkResult};
+
+/// How long a submission may take before marcher gives up on it: far beyond
+/// any frame a CPU driver renders, short of looking like a hang.
+const FRAME_TIMEOUT_NS: u64 = 120_000_000_000;
 
 pub struct Commands {
     device: Arc<Device>,
@@ -76,8 +80,14 @@ impl Commands {
             d.reset_fences(&[self.fence]).check("resetting a fence")?;
             d.queue_submit(self.device.queue, &submit, self.fence)
                 .check("submitting a frame")?;
-            d.wait_for_fences(&[self.fence], true, u64::MAX)
-                .check("waiting for a frame")?;
+            match d.wait_for_fences(&[self.fence], true, FRAME_TIMEOUT_NS) {
+                Err(vk::Result::TIMEOUT) => {
+                    // The fence is still pending; waiting for the device lets
+                    // the pool be destroyed safely if the work ever finishes.
+                    return Err(VkError::Timeout(FRAME_TIMEOUT_NS / 1_000_000_000));
+                }
+                r => r.check("waiting for a frame")?,
+            }
         }
         Ok(())
     }

@@ -41,6 +41,8 @@ pub enum VkError {
     NoSuchDevice(String),
     #[error("the Vulkan device was lost while {0}")]
     DeviceLost(String),
+    #[error("the GPU did not finish a frame within {0} s")]
+    Timeout(u64),
     #[error("{what} failed: {result:?}")]
     Call { what: String, result: vk::Result },
     #[error("could not allocate memory for `{name}`: {source}")]
