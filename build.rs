@@ -22,7 +22,11 @@ fn main() {
         println!("cargo:rerun-if-changed=shaders/{name}");
     }
 
+    // Shaders that include the generated `scene.glsl` are compiled against
+    // a stand-in, once per set of effect switches, so every branch of the
+    // shared code is checked.
     let lookup = |name: &str| {
+        let name = if name == "scene.glsl" { "build_scene.glsl" } else { name };
         files
             .iter()
             .find(|(n, _)| n == name)
@@ -37,27 +41,32 @@ fn main() {
             continue;
         }
         let source = std::fs::read_to_string(path).unwrap();
-        let req = shader_compile::CompileRequest {
-            name,
-            source: &source,
-            defines: &[],
+        let variants: &[(&str, &[(&str, &str)])] = if source.contains("<scene.glsl>") {
+            VARIANTS
+        } else {
+            &[("", &[])]
         };
-        match shader_compile::compile_compute(&req, &lookup) {
-            Ok(words) => {
-                let spv = out.join(format!("{}.spv", name.replace('/', "_")));
-                let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-                std::fs::write(&spv, bytes).unwrap();
-                writeln!(
-                    spirv,
-                    "    ({name:?}, include_bytes!({:?})),",
-                    spv.display()
-                )
-                .unwrap();
-            }
-            Err(message) => {
-                // cargo shows a failing build script's stderr in full.
-                eprintln!("error: shader `shaders/{name}` failed to compile:\n{message}");
-                failed = true;
+        for (variant, defines) in variants {
+            let req = shader_compile::CompileRequest {
+                name,
+                source: &source,
+                defines,
+            };
+            let key = format!("{name}{variant}");
+            match shader_compile::compile_compute(&req, &lookup) {
+                Ok(words) => {
+                    let file = format!("{}.spv", key.replace(['/', '[', ']'], "_"));
+                    let spv = out.join(file);
+                    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+                    std::fs::write(&spv, bytes).unwrap();
+                    let line = format!("    ({key:?}, include_bytes!({:?})),", spv.display());
+                    writeln!(spirv, "{line}").unwrap();
+                }
+                Err(message) => {
+                    // cargo shows a failing build script's stderr in full.
+                    eprintln!("error: shader `shaders/{key}` failed to compile:\n{message}");
+                    failed = true;
+                }
             }
         }
     }
@@ -68,6 +77,32 @@ fn main() {
     }
     std::fs::write(out.join("shaders.rs"), table + &spirv).unwrap();
 }
+
+/// Effect switches the scene-dependent shaders are compiled with: the
+/// stand-in's defaults, everything off, and everything on.
+const VARIANTS: &[(&str, &[(&str, &str)])] = &[
+    ("", &[]),
+    (
+        "[off]",
+        &[
+            ("SHADOW_MODE", "0"),
+            ("GLOW", "0"),
+            ("ATTENUATION", "0"),
+            ("NORMAL_METHOD", "0"),
+        ],
+    ),
+    (
+        "[on]",
+        &[
+            ("SHADOW_MODE", "3"),
+            ("REFLECTION_BOUNCES", "2"),
+            ("AO_SAMPLES", "5"),
+            ("AA_SAMPLES", "4"),
+            ("NORMAL_METHOD", "1"),
+        ],
+    ),
+    ("[hard]", &[("SHADOW_MODE", "1")]),
+];
 
 fn collect(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) {
     for entry in std::fs::read_dir(dir).unwrap() {

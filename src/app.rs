@@ -49,14 +49,23 @@ fn devices(selector: Option<&DeviceSelector>) -> Result<()> {
     Ok(())
 }
 
+/// The scene a command names, or the seed scene.
+pub fn load_scene(path: Option<&std::path::Path>) -> Result<Scene> {
+    match path {
+        None => Ok(Scene::seed()),
+        Some(p) => Scene::load(p).map_err(|e| crate::error::BadInput(e.to_string()).into()),
+    }
+}
+
 fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()> {
+    // Everything the user wrote is checked before the device starts.
+    let scene = load_scene(config.scene.as_deref())?;
     let device = Device::open(selector)?;
     check_extent(&device, config.width, config.height).map_err(bad_input)?;
     check_workgroup(&device, config.workgroup).map_err(bad_input)?;
-    let mut desc = RenderDesc::seed(config.width, config.height);
+    let mut desc = RenderDesc::for_scene(&scene, config.width, config.height)?;
     desc.workgroup = config.workgroup;
     let mut renderer = Renderer::new(&device, &desc)?;
-    let scene = Scene::seed();
     for (time, path) in &config.frames {
         let frame = renderer
             .frame(&scene.params(*time, config.width, config.height))

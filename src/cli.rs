@@ -27,7 +27,7 @@ pub struct Opts {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Render the seed scene headless to a PNG, or a numbered PNG sequence.
+    /// Render a scene (the seed scene by default) headless to a PNG, or a numbered PNG sequence.
     Render(RenderOpts),
     /// List the Vulkan devices with their type, API version and timestamp support.
     Devices,
@@ -35,6 +35,8 @@ pub enum Command {
 
 #[derive(clap::Args, Debug)]
 pub struct RenderOpts {
+    /// Scene file (RON); the built-in seed scene when absent.
+    pub scene: Option<PathBuf>,
     /// Output PNG. With --frames, frames go beside it as NAME_0000.png, NAME_0001.png, ...
     #[arg(short, long, default_value = "frame.png")]
     pub output: PathBuf,
@@ -77,6 +79,7 @@ fn parse_workgroup(s: &str) -> Result<[u32; 2], String> {
 /// A render job, checked as far as it can be without a device.
 #[derive(Clone, Debug)]
 pub struct RenderConfig {
+    pub scene: Option<PathBuf>,
     pub width: u32,
     pub height: u32,
     pub workgroup: [u32; 2],
@@ -118,6 +121,7 @@ impl RenderOpts {
             output::check_writable(path, self.force)?;
         }
         Ok(RenderConfig {
+            scene: self.scene,
             width: self.width,
             height: self.height,
             workgroup: self.workgroup,

@@ -79,10 +79,8 @@ fn seed_matches_golden() {
 fn tolerances_catch_changes() {
     let device = common::device();
     let golden = image::open(GOLDEN).unwrap().to_rgba8();
-    let mut no_shadows = Scene::seed();
-    no_shadows.settings.shadows = false;
-    let mut no_glow = Scene::seed();
-    no_glow.settings.glow = false;
+    let no_shadows = Scene::seed().without_effect("Shadows");
+    let no_glow = Scene::seed().without_effect("Glow");
     let cases = [
         ("light moved (t = 1.02)", Scene::seed(), 1.02),
         ("no shadows", no_shadows, 1.0),

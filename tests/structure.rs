@@ -40,7 +40,7 @@ fn sponges_are_red_dominant() {
     let device = common::device();
     let scene = Scene::seed();
     let frame = common::render(&device, &scene, W, H, T);
-    let view = scene.camera.at(T);
+    let view = scene.view(T);
     for x in [-6.0, 0.0, 6.0] {
         let (px, py) = view.project(Vec3::new(x, 0.0, 0.0), W, H).unwrap();
         let [r, g, b] = mean_rgb(&frame, px, py, 2);
@@ -63,8 +63,9 @@ fn ground_is_lit_and_the_shadow_is_darker() {
     let device = common::device();
     let scene = Scene::seed();
     let frame = common::render(&device, &scene, W, H, T);
-    let view = scene.camera.at(T);
-    let shadow = shadow_on_ground(scene.light.at(T), Vec3::ZERO);
+    let view = scene.view(T);
+    let light = Vec3::from_slice(&scene.params(T, W, H).lights[0].pos[..3]);
+    let shadow = shadow_on_ground(light, Vec3::ZERO);
     // Three units toward the camera from the shadow's centre, clear of
     // every sponge's shadow.
     let lit = shadow + Vec3::new(0.0, 0.0, 3.0);
@@ -82,8 +83,7 @@ fn ground_is_lit_and_the_shadow_is_darker() {
     );
 
     // The same place without shadows is lit: the darkness is the shadow's.
-    let mut unshadowed = Scene::seed();
-    unshadowed.settings.shadows = false;
+    let unshadowed = Scene::seed().without_effect("Shadows");
     let frame = common::render(&device, &unshadowed, W, H, T);
     let without = luminance(mean_rgb(&frame, sx, sy, 1));
     assert!(
@@ -96,8 +96,7 @@ fn ground_is_lit_and_the_shadow_is_darker() {
 fn glow_makes_pixels_beside_a_sponge_pinker_and_leaves_the_rest() {
     let device = common::device();
     let with = common::render(&device, &Scene::seed(), W, H, T);
-    let mut scene = Scene::seed();
-    scene.settings.glow = false;
+    let scene = Scene::seed().without_effect("Glow");
     let without = common::render(&device, &scene, W, H, T);
 
     let red = |x: u32, y: u32| {

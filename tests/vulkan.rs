@@ -28,9 +28,13 @@ fn validation_counts_a_deliberate_error() {
 
 #[test]
 fn run_time_compile_matches_build_time_spirv() {
-    let source = shader::source("seed.comp").unwrap();
-    let spirv = shader::compile("seed.comp", source, &[], &[]).unwrap();
-    assert_eq!(spirv, shader::precompiled("seed.comp").unwrap());
+    // build.rs compiled frame.comp against the stand-in scene; the run-time
+    // path, given the same files, must produce the same words.
+    let source = shader::source("frame.comp").unwrap();
+    let stand_in = shader::source("build_scene.glsl").unwrap().to_string();
+    let extra = vec![("scene.glsl".to_string(), stand_in)];
+    let spirv = shader::compile("frame.comp", source, &extra, &[]).unwrap();
+    assert_eq!(spirv, shader::precompiled("frame.comp").unwrap());
 }
 
 #[test]
@@ -62,7 +66,7 @@ fn gpu_time_is_measured_and_workgroups_do_not_change_the_image() {
     let scene = Scene::seed();
     let mut images = Vec::new();
     for workgroup in [[8, 8], [16, 8], [32, 4], [1, 1]] {
-        let mut desc = RenderDesc::seed(97, 61); // not a multiple of any workgroup
+        let mut desc = RenderDesc::for_scene(&scene, 97, 61).unwrap(); // not a multiple of any workgroup
         desc.workgroup = workgroup;
         let mut renderer = Renderer::new(&device, &desc).unwrap();
         let frame = renderer.frame(&scene.params(1.0, 97, 61)).unwrap();
@@ -86,7 +90,7 @@ fn devices_open_and_close_without_leaks() {
     for _ in 0..3 {
         let device = Device::open(None).unwrap();
         let counts = device.instance.validation_counts();
-        let mut r = Renderer::new(&device, &RenderDesc::seed(8, 8)).unwrap();
+        let mut r = Renderer::new(&device, &RenderDesc::for_scene(&Scene::seed(), 8, 8).unwrap()).unwrap();
         r.frame(&Scene::seed().params(0.0, 8, 8)).unwrap();
         drop(r);
         drop(device);

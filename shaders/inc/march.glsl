@@ -1,20 +1,14 @@
-// Sphere tracing and the marches built on it. Needs map(p) returning
-// (distance, material, distance to glowing surfaces).
+// Sphere tracing and the marches built on it. Needs the scene's mapD(p)
+// (distance) and mapDG(p) (distance, distance to glowing surfaces).
 #ifndef MARCH_GLSL
 #define MARCH_GLSL
 
-#include "params.glsl"
-
 struct March {
     float t;      // distance along the ray
-    float mat;    // material at the hit
     float glow;   // glow gathered along the ray
     bool hit;
 };
 
-// Marches from ro along unit rd. A hit is a step whose distance falls below
-// the hit epsilon; running out of steps or ray length is a miss.
-//
 // Glow integrates a density (1 - d/R)^2 over path length while the ray is
 // within R of a glowing surface, divided by R so that the radius sets the
 // halo's width and the intensity its brightness. Integrating over length
@@ -22,23 +16,30 @@ struct March {
 // The gain makes intensity 1 match the seed's halo (measured on its frame).
 const float GLOW_GAIN = 0.3;
 
+// Marches from ro along unit rd. A hit is a step whose distance falls below
+// the hit epsilon; running out of steps or ray length is a miss.
 March march(vec3 ro, vec3 rd) {
     float eps = P.march.x;
     float max_t = P.march.y;
-    float radius = P.march.z;
-    March m = March(0.0, -1.0, 0.0, false);
+    March m = March(0.0, 0.0, false);
     for (uint i = 0u; i < P.counts.x; i++) {
-        vec3 s = map(ro + rd * m.t);
-        if (P.flags.z != 0u && s.z < radius) {
-            float w = 1.0 - s.z / radius;
+        vec3 p = ro + rd * m.t;
+#if GLOW
+        vec2 s = mapDG(p);
+        float radius = P.effects.x;
+        if (s.y < radius) {
+            float w = 1.0 - s.y / radius;
             m.glow += GLOW_GAIN * w * w * s.x / radius;
         }
-        if (s.x < eps) {
+        float d = s.x;
+#else
+        float d = mapD(p);
+#endif
+        if (d < eps) {
             m.hit = true;
-            m.mat = s.y;
             break;
         }
-        m.t += s.x;
+        m.t += d;
         if (m.t > max_t) {
             break;
         }
@@ -46,32 +47,77 @@ March march(vec3 ro, vec3 rd) {
     return m;
 }
 
-// Tetrahedral gradient estimate (four map evaluations).
-// https://iquilezles.org/articles/normalsSDF/
+// Gradient estimates. https://iquilezles.org/articles/normalsSDF/
 vec3 estimateNormal(vec3 p, float h) {
+#if NORMAL_METHOD == 0
+    float d = mapD(p);
+    return normalize(vec3(mapD(p + vec3(h, 0, 0)) - d,
+                          mapD(p + vec3(0, h, 0)) - d,
+                          mapD(p + vec3(0, 0, h)) - d));
+#elif NORMAL_METHOD == 1
+    return normalize(vec3(mapD(p + vec3(h, 0, 0)) - mapD(p - vec3(h, 0, 0)),
+                          mapD(p + vec3(0, h, 0)) - mapD(p - vec3(0, h, 0)),
+                          mapD(p + vec3(0, 0, h)) - mapD(p - vec3(0, 0, h))));
+#else
     const vec2 k = vec2(1.0, -1.0);
-    return normalize(k.xyy * map(p + k.xyy * h).x + k.yyx * map(p + k.yyx * h).x +
-                     k.yxy * map(p + k.yxy * h).x + k.xxx * map(p + k.xxx * h).x);
+    return normalize(k.xyy * mapD(p + k.xyy * h) + k.yyx * mapD(p + k.yyx * h) +
+                     k.yxy * mapD(p + k.yxy * h) + k.xxx * mapD(p + k.xxx * h));
+#endif
 }
 
-// Soft shadow toward a point light `max_t` away: the smallest k * d / t along
-// the shadow ray (the seed's penumbra estimate), 0 where it hits something.
+#if SHADOW_MODE > 0
+// Visibility of a light `max_t` away along rd: 0 in shadow, 1 lit, and for
+// soft shadows a penumbra estimate in between.
 // https://iquilezles.org/articles/rmshadows/
-float softShadow(vec3 ro, vec3 rd, float max_t, float k) {
+float shadow(vec3 ro, vec3 rd, float max_t) {
     float eps = P.march.x;
+    float k = P.effects.z;
     float res = 1.0;
     float t = 0.0;
+    float ph = 1e20;
     for (uint i = 0u; i < P.counts.y && t < max_t; i++) {
-        float d = map(ro + rd * t).x;
+        float d = mapD(ro + rd * t);
         if (d < eps) {
             return 0.0;
         }
+#if SHADOW_MODE == 2
+        // The seed's estimate: the smallest k d / t along the ray.
         if (t > 0.0) {
             res = min(res, k * d / t);
         }
+#elif SHADOW_MODE == 3
+        // Quilez 2018: where the last two spheres' intersection is closest.
+        float y = d * d / (2.0 * ph);
+        float dd = sqrt(max(d * d - y * y, 0.0));
+        if (t - y > 0.0) {
+            res = min(res, k * dd / (t - y));
+        }
+        ph = d;
+#endif
         t += d;
     }
     return clamp(res, 0.0, 1.0);
 }
+#endif
+
+#if AO_SAMPLES > 0
+// Ambient occlusion from samples along the normal: how much closer the
+// scene is than the sample's distance from the surface.
+// https://iquilezles.org/articles/nvscene2008/rwwtt.pdf
+float ambientOcclusion(vec3 p, vec3 n) {
+    float reach = P.effects.w;
+    float occlusion = 0.0;
+    float weight = 1.0;
+    float total = 0.0;
+    for (int i = 1; i <= AO_SAMPLES; i++) {
+        float h = reach * float(i) / float(AO_SAMPLES);
+        float d = mapD(p + n * h);
+        occlusion += weight * max(h - d, 0.0) / h;
+        total += weight;
+        weight *= 0.75;
+    }
+    return clamp(1.0 - P.effects2.x * occlusion / total, 0.0, 1.0);
+}
+#endif
 
 #endif

@@ -1,60 +1,237 @@
-// Signed distance functions and domain operators.
+// Signed distance functions, domain operators and combinations.
 //
 // Naming (after hg_sdf): sdX(p, ...) distance functions taking the point
 // first; pX(inout p, ...) domain operators that rewrite the point; opX(a, b)
 // combinations of distances.
 //
-// Invariant: every sdX returns the true distance to its surface or a lower
-// bound of it (Lipschitz constant at most 1), never an overestimate, so a
-// sphere tracer that steps by it cannot pass through a surface.
+// Invariant: every function here returns the true distance to its surface or
+// a lower bound of it (Lipschitz constant at most 1), never an overestimate,
+// so a sphere tracer that steps by it cannot pass through a surface.
+// Exact: sphere, box, round box, box frame, plane, torus, capped torus,
+// cylinder, capped cylinder, capsule, cone, octahedron, hex prism.
+// Bounds only: ellipsoid, Menger sponge (exact outside its box), Mandelbulb
+// (a distance estimate, scaled to stay under the distance), and every
+// intersection, subtraction and smooth combination.
+// Formulas from https://iquilezles.org/articles/distfunctions/ unless noted.
 #ifndef SDF_GLSL
 #define SDF_GLSL
 
-// Exact. https://iquilezles.org/articles/distfunctions/
-float sdBox(vec3 p, vec3 half_size) {
-    vec3 q = abs(p) - half_size;
+float dot2(vec2 v) { return dot(v, v); }
+float dot2(vec3 v) { return dot(v, v); }
+
+float sdSphere(vec3 p, float r) {
+    return length(p) - r;
+}
+
+// b: half extents.
+float sdBox(vec3 p, vec3 b) {
+    vec3 q = abs(p) - b;
     return length(max(q, 0.0)) + min(max(q.x, max(q.y, q.z)), 0.0);
 }
 
-// Exact: a horizontal plane at height h, solid below.
-float sdPlaneY(vec3 p, float h) {
-    return p.y - h;
+// b: half extents including the rounding r.
+float sdRoundBox(vec3 p, vec3 b, float r) {
+    vec3 q = abs(p) - b + r;
+    return length(max(q, 0.0)) + min(max(q.x, max(q.y, q.z)), 0.0) - r;
 }
 
-// Menger sponge of the given half size, carved `iterations` times.
-// Returns (distance, level): level 0 is the outer box surface, level k the
-// cavity carved by iteration k. A bound, exact outside the bounding box.
+// The edges of a box of half extents b, bars of half thickness e.
+float sdBoxFrame(vec3 p, vec3 b, float e) {
+    p = abs(p) - b;
+    vec3 q = abs(p + e) - e;
+    return min(min(
+        length(max(vec3(p.x, q.y, q.z), 0.0)) + min(max(p.x, max(q.y, q.z)), 0.0),
+        length(max(vec3(q.x, p.y, q.z), 0.0)) + min(max(q.x, max(p.y, q.z)), 0.0)),
+        length(max(vec3(q.x, q.y, p.z), 0.0)) + min(max(q.x, max(q.y, p.z)), 0.0));
+}
+
+// n: unit normal; the surface lies `offset` along it.
+float sdPlane(vec3 p, vec3 n, float offset) {
+    return dot(p, n) - offset;
+}
+
+// In the XZ plane: t.x major radius, t.y tube radius.
+float sdTorus(vec3 p, vec2 t) {
+    vec2 q = vec2(length(p.xz) - t.x, p.y);
+    return length(q) - t.y;
+}
+
+// sc: (sin, cos) of the half aperture, measured from +Y.
+float sdCappedTorus(vec3 p, vec2 sc, float ra, float rb) {
+    p.x = abs(p.x);
+    float k = (sc.y * p.x > sc.x * p.y) ? dot(p.xy, sc) : length(p.xy);
+    return sqrt(max(dot(p, p) + ra * ra - 2.0 * ra * k, 0.0)) - rb;
+}
+
+// Infinite, along Y.
+float sdCylinder(vec3 p, float r) {
+    return length(p.xz) - r;
+}
+
+// Along Y, h the half length.
+float sdCappedCylinder(vec3 p, float r, float h) {
+    vec2 d = abs(vec2(length(p.xz), p.y)) - vec2(r, h);
+    return min(max(d.x, d.y), 0.0) + length(max(d, 0.0));
+}
+
+float sdCapsule(vec3 p, vec3 a, vec3 b, float r) {
+    vec3 pa = p - a;
+    vec3 ba = b - a;
+    float h = clamp(dot(pa, ba) / max(dot(ba, ba), 1e-30), 0.0, 1.0);
+    return length(pa - ba * h) - r;
+}
+
+// A capped cone along Y: radius r1 at -h, r2 at +h.
+float sdCone(vec3 p, float r1, float r2, float h) {
+    vec2 q = vec2(length(p.xz), p.y);
+    vec2 k1 = vec2(r2, h);
+    vec2 k2 = vec2(r2 - r1, 2.0 * h);
+    vec2 ca = vec2(q.x - min(q.x, (q.y < 0.0) ? r1 : r2), abs(q.y) - h);
+    vec2 cb = q - k1 + k2 * clamp(dot(k1 - q, k2) / dot2(k2), 0.0, 1.0);
+    float s = (cb.x < 0.0 && ca.y < 0.0) ? -1.0 : 1.0;
+    return s * sqrt(min(dot2(ca), dot2(cb)));
+}
+
+// s: distance from the centre to each vertex.
+float sdOctahedron(vec3 p, float s) {
+    p = abs(p);
+    float m = p.x + p.y + p.z - s;
+    vec3 q;
+    if (3.0 * p.x < m) {
+        q = p.xyz;
+    } else if (3.0 * p.y < m) {
+        q = p.yzx;
+    } else if (3.0 * p.z < m) {
+        q = p.zxy;
+    } else {
+        return m * 0.57735027;
+    }
+    float k = clamp(0.5 * (q.z - q.y + s), 0.0, s);
+    return length(vec3(q.x, q.y - s + k, q.z - k));
+}
+
+// Along Z: h.x the distance from the axis to a side, h.y the half length.
+float sdHexPrism(vec3 p, vec2 h) {
+    const vec3 k = vec3(-0.8660254, 0.5, 0.57735);
+    p = abs(p);
+    p.xy -= 2.0 * min(dot(k.xy, p.xy), 0.0) * k.xy;
+    vec2 d = vec2(length(p.xy - vec2(clamp(p.x, -k.z * h.x, k.z * h.x), h.x)) * sign(p.y - h.x),
+                  p.z - h.y);
+    return min(max(d.x, d.y), 0.0) + length(max(d, 0.0));
+}
+
+// A bound. Outside: Quilez's k0 (k0 - 1) / k1. Inside: (k0 - 1) min(r),
+// which a convexity argument shows never exceeds the depth.
+float sdEllipsoid(vec3 p, vec3 r) {
+    float k0 = length(p / r);
+    if (k0 < 1.0) {
+        return (k0 - 1.0) * min(r.x, min(r.y, r.z));
+    }
+    float k1 = length(p / (r * r));
+    return k0 * (k0 - 1.0) / k1;
+}
+
+// Menger sponge of half size `s`, carved `iterations` times. Returns
+// (distance, level): level 0 is the outer box surface, level k the cavity
+// carved by iteration k. A bound, exact outside the bounding box.
 // https://iquilezles.org/articles/menger/
-vec2 sdMenger(vec3 p, float half_size, int iterations) {
-    p /= half_size;
+vec2 sdMenger(vec3 p, float s, int iterations) {
+    p /= s;
     float d = sdBox(p, vec3(1.0));
     float level = 0.0;
-    float s = 1.0;
+    float scale = 1.0;
     for (int i = 0; i < iterations; i++) {
-        vec3 a = mod(p * s, 2.0) - 1.0;
-        s *= 3.0;
+        vec3 a = mod(p * scale, 2.0) - 1.0;
+        scale *= 3.0;
         vec3 r = abs(1.0 - 3.0 * abs(a));
         float da = max(r.x, r.y);
         float db = max(r.y, r.z);
         float dc = max(r.z, r.x);
         // The cross of three square bars, scaled back to the sponge's frame.
-        float c = (min(da, min(db, dc)) - 1.0) / s;
+        float c = (min(da, min(db, dc)) - 1.0) / scale;
         if (c > d) {
             d = c;
             level = float(i + 1);
         }
     }
-    return vec2(d * half_size, level);
+    return vec2(d * s, level);
 }
 
-// Bounded repetition: copies of the domain at period * k for integer k in
-// [-limit, limit] on each axis (a period of 0 leaves that axis alone).
-// Exact for shapes that stay inside their cell.
+// Mandelbulb distance estimate 0.5 log(r) r / dr, times a safety factor so
+// that it stays under the true distance near the surface's fine detail.
+// Returns (distance, orbit trap: the smallest |z| reached, for colouring).
+// https://iquilezles.org/articles/mandelbulb/
+vec2 sdMandelbulb(vec3 p, float power, int iterations) {
+    // Outside its bounding sphere the bulb is at least this far away.
+    float bound = length(p) - 1.25;
+    if (bound > 0.5) {
+        return vec2(bound, 1.0);
+    }
+    vec3 z = p;
+    float dr = 1.0;
+    float r = length(z);
+    float trap = r;
+    for (int i = 0; i < iterations; i++) {
+        if (r > 2.0) {
+            break;
+        }
+        float theta = acos(clamp(z.y / max(r, 1e-20), -1.0, 1.0)) * power;
+        float phi = atan(z.x, z.z) * power;
+        dr = pow(r, power - 1.0) * power * dr + 1.0;
+        float zr = pow(r, power);
+        z = zr * vec3(sin(theta) * sin(phi), cos(theta), sin(theta) * cos(phi)) + p;
+        r = length(z);
+        trap = min(trap, r);
+    }
+    float de = 0.5 * log(max(r, 1e-20)) * r / dr;
+    return vec2(0.5 * de, trap);
+}
+
+// ---- domain operators
+
+// Infinite repetition on each axis with a non-zero period.
+// Exact for shapes symmetric within their cell.
 // https://iquilezles.org/articles/sdfrepetition/
+void pRepeat(inout vec3 p, vec3 period) {
+    vec3 safe = max(period, vec3(1e-30));
+    vec3 q = p - period * round(p / safe);
+    p = mix(p, q, step(1e-30, period));
+}
+
+// Copies at period * k for integer k in [-limit, limit] on each axis (a
+// period of 0 leaves that axis alone). Exact for shapes inside their cell.
 void pRepeatBounded(inout vec3 p, vec3 period, vec3 limit) {
     vec3 safe = max(period, vec3(1e-30));
     vec3 cell = clamp(round(p / safe), -limit, limit);
     p -= period * cell;
+}
+
+// `count` copies around the Y axis, the first centred on +X.
+void pPolar(inout vec3 p, float count) {
+    float angle = 6.28318530718 / count;
+    float a = atan(p.z, p.x) + angle * 0.5;
+    a = mod(a, angle) - angle * 0.5;
+    p.xz = vec2(cos(a), sin(a)) * length(p.xz);
+}
+
+// ---- combinations (with `k` a blend radius)
+// https://iquilezles.org/articles/smin/
+
+// Returns (distance, weight of a).
+vec2 opSmoothUnion(float a, float b, float k) {
+    float h = clamp(0.5 + 0.5 * (b - a) / k, 0.0, 1.0);
+    return vec2(mix(b, a, h) - k * h * (1.0 - h), h);
+}
+
+vec2 opSmoothIntersection(float a, float b, float k) {
+    float h = clamp(0.5 - 0.5 * (b - a) / k, 0.0, 1.0);
+    return vec2(mix(b, a, h) + k * h * (1.0 - h), h);
+}
+
+// a minus b. Returns (distance, weight of a).
+vec2 opSmoothSubtraction(float a, float b, float k) {
+    float h = clamp(0.5 - 0.5 * (b + a) / k, 0.0, 1.0);
+    return vec2(mix(a, -b, h) + k * h * (1.0 - h), 1.0 - h);
 }
 
 #endif

@@ -1,17 +1,20 @@
 //! The renderer: owns the pipeline, the storage image and the buffers, and
 //! turns frame parameters into pixels and a GPU time.
 
-mod params;
+pub mod params;
+mod probe;
 
 pub use params::Params;
+pub use probe::Probe;
 
 use std::sync::Arc;
 
 use anyhow::{Context as _, Result};
 use ash::vk;
 
+use crate::scene::Scene;
 use crate::vulkan::{
-    shader, Buffer, BufferDesc, Commands, ComputePipeline, Device, Image, ImageDesc, PipelineDesc,
+    Buffer, BufferDesc, Commands, ComputePipeline, Device, Image, ImageDesc, PipelineDesc,
     TimestampPool,
 };
 
@@ -30,14 +33,17 @@ pub struct RenderDesc {
 }
 
 impl RenderDesc {
-    /// The seed scene's shader as compiled by `build.rs`.
-    pub fn seed(width: u32, height: u32) -> Self {
-        Self {
+    /// Compiles the frame shader for a scene.
+    pub fn for_scene(scene: &Scene, width: u32, height: u32) -> Result<Self> {
+        let spirv = scene
+            .compile("frame.comp")
+            .map_err(|e| anyhow::anyhow!("compiling the frame shader for {}: {e}", scene.path.display()))?;
+        Ok(Self {
             width,
             height,
             workgroup: DEFAULT_WORKGROUP,
-            spirv: shader::precompiled("seed.comp").expect("build.rs compiles seed.comp"),
-        }
+            spirv,
+        })
     }
 }
 

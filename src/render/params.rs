@@ -3,6 +3,33 @@
 
 use bytemuck::{Pod, Zeroable};
 
+pub const MAX_LIGHTS: usize = 8;
+pub const MAX_MATERIALS: usize = 16;
+pub const MAX_LEVEL_COLORS: usize = 6;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct LightParams {
+    /// xyz: position, or direction of travel; w: 0 point, 1 directional.
+    pub pos: [f32; 4],
+    /// rgb: colour times intensity.
+    pub color: [f32; 4],
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct MaterialParams {
+    /// rgb: colour; a: emission.
+    pub color: [f32; 4],
+    /// rgb: a texture's second colour; a: reflectivity.
+    pub other: [f32; 4],
+    /// ambient, diffuse, specular multipliers; shininess (0: the scene's).
+    pub coeffs: [f32; 4],
+    /// texture scale, glows (0/1), fractal level colour count, -.
+    pub extra: [f32; 4],
+    pub levels: [[f32; 4]; MAX_LEVEL_COLORS],
+}
+
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct Params {
@@ -11,20 +38,23 @@ pub struct Params {
     pub cam_right: [f32; 4],
     pub cam_up: [f32; 4],
     pub cam_fwd: [f32; 4],
-    pub light_pos: [f32; 4],
-    pub light_color: [f32; 4],
-    /// rgb: glow colour; a: intensity.
-    pub glow: [f32; 4],
     /// ambient, diffuse, specular, shininess.
     pub phong: [f32; 4],
-    /// hit epsilon, max ray length, glow radius, attenuation coefficient.
+    /// hit epsilon, max ray length, normal epsilon, time.
     pub march: [f32; 4],
-    /// penumbra k, -, -, -.
-    pub shadow: [f32; 4],
+    /// rgb: glow colour; a: intensity.
+    pub glow: [f32; 4],
+    /// glow radius, attenuation coefficient, shadow k, AO distance.
+    pub effects: [f32; 4],
+    /// AO strength, -, -, -.
+    pub effects2: [f32; 4],
+    pub background: [f32; 4],
     /// max steps, shadow max steps, width, height.
     pub counts: [u32; 4],
-    /// shadows on, attenuation on, glow on, -.
-    pub flags: [u32; 4],
+    /// light count, -, -, -.
+    pub counts2: [u32; 4],
+    pub lights: [LightParams; MAX_LIGHTS],
+    pub materials: [MaterialParams; MAX_MATERIALS],
 }
 
 impl Params {
@@ -33,5 +63,7 @@ impl Params {
     }
 }
 
-/// The GLSL block's size, checked against the Rust struct at compile time.
-const _: () = assert!(std::mem::size_of::<Params>() == 12 * 16);
+// The GLSL block's size: 12 vec4s, 2 per light, 10 per material.
+const _: () = assert!(
+    std::mem::size_of::<Params>() == 16 * (12 + 2 * MAX_LIGHTS + 10 * MAX_MATERIALS)
+);

@@ -1,116 +1,262 @@
-//! What is rendered: the camera and light motion and the shading knobs.
-//! Today this is the seed scene (seed report, section 3.4) with its
-//! defaults; scene files will fill the same types.
+//! Scenes: read from a RON file (`types`, `parse`), checked (`validate`),
+//! turned into GLSL (`codegen`) and, for each frame, into the uniform block
+//! (`params`, with `motion` for what moves).
 
-mod motion;
+pub mod codegen;
+pub mod motion;
+pub mod parse;
+pub mod types;
+pub mod validate;
 
-pub use motion::{OrbitCamera, SwingLight};
+use std::path::{Path, PathBuf};
 
-use crate::render::Params;
+use glam::Vec3;
 
-/// Shading and accuracy knobs. Each maps to one uniform, so changing one
-/// needs no recompile.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Settings {
-    pub ambient: f32,
-    pub diffuse: f32,
-    pub specular: f32,
-    pub shininess: f32,
-    pub glow: bool,
-    pub glow_color: [f32; 3],
-    pub glow_intensity: f32,
-    /// Distance from a glowing surface within which the glow gathers.
-    pub glow_radius: f32,
-    pub attenuation: bool,
-    /// Exponential fall-off per unit of distance.
-    pub attenuation_coefficient: f32,
-    pub shadows: bool,
-    /// Penumbra factor k of the soft shadow (larger is harder).
-    pub shadow_k: f32,
-    pub shadow_steps: u32,
-    pub max_steps: u32,
-    pub max_distance: f32,
-    pub hit_epsilon: f32,
-}
+pub use parse::SceneError;
+pub use types::SceneFile;
 
-impl Default for Settings {
-    /// The seed's defaults.
-    fn default() -> Self {
-        Self {
-            ambient: 0.2,
-            diffuse: 0.8,
-            specular: 0.5,
-            shininess: 16.0,
-            glow: true,
-            glow_color: [1.0, 0.6, 0.8],
-            glow_intensity: 1.0,
-            glow_radius: 0.3,
-            attenuation: true,
-            attenuation_coefficient: 0.05,
-            shadows: true,
-            shadow_k: 32.0,
-            shadow_steps: 64,
-            max_steps: 100,
-            max_distance: 40.0,
-            hit_epsilon: 0.001,
-        }
-    }
-}
+use crate::render::params::{LightParams, MaterialParams, Params, MAX_LEVEL_COLORS};
+use crate::vulkan::shader;
+use types::{Effect, Light, Shadows, Texture};
 
-#[derive(Clone, Debug, PartialEq)]
+/// The seed scene, also the default of every command.
+pub const SEED_SOURCE: &str = include_str!("../../scenes/seed.ron");
+
+/// A parsed, checked scene with the sources its shaders need.
+#[derive(Clone, Debug)]
 pub struct Scene {
-    pub camera: OrbitCamera,
-    pub light: SwingLight,
-    pub light_color: [f32; 3],
-    pub settings: Settings,
+    pub file: SceneFile,
+    /// Where it was read from (`<seed>` for the built-in one).
+    pub path: PathBuf,
+    /// The `Glsl` nodes' files: (path as written, resolved path, source).
+    pub user_files: Vec<(PathBuf, PathBuf, String)>,
 }
 
 impl Scene {
-    /// The seed scene: three Menger sponges over a plane, an orbiting camera
-    /// and a swinging light.
+    /// The built-in seed scene.
     pub fn seed() -> Self {
-        Self {
-            camera: OrbitCamera::seed(),
-            light: SwingLight::seed(),
-            light_color: [1.0, 1.0, 1.0],
-            settings: Settings::default(),
+        Self::from_source(SEED_SOURCE, Path::new("scenes/seed.ron"))
+            .expect("the built-in seed scene is valid")
+    }
+
+    /// Reads and checks a scene file.
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let source = std::fs::read_to_string(path).map_err(|e| SceneError {
+            file: path.to_path_buf(),
+            line: 0,
+            col: 0,
+            message: format!("cannot read the scene file: {e}"),
+        })?;
+        Self::from_source(&source, path)
+    }
+
+    /// Parses and checks scene text; `path` names it in errors and is where
+    /// `Glsl` files are looked up from.
+    pub fn from_source(source: &str, path: &Path) -> Result<Self, SceneError> {
+        let file = parse::parse(source, path)?;
+        validate::validate(&file, source, path)?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let mut user_files = Vec::new();
+        let mut error = None;
+        walk(&file.root, &mut |node| {
+            if let types::Node::Glsl { file: f, .. } = node {
+                let resolved = dir.join(f);
+                match std::fs::read_to_string(&resolved) {
+                    Ok(text) => user_files.push((f.clone(), resolved, text)),
+                    Err(e) if error.is_none() => {
+                        let shown = f.to_string_lossy();
+                        let (line, col) = parse::string_position(source, &shown, 0).unwrap_or((1, 1));
+                        error = Some(SceneError {
+                            file: path.to_path_buf(),
+                            line,
+                            col,
+                            message: format!(
+                                "Glsl: cannot read `{}`: {e}",
+                                resolved.display()
+                            ),
+                        });
+                    }
+                    Err(_) => {}
+                }
+            }
+        });
+        if let Some(e) = error {
+            return Err(e);
         }
+        Ok(Self {
+            file,
+            path: path.to_path_buf(),
+            user_files,
+        })
+    }
+
+    fn material_index(&self, name: &str) -> usize {
+        self.file
+            .materials
+            .keys()
+            .position(|k| k == name)
+            .expect("validated: every material name exists")
+    }
+
+    /// The generated `scene.glsl` and the user files it includes.
+    pub fn generate(&self) -> codegen::Generated {
+        let sources: Vec<String> = self.user_files.iter().map(|(_, _, s)| s.clone()).collect();
+        codegen::generate(&codegen::Inputs {
+            scene: &self.file,
+            material_index: &|n| self.material_index(n),
+            user_sources: &sources,
+        })
+    }
+
+    /// Compiles one of the scene-dependent shaders (`frame.comp`,
+    /// `probe.comp`) for this scene. A compile error inside a user's file
+    /// is reported against that file and line.
+    pub fn compile(&self, shader_name: &str) -> Result<Vec<u32>, String> {
+        let generated = self.generate();
+        let mut extra = generated.user_files.clone();
+        extra.push(("scene.glsl".into(), generated.source));
+        let source = shader::source(shader_name)
+            .ok_or_else(|| format!("no shader named {shader_name}"))?;
+        shader::compile(shader_name, source, &extra, &[]).map_err(|e| {
+            let mut e = e;
+            for (i, (_, resolved, _)) in self.user_files.iter().enumerate() {
+                e = e.replace(&format!("user/{i}.glsl"), &resolved.display().to_string());
+            }
+            e
+        })
+    }
+
+    /// Whether the scene lists an effect (by its name in the file).
+    pub fn has_effect(&self, name: &str) -> bool {
+        self.file.effects.iter().any(|e| effect_name(e) == name)
+    }
+
+    /// The same scene without an effect.
+    pub fn without_effect(&self, name: &str) -> Self {
+        let mut s = self.clone();
+        s.file.effects.retain(|e| effect_name(e) != name);
+        s
     }
 
     /// The uniform block for time `t` (seconds) at the given image size.
     pub fn params(&self, t: f32, width: u32, height: u32) -> Params {
-        let s = &self.settings;
-        let view = self.camera.at(t);
-        let light = self.light.at(t);
-        let [r, g, b] = s.glow_color;
-        Params {
+        let f = &self.file;
+        let view = motion::view(&f.camera, t);
+        let mut p = Params {
             cam_pos: view.eye.extend(view.tan_half_fov).to_array(),
             cam_right: view.right.extend(0.0).to_array(),
             cam_up: view.up.extend(0.0).to_array(),
             cam_fwd: view.forward.extend(0.0).to_array(),
-            light_pos: light.extend(1.0).to_array(),
-            light_color: [
-                self.light_color[0],
-                self.light_color[1],
-                self.light_color[2],
-                1.0,
+            phong: [
+                f.lighting.ambient,
+                f.lighting.diffuse,
+                f.lighting.specular,
+                f.lighting.shininess,
             ],
-            glow: [r, g, b, s.glow_intensity],
-            phong: [s.ambient, s.diffuse, s.specular, s.shininess],
             march: [
-                s.hit_epsilon,
-                s.max_distance,
-                s.glow_radius,
-                s.attenuation_coefficient,
+                f.march.hit_epsilon,
+                f.march.max_distance,
+                f.march.normal_epsilon.unwrap_or(f.march.hit_epsilon),
+                t,
             ],
-            shadow: [s.shadow_k, 0.0, 0.0, 0.0],
-            counts: [s.max_steps, s.shadow_steps, width, height],
-            flags: [
-                u32::from(s.shadows),
-                u32::from(s.attenuation),
-                u32::from(s.glow),
-                0,
-            ],
+            background: Vec3::from(f.background).extend(1.0).to_array(),
+            counts: [f.march.max_steps, f.march.shadow_steps, width, height],
+            counts2: [f.lights.len() as u32, 0, 0, 0],
+            ..Default::default()
+        };
+        for e in &f.effects {
+            match e {
+                Effect::Glow {
+                    color,
+                    intensity,
+                    radius,
+                } => {
+                    p.glow = Vec3::from(*color).extend(*intensity).to_array();
+                    p.effects[0] = *radius;
+                }
+                Effect::Attenuation { coefficient } => p.effects[1] = *coefficient,
+                Effect::Shadows(Shadows::Soft { k } | Shadows::Improved { k }) => {
+                    p.effects[2] = *k
+                }
+                Effect::AmbientOcclusion {
+                    distance, strength, ..
+                } => {
+                    p.effects[3] = *distance;
+                    p.effects2[0] = *strength;
+                }
+                _ => {}
+            }
         }
+        for (slot, light) in p.lights.iter_mut().zip(&f.lights) {
+            *slot = match light {
+                Light::Point {
+                    position,
+                    color,
+                    intensity,
+                } => LightParams {
+                    pos: motion::position(position, t).extend(0.0).to_array(),
+                    color: (Vec3::from(*color) * *intensity).extend(1.0).to_array(),
+                },
+                Light::Directional {
+                    direction,
+                    color,
+                    intensity,
+                } => LightParams {
+                    pos: motion::position(direction, t).extend(1.0).to_array(),
+                    color: (Vec3::from(*color) * *intensity).extend(1.0).to_array(),
+                },
+            };
+        }
+        for (slot, m) in p.materials.iter_mut().zip(f.materials.values()) {
+            let mut mp = MaterialParams {
+                color: Vec3::from(m.color).extend(m.emission).to_array(),
+                other: [0.0, 0.0, 0.0, m.reflectivity],
+                coeffs: [m.ambient, m.diffuse, m.specular, m.shininess.unwrap_or(0.0)],
+                extra: [1.0, if m.glow { 1.0 } else { 0.0 }, 1.0, 0.0],
+                ..Default::default()
+            };
+            match &m.texture {
+                Some(Texture::Checker { other, scale, .. })
+                | Some(Texture::Stripes { other, scale, .. }) => {
+                    mp.other = Vec3::from(*other).extend(m.reflectivity).to_array();
+                    mp.extra[0] = *scale;
+                }
+                Some(Texture::FractalLevel { colors }) => {
+                    let n = colors.len().min(MAX_LEVEL_COLORS);
+                    for (l, c) in mp.levels.iter_mut().zip(colors) {
+                        *l = Vec3::from(*c).extend(1.0).to_array();
+                    }
+                    mp.extra[2] = n as f32;
+                }
+                None => {}
+            }
+            *slot = mp;
+        }
+        p
+    }
+
+    /// The camera's view at time `t`.
+    pub fn view(&self, t: f32) -> motion::View {
+        motion::view(&self.file.camera, t)
+    }
+}
+
+/// The name of an effect as the file writes it.
+pub fn effect_name(e: &Effect) -> &'static str {
+    match e {
+        Effect::Shadows(_) => "Shadows",
+        Effect::Reflections { .. } => "Reflections",
+        Effect::Glow { .. } => "Glow",
+        Effect::Attenuation { .. } => "Attenuation",
+        Effect::AmbientOcclusion { .. } => "AmbientOcclusion",
+        Effect::AntiAliasing { .. } => "AntiAliasing",
+    }
+}
+
+/// Visits every node in pre-order.
+pub fn walk(node: &types::Node, f: &mut dyn FnMut(&types::Node)) {
+    f(node);
+    for c in validate::children(node) {
+        walk(c, f);
     }
 }

@@ -2,6 +2,8 @@
 
 use glam::Vec3;
 
+use super::types::{Camera, CameraKey, Motion};
+
 /// A camera's frame at one instant: eye, unit basis, and field of view.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct View {
@@ -14,11 +16,14 @@ pub struct View {
 }
 
 impl View {
-    /// Looks from `eye` at `target` with world up +Y. The eye must not be
-    /// straight above or below the target (the basis would be undefined).
+    /// Looks from `eye` at `target` with world up +Y. Straight up or down,
+    /// where that basis is undefined, the world's -Z serves as up.
     pub fn look_at(eye: Vec3, target: Vec3, hfov_degrees: f32) -> Self {
-        let forward = (target - eye).normalize();
-        let right = forward.cross(Vec3::Y).normalize();
+        let forward = (target - eye).try_normalize().unwrap_or(Vec3::NEG_Z);
+        let right = forward
+            .cross(Vec3::Y)
+            .try_normalize()
+            .unwrap_or_else(|| forward.cross(Vec3::NEG_Z).normalize());
         let up = right.cross(forward);
         Self {
             eye,
@@ -45,64 +50,113 @@ impl View {
     }
 }
 
-/// The seed's camera: circles the Y axis at a fixed distance and height,
-/// always looking at the target.
-#[derive(Clone, Debug, PartialEq)]
-pub struct OrbitCamera {
-    pub target: Vec3,
-    pub distance: f32,
-    /// Angle below the horizontal, radians.
-    pub pitch: f32,
-    /// Turn rate about Y, radians per second.
-    pub speed: f32,
-    /// Angle about Y at t = 0, radians (0 puts the eye on +Z).
-    pub phase: f32,
-    /// Horizontal field of view, degrees.
-    pub hfov: f32,
-}
-
-impl OrbitCamera {
-    pub fn seed() -> Self {
-        Self {
-            target: Vec3::ZERO,
-            distance: 9.0,
-            pitch: 0.5,
-            speed: 0.5,
-            phase: 0.0,
-            hfov: 90.0,
+/// The camera's view at time `t` (seconds).
+pub fn view(camera: &Camera, t: f32) -> View {
+    match camera {
+        Camera::Orbit {
+            target,
+            distance,
+            pitch,
+            speed,
+            phase,
+            fov,
+        } => {
+            let yaw = phase + speed * t;
+            let (sy, cy) = yaw.sin_cos();
+            let (sp, cp) = pitch.sin_cos();
+            let target = Vec3::from(*target);
+            let eye = target + *distance * Vec3::new(cp * sy, sp, cp * cy);
+            View::look_at(eye, target, *fov)
+        }
+        Camera::LookAt { eye, target, fov } => {
+            View::look_at(Vec3::from(*eye), Vec3::from(*target), *fov)
+        }
+        Camera::Path { keys, fov, looped } => {
+            let (eye, target) = path(keys, t, *looped);
+            View::look_at(eye, target, *fov)
         }
     }
+}
 
-    pub fn at(&self, t: f32) -> View {
-        let yaw = self.phase + self.speed * t;
-        let (sy, cy) = yaw.sin_cos();
-        let (sp, cp) = self.pitch.sin_cos();
-        let eye = self.target + self.distance * Vec3::new(cp * sy, sp, cp * cy);
-        View::look_at(eye, self.target, self.hfov)
+/// Catmull-Rom through the keys' eyes and targets (clamped at the ends, or
+/// wrapped when `looped`).
+fn path(keys: &[CameraKey], t: f32, looped: bool) -> (Vec3, Vec3) {
+    let n = keys.len();
+    if n == 1 {
+        return (keys[0].eye.into(), keys[0].target.into());
     }
+    let (first, last) = (keys[0].time, keys[n - 1].time);
+    let t = if looped {
+        first + (t - first).rem_euclid(last - first)
+    } else {
+        t.clamp(first, last)
+    };
+    let i = keys.partition_point(|k| k.time <= t).clamp(1, n - 1) - 1;
+    let span = keys[i + 1].time - keys[i].time;
+    let u = ((t - keys[i].time) / span).clamp(0.0, 1.0);
+    let at = |j: isize| -> &CameraKey {
+        let j = if looped {
+            j.rem_euclid(n as isize)
+        } else {
+            j.clamp(0, n as isize - 1)
+        };
+        &keys[j as usize]
+    };
+    let i = i as isize;
+    let spline = |f: fn(&CameraKey) -> [f32; 3]| {
+        catmull_rom(
+            f(at(i - 1)).into(),
+            f(at(i)).into(),
+            f(at(i + 1)).into(),
+            f(at(i + 2)).into(),
+            u,
+        )
+    };
+    (spline(|k| k.eye), spline(|k| k.target))
 }
 
-/// The seed's light: swings along X above the scene,
-/// at `centre + amplitude * sin(rate * t)`.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SwingLight {
-    pub centre: Vec3,
-    pub amplitude: Vec3,
-    /// Radians per second.
-    pub rate: f32,
+fn catmull_rom(p0: Vec3, p1: Vec3, p2: Vec3, p3: Vec3, u: f32) -> Vec3 {
+    let u2 = u * u;
+    let u3 = u2 * u;
+    0.5 * ((2.0 * p1)
+        + (p2 - p0) * u
+        + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * u2
+        + (3.0 * p1 - p0 - 3.0 * p2 + p3) * u3)
 }
 
-impl SwingLight {
-    pub fn seed() -> Self {
-        Self {
-            centre: Vec3::new(0.0, 10.0, 0.0),
-            amplitude: Vec3::new(5.0, 0.0, 0.0),
-            rate: 5.0,
+/// A point or direction at time `t`.
+pub fn position(motion: &Motion, t: f32) -> Vec3 {
+    match motion {
+        Motion::Static(p) => Vec3::from(*p),
+        Motion::Orbit {
+            centre,
+            radius,
+            speed,
+            phase,
+        } => {
+            let a = phase + speed * t;
+            Vec3::from(*centre) + *radius * Vec3::new(a.sin(), 0.0, a.cos())
         }
-    }
-
-    pub fn at(&self, t: f32) -> Vec3 {
-        self.centre + self.amplitude * (self.rate * t).sin()
+        Motion::Swing {
+            centre,
+            amplitude,
+            rate,
+        } => Vec3::from(*centre) + Vec3::from(*amplitude) * (rate * t).sin(),
+        Motion::Keyframes { keys, looped } => {
+            let n = keys.len();
+            if n == 1 {
+                return keys[0].1.into();
+            }
+            let (first, last) = (keys[0].0, keys[n - 1].0);
+            let t = if *looped {
+                first + (t - first).rem_euclid(last - first)
+            } else {
+                t.clamp(first, last)
+            };
+            let i = keys.partition_point(|k| k.0 <= t).clamp(1, n - 1) - 1;
+            let u = ((t - keys[i].0) / (keys[i + 1].0 - keys[i].0)).clamp(0.0, 1.0);
+            Vec3::from(keys[i].1).lerp(keys[i + 1].1.into(), u)
+        }
     }
 }
 
@@ -110,11 +164,21 @@ impl SwingLight {
 mod tests {
     use super::*;
 
+    fn seed_camera() -> Camera {
+        Camera::Orbit {
+            target: [0.0; 3],
+            distance: 9.0,
+            pitch: 0.5,
+            speed: 0.5,
+            phase: 0.0,
+            fov: 90.0,
+        }
+    }
+
     #[test]
     fn orbit_keeps_its_distance_and_pitch() {
-        let cam = OrbitCamera::seed();
         for t in [0.0, 1.0, 7.3] {
-            let v = cam.at(t);
+            let v = view(&seed_camera(), t);
             assert!((v.eye.length() - 9.0).abs() < 1e-4);
             // Looking at the origin from above: forward points down by the pitch.
             assert!((v.forward.y + 0.5f32.sin()).abs() < 1e-5);
@@ -122,12 +186,12 @@ mod tests {
             assert!(v.up.y > 0.0);
         }
         // 90 degrees horizontally: tan(45) = 1.
-        assert!((cam.at(0.0).tan_half_fov - 1.0).abs() < 1e-6);
+        assert!((view(&seed_camera(), 0.0).tan_half_fov - 1.0).abs() < 1e-6);
     }
 
     #[test]
     fn the_target_projects_to_the_image_centre() {
-        let v = OrbitCamera::seed().at(1.0);
+        let v = view(&seed_camera(), 1.0);
         let (x, y) = v.project(Vec3::ZERO, 640, 360).unwrap();
         assert!((x - 320.0).abs() < 1e-3 && (y - 180.0).abs() < 1e-3);
         // 90 degrees across: a point at 45 degrees right of the axis is on the edge.
@@ -138,10 +202,38 @@ mod tests {
     }
 
     #[test]
-    fn seed_light_swings_along_x() {
-        let l = SwingLight::seed();
-        assert_eq!(l.at(0.0), Vec3::new(0.0, 10.0, 0.0));
-        let p = l.at(1.0);
-        assert!((p.x - 5.0 * 5.0f32.sin()).abs() < 1e-5 && p.y == 10.0 && p.z == 0.0);
+    fn swing_and_keyframes() {
+        let swing = Motion::Swing {
+            centre: [0.0, 10.0, 0.0],
+            amplitude: [5.0, 0.0, 0.0],
+            rate: 5.0,
+        };
+        assert_eq!(position(&swing, 0.0), Vec3::new(0.0, 10.0, 0.0));
+        assert!((position(&swing, 1.0).x - 5.0 * 5.0f32.sin()).abs() < 1e-5);
+        let keys = Motion::Keyframes {
+            keys: vec![(0.0, [0.0; 3]), (2.0, [2.0, 0.0, 0.0])],
+            looped: false,
+        };
+        assert_eq!(position(&keys, 1.0), Vec3::new(1.0, 0.0, 0.0));
+        assert_eq!(position(&keys, 5.0), Vec3::new(2.0, 0.0, 0.0));
+    }
+
+    #[test]
+    fn a_path_passes_through_its_keys() {
+        let key = |time: f32, x: f32| CameraKey {
+            time,
+            eye: [x, 1.0, 5.0],
+            target: [0.0; 3],
+        };
+        let cam = Camera::Path {
+            keys: vec![key(0.0, -2.0), key(1.0, 0.0), key(2.0, 3.0), key(3.0, 4.0)],
+            fov: 60.0,
+            looped: false,
+        };
+        for (t, x) in [(0.0, -2.0), (1.0, 0.0), (2.0, 3.0), (3.0, 4.0)] {
+            assert!((view(&cam, t).eye.x - x).abs() < 1e-5, "t = {t}");
+        }
+        let mid = view(&cam, 1.5).eye.x;
+        assert!(mid > 0.0 && mid < 3.0);
     }
 }

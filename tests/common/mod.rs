@@ -24,7 +24,7 @@ pub fn device() -> Arc<Device> {
 /// Renders one frame of `scene` at time `t` and checks no validation error
 /// was reported while doing so.
 pub fn render(device: &Arc<Device>, scene: &Scene, width: u32, height: u32, t: f32) -> Frame {
-    let mut renderer = Renderer::new(device, &RenderDesc::seed(width, height)).unwrap();
+    let mut renderer = Renderer::new(device, &RenderDesc::for_scene(scene, width, height).unwrap()).unwrap();
     let frame = renderer.frame(&scene.params(t, width, height)).unwrap();
     drop(renderer);
     assert_no_validation_errors(device);

@@ -1,0 +1,127 @@
+//! Evaluates a scene's distance functions at given points on the GPU (the
+//! `probe.comp` kernel), so tests can check them against the CPU.
+
+use std::sync::Arc;
+
+use anyhow::{Context as _, Result};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::scene::Scene;
+use crate::vulkan::{Buffer, BufferDesc, Commands, ComputePipeline, Device, PipelineDesc};
+
+/// One probed point: the march's distance, `mapM`'s distance (they must
+/// agree), the material index (-1 for none) and the orbit trap.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample {
+    pub distance: f32,
+    pub material_distance: f32,
+    pub material: f32,
+    pub trap: f32,
+}
+
+pub struct Probe {
+    device: Arc<Device>,
+    pipeline: ComputePipeline,
+    params: Buffer,
+    commands: Commands,
+    scene: Scene,
+}
+
+const WORKGROUP: u32 = 64;
+
+impl Probe {
+    pub fn new(device: &Arc<Device>, scene: &Scene) -> Result<Self> {
+        let spirv = scene
+            .compile("probe.comp")
+            .map_err(|e| anyhow::anyhow!("compiling the probe shader: {e}"))?;
+        let pipeline = ComputePipeline::new(
+            device,
+            &PipelineDesc {
+                name: "probe",
+                spirv: &spirv,
+                bindings: &[
+                    vk::DescriptorType::STORAGE_BUFFER,
+                    vk::DescriptorType::UNIFORM_BUFFER,
+                    vk::DescriptorType::STORAGE_BUFFER,
+                ],
+                workgroup: [WORKGROUP, 1],
+            },
+        )?;
+        let mut params = Buffer::new(
+            device,
+            &BufferDesc::uniform("probe params", std::mem::size_of::<crate::render::Params>() as u64),
+        )?;
+        params.write(scene.params(0.0, 1, 1).as_bytes());
+        pipeline.bind_buffer(1, vk::DescriptorType::UNIFORM_BUFFER, params.raw);
+        Ok(Self {
+            commands: Commands::new(device, "probe commands")?,
+            device: device.clone(),
+            pipeline,
+            params,
+            scene: scene.clone(),
+        })
+    }
+
+    /// Evaluates the scene at each point.
+    pub fn eval(&mut self, points: &[[f32; 3]]) -> Result<Vec<Sample>> {
+        if points.is_empty() {
+            return Ok(vec![]);
+        }
+        let n = points.len() as u64;
+        let mut input = Buffer::new(
+            &self.device,
+            &BufferDesc {
+                name: "probe points",
+                size: n * 16,
+                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                location: MemoryLocation::CpuToGpu,
+            },
+        )?;
+        let output = Buffer::new(
+            &self.device,
+            &BufferDesc {
+                name: "probe results",
+                size: n * 16,
+                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                location: MemoryLocation::GpuToCpu,
+            },
+        )?;
+        let flat: Vec<f32> = points.iter().flat_map(|p| [p[0], p[1], p[2], 0.0]).collect();
+        input.write(bytemuck::cast_slice(&flat));
+        self.params.write(self.scene.params(0.0, 1, 1).as_bytes());
+        self.pipeline
+            .bind_buffer(0, vk::DescriptorType::STORAGE_BUFFER, output.raw);
+        self.pipeline
+            .bind_buffer(2, vk::DescriptorType::STORAGE_BUFFER, input.raw);
+
+        let cmd = self.commands.begin()?;
+        self.pipeline.dispatch(cmd, points.len() as u32, 1);
+        let barrier = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ);
+        // SAFETY: cmd is recording.
+        unsafe {
+            self.device.raw.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[barrier],
+                &[],
+                &[],
+            );
+        }
+        self.commands.submit_and_wait().context("probing the scene")?;
+        let values: &[f32] = bytemuck::cast_slice(&output.mapped()[..(n * 16) as usize]);
+        Ok(values
+            .chunks(4)
+            .map(|v| Sample {
+                distance: v[0],
+                material_distance: v[1],
+                material: v[2],
+                trap: v[3],
+            })
+            .collect())
+    }
+}

@@ -1,0 +1,513 @@
+//! The scene tree as GLSL: `mapD` (distance), `mapDG` (distance and the
+//! distance to glowing surfaces, for the march) and `mapM` (distance, orbit
+//! trap and blended surface, evaluated once per shaded point), plus the
+//! `#define`s that compile in exactly the effects the scene lists.
+//!
+//! The code is in single-assignment form: node k writes `dk` (and `tk`,
+//! `sk`), and a transform writes its point to `pk`. Names from the file
+//! never reach the GLSL: materials are indices, a user's file is included
+//! under a generated name. Numbers are printed with Rust's shortest
+//! round-trip form, which GLSL reads back to the same `f32`.
+
+use std::fmt::Write as _;
+
+use super::types::*;
+
+/// Generated source for one scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Generated {
+    /// `scene.glsl`, included by the frame and probe shaders.
+    pub source: String,
+    /// User files, as (include name, source): `user/0.glsl`, ...
+    pub user_files: Vec<(String, String)>,
+}
+
+/// What the generator needs beyond the tree.
+pub struct Inputs<'a> {
+    pub scene: &'a SceneFile,
+    /// Index of each material by name (the order of the uniform array).
+    pub material_index: &'a dyn Fn(&str) -> usize,
+    /// Sources of `Glsl` nodes' files, in pre-order of the nodes.
+    pub user_sources: &'a [String],
+}
+
+pub fn num(x: f32) -> String {
+    // Debug prints the shortest string that reads back as the same f32, and
+    // always with a `.` or an exponent, as GLSL needs for a float literal.
+    format!("{x:?}")
+}
+
+fn v3(v: V3) -> String {
+    format!("vec3({}, {}, {})", num(v[0]), num(v[1]), num(v[2]))
+}
+
+/// The `#define`s for the effects and knobs that change code.
+pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
+    let mut shadow_mode = 0;
+    let mut bounces = 0;
+    let mut glow = 0;
+    let mut attenuation = 0;
+    let mut ao = 0;
+    let mut aa = 1;
+    for e in &scene.effects {
+        match e {
+            Effect::Shadows(Shadows::Hard) => shadow_mode = 1,
+            Effect::Shadows(Shadows::Soft { .. }) => shadow_mode = 2,
+            Effect::Shadows(Shadows::Improved { .. }) => shadow_mode = 3,
+            Effect::Reflections { bounces: b } => bounces = *b,
+            Effect::Glow { .. } => glow = 1,
+            Effect::Attenuation { .. } => attenuation = 1,
+            Effect::AmbientOcclusion { samples, .. } => ao = *samples,
+            Effect::AntiAliasing { samples } => aa = *samples,
+        }
+    }
+    // Glow with nothing to glow is no effect at all.
+    if !scene.materials.values().any(|m| m.glow) {
+        glow = 0;
+    }
+    let normal = match scene.march.normal {
+        NormalEstimator::Forward => 0,
+        NormalEstimator::Central => 1,
+        NormalEstimator::Tetrahedral => 2,
+    };
+    [
+        ("SHADOW_MODE", shadow_mode),
+        ("REFLECTION_BOUNCES", bounces),
+        ("GLOW", glow),
+        ("ATTENUATION", attenuation),
+        ("AO_SAMPLES", ao),
+        ("AA_SAMPLES", aa),
+        ("NORMAL_METHOD", normal),
+    ]
+    .into_iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect()
+}
+
+/// Whether the shapes below glow: all of them, none, or some.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Glow {
+    All,
+    None,
+    Some,
+}
+
+struct Gen<'a> {
+    inputs: &'a Inputs<'a>,
+    out: String,
+    next: usize,
+    user: usize,
+    /// Emit surfaces (for mapM).
+    surfaces: bool,
+    /// Emit glow distances (for mapDG): the variable holding each node's.
+    glow: bool,
+}
+
+impl Gen<'_> {
+    fn id(&mut self) -> usize {
+        self.next += 1;
+        self.next
+    }
+
+    fn line(&mut self, s: &str) {
+        self.out.push_str("    ");
+        self.out.push_str(s);
+        self.out.push('\n');
+    }
+
+    /// Emits `node` evaluated at point variable `p`; returns its id k, and
+    /// the name of its glow distance (when glow distances are emitted).
+    fn node(&mut self, node: &Node, p: &str, inherited: Glow) -> (usize, Option<String>) {
+        let k = self.id();
+        let s = self.surfaces;
+        match node {
+            Node::Sphere { radius } => self.leaf(k, &format!("sdSphere({p}, {})", num(*radius)), inherited),
+            Node::Box { size } => self.leaf(k, &format!("sdBox({p}, {})", v3(*size)), inherited),
+            Node::RoundBox { size, radius } => self.leaf(
+                k,
+                &format!("sdRoundBox({p}, {}, {})", v3(*size), num(*radius)), inherited),
+            Node::BoxFrame { size, thickness } => self.leaf(
+                k,
+                &format!("sdBoxFrame({p}, {}, {})", v3(*size), num(*thickness)), inherited),
+            Node::Plane { normal, offset } => {
+                let n = glam::Vec3::from(*normal).normalize();
+                self.leaf(
+                    k,
+                    &format!("sdPlane({p}, {}, {})", v3(n.to_array()), num(*offset)), inherited)
+            }
+            Node::Torus { major, minor } => self.leaf(
+                k,
+                &format!("sdTorus({p}, vec2({}, {}))", num(*major), num(*minor)), inherited),
+            Node::CappedTorus {
+                major,
+                minor,
+                angle,
+            } => {
+                let (sn, cs) = angle.to_radians().sin_cos();
+                self.leaf(
+                    k,
+                    &format!(
+                        "sdCappedTorus({p}, vec2({}, {}), {}, {})",
+                        num(sn),
+                        num(cs),
+                        num(*major),
+                        num(*minor)
+                    ), inherited)
+            }
+            Node::Cylinder { radius } => {
+                self.leaf(k, &format!("sdCylinder({p}, {})", num(*radius)), inherited)
+            }
+            Node::CappedCylinder { radius, height } => self.leaf(
+                k,
+                &format!("sdCappedCylinder({p}, {}, {})", num(*radius), num(*height)), inherited),
+            Node::Capsule { a, b, radius } => self.leaf(
+                k,
+                &format!("sdCapsule({p}, {}, {}, {})", v3(*a), v3(*b), num(*radius)), inherited),
+            Node::Cone {
+                bottom,
+                top,
+                height,
+            } => self.leaf(
+                k,
+                &format!(
+                    "sdCone({p}, {}, {}, {})",
+                    num(*bottom),
+                    num(*top),
+                    num(*height)
+                ), inherited),
+            Node::Octahedron { size } => {
+                self.leaf(k, &format!("sdOctahedron({p}, {})", num(*size)), inherited)
+            }
+            Node::HexPrism { radius, height } => self.leaf(
+                k,
+                &format!("sdHexPrism({p}, vec2({}, {}))", num(*radius), num(*height)), inherited),
+            Node::Ellipsoid { radii } => {
+                self.leaf(k, &format!("sdEllipsoid({p}, {})", v3(*radii)), inherited)
+            }
+            Node::Menger { size, iterations } => self.leaf2(
+                k,
+                &format!("sdMenger({p}, {}, {iterations})", num(*size)), inherited),
+            Node::Mandelbulb { power, iterations } => self.leaf2(
+                k,
+                &format!("sdMandelbulb({p}, {}, {iterations})", num(*power)), inherited),
+            Node::Glsl { lipschitz, .. } => {
+                let u = self.user;
+                self.user += 1;
+                self.leaf(k, &format!("user_sdf_{u}({p}) / {}", num(*lipschitz)), inherited)
+            }
+            Node::Union(v) => self.fold(k, v, p, inherited, "min"),
+            Node::Intersection(v) => self.fold(k, v, p, inherited, "max"),
+            Node::Subtraction(v) => self.fold(k, v, p, inherited, "sub"),
+            Node::SmoothUnion { radius, of } => {
+                self.smooth(k, of, p, inherited, "opSmoothUnion", *radius)
+            }
+            Node::SmoothIntersection { radius, of } => {
+                self.smooth(k, of, p, inherited, "opSmoothIntersection", *radius)
+            }
+            Node::SmoothSubtraction { radius, of } => {
+                self.smooth(k, of, p, inherited, "opSmoothSubtraction", *radius)
+            }
+            Node::Round { radius, of } => {
+                let (c, g) = self.node(of, p, inherited);
+                self.pass(k, c, &format!("d{c} - {}", num(*radius)));
+                (k, g.map(|_| format!("d{k}")))
+            }
+            Node::Onion { thickness, of } => {
+                let (c, g) = self.node(of, p, inherited);
+                self.pass(k, c, &format!("abs(d{c}) - {}", num(*thickness)));
+                (k, g.map(|_| format!("d{k}")))
+            }
+            Node::Blend { amount, a, b } => {
+                let (ca, ga) = self.node(a, p, inherited);
+                let (cb, gb) = self.node(b, p, inherited);
+                let t = num(*amount);
+                self.line(&format!("float d{k} = mix(d{ca}, d{cb}, {t});"));
+                if s {
+                    self.line(&format!("float t{k} = mix(t{ca}, t{cb}, {t});"));
+                    self.line(&format!(
+                        "Surface s{k} = mixSurface(s{ca}, s{cb}, {t});"
+                    ));
+                }
+                (k, ga.or(gb).map(|_| format!("d{k}")))
+            }
+            Node::Translate { by, of } => {
+                self.line(&format!("vec3 p{k} = {p} - {};", v3(*by)));
+                self.wrap(k, of, inherited, "")
+            }
+            Node::Rotate { axis, degrees, of } => {
+                // The inverse rotation moves the point into the shape's frame.
+                let axis = glam::Vec3::from(*axis).normalize();
+                let m = glam::Mat3::from_axis_angle(axis, -degrees.to_radians());
+                let c = m.to_cols_array();
+                let cols: Vec<String> = c.iter().map(|x| num(*x)).collect();
+                self.line(&format!("vec3 p{k} = mat3({}) * {p};", cols.join(", ")));
+                self.wrap(k, of, inherited, "")
+            }
+            Node::Scale { factor, of } => {
+                self.line(&format!("vec3 p{k} = {p} / {};", num(*factor)));
+                self.wrap(k, of, inherited, &format!(" * {}", num(*factor)))
+            }
+            Node::Repeat { period, of } => {
+                self.line(&format!("vec3 p{k} = {p};"));
+                self.line(&format!("pRepeat(p{k}, {});", v3(*period)));
+                self.wrap(k, of, inherited, "")
+            }
+            Node::RepeatBounded { period, limit, of } => {
+                self.line(&format!("vec3 p{k} = {p};"));
+                let l = limit.map(|v| v as f32);
+                self.line(&format!("pRepeatBounded(p{k}, {}, {});", v3(*period), v3(l)));
+                self.wrap(k, of, inherited, "")
+            }
+            Node::Mirror { axes, of } => {
+                self.line(&format!("vec3 p{k} = {p};"));
+                for a in axes {
+                    let c = ["x", "y", "z"][a.index()];
+                    self.line(&format!("p{k}.{c} = abs(p{k}.{c});"));
+                }
+                self.wrap(k, of, inherited, "")
+            }
+            Node::Polar { count, of } => {
+                self.line(&format!("vec3 p{k} = {p};"));
+                self.line(&format!("pPolar(p{k}, {});", num(*count as f32)));
+                self.wrap(k, of, inherited, "")
+            }
+            Node::Material { name, of } => {
+                let index = (self.inputs.material_index)(name);
+                let glows = self.inputs.scene.materials[name].glow;
+                let here = if glows { Glow::All } else { Glow::None };
+                let (c, g) = self.node(of, p, here);
+                self.line(&format!("float d{k} = d{c};"));
+                if s {
+                    self.line(&format!("float t{k} = t{c};"));
+                    // An inner material wins over this one.
+                    self.line(&format!(
+                        "Surface s{k} = s{c}.id < 0.0 ? material{index}(p1, {p}, t{c}) : s{c};"
+                    ));
+                }
+                (k, g)
+            }
+        }
+    }
+
+    /// A leaf's glow distance follows from the glow it inherits.
+    fn glow_of(&self, k: usize, inherited: Glow) -> Option<String> {
+        (self.glow && inherited == Glow::All).then(|| format!("d{k}"))
+    }
+
+    fn leaf(&mut self, k: usize, expr: &str, inherited: Glow) -> (usize, Option<String>) {
+        self.line(&format!("float d{k} = {expr};"));
+        if self.surfaces {
+            self.line(&format!("float t{k} = 0.0;"));
+            self.line(&format!("Surface s{k} = noSurface();"));
+        }
+        (k, self.glow_of(k, inherited))
+    }
+
+    /// A leaf returning (distance, trap).
+    fn leaf2(&mut self, k: usize, expr: &str, inherited: Glow) -> (usize, Option<String>) {
+        self.line(&format!("vec2 r{k} = {expr};"));
+        self.line(&format!("float d{k} = r{k}.x;"));
+        if self.surfaces {
+            self.line(&format!("float t{k} = r{k}.y;"));
+            self.line(&format!("Surface s{k} = noSurface();"));
+        }
+        (k, self.glow_of(k, inherited))
+    }
+
+    /// A node that changes its child's distance by an expression.
+    fn pass(&mut self, k: usize, c: usize, expr: &str) {
+        self.line(&format!("float d{k} = {expr};"));
+        if self.surfaces {
+            self.line(&format!("float t{k} = t{c};"));
+            self.line(&format!("Surface s{k} = s{c};"));
+        }
+    }
+
+    /// A transform: the child at point `p{k}`, its distance times `scale`.
+    fn wrap(&mut self, k: usize, of: &Node, inherited: Glow, scale: &str) -> (usize, Option<String>) {
+        let (c, g) = self.node(of, &format!("p{k}"), inherited);
+        self.pass(k, c, &format!("d{c}{scale}"));
+        (k, g.map(|_| format!("d{k}")))
+    }
+
+    fn fold(&mut self, k: usize, v: &[Node], p: &str, inherited: Glow, op: &str) -> (usize, Option<String>) {
+        let kids: Vec<(usize, Option<String>)> = v.iter().map(|n| self.node(n, p, inherited)).collect();
+        let (first, _) = kids[0];
+        self.line(&format!("float d{k} = d{first};"));
+        if self.surfaces {
+            self.line(&format!("float t{k} = t{first};"));
+            self.line(&format!("Surface s{k} = s{first};"));
+        }
+        for (c, _) in &kids[1..] {
+            let (cond, value) = match op {
+                "min" => (format!("d{c} < d{k}"), format!("d{c}")),
+                "max" => (format!("d{c} > d{k}"), format!("d{c}")),
+                _ => (format!("-d{c} > d{k}"), format!("-d{c}")),
+            };
+            if self.surfaces {
+                self.line(&format!(
+                    "if ({cond}) {{ d{k} = {value}; t{k} = t{c}; s{k} = s{c}; }}"
+                ));
+            } else {
+                self.line(&format!("d{k} = {}(d{k}, {value});", if op == "min" { "min" } else { "max" }));
+            }
+        }
+        let glows: Vec<&String> = kids.iter().filter_map(|(_, g)| g.as_ref()).collect();
+        let g = if glows.is_empty() {
+            None
+        } else if op == "min" {
+            // A union glows where its glowing members are.
+            let mut e = glows[0].clone();
+            for g in &glows[1..] {
+                e = format!("min({e}, {g})");
+            }
+            self.line(&format!("float g{k} = {e};"));
+            Some(format!("g{k}"))
+        } else {
+            Some(format!("d{k}"))
+        };
+        (k, g)
+    }
+
+    fn smooth(
+        &mut self,
+        k: usize,
+        v: &[Node],
+        p: &str,
+        inherited: Glow,
+        op: &str,
+        radius: f32,
+    ) -> (usize, Option<String>) {
+        let kids: Vec<(usize, Option<String>)> = v.iter().map(|n| self.node(n, p, inherited)).collect();
+        let (first, _) = kids[0];
+        self.line(&format!("float d{k} = d{first};"));
+        if self.surfaces {
+            self.line(&format!("float t{k} = t{first};"));
+            self.line(&format!("Surface s{k} = s{first};"));
+        }
+        for (c, _) in &kids[1..] {
+            self.line(&format!("vec2 h{k}_{c} = {op}(d{k}, d{c}, {});", num(radius)));
+            self.line(&format!("d{k} = h{k}_{c}.x;"));
+            if self.surfaces {
+                self.line(&format!("t{k} = mix(t{c}, t{k}, h{k}_{c}.y);"));
+                self.line(&format!("s{k} = mixSurface(s{c}, s{k}, h{k}_{c}.y);"));
+            }
+        }
+        let any = kids.iter().any(|(_, g)| g.is_some());
+        (k, any.then(|| format!("d{k}")))
+    }
+}
+
+
+/// One material's surface function: its colour (textured), coefficients
+/// and flags, read from the uniform array.
+fn material_fn(index: usize, m: &Material) -> String {
+    let mut f = String::new();
+    let _ = writeln!(f, "Surface material{index}(vec3 pw, vec3 po, float trap) {{");
+    let _ = writeln!(f, "    MaterialParams m = P.materials[{index}];");
+    let color = match &m.texture {
+        None => "m.color.rgb".to_string(),
+        Some(Texture::Checker { space, .. }) => {
+            let q = if *space == Space::World { "pw" } else { "po" };
+            let _ = writeln!(f, "    vec3 q = floor({q} / m.extra.x);");
+            "(mod(q.x + q.y + q.z, 2.0) < 1.0 ? m.color.rgb : m.other.rgb)".to_string()
+        }
+        Some(Texture::Stripes { space, axis, .. }) => {
+            let q = if *space == Space::World { "pw" } else { "po" };
+            let c = ["x", "y", "z"][axis.index()];
+            let _ = writeln!(f, "    float q = floor({q}.{c} / m.extra.x);");
+            "(mod(q, 2.0) < 1.0 ? m.color.rgb : m.other.rgb)".to_string()
+        }
+        Some(Texture::FractalLevel { .. }) => {
+            let _ = writeln!(
+                f,
+                "    int level = clamp(int(trap + 0.5), 0, int(m.extra.z) - 1);"
+            );
+            "m.levels[level].rgb".to_string()
+        }
+    };
+    let _ = writeln!(
+        f,
+        "    return Surface({color}, m.color.a, m.coeffs, m.other.a, m.extra.y, {index}.0);\n}}"
+    );
+    f
+}
+
+/// Generates `scene.glsl`.
+pub fn generate(inputs: &Inputs<'_>) -> Generated {
+    let scene = inputs.scene;
+    let mut src = String::from(
+        "// Generated by marcher from a scene file; edits here are lost.\n\
+         #ifndef SCENE_GLSL\n#define SCENE_GLSL\n\n",
+    );
+    for (k, v) in defines(scene) {
+        let _ = writeln!(src, "#define {k} {v}");
+    }
+    src.push_str("\n#include \"inc/params.glsl\"\n#include \"inc/sdf.glsl\"\n#include \"inc/surface.glsl\"\n\n");
+
+    let user_files: Vec<(String, String)> = inputs
+        .user_sources
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (format!("user/{i}.glsl"), s.clone()))
+        .collect();
+    for (i, (name, _)) in user_files.iter().enumerate() {
+        let _ = writeln!(
+            src,
+            "#define sdf user_sdf_{i}\n#include <{name}>\n#undef sdf"
+        );
+    }
+
+    for (i, m) in scene.materials.values().enumerate() {
+        src.push_str(&material_fn(i, m));
+        src.push('\n');
+    }
+
+    let root_glow = Glow::None;
+    let body = |surfaces: bool, glow: bool| {
+        let mut g = Gen {
+            inputs,
+            out: String::new(),
+            next: 0,
+            user: 0,
+            surfaces,
+            glow,
+        };
+        let (k, gl) = g.node(&scene.root, "p1", root_glow);
+        (g.out, k, gl)
+    };
+
+    let (code, k, _) = body(false, false);
+    let _ = write!(src, "float mapD(vec3 p1) {{\n{code}    return d{k};\n}}\n\n");
+
+    let (code, k, gl) = body(false, true);
+    let glow = gl.unwrap_or_else(|| "1e30".into());
+    let _ = write!(
+        src,
+        "// (distance, distance to glowing surfaces)\nvec2 mapDG(vec3 p1) {{\n{code}    return vec2(d{k}, {glow});\n}}\n\n"
+    );
+
+    let (code, k, _) = body(true, false);
+    let _ = write!(
+        src,
+        "SceneHit mapM(vec3 p1) {{\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? defaultSurface() : s{k});\n}}\n\n#endif\n"
+    );
+    Generated {
+        source: src,
+        user_files,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_read_back_exactly() {
+        for x in [0.1f32, 1.0, -3.0, 1e-7, 123456.79, f32::MIN_POSITIVE, 0.3] {
+            let s = num(x);
+            assert!(s.contains('.') || s.contains('e'), "{s} is not a GLSL float");
+            assert_eq!(s.parse::<f32>().unwrap(), x);
+        }
+    }
+}

@@ -1,0 +1,187 @@
+//! Reading a scene file: RON syntax and type errors come back with the
+//! file, line and column, what was expected and the offending text.
+
+use std::path::{Path, PathBuf};
+
+use super::types::SceneFile;
+
+/// A mistake in a scene file, located.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    pub file: PathBuf,
+    pub line: usize,
+    pub col: usize,
+    pub message: String,
+}
+
+impl std::fmt::Display for SceneError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}",
+            self.file.display(),
+            self.line,
+            self.col,
+            self.message
+        )
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// Parses scene text; `file` names it in errors.
+pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
+    // Optional fields are written plainly (`shininess: 8`, not `Some(8)`).
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .from_str::<SceneFile>(source)
+        .map_err(|e| {
+            let start = e.span.start;
+            let found = offending_text(source, &e.span);
+            let mut message = e.code.to_string();
+            if !found.is_empty() && !message.contains(&found) {
+                message.push_str(&format!(", at `{found}`"));
+            }
+            SceneError {
+                file: file.to_path_buf(),
+                line: start.line,
+                col: start.col,
+                message,
+            }
+        })
+}
+
+/// The source between a span's ends (at most one line of it), or the word
+/// at its start.
+fn offending_text(source: &str, span: &ron::error::Span) -> String {
+    let Some(line) = source.lines().nth(span.start.line.saturating_sub(1)) else {
+        return String::new();
+    };
+    let start = char_to_byte(line, span.start.col.saturating_sub(1));
+    let text = if span.end.line == span.start.line && span.end.col > span.start.col {
+        let end = char_to_byte(line, span.end.col.saturating_sub(1));
+        &line[start..end.max(start)]
+    } else {
+        let rest = &line[start..];
+        let end = rest
+            .find(|c: char| !(c.is_alphanumeric() || c == '_' || c == '.' || c == '-'))
+            .unwrap_or(rest.len());
+        &rest[..end]
+    };
+    text.trim().chars().take(60).collect()
+}
+
+fn char_to_byte(line: &str, chars: usize) -> usize {
+    line.char_indices()
+        .nth(chars)
+        .map(|(i, _)| i)
+        .unwrap_or(line.len())
+}
+
+/// Where each node of the tree under `root:` starts, in the order the file
+/// writes them: (variant name, line, column). RON writes a tree in pre-order,
+/// so this lines up with a pre-order walk of the parsed nodes, which lets
+/// checks made after parsing point at the node they are about.
+pub fn node_positions(source: &str) -> Vec<(String, usize, usize)> {
+    let mut out = Vec::new();
+    let Some(root) = find_field(source, "root") else {
+        return out;
+    };
+    let bytes = source.as_bytes();
+    let mut i = root;
+    let mut depth = 0i32;
+    let mut started = false;
+    while i < bytes.len() {
+        let c = bytes[i];
+        match c {
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'/' if bytes.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i + 1 < bytes.len() && !(bytes[i] == b'*' && bytes[i + 1] == b'/') {
+                    i += 1;
+                }
+                i += 2;
+                continue;
+            }
+            b'"' => {
+                i += 1;
+                while i < bytes.len() && bytes[i] != b'"' {
+                    if bytes[i] == b'\\' {
+                        i += 1;
+                    }
+                    i += 1;
+                }
+            }
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                started = true;
+            }
+            b')' | b']' | b'}' => {
+                depth -= 1;
+                if started && depth <= 0 {
+                    break;
+                }
+            }
+            c if c.is_ascii_uppercase() => {
+                let start = i;
+                while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
+                    i += 1;
+                }
+                let name = &source[start..i];
+                let mut j = i;
+                while j < bytes.len() && bytes[j].is_ascii_whitespace() {
+                    j += 1;
+                }
+                if bytes.get(j) == Some(&b'(') {
+                    let (line, col) = line_col(source, start);
+                    out.push((name.to_string(), line, col));
+                }
+                continue;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    out
+}
+
+/// Byte offset just after `name:` at the top level of the scene struct.
+fn find_field(source: &str, name: &str) -> Option<usize> {
+    let mut from = 0;
+    while let Some(i) = source[from..].find(name) {
+        let at = from + i;
+        let before = source[..at].chars().next_back();
+        let after = source[at + name.len()..].trim_start();
+        if !before.is_some_and(|c| c.is_alphanumeric() || c == '_') && after.starts_with(':') {
+            return Some(at + name.len());
+        }
+        from = at + name.len();
+    }
+    None
+}
+
+/// 1-based line and column (in characters) of a byte offset.
+pub fn line_col(source: &str, offset: usize) -> (usize, usize) {
+    let before = &source[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// Line and column of the first `"text"` string literal after `after`
+/// (a byte offset), for errors about a name the file refers to.
+pub fn string_position(source: &str, text: &str, after: usize) -> Option<(usize, usize)> {
+    let quoted = format!("{text:?}");
+    let i = source.get(after..)?.find(&quoted)? + after;
+    Some(line_col(source, i))
+}
+
+/// Byte offset of the `root:` field, where the node tree starts.
+pub fn root_offset(source: &str) -> usize {
+    find_field(source, "root").unwrap_or(0)
+}

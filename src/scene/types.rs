@@ -1,0 +1,431 @@
+//! The scene file's types, read with serde from RON. Every field a user
+//! writes is here; `docs/scenes.md` shows an example of each node.
+//!
+//! Nodes whose fields have a valid range are read through a raw twin and
+//! checked in `TryFrom`, so an out-of-range value is reported by the parser
+//! with the line and column where the node ends.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+
+use serde::Deserialize;
+
+pub type V3 = [f32; 3];
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, rename = "Scene")]
+pub struct SceneFile {
+    #[serde(default)]
+    pub camera: Camera,
+    #[serde(default = "default_lights")]
+    pub lights: Vec<Light>,
+    #[serde(default)]
+    pub materials: BTreeMap<String, Material>,
+    #[serde(default)]
+    pub effects: Vec<Effect>,
+    #[serde(default)]
+    pub lighting: Lighting,
+    #[serde(default)]
+    pub march: March,
+    /// Colour of rays that hit nothing.
+    #[serde(default)]
+    pub background: V3,
+    pub root: Node,
+}
+
+fn default_lights() -> Vec<Light> {
+    vec![Light::Point {
+        position: Motion::Static([5.0, 10.0, 5.0]),
+        color: [1.0; 3],
+        intensity: 1.0,
+    }]
+}
+
+// ---------------------------------------------------------------- camera
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Camera {
+    /// Circles the Y axis around `target` (the seed's camera).
+    Orbit {
+        #[serde(default)]
+        target: V3,
+        distance: f32,
+        /// Radians below the horizontal.
+        #[serde(default)]
+        pitch: f32,
+        /// Radians per second about Y.
+        #[serde(default)]
+        speed: f32,
+        /// Angle about Y at t = 0 (0 puts the eye on +Z).
+        #[serde(default)]
+        phase: f32,
+        #[serde(default = "default_fov")]
+        fov: f32,
+    },
+    /// A fixed eye looking at a fixed point.
+    LookAt {
+        eye: V3,
+        target: V3,
+        #[serde(default = "default_fov")]
+        fov: f32,
+    },
+    /// Eye and target interpolated between keys (Catmull-Rom).
+    Path {
+        keys: Vec<CameraKey>,
+        #[serde(default = "default_fov")]
+        fov: f32,
+        /// Wrap around after the last key.
+        #[serde(default)]
+        looped: bool,
+    },
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Camera::Orbit {
+            target: [0.0; 3],
+            distance: 9.0,
+            pitch: 0.5,
+            speed: 0.5,
+            phase: 0.0,
+            fov: default_fov(),
+        }
+    }
+}
+
+/// Horizontal field of view in degrees.
+fn default_fov() -> f32 {
+    90.0
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CameraKey {
+    pub time: f32,
+    pub eye: V3,
+    pub target: V3,
+}
+
+// ---------------------------------------------------------------- lights
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Light {
+    Point {
+        position: Motion,
+        #[serde(default = "white")]
+        color: V3,
+        #[serde(default = "one")]
+        intensity: f32,
+    },
+    /// Light from infinitely far away, travelling along `direction`.
+    Directional {
+        direction: Motion,
+        #[serde(default = "white")]
+        color: V3,
+        #[serde(default = "one")]
+        intensity: f32,
+    },
+}
+
+/// A point (or direction) as a function of time.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Motion {
+    Static(V3),
+    /// Circles the Y axis through `centre` at `radius`.
+    Orbit {
+        centre: V3,
+        radius: f32,
+        /// Radians per second.
+        speed: f32,
+        #[serde(default)]
+        phase: f32,
+    },
+    /// `centre + amplitude * sin(rate * t)` (the seed's light).
+    Swing { centre: V3, amplitude: V3, rate: f32 },
+    /// Linear between keys.
+    Keyframes {
+        keys: Vec<(f32, V3)>,
+        #[serde(default)]
+        looped: bool,
+    },
+}
+
+// ---------------------------------------------------------------- materials
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Material {
+    #[serde(default = "white")]
+    pub color: V3,
+    /// Multipliers of the scene's lighting coefficients.
+    #[serde(default = "one")]
+    pub ambient: f32,
+    #[serde(default = "one")]
+    pub diffuse: f32,
+    #[serde(default = "one")]
+    pub specular: f32,
+    /// Overrides the scene's shininess.
+    #[serde(default)]
+    pub shininess: Option<f32>,
+    /// Light the surface gives off by itself, as a share of its colour.
+    #[serde(default)]
+    pub emission: f32,
+    /// Share of a reflected ray's colour (with the Reflections effect).
+    #[serde(default)]
+    pub reflectivity: f32,
+    /// Whether the Glow effect gathers around surfaces of this material.
+    #[serde(default)]
+    pub glow: bool,
+    #[serde(default)]
+    pub texture: Option<Texture>,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Texture {
+    /// Alternates `color` and `other` in cubes of side `scale`.
+    Checker {
+        other: V3,
+        #[serde(default = "one")]
+        scale: f32,
+        #[serde(default)]
+        space: Space,
+    },
+    /// Alternates `color` and `other` in slabs of width `scale` across `axis`.
+    Stripes {
+        other: V3,
+        #[serde(default = "one")]
+        scale: f32,
+        #[serde(default)]
+        axis: Axis,
+        #[serde(default)]
+        space: Space,
+    },
+    /// Colour by the fractal iteration that carved the surface: `colors[0]`
+    /// for the outer surface, `colors[k]` for level k (the seed's sponges).
+    FractalLevel { colors: Vec<V3> },
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum Space {
+    #[default]
+    World,
+    /// The frame of the node the material is applied to.
+    Object,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum Axis {
+    #[default]
+    X,
+    Y,
+    Z,
+}
+
+impl Axis {
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+// ---------------------------------------------------------------- effects
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Effect {
+    Shadows(Shadows),
+    Reflections {
+        bounces: u32,
+    },
+    Glow {
+        #[serde(default = "pink")]
+        color: V3,
+        #[serde(default = "one")]
+        intensity: f32,
+        radius: f32,
+    },
+    /// Exponential fall-off of ambient light with distance to the eye and of
+    /// direct light with distance to the light.
+    Attenuation {
+        coefficient: f32,
+    },
+    AmbientOcclusion {
+        #[serde(default = "five")]
+        samples: u32,
+        /// How far along the normal the samples reach.
+        #[serde(default = "half")]
+        distance: f32,
+        #[serde(default = "one")]
+        strength: f32,
+    },
+    AntiAliasing {
+        samples: u32,
+    },
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Shadows {
+    Hard,
+    /// The classic penumbra estimate min(k d / t).
+    Soft { k: f32 },
+    /// Quilez's improved soft shadows (2018), fewer banding artefacts.
+    Improved { k: f32 },
+}
+
+// ---------------------------------------------------------------- knobs
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Lighting {
+    pub ambient: f32,
+    pub diffuse: f32,
+    pub specular: f32,
+    pub shininess: f32,
+}
+
+impl Default for Lighting {
+    fn default() -> Self {
+        Self {
+            ambient: 0.2,
+            diffuse: 0.8,
+            specular: 0.5,
+            shininess: 16.0,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum NormalEstimator {
+    /// Three extra evaluations, one-sided.
+    Forward,
+    /// Six evaluations.
+    Central,
+    /// Four evaluations on a tetrahedron.
+    #[default]
+    Tetrahedral,
+}
+
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct March {
+    pub max_steps: u32,
+    pub max_distance: f32,
+    pub hit_epsilon: f32,
+    pub normal: NormalEstimator,
+    /// Offset of the normal estimate; the hit epsilon when absent.
+    pub normal_epsilon: Option<f32>,
+    pub shadow_steps: u32,
+}
+
+impl Default for March {
+    fn default() -> Self {
+        Self {
+            max_steps: 100,
+            max_distance: 40.0,
+            hit_epsilon: 0.001,
+            normal: NormalEstimator::default(),
+            normal_epsilon: None,
+            shadow_steps: 64,
+        }
+    }
+}
+
+// ---------------------------------------------------------------- nodes
+
+/// The distance function tree.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Node {
+    // Primitives, centred on the origin unless they say otherwise.
+    Sphere { radius: f32 },
+    /// `size` is the half extent on each axis.
+    Box { size: V3 },
+    RoundBox { size: V3, radius: f32 },
+    BoxFrame { size: V3, thickness: f32 },
+    /// Solid on the side opposite `normal`, its surface `offset` along it.
+    Plane {
+        normal: V3,
+        #[serde(default)]
+        offset: f32,
+    },
+    /// In the XZ plane.
+    Torus { major: f32, minor: f32 },
+    /// A torus cut to the arc within `angle` degrees of +Y, either side.
+    CappedTorus { major: f32, minor: f32, angle: f32 },
+    /// Infinite, along Y.
+    Cylinder { radius: f32 },
+    /// Along Y, `height` is the half length.
+    CappedCylinder { radius: f32, height: f32 },
+    Capsule { a: V3, b: V3, radius: f32 },
+    /// Along Y: `bottom` radius at -height, `top` radius at +height.
+    Cone {
+        bottom: f32,
+        #[serde(default)]
+        top: f32,
+        height: f32,
+    },
+    Octahedron { size: f32 },
+    /// Along Z: `radius` is the distance from the axis to a side.
+    HexPrism { radius: f32, height: f32 },
+    Ellipsoid { radii: V3 },
+    /// Half size `size`, carved `iterations` times.
+    Menger { size: f32, iterations: u32 },
+    /// Power-`power` Mandelbulb of radius about 1.1.
+    Mandelbulb { power: f32, iterations: u32 },
+    /// A distance function of the user's: the file defines
+    /// `float sdf(vec3 p)`, whose Lipschitz constant is at most `lipschitz`.
+    Glsl { file: PathBuf, lipschitz: f32 },
+
+    // Combinations.
+    Union(Vec<Node>),
+    Intersection(Vec<Node>),
+    /// The first minus all the others.
+    Subtraction(Vec<Node>),
+    SmoothUnion { radius: f32, of: Vec<Node> },
+    SmoothIntersection { radius: f32, of: Vec<Node> },
+    SmoothSubtraction { radius: f32, of: Vec<Node> },
+    /// Grows the shape by `radius`, rounding its edges.
+    Round { radius: f32, of: Box<Node> },
+    /// A shell of the given thickness around the surface.
+    Onion { thickness: f32, of: Box<Node> },
+    /// `(1 - amount) * a + amount * b`, shapes and materials alike.
+    Blend { amount: f32, a: Box<Node>, b: Box<Node> },
+
+    // Transforms.
+    Translate { by: V3, of: Box<Node> },
+    Rotate { axis: V3, degrees: f32, of: Box<Node> },
+    Scale { factor: f32, of: Box<Node> },
+
+    // Domain operators.
+    /// Copies every `period` on each axis with a non-zero period, forever.
+    Repeat { period: V3, of: Box<Node> },
+    /// Copies at `period * k` for `k` in `-limit..=limit` on each axis.
+    RepeatBounded { period: V3, limit: [u32; 3], of: Box<Node> },
+    /// Mirror symmetry across the planes through the origin normal to `axes`.
+    Mirror { axes: Vec<Axis>, of: Box<Node> },
+    /// `count` copies around the Y axis.
+    Polar { count: u32, of: Box<Node> },
+
+    /// Gives the shape below a named material.
+    Material { name: String, of: Box<Node> },
+}
+
+fn one() -> f32 {
+    1.0
+}
+fn half() -> f32 {
+    0.5
+}
+fn five() -> u32 {
+    5
+}
+fn white() -> V3 {
+    [1.0; 3]
+}
+fn pink() -> V3 {
+    [1.0, 0.6, 0.8]
+}

@@ -1,0 +1,623 @@
+//! Checks made after parsing: value ranges, names that must exist, and the
+//! limits on the tree's size. Each error names the node and field, and
+//! where the node starts in the file.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use super::parse::{node_positions, root_offset, string_position, SceneError};
+use super::types::*;
+
+/// More nodes than this would make a `map()` too slow to be useful and
+/// too long to compile quickly.
+pub const MAX_NODES: usize = 2048;
+pub const MAX_DEPTH: usize = 64;
+pub const MAX_LIGHTS: usize = 8;
+pub const MAX_MATERIALS: usize = 16;
+pub const MAX_LEVEL_COLORS: usize = 6;
+pub const MAX_MENGER_ITERATIONS: u32 = 8;
+pub const MAX_MANDELBULB_ITERATIONS: u32 = 64;
+pub const MAX_BOUNCES: u32 = 8;
+pub const MAX_AA_SAMPLES: u32 = 64;
+pub const MAX_AO_SAMPLES: u32 = 32;
+pub const MAX_REPEAT_LIMIT: u32 = 1000;
+pub const MAX_POLAR_COUNT: u32 = 1024;
+
+struct Checker<'a> {
+    file: &'a Path,
+    source: &'a str,
+    positions: Vec<(String, usize, usize)>,
+    next: usize,
+    nodes: usize,
+    materials: &'a BTreeSet<String>,
+}
+
+/// The name of a node's variant, as written in the file.
+pub fn node_name(node: &Node) -> &'static str {
+    match node {
+        Node::Sphere { .. } => "Sphere",
+        Node::Box { .. } => "Box",
+        Node::RoundBox { .. } => "RoundBox",
+        Node::BoxFrame { .. } => "BoxFrame",
+        Node::Plane { .. } => "Plane",
+        Node::Torus { .. } => "Torus",
+        Node::CappedTorus { .. } => "CappedTorus",
+        Node::Cylinder { .. } => "Cylinder",
+        Node::CappedCylinder { .. } => "CappedCylinder",
+        Node::Capsule { .. } => "Capsule",
+        Node::Cone { .. } => "Cone",
+        Node::Octahedron { .. } => "Octahedron",
+        Node::HexPrism { .. } => "HexPrism",
+        Node::Ellipsoid { .. } => "Ellipsoid",
+        Node::Menger { .. } => "Menger",
+        Node::Mandelbulb { .. } => "Mandelbulb",
+        Node::Glsl { .. } => "Glsl",
+        Node::Union(_) => "Union",
+        Node::Intersection(_) => "Intersection",
+        Node::Subtraction(_) => "Subtraction",
+        Node::SmoothUnion { .. } => "SmoothUnion",
+        Node::SmoothIntersection { .. } => "SmoothIntersection",
+        Node::SmoothSubtraction { .. } => "SmoothSubtraction",
+        Node::Round { .. } => "Round",
+        Node::Onion { .. } => "Onion",
+        Node::Blend { .. } => "Blend",
+        Node::Translate { .. } => "Translate",
+        Node::Rotate { .. } => "Rotate",
+        Node::Scale { .. } => "Scale",
+        Node::Repeat { .. } => "Repeat",
+        Node::RepeatBounded { .. } => "RepeatBounded",
+        Node::Mirror { .. } => "Mirror",
+        Node::Polar { .. } => "Polar",
+        Node::Material { .. } => "Material",
+    }
+}
+
+/// The children of a node, in the order the file writes them.
+pub fn children(node: &Node) -> Vec<&Node> {
+    match node {
+        Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) => v.iter().collect(),
+        Node::SmoothUnion { of, .. }
+        | Node::SmoothIntersection { of, .. }
+        | Node::SmoothSubtraction { of, .. } => of.iter().collect(),
+        Node::Round { of, .. }
+        | Node::Onion { of, .. }
+        | Node::Translate { of, .. }
+        | Node::Rotate { of, .. }
+        | Node::Scale { of, .. }
+        | Node::Repeat { of, .. }
+        | Node::RepeatBounded { of, .. }
+        | Node::Mirror { of, .. }
+        | Node::Polar { of, .. }
+        | Node::Material { of, .. } => vec![of],
+        Node::Blend { a, b, .. } => vec![a, b],
+        _ => vec![],
+    }
+}
+
+type Check = Result<(), String>;
+
+fn positive(field: &str, v: f32) -> Check {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{field} must be a positive number, not {v}"))
+    }
+}
+
+fn non_negative(field: &str, v: f32) -> Check {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(format!("{field} must be zero or more, not {v}"))
+    }
+}
+
+fn finite(field: &str, v: &[f32]) -> Check {
+    if v.iter().all(|x| x.is_finite()) {
+        Ok(())
+    } else {
+        Err(format!("{field} must be finite, not {v:?}"))
+    }
+}
+
+fn positive3(field: &str, v: V3) -> Check {
+    if v.iter().all(|x| x.is_finite() && *x > 0.0) {
+        Ok(())
+    } else {
+        Err(format!("{field} must be positive on every axis, not {v:?}"))
+    }
+}
+
+fn nonzero3(field: &str, v: V3) -> Check {
+    finite(field, &v)?;
+    if v.iter().map(|x| x * x).sum::<f32>() > 1e-12 {
+        Ok(())
+    } else {
+        Err(format!("{field} must not be the zero vector"))
+    }
+}
+
+fn at_most(field: &str, v: u32, lo: u32, hi: u32) -> Check {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(format!("{field} must be from {lo} to {hi}, not {v}"))
+    }
+}
+
+fn count(name: &str, v: &[Node], min: usize) -> Check {
+    if v.len() >= min {
+        Ok(())
+    } else {
+        Err(format!(
+            "{name} needs at least {min} shape{}, it has {}",
+            if min == 1 { "" } else { "s" },
+            v.len()
+        ))
+    }
+}
+
+impl Checker<'_> {
+    fn error_at(&self, line: usize, col: usize, message: String) -> SceneError {
+        SceneError {
+            file: self.file.to_path_buf(),
+            line,
+            col,
+            message,
+        }
+    }
+
+    fn node(&mut self, node: &Node, depth: usize) -> Result<(), SceneError> {
+        let name = node_name(node);
+        // The next written node of this name is this one (pre-order).
+        let (line, col) = match self.positions[self.next.min(self.positions.len())..]
+            .iter()
+            .position(|(n, _, _)| n == name)
+        {
+            Some(i) => {
+                let at = self.next + i;
+                self.next = at + 1;
+                (self.positions[at].1, self.positions[at].2)
+            }
+            None => (1, 1),
+        };
+        self.nodes += 1;
+        if self.nodes > MAX_NODES {
+            return Err(self.error_at(
+                line,
+                col,
+                format!("the scene has more than {MAX_NODES} nodes"),
+            ));
+        }
+        if depth > MAX_DEPTH {
+            return Err(self.error_at(
+                line,
+                col,
+                format!("{name}: the tree is nested deeper than {MAX_DEPTH} levels"),
+            ));
+        }
+        if let Err(message) = self.fields(node) {
+            return Err(self.error_at(line, col, format!("{name}: {message}")));
+        }
+        for child in children(node) {
+            self.node(child, depth + 1)?;
+        }
+        Ok(())
+    }
+
+    fn fields(&self, node: &Node) -> Check {
+        match node {
+            Node::Sphere { radius } => positive("radius", *radius),
+            Node::Box { size } => positive3("size", *size),
+            Node::RoundBox { size, radius } => {
+                positive3("size", *size)?;
+                non_negative("radius", *radius)?;
+                let min = size.iter().cloned().fold(f32::INFINITY, f32::min);
+                if *radius > min {
+                    return Err(format!(
+                        "radius {radius} is larger than the smallest half size {min}"
+                    ));
+                }
+                Ok(())
+            }
+            Node::BoxFrame { size, thickness } => {
+                positive3("size", *size)?;
+                positive("thickness", *thickness)
+            }
+            Node::Plane { normal, offset } => {
+                nonzero3("normal", *normal)?;
+                finite("offset", &[*offset])
+            }
+            Node::Torus { major, minor } => {
+                positive("major", *major)?;
+                positive("minor", *minor)
+            }
+            Node::CappedTorus {
+                major,
+                minor,
+                angle,
+            } => {
+                positive("major", *major)?;
+                positive("minor", *minor)?;
+                if !(angle.is_finite() && *angle > 0.0 && *angle <= 180.0) {
+                    return Err(format!("angle must be in (0, 180] degrees, not {angle}"));
+                }
+                Ok(())
+            }
+            Node::Cylinder { radius } => positive("radius", *radius),
+            Node::CappedCylinder { radius, height } => {
+                positive("radius", *radius)?;
+                positive("height", *height)
+            }
+            Node::Capsule { a, b, radius } => {
+                finite("a", a)?;
+                finite("b", b)?;
+                positive("radius", *radius)
+            }
+            Node::Cone {
+                bottom,
+                top,
+                height,
+            } => {
+                non_negative("bottom", *bottom)?;
+                non_negative("top", *top)?;
+                positive("height", *height)?;
+                if *bottom == 0.0 && *top == 0.0 {
+                    return Err("bottom and top radii are both zero".into());
+                }
+                Ok(())
+            }
+            Node::Octahedron { size } => positive("size", *size),
+            Node::HexPrism { radius, height } => {
+                positive("radius", *radius)?;
+                positive("height", *height)
+            }
+            Node::Ellipsoid { radii } => positive3("radii", *radii),
+            Node::Menger { size, iterations } => {
+                positive("size", *size)?;
+                at_most("iterations", *iterations, 0, MAX_MENGER_ITERATIONS)
+            }
+            Node::Mandelbulb { power, iterations } => {
+                if !(power.is_finite() && *power >= 2.0 && *power <= 16.0) {
+                    return Err(format!("power must be from 2 to 16, not {power}"));
+                }
+                at_most("iterations", *iterations, 1, MAX_MANDELBULB_ITERATIONS)
+            }
+            Node::Glsl { lipschitz, .. } => positive("lipschitz", *lipschitz),
+            Node::Union(v) => count("Union", v, 1),
+            Node::Intersection(v) => count("Intersection", v, 1),
+            Node::Subtraction(v) => count("Subtraction", v, 2),
+            Node::SmoothUnion { radius, of } | Node::SmoothIntersection { radius, of } => {
+                positive("radius", *radius)?;
+                count("it", of, 1)
+            }
+            Node::SmoothSubtraction { radius, of } => {
+                positive("radius", *radius)?;
+                count("it", of, 2)
+            }
+            Node::Round { radius, .. } => non_negative("radius", *radius),
+            Node::Onion { thickness, .. } => positive("thickness", *thickness),
+            Node::Blend { amount, .. } => {
+                if amount.is_finite() && (0.0..=1.0).contains(amount) {
+                    Ok(())
+                } else {
+                    Err(format!("amount must be from 0 to 1, not {amount}"))
+                }
+            }
+            Node::Translate { by, .. } => finite("by", by),
+            Node::Rotate { axis, degrees, .. } => {
+                nonzero3("axis", *axis)?;
+                finite("degrees", &[*degrees])
+            }
+            Node::Scale { factor, .. } => positive("factor", *factor),
+            Node::Repeat { period, .. } => {
+                for v in period {
+                    non_negative("period", *v)?;
+                }
+                Ok(())
+            }
+            Node::RepeatBounded { period, limit, .. } => {
+                for v in period {
+                    non_negative("period", *v)?;
+                }
+                for l in limit {
+                    at_most("limit", *l, 0, MAX_REPEAT_LIMIT)?;
+                }
+                Ok(())
+            }
+            Node::Mirror { axes, .. } => {
+                if axes.is_empty() {
+                    Err("axes must name at least one of X, Y, Z".into())
+                } else {
+                    Ok(())
+                }
+            }
+            Node::Polar { count, .. } => at_most("count", *count, 1, MAX_POLAR_COUNT),
+            Node::Material { name, .. } => {
+                if self.materials.contains(name) {
+                    Ok(())
+                } else {
+                    let known: Vec<_> = self.materials.iter().map(|m| format!("`{m}`")).collect();
+                    Err(format!(
+                        "there is no material `{name}`; the scene defines {}",
+                        if known.is_empty() {
+                            "none".to_string()
+                        } else {
+                            known.join(", ")
+                        }
+                    ))
+                }
+            }
+        }
+    }
+}
+
+/// Checks everything that parsing cannot. Errors point at the node
+/// (or the section) they are about.
+pub fn validate(scene: &SceneFile, source: &str, file: &Path) -> Result<(), SceneError> {
+    let top = |message: String, what: &str| {
+        let (line, col) = string_position(source, what, 0)
+            .or_else(|| {
+                source
+                    .find(what)
+                    .map(|i| super::parse::line_col(source, i))
+            })
+            .unwrap_or((1, 1));
+        SceneError {
+            file: file.to_path_buf(),
+            line,
+            col,
+            message,
+        }
+    };
+    if scene.lights.len() > MAX_LIGHTS {
+        return Err(top(
+            format!("{} lights; at most {MAX_LIGHTS} are supported", scene.lights.len()),
+            "lights",
+        ));
+    }
+    if scene.materials.len() > MAX_MATERIALS {
+        return Err(top(
+            format!(
+                "{} materials; at most {MAX_MATERIALS} are supported",
+                scene.materials.len()
+            ),
+            "materials",
+        ));
+    }
+    for (name, m) in &scene.materials {
+        material(m).map_err(|e| top(format!("material `{name}`: {e}"), name))?;
+    }
+    effects(&scene.effects).map_err(|e| top(e, "effects"))?;
+    march(&scene.march, &scene.lighting).map_err(|e| top(e, "march"))?;
+    camera(&scene.camera).map_err(|e| top(format!("camera: {e}"), "camera"))?;
+    for l in &scene.lights {
+        light(l).map_err(|e| top(format!("light: {e}"), "lights"))?;
+    }
+    finite("background", &scene.background).map_err(|e| top(e, "background"))?;
+
+    let names: BTreeSet<String> = scene.materials.keys().cloned().collect();
+    let mut checker = Checker {
+        file,
+        source,
+        positions: node_positions(source),
+        next: 0,
+        nodes: 0,
+        materials: &names,
+    };
+    checker.node(&scene.root, 1)?;
+    let _ = root_offset;
+    Ok(())
+}
+
+fn material(m: &Material) -> Check {
+    finite("color", &m.color)?;
+    for (f, v) in [
+        ("ambient", m.ambient),
+        ("diffuse", m.diffuse),
+        ("specular", m.specular),
+        ("emission", m.emission),
+    ] {
+        non_negative(f, v)?;
+    }
+    if let Some(s) = m.shininess {
+        positive("shininess", s)?;
+    }
+    if !(0.0..=1.0).contains(&m.reflectivity) {
+        return Err(format!(
+            "reflectivity must be from 0 to 1, not {}",
+            m.reflectivity
+        ));
+    }
+    match &m.texture {
+        None => Ok(()),
+        Some(Texture::Checker { other, scale, .. }) | Some(Texture::Stripes { other, scale, .. }) => {
+            finite("texture colour", other)?;
+            positive("texture scale", *scale)
+        }
+        Some(Texture::FractalLevel { colors }) => {
+            if colors.is_empty() || colors.len() > MAX_LEVEL_COLORS {
+                return Err(format!(
+                    "FractalLevel needs 1 to {MAX_LEVEL_COLORS} colours, not {}",
+                    colors.len()
+                ));
+            }
+            colors.iter().try_for_each(|c| finite("FractalLevel colour", c))
+        }
+    }
+}
+
+fn effect_name(e: &Effect) -> &'static str {
+    match e {
+        Effect::Shadows(_) => "Shadows",
+        Effect::Reflections { .. } => "Reflections",
+        Effect::Glow { .. } => "Glow",
+        Effect::Attenuation { .. } => "Attenuation",
+        Effect::AmbientOcclusion { .. } => "AmbientOcclusion",
+        Effect::AntiAliasing { .. } => "AntiAliasing",
+    }
+}
+
+fn effects(list: &[Effect]) -> Check {
+    let mut seen = BTreeSet::new();
+    for e in list {
+        let name = effect_name(e);
+        if !seen.insert(name) {
+            return Err(format!("effect {name} is listed twice"));
+        }
+        let r = match e {
+            Effect::Shadows(Shadows::Hard) => Ok(()),
+            Effect::Shadows(Shadows::Soft { k } | Shadows::Improved { k }) => positive("k", *k),
+            Effect::Reflections { bounces } => at_most("bounces", *bounces, 1, MAX_BOUNCES),
+            Effect::Glow {
+                color,
+                intensity,
+                radius,
+            } => finite("color", color)
+                .and_then(|_| non_negative("intensity", *intensity))
+                .and_then(|_| positive("radius", *radius)),
+            Effect::Attenuation { coefficient } => non_negative("coefficient", *coefficient),
+            Effect::AmbientOcclusion {
+                samples,
+                distance,
+                strength,
+            } => at_most("samples", *samples, 1, MAX_AO_SAMPLES)
+                .and_then(|_| positive("distance", *distance))
+                .and_then(|_| non_negative("strength", *strength)),
+            Effect::AntiAliasing { samples } => at_most("samples", *samples, 1, MAX_AA_SAMPLES),
+        };
+        r.map_err(|m| format!("effect {name}: {m}"))?;
+    }
+    Ok(())
+}
+
+fn march(m: &March, l: &Lighting) -> Check {
+    at_most("march.max_steps", m.max_steps, 1, 100_000)?;
+    at_most("march.shadow_steps", m.shadow_steps, 1, 100_000)?;
+    positive("march.max_distance", m.max_distance)?;
+    positive("march.hit_epsilon", m.hit_epsilon)?;
+    if let Some(e) = m.normal_epsilon {
+        positive("march.normal_epsilon", e)?;
+    }
+    non_negative("lighting.ambient", l.ambient)?;
+    non_negative("lighting.diffuse", l.diffuse)?;
+    non_negative("lighting.specular", l.specular)?;
+    positive("lighting.shininess", l.shininess)
+}
+
+fn fov(v: f32) -> Check {
+    if v.is_finite() && v > 0.0 && v < 180.0 {
+        Ok(())
+    } else {
+        Err(format!("fov must be between 0 and 180 degrees, not {v}"))
+    }
+}
+
+fn camera(c: &Camera) -> Check {
+    match c {
+        Camera::Orbit {
+            target,
+            distance,
+            pitch,
+            speed,
+            phase,
+            fov: f,
+        } => {
+            finite("target", target)?;
+            positive("distance", *distance)?;
+            finite("pitch, speed and phase", &[*pitch, *speed, *phase])?;
+            if pitch.abs() >= std::f32::consts::FRAC_PI_2 {
+                return Err(format!(
+                    "pitch {pitch} looks straight up or down; keep it within ±1.57 radians"
+                ));
+            }
+            fov(*f)
+        }
+        Camera::LookAt { eye, target, fov: f } => {
+            finite("eye", eye)?;
+            finite("target", target)?;
+            let d = [target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]];
+            nonzero3("target - eye", d)?;
+            if d[0].abs() < 1e-6 && d[2].abs() < 1e-6 {
+                return Err("the eye looks straight up or down; move it off the vertical".into());
+            }
+            fov(*f)
+        }
+        Camera::Path { keys, fov: f, .. } => {
+            if keys.is_empty() {
+                return Err("a path needs at least one key".into());
+            }
+            for k in keys {
+                finite("key", &[k.time])?;
+                finite("eye", &k.eye)?;
+                finite("target", &k.target)?;
+            }
+            if keys.windows(2).any(|w| w[1].time <= w[0].time) {
+                return Err("key times must increase".into());
+            }
+            fov(*f)
+        }
+    }
+}
+
+fn motion(m: &Motion) -> Check {
+    match m {
+        Motion::Static(v) => finite("position", v),
+        Motion::Orbit {
+            centre,
+            radius,
+            speed,
+            phase,
+        } => {
+            finite("centre", centre)?;
+            finite("radius, speed and phase", &[*radius, *speed, *phase])
+        }
+        Motion::Swing {
+            centre,
+            amplitude,
+            rate,
+        } => {
+            finite("centre", centre)?;
+            finite("amplitude", amplitude)?;
+            finite("rate", &[*rate])
+        }
+        Motion::Keyframes { keys, .. } => {
+            if keys.is_empty() {
+                return Err("keyframes need at least one key".into());
+            }
+            if keys.windows(2).any(|w| w[1].0 <= w[0].0) {
+                return Err("key times must increase".into());
+            }
+            keys.iter().try_for_each(|(t, v)| {
+                finite("time", &[*t])?;
+                finite("value", v)
+            })
+        }
+    }
+}
+
+fn light(l: &Light) -> Check {
+    match l {
+        Light::Point {
+            position,
+            color,
+            intensity,
+        } => {
+            motion(position)?;
+            finite("color", color)?;
+            non_negative("intensity", *intensity)
+        }
+        Light::Directional {
+            direction,
+            color,
+            intensity,
+        } => {
+            motion(direction)?;
+            if let Motion::Static(d) = direction {
+                nonzero3("direction", *d)?;
+            }
+            finite("color", color)?;
+            non_negative("intensity", *intensity)
+        }
+    }
+}
