@@ -281,7 +281,7 @@ impl Gen<'_> {
                     self.line(&format!("float t{k} = t{c};"));
                     // An inner material wins over this one.
                     self.line(&format!(
-                        "Surface s{k} = s{c}.id < 0.0 ? material{index}(p1, {p}, t{c}) : s{c};"
+                        "Surface s{k} = s{c}.id < 0.0 ? material{index}(p0, {p}, t{c}) : s{c};"
                     ));
                 }
                 (k, g)
@@ -473,24 +473,24 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
             surfaces,
             glow,
         };
-        let (k, gl) = g.node(&scene.root, "p1", root_glow);
+        let (k, gl) = g.node(&scene.root, "p0", root_glow);
         (g.out, k, gl)
     };
 
     let (code, k, _) = body(false, false);
-    let _ = write!(src, "float mapD(vec3 p1) {{\n{code}    return d{k};\n}}\n\n");
+    let _ = write!(src, "float mapD(vec3 p0) {{\n{code}    return d{k};\n}}\n\n");
 
     let (code, k, gl) = body(false, true);
     let glow = gl.unwrap_or_else(|| "1e30".into());
     let _ = write!(
         src,
-        "// (distance, distance to glowing surfaces)\nvec2 mapDG(vec3 p1) {{\n{code}    return vec2(d{k}, {glow});\n}}\n\n"
+        "// (distance, distance to glowing surfaces)\nvec2 mapDG(vec3 p0) {{\n{code}    return vec2(d{k}, {glow});\n}}\n\n"
     );
 
     let (code, k, _) = body(true, false);
     let _ = write!(
         src,
-        "SceneHit mapM(vec3 p1) {{\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? defaultSurface() : s{k});\n}}\n\n#endif\n"
+        "SceneHit mapM(vec3 p0) {{\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? defaultSurface() : s{k});\n}}\n\n#endif\n"
     );
     Generated {
         source: src,
