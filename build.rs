@@ -26,7 +26,11 @@ fn main() {
     // a stand-in, once per set of effect switches, so every branch of the
     // shared code is checked.
     let lookup = |name: &str| {
-        let name = if name == "scene.glsl" { "build_scene.glsl" } else { name };
+        let name = if name == "scene.glsl" {
+            "build_scene.glsl"
+        } else {
+            name
+        };
         files
             .iter()
             .find(|(n, _)| n == name)

@@ -90,7 +90,11 @@ fn devices_open_and_close_without_leaks() {
     for _ in 0..3 {
         let device = Device::open(None).unwrap();
         let counts = device.instance.validation_counts();
-        let mut r = Renderer::new(&device, &RenderDesc::for_scene(&Scene::seed(), 8, 8).unwrap()).unwrap();
+        let mut r = Renderer::new(
+            &device,
+            &RenderDesc::for_scene(&Scene::seed(), 8, 8).unwrap(),
+        )
+        .unwrap();
         r.frame(&Scene::seed().params(0.0, 8, 8)).unwrap();
         drop(r);
         drop(device);

@@ -159,6 +159,8 @@ vec2 sdMenger(vec3 p, float s, int iterations) {
 
 // Mandelbulb distance estimate 0.5 log(r) r / dr, times a safety factor so
 // that it stays under the true distance near the surface's fine detail.
+// Outside the set only: inside, the estimate is no distance (the march never
+// goes there, as it stops at the surface).
 // Returns (distance, orbit trap: the smallest |z| reached, for colouring).
 // https://iquilezles.org/articles/mandelbulb/
 vec2 sdMandelbulb(vec3 p, float power, int iterations) {
@@ -184,7 +186,9 @@ vec2 sdMandelbulb(vec3 p, float power, int iterations) {
         trap = min(trap, r);
     }
     float de = 0.5 * log(max(r, 1e-20)) * r / dr;
-    return vec2(0.5 * de, trap);
+    // Both are lower bounds outside, so their maximum is too; it also
+    // joins the bounding sphere's value without a jump.
+    return vec2(max(bound, 0.5 * de), trap);
 }
 
 // ---- domain operators

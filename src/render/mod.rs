@@ -2,7 +2,7 @@
 //! turns frame parameters into pixels and a GPU time.
 
 pub mod params;
-mod probe;
+pub mod probe;
 
 pub use params::Params;
 pub use probe::Probe;
@@ -35,9 +35,12 @@ pub struct RenderDesc {
 impl RenderDesc {
     /// Compiles the frame shader for a scene.
     pub fn for_scene(scene: &Scene, width: u32, height: u32) -> Result<Self> {
-        let spirv = scene
-            .compile("frame.comp")
-            .map_err(|e| anyhow::anyhow!("compiling the frame shader for {}: {e}", scene.path.display()))?;
+        let spirv = scene.compile("frame.comp").map_err(|e| {
+            anyhow::anyhow!(
+                "compiling the frame shader for {}: {e}",
+                scene.path.display()
+            )
+        })?;
         Ok(Self {
             width,
             height,

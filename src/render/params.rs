@@ -64,6 +64,5 @@ impl Params {
 }
 
 // The GLSL block's size: 12 vec4s, 2 per light, 10 per material.
-const _: () = assert!(
-    std::mem::size_of::<Params>() == 16 * (12 + 2 * MAX_LIGHTS + 10 * MAX_MATERIALS)
-);
+const _: () =
+    assert!(std::mem::size_of::<Params>() == 16 * (12 + 2 * MAX_LIGHTS + 10 * MAX_MATERIALS));

@@ -50,7 +50,10 @@ impl Probe {
         )?;
         let mut params = Buffer::new(
             device,
-            &BufferDesc::uniform("probe params", std::mem::size_of::<crate::render::Params>() as u64),
+            &BufferDesc::uniform(
+                "probe params",
+                std::mem::size_of::<crate::render::Params>() as u64,
+            ),
         )?;
         params.write(scene.params(0.0, 1, 1).as_bytes());
         pipeline.bind_buffer(1, vk::DescriptorType::UNIFORM_BUFFER, params.raw);
@@ -87,7 +90,10 @@ impl Probe {
                 location: MemoryLocation::GpuToCpu,
             },
         )?;
-        let flat: Vec<f32> = points.iter().flat_map(|p| [p[0], p[1], p[2], 0.0]).collect();
+        let flat: Vec<f32> = points
+            .iter()
+            .flat_map(|p| [p[0], p[1], p[2], 0.0])
+            .collect();
         input.write(bytemuck::cast_slice(&flat));
         self.params.write(self.scene.params(0.0, 1, 1).as_bytes());
         self.pipeline
@@ -112,7 +118,9 @@ impl Probe {
                 &[],
             );
         }
-        self.commands.submit_and_wait().context("probing the scene")?;
+        self.commands
+            .submit_and_wait()
+            .context("probing the scene")?;
         let values: &[f32] = bytemuck::cast_slice(&output.mapped()[..(n * 16) as usize]);
         Ok(values
             .chunks(4)

@@ -121,23 +121,33 @@ impl Gen<'_> {
         let k = self.id();
         let s = self.surfaces;
         match node {
-            Node::Sphere { radius } => self.leaf(k, &format!("sdSphere({p}, {})", num(*radius)), inherited),
+            Node::Sphere { radius } => {
+                self.leaf(k, &format!("sdSphere({p}, {})", num(*radius)), inherited)
+            }
             Node::Box { size } => self.leaf(k, &format!("sdBox({p}, {})", v3(*size)), inherited),
             Node::RoundBox { size, radius } => self.leaf(
                 k,
-                &format!("sdRoundBox({p}, {}, {})", v3(*size), num(*radius)), inherited),
+                &format!("sdRoundBox({p}, {}, {})", v3(*size), num(*radius)),
+                inherited,
+            ),
             Node::BoxFrame { size, thickness } => self.leaf(
                 k,
-                &format!("sdBoxFrame({p}, {}, {})", v3(*size), num(*thickness)), inherited),
+                &format!("sdBoxFrame({p}, {}, {})", v3(*size), num(*thickness)),
+                inherited,
+            ),
             Node::Plane { normal, offset } => {
                 let n = glam::Vec3::from(*normal).normalize();
                 self.leaf(
                     k,
-                    &format!("sdPlane({p}, {}, {})", v3(n.to_array()), num(*offset)), inherited)
+                    &format!("sdPlane({p}, {}, {})", v3(n.to_array()), num(*offset)),
+                    inherited,
+                )
             }
             Node::Torus { major, minor } => self.leaf(
                 k,
-                &format!("sdTorus({p}, vec2({}, {}))", num(*major), num(*minor)), inherited),
+                &format!("sdTorus({p}, vec2({}, {}))", num(*major), num(*minor)),
+                inherited,
+            ),
             Node::CappedTorus {
                 major,
                 minor,
@@ -152,17 +162,23 @@ impl Gen<'_> {
                         num(cs),
                         num(*major),
                         num(*minor)
-                    ), inherited)
+                    ),
+                    inherited,
+                )
             }
             Node::Cylinder { radius } => {
                 self.leaf(k, &format!("sdCylinder({p}, {})", num(*radius)), inherited)
             }
             Node::CappedCylinder { radius, height } => self.leaf(
                 k,
-                &format!("sdCappedCylinder({p}, {}, {})", num(*radius), num(*height)), inherited),
+                &format!("sdCappedCylinder({p}, {}, {})", num(*radius), num(*height)),
+                inherited,
+            ),
             Node::Capsule { a, b, radius } => self.leaf(
                 k,
-                &format!("sdCapsule({p}, {}, {}, {})", v3(*a), v3(*b), num(*radius)), inherited),
+                &format!("sdCapsule({p}, {}, {}, {})", v3(*a), v3(*b), num(*radius)),
+                inherited,
+            ),
             Node::Cone {
                 bottom,
                 top,
@@ -174,26 +190,38 @@ impl Gen<'_> {
                     num(*bottom),
                     num(*top),
                     num(*height)
-                ), inherited),
+                ),
+                inherited,
+            ),
             Node::Octahedron { size } => {
                 self.leaf(k, &format!("sdOctahedron({p}, {})", num(*size)), inherited)
             }
             Node::HexPrism { radius, height } => self.leaf(
                 k,
-                &format!("sdHexPrism({p}, vec2({}, {}))", num(*radius), num(*height)), inherited),
+                &format!("sdHexPrism({p}, vec2({}, {}))", num(*radius), num(*height)),
+                inherited,
+            ),
             Node::Ellipsoid { radii } => {
                 self.leaf(k, &format!("sdEllipsoid({p}, {})", v3(*radii)), inherited)
             }
             Node::Menger { size, iterations } => self.leaf2(
                 k,
-                &format!("sdMenger({p}, {}, {iterations})", num(*size)), inherited),
+                &format!("sdMenger({p}, {}, {iterations})", num(*size)),
+                inherited,
+            ),
             Node::Mandelbulb { power, iterations } => self.leaf2(
                 k,
-                &format!("sdMandelbulb({p}, {}, {iterations})", num(*power)), inherited),
+                &format!("sdMandelbulb({p}, {}, {iterations})", num(*power)),
+                inherited,
+            ),
             Node::Glsl { lipschitz, .. } => {
                 let u = self.user;
                 self.user += 1;
-                self.leaf(k, &format!("user_sdf_{u}({p}) / {}", num(*lipschitz)), inherited)
+                self.leaf(
+                    k,
+                    &format!("user_sdf_{u}({p}) / {}", num(*lipschitz)),
+                    inherited,
+                )
             }
             Node::Union(v) => self.fold(k, v, p, inherited, "min"),
             Node::Intersection(v) => self.fold(k, v, p, inherited, "max"),
@@ -224,9 +252,7 @@ impl Gen<'_> {
                 self.line(&format!("float d{k} = mix(d{ca}, d{cb}, {t});"));
                 if s {
                     self.line(&format!("float t{k} = mix(t{ca}, t{cb}, {t});"));
-                    self.line(&format!(
-                        "Surface s{k} = mixSurface(s{ca}, s{cb}, {t});"
-                    ));
+                    self.line(&format!("Surface s{k} = mixSurface(s{ca}, s{cb}, {t});"));
                 }
                 (k, ga.or(gb).map(|_| format!("d{k}")))
             }
@@ -255,7 +281,11 @@ impl Gen<'_> {
             Node::RepeatBounded { period, limit, of } => {
                 self.line(&format!("vec3 p{k} = {p};"));
                 let l = limit.map(|v| v as f32);
-                self.line(&format!("pRepeatBounded(p{k}, {}, {});", v3(*period), v3(l)));
+                self.line(&format!(
+                    "pRepeatBounded(p{k}, {}, {});",
+                    v3(*period),
+                    v3(l)
+                ));
                 self.wrap(k, of, inherited, "")
             }
             Node::Mirror { axes, of } => {
@@ -324,14 +354,28 @@ impl Gen<'_> {
     }
 
     /// A transform: the child at point `p{k}`, its distance times `scale`.
-    fn wrap(&mut self, k: usize, of: &Node, inherited: Glow, scale: &str) -> (usize, Option<String>) {
+    fn wrap(
+        &mut self,
+        k: usize,
+        of: &Node,
+        inherited: Glow,
+        scale: &str,
+    ) -> (usize, Option<String>) {
         let (c, g) = self.node(of, &format!("p{k}"), inherited);
         self.pass(k, c, &format!("d{c}{scale}"));
         (k, g.map(|_| format!("d{k}")))
     }
 
-    fn fold(&mut self, k: usize, v: &[Node], p: &str, inherited: Glow, op: &str) -> (usize, Option<String>) {
-        let kids: Vec<(usize, Option<String>)> = v.iter().map(|n| self.node(n, p, inherited)).collect();
+    fn fold(
+        &mut self,
+        k: usize,
+        v: &[Node],
+        p: &str,
+        inherited: Glow,
+        op: &str,
+    ) -> (usize, Option<String>) {
+        let kids: Vec<(usize, Option<String>)> =
+            v.iter().map(|n| self.node(n, p, inherited)).collect();
         let (first, _) = kids[0];
         self.line(&format!("float d{k} = d{first};"));
         if self.surfaces {
@@ -349,7 +393,10 @@ impl Gen<'_> {
                     "if ({cond}) {{ d{k} = {value}; t{k} = t{c}; s{k} = s{c}; }}"
                 ));
             } else {
-                self.line(&format!("d{k} = {}(d{k}, {value});", if op == "min" { "min" } else { "max" }));
+                self.line(&format!(
+                    "d{k} = {}(d{k}, {value});",
+                    if op == "min" { "min" } else { "max" }
+                ));
             }
         }
         let glows: Vec<&String> = kids.iter().filter_map(|(_, g)| g.as_ref()).collect();
@@ -378,7 +425,8 @@ impl Gen<'_> {
         op: &str,
         radius: f32,
     ) -> (usize, Option<String>) {
-        let kids: Vec<(usize, Option<String>)> = v.iter().map(|n| self.node(n, p, inherited)).collect();
+        let kids: Vec<(usize, Option<String>)> =
+            v.iter().map(|n| self.node(n, p, inherited)).collect();
         let (first, _) = kids[0];
         self.line(&format!("float d{k} = d{first};"));
         if self.surfaces {
@@ -386,7 +434,10 @@ impl Gen<'_> {
             self.line(&format!("Surface s{k} = s{first};"));
         }
         for (c, _) in &kids[1..] {
-            self.line(&format!("vec2 h{k}_{c} = {op}(d{k}, d{c}, {});", num(radius)));
+            self.line(&format!(
+                "vec2 h{k}_{c} = {op}(d{k}, d{c}, {});",
+                num(radius)
+            ));
             self.line(&format!("d{k} = h{k}_{c}.x;"));
             if self.surfaces {
                 self.line(&format!("t{k} = mix(t{c}, t{k}, h{k}_{c}.y);"));
@@ -398,12 +449,14 @@ impl Gen<'_> {
     }
 }
 
-
 /// One material's surface function: its colour (textured), coefficients
 /// and flags, read from the uniform array.
 fn material_fn(index: usize, m: &Material) -> String {
     let mut f = String::new();
-    let _ = writeln!(f, "Surface material{index}(vec3 pw, vec3 po, float trap) {{");
+    let _ = writeln!(
+        f,
+        "Surface material{index}(vec3 pw, vec3 po, float trap) {{"
+    );
     let _ = writeln!(f, "    MaterialParams m = P.materials[{index}];");
     let color = match &m.texture {
         None => "m.color.rgb".to_string(),
@@ -478,7 +531,10 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
     };
 
     let (code, k, _) = body(false, false);
-    let _ = write!(src, "float mapD(vec3 p0) {{\n{code}    return d{k};\n}}\n\n");
+    let _ = write!(
+        src,
+        "float mapD(vec3 p0) {{\n{code}    return d{k};\n}}\n\n"
+    );
 
     let (code, k, gl) = body(false, true);
     let glow = gl.unwrap_or_else(|| "1e30".into());
@@ -506,7 +562,10 @@ mod tests {
     fn numbers_read_back_exactly() {
         for x in [0.1f32, 1.0, -3.0, 1e-7, 123456.79, f32::MIN_POSITIVE, 0.3] {
             let s = num(x);
-            assert!(s.contains('.') || s.contains('e'), "{s} is not a GLSL float");
+            assert!(
+                s.contains('.') || s.contains('e'),
+                "{s} is not a GLSL float"
+            );
             assert_eq!(s.parse::<f32>().unwrap(), x);
         }
     }

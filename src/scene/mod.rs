@@ -65,15 +65,13 @@ impl Scene {
                     Ok(text) => user_files.push((f.clone(), resolved, text)),
                     Err(e) if error.is_none() => {
                         let shown = f.to_string_lossy();
-                        let (line, col) = parse::string_position(source, &shown, 0).unwrap_or((1, 1));
+                        let (line, col) =
+                            parse::string_position(source, &shown, 0).unwrap_or((1, 1));
                         error = Some(SceneError {
                             file: path.to_path_buf(),
                             line,
                             col,
-                            message: format!(
-                                "Glsl: cannot read `{}`: {e}",
-                                resolved.display()
-                            ),
+                            message: format!("Glsl: cannot read `{}`: {e}", resolved.display()),
                         });
                     }
                     Err(_) => {}
@@ -115,8 +113,8 @@ impl Scene {
         let generated = self.generate();
         let mut extra = generated.user_files.clone();
         extra.push(("scene.glsl".into(), generated.source));
-        let source = shader::source(shader_name)
-            .ok_or_else(|| format!("no shader named {shader_name}"))?;
+        let source =
+            shader::source(shader_name).ok_or_else(|| format!("no shader named {shader_name}"))?;
         shader::compile(shader_name, source, &extra, &[]).map_err(|e| {
             let mut e = e;
             for (i, (_, resolved, _)) in self.user_files.iter().enumerate() {
@@ -175,9 +173,7 @@ impl Scene {
                     p.effects[0] = *radius;
                 }
                 Effect::Attenuation { coefficient } => p.effects[1] = *coefficient,
-                Effect::Shadows(Shadows::Soft { k } | Shadows::Improved { k }) => {
-                    p.effects[2] = *k
-                }
+                Effect::Shadows(Shadows::Soft { k } | Shadows::Improved { k }) => p.effects[2] = *k,
                 Effect::AmbientOcclusion {
                     distance, strength, ..
                 } => {

@@ -144,7 +144,11 @@ pub enum Motion {
         phase: f32,
     },
     /// `centre + amplitude * sin(rate * t)` (the seed's light).
-    Swing { centre: V3, amplitude: V3, rate: f32 },
+    Swing {
+        centre: V3,
+        amplitude: V3,
+        rate: f32,
+    },
     /// Linear between keys.
     Keyframes {
         keys: Vec<(f32, V3)>,
@@ -271,9 +275,13 @@ pub enum Effect {
 pub enum Shadows {
     Hard,
     /// The classic penumbra estimate min(k d / t).
-    Soft { k: f32 },
+    Soft {
+        k: f32,
+    },
     /// Quilez's improved soft shadows (2018), fewer banding artefacts.
-    Improved { k: f32 },
+    Improved {
+        k: f32,
+    },
 }
 
 // ---------------------------------------------------------------- knobs
@@ -341,11 +349,21 @@ impl Default for March {
 #[serde(deny_unknown_fields)]
 pub enum Node {
     // Primitives, centred on the origin unless they say otherwise.
-    Sphere { radius: f32 },
+    Sphere {
+        radius: f32,
+    },
     /// `size` is the half extent on each axis.
-    Box { size: V3 },
-    RoundBox { size: V3, radius: f32 },
-    BoxFrame { size: V3, thickness: f32 },
+    Box {
+        size: V3,
+    },
+    RoundBox {
+        size: V3,
+        radius: f32,
+    },
+    BoxFrame {
+        size: V3,
+        thickness: f32,
+    },
     /// Solid on the side opposite `normal`, its surface `offset` along it.
     Plane {
         normal: V3,
@@ -353,14 +371,30 @@ pub enum Node {
         offset: f32,
     },
     /// In the XZ plane.
-    Torus { major: f32, minor: f32 },
+    Torus {
+        major: f32,
+        minor: f32,
+    },
     /// A torus cut to the arc within `angle` degrees of +Y, either side.
-    CappedTorus { major: f32, minor: f32, angle: f32 },
+    CappedTorus {
+        major: f32,
+        minor: f32,
+        angle: f32,
+    },
     /// Infinite, along Y.
-    Cylinder { radius: f32 },
+    Cylinder {
+        radius: f32,
+    },
     /// Along Y, `height` is the half length.
-    CappedCylinder { radius: f32, height: f32 },
-    Capsule { a: V3, b: V3, radius: f32 },
+    CappedCylinder {
+        radius: f32,
+        height: f32,
+    },
+    Capsule {
+        a: V3,
+        b: V3,
+        radius: f32,
+    },
     /// Along Y: `bottom` radius at -height, `top` radius at +height.
     Cone {
         bottom: f32,
@@ -368,50 +402,111 @@ pub enum Node {
         top: f32,
         height: f32,
     },
-    Octahedron { size: f32 },
+    Octahedron {
+        size: f32,
+    },
     /// Along Z: `radius` is the distance from the axis to a side.
-    HexPrism { radius: f32, height: f32 },
-    Ellipsoid { radii: V3 },
+    HexPrism {
+        radius: f32,
+        height: f32,
+    },
+    Ellipsoid {
+        radii: V3,
+    },
     /// Half size `size`, carved `iterations` times.
-    Menger { size: f32, iterations: u32 },
+    Menger {
+        size: f32,
+        iterations: u32,
+    },
     /// Power-`power` Mandelbulb of radius about 1.1.
-    Mandelbulb { power: f32, iterations: u32 },
+    Mandelbulb {
+        power: f32,
+        iterations: u32,
+    },
     /// A distance function of the user's: the file defines
     /// `float sdf(vec3 p)`, whose Lipschitz constant is at most `lipschitz`.
-    Glsl { file: PathBuf, lipschitz: f32 },
+    Glsl {
+        file: PathBuf,
+        lipschitz: f32,
+    },
 
     // Combinations.
     Union(Vec<Node>),
     Intersection(Vec<Node>),
     /// The first minus all the others.
     Subtraction(Vec<Node>),
-    SmoothUnion { radius: f32, of: Vec<Node> },
-    SmoothIntersection { radius: f32, of: Vec<Node> },
-    SmoothSubtraction { radius: f32, of: Vec<Node> },
+    SmoothUnion {
+        radius: f32,
+        of: Vec<Node>,
+    },
+    SmoothIntersection {
+        radius: f32,
+        of: Vec<Node>,
+    },
+    SmoothSubtraction {
+        radius: f32,
+        of: Vec<Node>,
+    },
     /// Grows the shape by `radius`, rounding its edges.
-    Round { radius: f32, of: Box<Node> },
+    Round {
+        radius: f32,
+        of: Box<Node>,
+    },
     /// A shell of the given thickness around the surface.
-    Onion { thickness: f32, of: Box<Node> },
+    Onion {
+        thickness: f32,
+        of: Box<Node>,
+    },
     /// `(1 - amount) * a + amount * b`, shapes and materials alike.
-    Blend { amount: f32, a: Box<Node>, b: Box<Node> },
+    Blend {
+        amount: f32,
+        a: Box<Node>,
+        b: Box<Node>,
+    },
 
     // Transforms.
-    Translate { by: V3, of: Box<Node> },
-    Rotate { axis: V3, degrees: f32, of: Box<Node> },
-    Scale { factor: f32, of: Box<Node> },
+    Translate {
+        by: V3,
+        of: Box<Node>,
+    },
+    Rotate {
+        axis: V3,
+        degrees: f32,
+        of: Box<Node>,
+    },
+    Scale {
+        factor: f32,
+        of: Box<Node>,
+    },
 
     // Domain operators.
     /// Copies every `period` on each axis with a non-zero period, forever.
-    Repeat { period: V3, of: Box<Node> },
+    Repeat {
+        period: V3,
+        of: Box<Node>,
+    },
     /// Copies at `period * k` for `k` in `-limit..=limit` on each axis.
-    RepeatBounded { period: V3, limit: [u32; 3], of: Box<Node> },
+    RepeatBounded {
+        period: V3,
+        limit: [u32; 3],
+        of: Box<Node>,
+    },
     /// Mirror symmetry across the planes through the origin normal to `axes`.
-    Mirror { axes: Vec<Axis>, of: Box<Node> },
+    Mirror {
+        axes: Vec<Axis>,
+        of: Box<Node>,
+    },
     /// `count` copies around the Y axis.
-    Polar { count: u32, of: Box<Node> },
+    Polar {
+        count: u32,
+        of: Box<Node>,
+    },
 
     /// Gives the shape below a named material.
-    Material { name: String, of: Box<Node> },
+    Material {
+        name: String,
+        of: Box<Node>,
+    },
 }
 
 fn one() -> f32 {

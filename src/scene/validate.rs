@@ -357,11 +357,7 @@ impl Checker<'_> {
 pub fn validate(scene: &SceneFile, source: &str, file: &Path) -> Result<(), SceneError> {
     let top = |message: String, what: &str| {
         let (line, col) = string_position(source, what, 0)
-            .or_else(|| {
-                source
-                    .find(what)
-                    .map(|i| super::parse::line_col(source, i))
-            })
+            .or_else(|| source.find(what).map(|i| super::parse::line_col(source, i)))
             .unwrap_or((1, 1));
         SceneError {
             file: file.to_path_buf(),
@@ -372,7 +368,10 @@ pub fn validate(scene: &SceneFile, source: &str, file: &Path) -> Result<(), Scen
     };
     if scene.lights.len() > MAX_LIGHTS {
         return Err(top(
-            format!("{} lights; at most {MAX_LIGHTS} are supported", scene.lights.len()),
+            format!(
+                "{} lights; at most {MAX_LIGHTS} are supported",
+                scene.lights.len()
+            ),
             "lights",
         ));
     }
@@ -431,7 +430,8 @@ fn material(m: &Material) -> Check {
     }
     match &m.texture {
         None => Ok(()),
-        Some(Texture::Checker { other, scale, .. }) | Some(Texture::Stripes { other, scale, .. }) => {
+        Some(Texture::Checker { other, scale, .. })
+        | Some(Texture::Stripes { other, scale, .. }) => {
             finite("texture colour", other)?;
             positive("texture scale", *scale)
         }
@@ -442,7 +442,9 @@ fn material(m: &Material) -> Check {
                     colors.len()
                 ));
             }
-            colors.iter().try_for_each(|c| finite("FractalLevel colour", c))
+            colors
+                .iter()
+                .try_for_each(|c| finite("FractalLevel colour", c))
         }
     }
 }
@@ -533,7 +535,11 @@ fn camera(c: &Camera) -> Check {
             }
             fov(*f)
         }
-        Camera::LookAt { eye, target, fov: f } => {
+        Camera::LookAt {
+            eye,
+            target,
+            fov: f,
+        } => {
             finite("eye", eye)?;
             finite("target", target)?;
             let d = [target[0] - eye[0], target[1] - eye[1], target[2] - eye[2]];

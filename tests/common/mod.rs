@@ -24,7 +24,11 @@ pub fn device() -> Arc<Device> {
 /// Renders one frame of `scene` at time `t` and checks no validation error
 /// was reported while doing so.
 pub fn render(device: &Arc<Device>, scene: &Scene, width: u32, height: u32, t: f32) -> Frame {
-    let mut renderer = Renderer::new(device, &RenderDesc::for_scene(scene, width, height).unwrap()).unwrap();
+    let mut renderer = Renderer::new(
+        device,
+        &RenderDesc::for_scene(scene, width, height).unwrap(),
+    )
+    .unwrap();
     let frame = renderer.frame(&scene.params(t, width, height)).unwrap();
     drop(renderer);
     assert_no_validation_errors(device);
@@ -69,4 +73,39 @@ pub fn mean_rgb(frame: &Frame, x: f32, y: f32, r: i32) -> [f32; 3] {
 
 pub fn luminance([r, g, b]: [f32; 3]) -> f32 {
     0.2126 * r + 0.7152 * g + 0.0722 * b
+}
+
+pub mod reference;
+
+use marcher::render::probe::Sample;
+use marcher::render::Probe;
+
+/// A scene from RON text, panicking with the error on a mistake.
+pub fn scene(text: &str) -> Scene {
+    Scene::from_source(text, std::path::Path::new("test.ron")).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Evaluates a scene's distance functions at points on the GPU.
+pub fn probe(device: &Arc<Device>, scene: &Scene, points: &[[f32; 3]]) -> Vec<Sample> {
+    let mut probe = Probe::new(device, scene).unwrap();
+    let out = probe.eval(points).unwrap();
+    drop(probe);
+    assert_no_validation_errors(device);
+    out
+}
+
+/// Deterministic pseudo-random points in a cube of half side `r` about `c`.
+pub fn points(n: usize, c: [f32; 3], r: f32, seed: u64) -> Vec<[f32; 3]> {
+    let mut s = seed
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((s >> 40) as f32 / (1u64 << 24) as f32) * 2.0 - 1.0
+    };
+    (0..n)
+        .map(|_| [c[0] + r * next(), c[1] + r * next(), c[2] + r * next()])
+        .collect()
 }
