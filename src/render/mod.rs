@@ -36,10 +36,15 @@ impl RenderDesc {
     /// Compiles the frame shader for a scene.
     pub fn for_scene(scene: &Scene, width: u32, height: u32) -> Result<Self> {
         let spirv = scene.compile("frame.comp").map_err(|e| {
-            anyhow::anyhow!(
+            let what = format!(
                 "compiling the frame shader for {}: {e}",
                 scene.path.display()
-            )
+            );
+            if e.in_user_file {
+                crate::error::bad_input(what)
+            } else {
+                anyhow::anyhow!(what)
+            }
         })?;
         Ok(Self {
             width,

@@ -84,12 +84,11 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
     .collect()
 }
 
-/// Whether the shapes below glow: all of them, none, or some.
+/// Whether the shapes below a node glow (the nearest material above says).
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Glow {
     All,
     None,
-    Some,
 }
 
 struct Gen<'a> {

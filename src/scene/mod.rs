@@ -22,6 +22,22 @@ use types::{Effect, Light, Shadows, Texture};
 /// The seed scene, also the default of every command.
 pub const SEED_SOURCE: &str = include_str!("../../scenes/seed.ron");
 
+/// A shader that did not compile for a scene. An error inside a user's
+/// `Glsl` file is the user's to fix; any other is marcher's own bug.
+#[derive(Debug, Clone)]
+pub struct CompileError {
+    pub message: String,
+    pub in_user_file: bool,
+}
+
+impl std::fmt::Display for CompileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for CompileError {}
+
 /// A parsed, checked scene with the sources its shaders need.
 #[derive(Clone, Debug)]
 pub struct Scene {
@@ -62,6 +78,20 @@ impl Scene {
             if let types::Node::Glsl { file: f, .. } = node {
                 let resolved = dir.join(f);
                 match std::fs::read_to_string(&resolved) {
+                    Ok(text) if !defines_sdf(&text) && error.is_none() => {
+                        let shown = f.to_string_lossy();
+                        let (line, col) =
+                            parse::string_position(source, &shown, 0).unwrap_or((1, 1));
+                        error = Some(SceneError {
+                            file: path.to_path_buf(),
+                            line,
+                            col,
+                            message: format!(
+                                "Glsl: `{}` does not define `float sdf(vec3 p)`",
+                                resolved.display()
+                            ),
+                        });
+                    }
                     Ok(text) => user_files.push((f.clone(), resolved, text)),
                     Err(e) if error.is_none() => {
                         let shown = f.to_string_lossy();
@@ -109,18 +139,28 @@ impl Scene {
     /// Compiles one of the scene-dependent shaders (`frame.comp`,
     /// `probe.comp`) for this scene. A compile error inside a user's file
     /// is reported against that file and line.
-    pub fn compile(&self, shader_name: &str) -> Result<Vec<u32>, String> {
+    pub fn compile(&self, shader_name: &str) -> Result<Vec<u32>, CompileError> {
         let generated = self.generate();
         let mut extra = generated.user_files.clone();
         extra.push(("scene.glsl".into(), generated.source));
-        let source =
-            shader::source(shader_name).ok_or_else(|| format!("no shader named {shader_name}"))?;
+        let source = shader::source(shader_name).ok_or_else(|| CompileError {
+            message: format!("no shader named {shader_name}"),
+            in_user_file: false,
+        })?;
         shader::compile(shader_name, source, &extra, &[]).map_err(|e| {
-            let mut e = e;
+            let mut message = e;
+            let mut in_user_file = false;
             for (i, (_, resolved, _)) in self.user_files.iter().enumerate() {
-                e = e.replace(&format!("user/{i}.glsl"), &resolved.display().to_string());
+                let name = format!("user/{i}.glsl");
+                if message.contains(&name) {
+                    in_user_file = true;
+                    message = message.replace(&name, &resolved.display().to_string());
+                }
             }
-            e
+            CompileError {
+                message: message.trim().replace('\n', "; "),
+                in_user_file,
+            }
         })
     }
 
@@ -235,6 +275,12 @@ impl Scene {
     pub fn view(&self, t: f32) -> motion::View {
         motion::view(&self.file.camera, t)
     }
+}
+
+/// Whether a user's GLSL has the function a `Glsl` node calls.
+fn defines_sdf(text: &str) -> bool {
+    let squeezed: String = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    squeezed.contains("float sdf(vec3") || squeezed.contains("float sdf (vec3")
 }
 
 /// The name of an effect as the file writes it.

@@ -34,13 +34,22 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
     // Optional fields are written plainly (`shininess: 8`, not `Some(8)`).
     ron::Options::default()
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        // Room for the deepest tree validation allows (a few levels of
+        // RON per node); what is deeper is reported in the same words.
+        .with_recursion_limit(4 * super::validate::MAX_DEPTH + 16)
         .from_str::<SceneFile>(source)
         .map_err(|e| {
             let start = e.span.start;
             let found = offending_text(source, &e.span);
-            let mut message = e.code.to_string();
+            let mut message = match e.code {
+                ron::Error::ExceededRecursionLimit => format!(
+                    "the scene is nested deeper than {} levels",
+                    super::validate::MAX_DEPTH
+                ),
+                code => code.to_string(),
+            };
             if !found.is_empty() && !message.contains(&found) {
-                message.push_str(&format!(", at `{found}`"));
+                message.push_str(&format!(", found `{found}`"));
             }
             SceneError {
                 file: file.to_path_buf(),
@@ -179,9 +188,4 @@ pub fn string_position(source: &str, text: &str, after: usize) -> Option<(usize,
     let quoted = format!("{text:?}");
     let i = source.get(after..)?.find(&quoted)? + after;
     Some(line_col(source, i))
-}
-
-/// Byte offset of the `root:` field, where the node tree starts.
-pub fn root_offset(source: &str) -> usize {
-    find_field(source, "root").unwrap_or(0)
 }

@@ -5,7 +5,7 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use super::parse::{node_positions, root_offset, string_position, SceneError};
+use super::parse::{node_positions, string_position, SceneError};
 use super::types::*;
 
 /// More nodes than this would make a `map()` too slow to be useful and
@@ -25,7 +25,6 @@ pub const MAX_POLAR_COUNT: u32 = 1024;
 
 struct Checker<'a> {
     file: &'a Path,
-    source: &'a str,
     positions: Vec<(String, usize, usize)>,
     next: usize,
     nodes: usize,
@@ -398,15 +397,12 @@ pub fn validate(scene: &SceneFile, source: &str, file: &Path) -> Result<(), Scen
     let names: BTreeSet<String> = scene.materials.keys().cloned().collect();
     let mut checker = Checker {
         file,
-        source,
         positions: node_positions(source),
         next: 0,
         nodes: 0,
         materials: &names,
     };
-    checker.node(&scene.root, 1)?;
-    let _ = root_offset;
-    Ok(())
+    checker.node(&scene.root, 1)
 }
 
 fn material(m: &Material) -> Check {

@@ -1,0 +1,229 @@
+//! Scene files a user gets wrong: each mistake is answered with
+//! `file:line:col`, what was wrong (the valid names where a name was
+//! wrong), exit code 2, and nothing written. And the `Glsl` node, whose
+//! compile errors are reported against the user's own file and line.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+use marcher::scene::Scene;
+
+fn error_of(text: &str) -> String {
+    match Scene::from_source(text, Path::new("scene.ron")) {
+        Ok(_) => panic!("accepted:\n{text}"),
+        Err(e) => e.to_string(),
+    }
+}
+
+fn assert_error(text: &str, at: &str, needles: &[&str]) {
+    let e = error_of(text);
+    // `at` is "line:col", or "line" where the column does not matter.
+    let prefix = if at.contains(':') {
+        format!("scene.ron:{at}: ")
+    } else {
+        format!("scene.ron:{at}:")
+    };
+    assert!(e.starts_with(&prefix), "expected {prefix} in `{e}`");
+    for n in needles {
+        assert!(e.contains(n), "expected `{n}` in `{e}`");
+    }
+}
+
+#[test]
+fn syntax_errors_say_where_and_what_was_expected() {
+    assert_error(
+        "Scene(\n    root: Union([\n        Sphere(radius: 1.0)\n        Box(size: (1, 1, 1)),\n    ]),\n)",
+        "4:9",
+        &["Expected comma", "found `Box`"],
+    );
+    assert_error("Scene(root: Sphere(radius: 1.0)", "1:31", &["Expected"]);
+    assert_error("Scene(root: Sphere(radius: 1.0.0))", "1", &[]);
+}
+
+#[test]
+fn unknown_names_list_the_valid_ones() {
+    assert_error(
+        "Scene(\n  root: Spher(radius: 1),\n)",
+        "2:9",
+        &["`Spher`", "`Sphere`", "`Mandelbulb`", "`RepeatBounded`"],
+    );
+    assert_error(
+        "Scene(root: Sphere(radius: 1, colour: 3))",
+        "1",
+        &["`colour`", "`radius`"],
+    );
+    assert_error(
+        "Scene(effects: [Shadows(Sofft(k: 3))], root: Sphere(radius: 1))",
+        "1",
+        &["`Sofft`", "`Soft`", "`Improved`"],
+    );
+    assert_error(
+        "Scene(effects: [Fog(coefficient: 1)], root: Sphere(radius: 1))",
+        "1",
+        &["`Fog`", "`Attenuation`", "`AmbientOcclusion`"],
+    );
+    assert_error(
+        "Scene(rooot: Sphere(radius: 1))",
+        "1",
+        &["`rooot`", "`root`"],
+    );
+}
+
+#[test]
+fn out_of_range_values_name_the_node_and_field() {
+    let cases: [(&str, &str, &[&str]); 8] = [
+        (
+            "Scene(\n  root: Union([\n    Box(size: (1, 1, 1)),\n    Translate(by: (1, 0, 0), of: Sphere(radius: -1)),\n  ]),\n)",
+            "4:34",
+            &["Sphere", "radius", "-1"],
+        ),
+        ("Scene(root: Menger(size: 1, iterations: 40))", "1:13", &["Menger", "iterations", "40", "8"]),
+        ("Scene(root: Sphere(radius: NaN))", "1:13", &["Sphere", "radius", "NaN"]),
+        (
+            "Scene(root: Rotate(axis: (0, 0, 0), degrees: 30, of: Box(size: (1, 1, 1))))",
+            "1:13",
+            &["Rotate", "axis", "zero"],
+        ),
+        ("Scene(root: Plane(normal: (0, 0, 0)))", "1:13", &["Plane", "normal"]),
+        ("Scene(root: Box(size: (1, 0, 1)))", "1:13", &["Box", "size"]),
+        (
+            "Scene(root: Union([Sphere(radius: 1), Blend(amount: 2, a: Sphere(radius: 1), b: Sphere(radius: 2))]))",
+            "1:39",
+            &["Blend", "amount"],
+        ),
+        (
+            "Scene(effects: [AntiAliasing(samples: 0)], root: Sphere(radius: 1))",
+            "1",
+            &["AntiAliasing", "samples"],
+        ),
+    ];
+    for (text, at, needles) in cases {
+        assert_error(text, at, needles);
+    }
+}
+
+#[test]
+fn missing_materials_and_files_are_named() {
+    assert_error(
+        "Scene(\n  materials: { \"red\": (color: (1, 0, 0)) },\n  root: Material(name: \"blue\", of: Sphere(radius: 1)),\n)",
+        "3:9",
+        &["no material `blue`", "`red`"],
+    );
+    assert_error(
+        "Scene(\n  root: Glsl(file: \"nowhere.glsl\", lipschitz: 1),\n)",
+        "2:20",
+        &["nowhere.glsl", "cannot read"],
+    );
+}
+
+#[test]
+fn limits_on_size_and_depth() {
+    let mut deep = String::from("Sphere(radius: 1)");
+    for _ in 0..70 {
+        deep = format!("Translate(by: (0, 0, 0), of: {deep})");
+    }
+    assert!(error_of(&format!("Scene(root: {deep})")).contains("deeper than 64"));
+    let many = vec!["Sphere(radius: 1)"; 2100].join(", ");
+    assert!(error_of(&format!("Scene(root: Union([{many}]))")).contains("more than 2048 nodes"));
+}
+
+#[test]
+fn the_binary_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("bad.ron");
+    std::fs::write(
+        &scene,
+        "Scene(\n  root: Menger(size: -1, iterations: 3),\n)\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("bad.ron:2:9: Menger: size"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(!out.exists());
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render",
+            "/nonexistent/scene.ron",
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot read the scene file"));
+}
+
+#[test]
+fn glsl_nodes_run_the_users_distance_function() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("wobble.glsl"),
+        "// A sphere with ripples: |grad| <= 1 + 0.1 * 5.\nfloat sdf(vec3 p) {\n    return length(p) - 1.0 + 0.1 * sin(5.0 * p.x);\n}\n",
+    )
+    .unwrap();
+    let path = dir.path().join("s.ron");
+    let text =
+        "Scene(root: Translate(by: (1, 0, 0), of: Glsl(file: \"wobble.glsl\", lipschitz: 1.5)))";
+    let scene = Scene::from_source(text, &path).unwrap();
+    let device = common::device();
+    let pts = common::points(200, [0.0; 3], 2.0, 1);
+    for (p, s) in pts.iter().zip(common::probe(&device, &scene, &pts)) {
+        let q = [p[0] - 1.0, p[1], p[2]];
+        let l = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+        let want = (l - 1.0 + 0.1 * (5.0 * q[0]).sin()) / 1.5;
+        assert!(
+            (s.distance - want).abs() < 1e-4,
+            "at {p:?}: {} vs {want}",
+            s.distance
+        );
+    }
+}
+
+#[test]
+fn glsl_compile_errors_point_into_the_users_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let user = dir.path().join("broken.glsl");
+    std::fs::write(
+        &user,
+        "float sdf(vec3 p) {\n    return lenght(p) - 1.0;\n}\n",
+    )
+    .unwrap();
+    let scene_path = dir.path().join("s.ron");
+    std::fs::write(
+        &scene_path,
+        "Scene(root: Glsl(file: \"broken.glsl\", lipschitz: 1))",
+    )
+    .unwrap();
+    let out = dir.path().join("out.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render",
+            scene_path.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("{}:2", user.display())), "{err}");
+    assert!(err.contains("lenght"), "{err}");
+    assert!(!out.exists());
+    // A file without the function is refused before compiling.
+    std::fs::write(&user, "float other(vec3 p) { return 0.0; }\n").unwrap();
+    let e = Scene::load(&scene_path).unwrap_err().to_string();
+    assert!(e.contains("does not define `float sdf(vec3 p)`"), "{e}");
+}
