@@ -37,15 +37,18 @@ Surface material0(vec3 pw, vec3 po, float trap) {
 }
 
 float mapD(vec3 p) {
+    EVAL_COUNT();
     return min(sdPlane(p, vec3(0, 1, 0), -3.0), sdMenger(p, 1.0, 3).x);
 }
 
 vec2 mapDG(vec3 p) {
+    EVAL_COUNT();
     float m = sdMenger(p, 1.0, 3).x;
     return vec2(min(sdPlane(p, vec3(0, 1, 0), -3.0), m), m);
 }
 
 SceneHit mapM(vec3 p) {
+    EVAL_COUNT();
     float plane = sdPlane(p, vec3(0, 1, 0), -3.0);
     vec2 m = sdMenger(p, 1.0, 3);
     if (plane < m.x) {

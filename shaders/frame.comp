@@ -8,6 +8,10 @@
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
 layout(set = 0, binding = 0, rgba8) uniform writeonly image2D out_image;
+#ifdef COUNT_EVALS
+// Distance evaluations per pixel, when the host asks for them.
+layout(std430, set = 0, binding = 2) writeonly buffer Counts { uint counts[]; };
+#endif
 
 #include <scene.glsl>
 #include "inc/shade.glsl"
@@ -57,6 +61,9 @@ void main() {
         return;
     }
     vec3 color = vec3(0.0);
+    // A sample that came out NaN or infinite marks the pixel with alpha 0,
+    // so that tests (and a user looking at the PNG) can see it.
+    bool invalid = false;
     for (int i = 0; i < AA_SAMPLES; i++) {
         // Sample 0 at the pixel centre, the rest on the R2 sequence
         // (Roberts 2018), which covers the pixel evenly for any count.
@@ -65,7 +72,12 @@ void main() {
         vec2 uv = (2.0 * (vec2(pixel) + jitter) - vec2(extent)) / float(extent.x);
         uv.y = -uv.y;
         vec3 rd = normalize(P.cam_fwd.xyz + P.cam_pos.w * (uv.x * P.cam_right.xyz + uv.y * P.cam_up.xyz));
-        color += clamp(trace(P.cam_pos.xyz, rd), 0.0, 1.0);
+        vec3 c = trace(P.cam_pos.xyz, rd);
+        invalid = invalid || any(isnan(c)) || any(isinf(c));
+        color += clamp(c, 0.0, 1.0);
     }
-    imageStore(out_image, ivec2(pixel), vec4(color / float(AA_SAMPLES), 1.0));
+    imageStore(out_image, ivec2(pixel), vec4(color / float(AA_SAMPLES), invalid ? 0.0 : 1.0));
+#ifdef COUNT_EVALS
+    counts[pixel.y * extent.x + pixel.x] = g_evals;
+#endif
 }

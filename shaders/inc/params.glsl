@@ -38,4 +38,13 @@ layout(std140, set = 0, binding = 1) uniform Params {
     MaterialParams materials[MAX_MATERIALS];
 } P;
 
+// Counting distance evaluations, compiled in only when asked for, so that
+// counting costs nothing otherwise. Every map function calls EVAL_COUNT().
+#ifdef COUNT_EVALS
+uint g_evals = 0u;
+#define EVAL_COUNT() g_evals++
+#else
+#define EVAL_COUNT()
+#endif
+
 #endif

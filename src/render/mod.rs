@@ -30,12 +30,30 @@ pub struct RenderDesc {
     pub workgroup: [u32; 2],
     /// SPIR-V of the frame's compute shader.
     pub spirv: Vec<u32>,
+    /// Whether the shader counts distance evaluations per pixel (compiled
+    /// in only then, so counting costs nothing otherwise).
+    pub count_evals: bool,
 }
 
 impl RenderDesc {
     /// Compiles the frame shader for a scene.
     pub fn for_scene(scene: &Scene, width: u32, height: u32) -> Result<Self> {
-        let spirv = scene.compile("frame.comp").map_err(|e| {
+        Self::for_scene_with(scene, width, height, false)
+    }
+
+    /// As `for_scene`, with the evaluation counter compiled in or not.
+    pub fn for_scene_with(
+        scene: &Scene,
+        width: u32,
+        height: u32,
+        count_evals: bool,
+    ) -> Result<Self> {
+        let defines: &[(&str, &str)] = if count_evals {
+            &[("COUNT_EVALS", "1")]
+        } else {
+            &[]
+        };
+        let spirv = scene.compile("frame.comp", defines).map_err(|e| {
             let what = format!(
                 "compiling the frame shader for {}: {e}",
                 scene.path.display()
@@ -51,6 +69,7 @@ impl RenderDesc {
             height,
             workgroup: DEFAULT_WORKGROUP,
             spirv,
+            count_evals,
         })
     }
 }
@@ -63,6 +82,15 @@ pub struct Frame {
     pub rgba: Vec<u8>,
     /// GPU time of the frame's dispatches, where the device has timestamps.
     pub gpu_ms: Option<f64>,
+    /// Distance evaluations per pixel, where the renderer counts them.
+    pub evals: Option<Vec<u32>>,
+}
+
+impl Frame {
+    /// Pixels whose colour came out NaN or infinite (alpha 0).
+    pub fn invalid_pixels(&self) -> usize {
+        self.rgba.chunks(4).filter(|p| p[3] == 0).count()
+    }
 }
 
 /// Checks an image size against the device before anything is allocated.
@@ -110,6 +138,9 @@ pub struct Renderer {
     image: Image,
     params: Buffer,
     readback: Buffer,
+    /// One u32 per pixel: distance evaluations, when counted.
+    counts: Buffer,
+    count_evals: bool,
     commands: Commands,
     timestamps: Option<TimestampPool>,
 }
@@ -126,6 +157,7 @@ impl Renderer {
                 bindings: &[
                     vk::DescriptorType::STORAGE_IMAGE,
                     vk::DescriptorType::UNIFORM_BUFFER,
+                    vk::DescriptorType::STORAGE_BUFFER,
                 ],
                 workgroup: desc.workgroup,
             },
@@ -145,8 +177,23 @@ impl Renderer {
                 u64::from(desc.width) * u64::from(desc.height) * 4,
             ),
         )?;
+        let counts = Buffer::new(
+            device,
+            &BufferDesc {
+                name: "evaluation counts",
+                // A single word when not counting: the binding must exist.
+                size: if desc.count_evals {
+                    u64::from(desc.width) * u64::from(desc.height) * 4
+                } else {
+                    4
+                },
+                usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                location: gpu_allocator::MemoryLocation::GpuToCpu,
+            },
+        )?;
         pipeline.bind_storage_image(0, image.view);
         pipeline.bind_buffer(1, vk::DescriptorType::UNIFORM_BUFFER, params.raw);
+        pipeline.bind_buffer(2, vk::DescriptorType::STORAGE_BUFFER, counts.raw);
         Ok(Self {
             commands: Commands::new(device, "frame commands")?,
             timestamps: TimestampPool::new(device, "frame timestamps", 2)?,
@@ -155,6 +202,8 @@ impl Renderer {
             image,
             params,
             readback,
+            counts,
+            count_evals: desc.count_evals,
         })
     }
 
@@ -189,6 +238,9 @@ impl Renderer {
             height,
             rgba: self.readback.mapped()[..size].to_vec(),
             gpu_ms,
+            evals: self
+                .count_evals
+                .then(|| bytemuck::cast_slice::<u8, u32>(&self.counts.mapped()[..size]).to_vec()),
         })
     }
 
@@ -220,6 +272,14 @@ impl Renderer {
             .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
             .buffer(self.readback.raw)
+            .offset(0)
+            .size(vk::WHOLE_SIZE);
+        let counts_to_host = vk::BufferMemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .buffer(self.counts.raw)
             .offset(0)
             .size(vk::WHOLE_SIZE);
         let copy = vk::BufferImageCopy::default()
@@ -275,11 +335,11 @@ impl Renderer {
             );
             d.cmd_pipeline_barrier(
                 cmd,
-                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::COMPUTE_SHADER,
                 vk::PipelineStageFlags::HOST,
                 vk::DependencyFlags::empty(),
                 &[],
-                &[to_host],
+                &[to_host, counts_to_host],
                 &[],
             );
         }

@@ -33,7 +33,7 @@ const WORKGROUP: u32 = 64;
 impl Probe {
     pub fn new(device: &Arc<Device>, scene: &Scene) -> Result<Self> {
         let spirv = scene
-            .compile("probe.comp")
+            .compile("probe.comp", &[])
             .map_err(|e| anyhow::anyhow!("compiling the probe shader: {e}"))?;
         let pipeline = ComputePipeline::new(
             device,

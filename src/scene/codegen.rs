@@ -532,20 +532,20 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
     let (code, k, _) = body(false, false);
     let _ = write!(
         src,
-        "float mapD(vec3 p0) {{\n{code}    return d{k};\n}}\n\n"
+        "float mapD(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return d{k};\n}}\n\n"
     );
 
     let (code, k, gl) = body(false, true);
     let glow = gl.unwrap_or_else(|| "1e30".into());
     let _ = write!(
         src,
-        "// (distance, distance to glowing surfaces)\nvec2 mapDG(vec3 p0) {{\n{code}    return vec2(d{k}, {glow});\n}}\n\n"
+        "// (distance, distance to glowing surfaces)\nvec2 mapDG(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return vec2(d{k}, {glow});\n}}\n\n"
     );
 
     let (code, k, _) = body(true, false);
     let _ = write!(
         src,
-        "SceneHit mapM(vec3 p0) {{\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? defaultSurface() : s{k});\n}}\n\n#endif\n"
+        "SceneHit mapM(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? defaultSurface() : s{k});\n}}\n\n#endif\n"
     );
     Generated {
         source: src,

@@ -139,7 +139,11 @@ impl Scene {
     /// Compiles one of the scene-dependent shaders (`frame.comp`,
     /// `probe.comp`) for this scene. A compile error inside a user's file
     /// is reported against that file and line.
-    pub fn compile(&self, shader_name: &str) -> Result<Vec<u32>, CompileError> {
+    pub fn compile(
+        &self,
+        shader_name: &str,
+        defines: &[(&str, &str)],
+    ) -> Result<Vec<u32>, CompileError> {
         let generated = self.generate();
         let mut extra = generated.user_files.clone();
         extra.push(("scene.glsl".into(), generated.source));
@@ -147,7 +151,7 @@ impl Scene {
             message: format!("no shader named {shader_name}"),
             in_user_file: false,
         })?;
-        shader::compile(shader_name, source, &extra, &[]).map_err(|e| {
+        shader::compile(shader_name, source, &extra, defines).map_err(|e| {
             let mut message = e;
             let mut in_user_file = false;
             for (i, (_, resolved, _)) in self.user_files.iter().enumerate() {
