@@ -54,6 +54,13 @@ vec3 trace(vec3 ro, vec3 rd) {
     return color;
 }
 
+// NaN or infinity, tested on the bits: drivers may fold isnan() and
+// isinf() away under their fast-math assumptions, but not integer logic.
+bool finite(vec3 c) {
+    uvec3 exponent = floatBitsToUint(c) & 0x7f800000u;
+    return all(notEqual(exponent, uvec3(0x7f800000u)));
+}
+
 void main() {
     uvec2 pixel = gl_GlobalInvocationID.xy;
     uvec2 extent = P.counts.zw;
@@ -73,7 +80,7 @@ void main() {
         uv.y = -uv.y;
         vec3 rd = normalize(P.cam_fwd.xyz + P.cam_pos.w * (uv.x * P.cam_right.xyz + uv.y * P.cam_up.xyz));
         vec3 c = trace(P.cam_pos.xyz, rd);
-        invalid = invalid || any(isnan(c)) || any(isinf(c));
+        invalid = invalid || !finite(c);
         color += clamp(c, 0.0, 1.0);
     }
     imageStore(out_image, ivec2(pixel), vec4(color / float(AA_SAMPLES), invalid ? 0.0 : 1.0));

@@ -2,7 +2,7 @@
 
 use anyhow::{Context as _, Result};
 
-use crate::cli::{Command, Opts, RenderConfig};
+use crate::cli::{Command, GalleryConfig, Opts, RenderConfig};
 use crate::error::bad_input;
 use crate::render::{check_extent, check_workgroup, RenderDesc, Renderer};
 use crate::scene::Scene;
@@ -15,6 +15,10 @@ pub fn run(opts: Opts) -> Result<()> {
         Command::Render(render_opts) => {
             let config = render_opts.into_config()?;
             render(&config, opts.device.as_ref())
+        }
+        Command::Gallery(gallery_opts) => {
+            let config = gallery_opts.into_config()?;
+            gallery(&config, opts.device.as_ref())
         }
     }
 }
@@ -86,6 +90,42 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
                 frame.height
             ),
         }
+    }
+    Ok(())
+}
+
+fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<()> {
+    // Every scene is read and checked before the device starts.
+    let scenes = config
+        .jobs
+        .iter()
+        .map(|(path, _)| load_scene(Some(path)))
+        .collect::<Result<Vec<_>>>()?;
+    let device = Device::open(selector)?;
+    check_extent(&device, config.width, config.height).map_err(bad_input)?;
+    for (scene, (path, out)) in scenes.iter().zip(&config.jobs) {
+        let desc = RenderDesc::for_scene(scene, config.width, config.height)?;
+        let mut renderer = Renderer::new(&device, &desc)?;
+        let frame = renderer
+            .frame(&scene.params(config.time, config.width, config.height))
+            .with_context(|| format!("rendering {}", path.display()))?;
+        if frame.invalid_pixels() > 0 {
+            log::warn!(
+                "{}: {} pixels came out NaN or infinite (transparent in the PNG)",
+                path.display(),
+                frame.invalid_pixels()
+            );
+        }
+        output::write_png(out, frame.width, frame.height, &frame.rgba, config.force)?;
+        println!(
+            "wrote {} from {}{}",
+            out.display(),
+            path.display(),
+            frame
+                .gpu_ms
+                .map(|ms| format!(" (GPU {ms:.1} ms)"))
+                .unwrap_or_default()
+        );
     }
     Ok(())
 }

@@ -31,6 +31,87 @@ pub enum Command {
     Render(RenderOpts),
     /// List the Vulkan devices with their type, API version and timestamp support.
     Devices,
+    /// Render every scene in a folder to a thumbnail each (the README's gallery).
+    Gallery(GalleryOpts),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct GalleryOpts {
+    /// Folder of scene files (*.ron).
+    #[arg(long, default_value = "scenes")]
+    pub scenes: PathBuf,
+    /// Folder the thumbnails go to, as NAME.png.
+    #[arg(short, long, default_value = "docs/gallery")]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 320)]
+    pub width: u32,
+    #[arg(long, default_value_t = 180)]
+    pub height: u32,
+    /// Scene time in seconds.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub time: f32,
+    /// Overwrite existing thumbnails.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// A gallery job: each scene file and its thumbnail.
+#[derive(Clone, Debug)]
+pub struct GalleryConfig {
+    pub width: u32,
+    pub height: u32,
+    pub time: f32,
+    pub force: bool,
+    pub jobs: Vec<(PathBuf, PathBuf)>,
+}
+
+impl GalleryOpts {
+    pub fn into_config(self) -> Result<GalleryConfig> {
+        if self.width == 0 || self.height == 0 {
+            return Err(bad_input(format!(
+                "the image size {}x{} is empty; --width and --height must be at least 1",
+                self.width, self.height
+            )));
+        }
+        if !self.time.is_finite() {
+            return Err(bad_input("--time must be a finite number of seconds"));
+        }
+        let entries = std::fs::read_dir(&self.scenes).map_err(|e| {
+            bad_input(format!(
+                "cannot read the scene folder `{}`: {e}",
+                self.scenes.display()
+            ))
+        })?;
+        let mut scenes: Vec<PathBuf> = entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "ron"))
+            .collect();
+        scenes.sort();
+        if scenes.is_empty() {
+            return Err(bad_input(format!(
+                "`{}` holds no scene files (*.ron)",
+                self.scenes.display()
+            )));
+        }
+        let mut jobs = Vec::new();
+        for scene in scenes {
+            let name = scene
+                .file_stem()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .into_owned();
+            let out = self.out.join(format!("{name}.png"));
+            output::check_writable(&out, self.force)?;
+            jobs.push((scene, out));
+        }
+        Ok(GalleryConfig {
+            width: self.width,
+            height: self.height,
+            time: self.time,
+            force: self.force,
+            jobs,
+        })
+    }
 }
 
 #[derive(clap::Args, Debug)]

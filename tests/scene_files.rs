@@ -227,3 +227,42 @@ fn glsl_compile_errors_point_into_the_users_file() {
     let e = Scene::load(&scene_path).unwrap_err().to_string();
     assert!(e.contains("does not define `float sdf(vec3 p)`"), "{e}");
 }
+
+/// Every node example in docs/scenes.md is a valid scene root, so the
+/// documentation cannot drift from the format.
+#[test]
+fn every_example_in_the_docs_parses() {
+    let doc =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/scenes.md")).unwrap();
+    let mut roots = 0;
+    for line in doc.lines().filter(|l| l.starts_with('|')) {
+        // Table rows: the example is the code span in the second column.
+        let cols: Vec<&str> = line.split('|').collect();
+        let Some(example) = cols
+            .get(2)
+            .and_then(|c| c.trim().strip_prefix('`'))
+            .and_then(|c| c.strip_suffix('`'))
+        else {
+            continue;
+        };
+        if example.starts_with("Glsl") {
+            continue; // needs its file
+        }
+        let text = format!("Scene(materials: {{ \"red\": (color: (1, 0, 0)) }}, root: {example})");
+        Scene::from_source(&text, Path::new("docs.ron"))
+            .unwrap_or_else(|e| panic!("{example}: {e}"));
+        roots += 1;
+    }
+    assert!(roots >= 30, "only {roots} node examples found");
+    // The whole-scene examples in ```ron blocks that start with `Scene(`.
+    let mut scenes = 0;
+    for block in doc.split("```ron").skip(1) {
+        let code = block.split("```").next().unwrap().trim();
+        if code.starts_with("Scene(") {
+            Scene::from_source(code, Path::new("docs.ron"))
+                .unwrap_or_else(|e| panic!("{code}: {e}"));
+            scenes += 1;
+        }
+    }
+    assert!(scenes >= 2);
+}
