@@ -26,8 +26,18 @@ fn loops(spirv: &[u32]) -> usize {
     n
 }
 
-fn frame_spirv(scene: &Scene) -> Vec<u32> {
-    scene.compile("frame.comp", &[]).unwrap()
+/// Each pass the scene dispatches, with its SPIR-V.
+fn passes(scene: &Scene) -> Vec<(&'static str, Vec<u32>)> {
+    RenderDesc::for_scene(scene, 8, 8)
+        .unwrap()
+        .passes
+        .into_iter()
+        .map(|p| (p.name, p.spirv))
+        .collect()
+}
+
+fn total_words(p: &[(&'static str, Vec<u32>)]) -> usize {
+    p.iter().map(|(_, s)| s.len()).sum()
 }
 
 fn gallery(name: &str) -> Scene {
@@ -42,18 +52,19 @@ fn a_scene_without_shadows_has_no_shadow_march() {
     let with = Scene::seed();
     assert!(with.has_effect("Shadows"));
     let without = with.without_effect("Shadows");
-    let (a, b) = (frame_spirv(&with), frame_spirv(&without));
-    // The shadow march is a loop bounded by a uniform, so no optimiser can
-    // unroll it away; it holds an inlined copy of the map's own loop (the
-    // sponge's iterations). Without shadows both are gone.
-    assert_eq!(
-        loops(&a),
-        loops(&b) + 2,
-        "loops with {} / without {}",
-        loops(&a),
-        loops(&b)
-    );
-    assert!(a.len() > b.len());
+    let (a, b) = (passes(&with), passes(&without));
+    let names = |p: &[(&'static str, Vec<u32>)]| p.iter().map(|(n, _)| *n).collect::<Vec<&str>>();
+    assert_eq!(names(&a), ["primary", "shadow", "composite"]);
+    assert_eq!(names(&b), ["primary", "composite"]);
+    // The shadow march lives in the shadow pass: a loop bounded by a
+    // uniform (no optimiser can unroll it away) around an inlined copy of
+    // the sponge's own loop, inside the loop over lights. The other passes
+    // have the same loops either way: no shadow march hides in them.
+    assert!(loops(&a[1].1) >= 2);
+    assert_eq!(loops(&a[0].1), loops(&b[0].1));
+    assert_eq!(loops(&a[2].1), loops(&b[1].1));
+    // The primary pass is the very same code.
+    assert_eq!(a[0].1, b[0].1);
 }
 
 #[test]
@@ -69,9 +80,9 @@ fn every_listed_effect_is_code_and_every_unlisted_one_is_not() {
         let with = gallery(scene);
         assert!(with.has_effect(effect), "{scene} lists no {effect}");
         let without = with.without_effect(effect);
-        let (a, b) = (frame_spirv(&with), frame_spirv(&without));
+        let (a, b) = (passes(&with), passes(&without));
         assert!(
-            a.len() > b.len(),
+            total_words(&a) > total_words(&b),
             "{scene}: removing {effect} left the SPIR-V as large"
         );
         assert_ne!(with.generate().source, without.generate().source);

@@ -28,13 +28,13 @@ fn validation_counts_a_deliberate_error() {
 
 #[test]
 fn run_time_compile_matches_build_time_spirv() {
-    // build.rs compiled frame.comp against the stand-in scene; the run-time
+    // build.rs compiled composite.comp against the stand-in scene; the run-time
     // path, given the same files, must produce the same words.
-    let source = shader::source("frame.comp").unwrap();
+    let source = shader::source("composite.comp").unwrap();
     let stand_in = shader::source("build_scene.glsl").unwrap().to_string();
     let extra = vec![("scene.glsl".to_string(), stand_in)];
-    let spirv = shader::compile("frame.comp", source, &extra, &[]).unwrap();
-    assert_eq!(spirv, shader::precompiled("frame.comp").unwrap());
+    let spirv = shader::compile("composite.comp", source, &extra, &[]).unwrap();
+    assert_eq!(spirv, shader::precompiled("composite.comp").unwrap());
 }
 
 #[test]

@@ -1,54 +1,62 @@
-// Phong lighting from every light, with shadows, ambient occlusion and
-// distance attenuation where the scene has them.
+// Phong lighting from every light, with distance attenuation where the
+// scene has it. Shadows and ambient occlusion come in as arguments: the
+// shadow and AO passes computed them for primary hits; reflected hits
+// compute their own (see reflect.comp).
 #ifndef SHADE_GLSL
 #define SHADE_GLSL
 
 #include "march.glsl"
 
-vec3 shade(vec3 p, vec3 n, vec3 rd, float t, Surface s) {
-    float eps = P.march.x;
+// Every light fully visible: the visibility without shadows.
+float[MAX_LIGHTS] allVisible() {
+    return float[MAX_LIGHTS](1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0);
+}
+
+// visible[i]: visibility of light i (1 where the scene has no shadows).
+vec3 shade(vec3 p, vec3 n, vec3 rd, float t, Surface s, float visible[MAX_LIGHTS], float occlusion) {
 #if ATTENUATION
     float a = P.effects.y;
 #else
     float a = 0.0;
 #endif
-    float ambient = P.phong.x * s.coeffs.x;
-#if AO_SAMPLES > 0
-    ambient *= ambientOcclusion(p, n);
-#endif
+    float ambient = P.phong.x * s.coeffs.x * occlusion;
     float shininess = s.coeffs.w > 0.0 ? s.coeffs.w : P.phong.w;
 
     // Ambient (and emission) fade with distance to the eye, direct light
     // with distance to the light (seed report, 2.8).
     vec3 color = s.color * (ambient + s.emission) * exp(-a * t);
     for (uint i = 0u; i < P.counts2.x; i++) {
-        LightParams light = P.lights[i];
-        vec3 l;
         float light_dist;
-        if (light.pos.w > 0.5) {
-            l = -normalize(light.pos.xyz);
-            light_dist = P.march.y;
-        } else {
-            vec3 to_light = light.pos.xyz - p;
-            light_dist = length(to_light);
-            l = to_light / light_dist;
-        }
+        vec3 l = toLight(i, p, light_dist);
         float diffuse = max(dot(n, l), 0.0);
         if (diffuse <= 0.0) {
             continue;
         }
         float specular = pow(max(dot(reflect(-l, n), -rd), 0.0), shininess);
-        float visible = 1.0;
-#if SHADOW_MODE > 0
-        // Leave the surface by a few epsilons so the shadow ray does not
-        // start inside the hit tolerance and shadow its own origin.
-        visible = shadow(p + n * (4.0 * eps), l, light_dist);
-#endif
-        float fall = light.pos.w > 0.5 ? 1.0 : exp(-a * light_dist);
+        float fall = P.lights[i].pos.w > 0.5 ? 1.0 : exp(-a * light_dist);
         color += (s.color * P.phong.y * s.coeffs.y * diffuse + P.phong.z * s.coeffs.z * specular) *
-                 light.color.rgb * visible * fall;
+                 P.lights[i].color.rgb * visible[i] * fall;
     }
     return color;
 }
+
+// Where a ray leaves a surface without starting inside the hit tolerance.
+vec3 offsetFrom(vec3 p, vec3 n) {
+    return p + n * (4.0 * P.march.x);
+}
+
+#if SHADOW_MODE > 0
+// Visibility of every light from p, marched toward each lit one.
+void lightVisibility(vec3 p, vec3 n, out float visible[MAX_LIGHTS]) {
+    visible = allVisible();
+    for (uint i = 0u; i < P.counts2.x; i++) {
+        float dist;
+        vec3 l = toLight(i, p, dist);
+        if (dot(n, l) > 0.0) {
+            visible[i] = shadow(offsetFrom(p, n), l, dist);
+        }
+    }
+}
+#endif
 
 #endif

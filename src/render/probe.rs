@@ -8,7 +8,9 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::scene::Scene;
-use crate::vulkan::{Buffer, BufferDesc, Commands, ComputePipeline, Device, PipelineDesc};
+use crate::vulkan::{
+    Buffer, BufferDesc, Commands, ComputePipeline, DescriptorSet, Device, PipelineDesc,
+};
 
 /// One probed point: the march's distance, `mapM`'s distance (they must
 /// agree), the material index (-1 for none) and the orbit trap.
@@ -22,7 +24,9 @@ pub struct Sample {
 
 pub struct Probe {
     device: Arc<Device>,
+    // The pipeline before the set it uses, so it is destroyed first.
     pipeline: ComputePipeline,
+    set: DescriptorSet,
     params: Buffer,
     commands: Commands,
     scene: Scene,
@@ -35,16 +39,22 @@ impl Probe {
         let spirv = scene
             .compile("probe.comp", &[])
             .map_err(|e| anyhow::anyhow!("compiling the probe shader: {e}"))?;
+        let set = DescriptorSet::new(
+            device,
+            "probe set",
+            &[
+                vk::DescriptorType::STORAGE_BUFFER,
+                vk::DescriptorType::UNIFORM_BUFFER,
+                vk::DescriptorType::STORAGE_BUFFER,
+            ],
+        )?;
         let pipeline = ComputePipeline::new(
             device,
             &PipelineDesc {
                 name: "probe",
                 spirv: &spirv,
-                bindings: &[
-                    vk::DescriptorType::STORAGE_BUFFER,
-                    vk::DescriptorType::UNIFORM_BUFFER,
-                    vk::DescriptorType::STORAGE_BUFFER,
-                ],
+                set: &set,
+                push_constants: 0,
                 workgroup: [WORKGROUP, 1],
             },
         )?;
@@ -56,11 +66,12 @@ impl Probe {
             ),
         )?;
         params.write(scene.params(0.0, 1, 1).as_bytes());
-        pipeline.bind_buffer(1, vk::DescriptorType::UNIFORM_BUFFER, params.raw);
+        set.bind_buffer(1, vk::DescriptorType::UNIFORM_BUFFER, params.raw);
         Ok(Self {
             commands: Commands::new(device, "probe commands")?,
             device: device.clone(),
             pipeline,
+            set,
             params,
             scene: scene.clone(),
         })
@@ -96,13 +107,14 @@ impl Probe {
             .collect();
         input.write(bytemuck::cast_slice(&flat));
         self.params.write(self.scene.params(0.0, 1, 1).as_bytes());
-        self.pipeline
+        self.set
             .bind_buffer(0, vk::DescriptorType::STORAGE_BUFFER, output.raw);
-        self.pipeline
+        self.set
             .bind_buffer(2, vk::DescriptorType::STORAGE_BUFFER, input.raw);
 
         let cmd = self.commands.begin()?;
-        self.pipeline.dispatch(cmd, points.len() as u32, 1);
+        self.pipeline
+            .dispatch(cmd, &self.set, &[], points.len() as u32, 1);
         let barrier = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
             .dst_access_mask(vk::AccessFlags::HOST_READ);

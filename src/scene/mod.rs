@@ -168,6 +168,18 @@ impl Scene {
         })
     }
 
+    /// Anti-aliasing samples per pixel (1 without the effect).
+    pub fn samples(&self) -> u32 {
+        self.file
+            .effects
+            .iter()
+            .find_map(|e| match e {
+                Effect::AntiAliasing { samples } => Some(*samples),
+                _ => None,
+            })
+            .unwrap_or(1)
+    }
+
     /// Whether the scene lists an effect (by its name in the file).
     pub fn has_effect(&self, name: &str) -> bool {
         self.file.effects.iter().any(|e| effect_name(e) == name)

@@ -5,6 +5,7 @@
 
 mod buffer;
 mod command;
+mod descriptor;
 mod device;
 mod image;
 mod instance;
@@ -14,6 +15,7 @@ pub mod shader;
 
 pub use buffer::{Buffer, BufferDesc};
 pub use command::Commands;
+pub use descriptor::DescriptorSet;
 pub use device::{adapters, choose, Adapter, Device, DeviceSelector};
 pub use image::{Image, ImageDesc};
 pub use instance::{Instance, InstanceDesc, ValidationCounts};

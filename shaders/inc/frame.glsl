@@ -1,0 +1,72 @@
+// What every pass of a frame shares: the bindings of set 0, the G-buffer
+// the primary pass fills for the others, and the camera ray of a pixel's
+// anti-aliasing sample (pushed as a constant, one dispatch per sample).
+#ifndef FRAME_GLSL
+#define FRAME_GLSL
+
+layout(set = 0, binding = 0, rgba8) uniform writeonly image2D out_image;
+// binding 1: the Params uniform block (params.glsl)
+
+// Distance evaluations per pixel, summed over passes; written only when
+// the host compiles the counter in.
+layout(std430, set = 0, binding = 2) buffer Counts { uint counts[]; };
+
+struct GPixel {
+    vec4 pos_t;   // xyz: hit point; w: distance along the ray
+    vec4 normal;  // xyz: surface normal; w: glow gathered along the ray
+    vec4 dir;     // xyz: ray direction; w: 1 for a hit, 0 for a miss
+};
+layout(std430, set = 0, binding = 3) buffer GBuffer { GPixel gbuf[]; };
+// Visibility of each light (up to 8) from the primary hit.
+layout(std430, set = 0, binding = 4) buffer Visibility { vec4 visibility[]; };
+layout(std430, set = 0, binding = 5) buffer Occlusion { float occlusion[]; };
+// rgb: the colour seen in the mirror direction; a: how much of it shows.
+layout(std430, set = 0, binding = 6) buffer Reflected { vec4 reflected[]; };
+// rgb: the sum of the samples so far; a: 1 once a sample was NaN or infinite.
+layout(std430, set = 0, binding = 7) buffer Accum { vec4 accum[]; };
+
+layout(push_constant) uniform Push {
+    uint sample_index;
+} PC;
+
+bool pixelOf(out uvec2 pixel, out uint index) {
+    pixel = gl_GlobalInvocationID.xy;
+    uvec2 extent = P.counts.zw;
+    index = pixel.y * extent.x + pixel.x;
+    return pixel.x < extent.x && pixel.y < extent.y;
+}
+
+// The camera ray through this sample of the pixel. Sample 0 is at the
+// pixel centre, the rest on the R2 sequence (Roberts 2018), which covers
+// the pixel evenly for any count.
+vec3 cameraRay(uvec2 pixel, uint sample_index) {
+    uvec2 extent = P.counts.zw;
+    vec2 jitter = sample_index == 0u
+        ? vec2(0.5)
+        : fract(vec2(0.5) + float(sample_index) * vec2(0.7548776662, 0.5698402910));
+    // [-1, 1] across the width, y up, square pixels.
+    vec2 uv = (2.0 * (vec2(pixel) + jitter) - vec2(extent)) / float(extent.x);
+    uv.y = -uv.y;
+    return normalize(P.cam_fwd.xyz + P.cam_pos.w * (uv.x * P.cam_right.xyz + uv.y * P.cam_up.xyz));
+}
+
+// Adds this pass's distance evaluations to the pixel's count.
+void countEvals(uint index, bool first) {
+#ifdef COUNT_EVALS
+    counts[index] = (first ? 0u : counts[index]) + g_evals;
+#endif
+}
+
+// The direction to light i from p, and how far it is.
+vec3 toLight(uint i, vec3 p, out float dist) {
+    LightParams light = P.lights[i];
+    if (light.pos.w > 0.5) {
+        dist = P.march.y;
+        return -normalize(light.pos.xyz);
+    }
+    vec3 d = light.pos.xyz - p;
+    dist = length(d);
+    return d / dist;
+}
+
+#endif

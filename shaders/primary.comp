@@ -1,0 +1,24 @@
+#version 460
+// The primary pass: march each sample's camera ray, estimate the normal at
+// the hit, gather the glow along the way; write the G-buffer.
+
+layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
+
+#include <scene.glsl>
+#include "inc/frame.glsl"
+#include "inc/march.glsl"
+
+void main() {
+    uvec2 pixel;
+    uint i;
+    if (!pixelOf(pixel, i)) {
+        return;
+    }
+    vec3 ro = P.cam_pos.xyz;
+    vec3 rd = cameraRay(pixel, PC.sample_index);
+    March m = march(ro, rd);
+    vec3 p = ro + rd * m.t;
+    vec3 n = m.hit ? estimateNormal(p, P.march.z) : vec3(0.0);
+    gbuf[i] = GPixel(vec4(p, m.t), vec4(n, m.glow), vec4(rd, m.hit ? 1.0 : 0.0));
+    countEvals(i, PC.sample_index == 0u);
+}

@@ -1,0 +1,27 @@
+#version 460
+// The shadow pass: from each primary hit, march toward every light that
+// faces it; write each light's visibility.
+
+layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
+
+#include <scene.glsl>
+#include "inc/frame.glsl"
+#include "inc/shade.glsl"
+
+void main() {
+    uvec2 pixel;
+    uint i;
+    if (!pixelOf(pixel, i)) {
+        return;
+    }
+    GPixel g = gbuf[i];
+    float visible[MAX_LIGHTS] = allVisible();
+#if SHADOW_MODE > 0
+    if (g.dir.w > 0.5) {
+        lightVisibility(g.pos_t.xyz, g.normal.xyz, visible);
+    }
+#endif
+    visibility[2u * i] = vec4(visible[0], visible[1], visible[2], visible[3]);
+    visibility[2u * i + 1u] = vec4(visible[4], visible[5], visible[6], visible[7]);
+    countEvals(i, false);
+}

@@ -1,0 +1,332 @@
+//! The renderer: the passes' pipelines on one descriptor set, the G-buffer
+//! they share, the output image and its readback. `frame` records every
+//! pass through `record_pass`, which brackets the dispatch with
+//! timestamps, so no pass goes untimed.
+
+use std::sync::Arc;
+
+use anyhow::{Context as _, Result};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use super::{check_extent, check_workgroup, Frame, Params, PassTime, RenderDesc};
+use crate::vulkan::{
+    Buffer, BufferDesc, Commands, ComputePipeline, DescriptorSet, Device, Image, ImageDesc,
+    PipelineDesc, TimestampPool,
+};
+
+/// Bytes per pixel of each per-pixel buffer, by binding (see frame.glsl).
+const COUNTS: u64 = 4;
+const GBUFFER: u64 = 48;
+const VISIBILITY: u64 = 32;
+const OCCLUSION: u64 = 4;
+const REFLECTED: u64 = 16;
+const ACCUM: u64 = 16;
+
+struct Pass {
+    name: &'static str,
+    pipeline: ComputePipeline,
+}
+
+pub struct Renderer {
+    device: Arc<Device>,
+    // Pipelines before the set they use, so they are destroyed first.
+    passes: Vec<Pass>,
+    set: DescriptorSet,
+    image: Image,
+    params: Buffer,
+    readback: Buffer,
+    counts: Buffer,
+    _per_pixel: Vec<Buffer>,
+    samples: u32,
+    count_evals: bool,
+    commands: Commands,
+    timestamps: Option<TimestampPool>,
+}
+
+impl Renderer {
+    pub fn new(device: &Arc<Device>, desc: &RenderDesc) -> Result<Self> {
+        check_extent(device, desc.width, desc.height).map_err(anyhow::Error::msg)?;
+        check_workgroup(device, desc.workgroup).map_err(anyhow::Error::msg)?;
+        let pixels = u64::from(desc.width) * u64::from(desc.height);
+        let has = |name: &str| desc.passes.iter().any(|p| p.name == name);
+
+        use vk::DescriptorType as T;
+        let set = DescriptorSet::new(
+            device,
+            "frame set",
+            &[
+                T::STORAGE_IMAGE,
+                T::UNIFORM_BUFFER,
+                T::STORAGE_BUFFER,
+                T::STORAGE_BUFFER,
+                T::STORAGE_BUFFER,
+                T::STORAGE_BUFFER,
+                T::STORAGE_BUFFER,
+                T::STORAGE_BUFFER,
+            ],
+        )?;
+        let mut passes = Vec::new();
+        for p in &desc.passes {
+            let pipeline = ComputePipeline::new(
+                device,
+                &PipelineDesc {
+                    name: p.name,
+                    spirv: &p.spirv,
+                    set: &set,
+                    push_constants: 4,
+                    workgroup: desc.workgroup,
+                },
+            )?;
+            passes.push(Pass {
+                name: p.name,
+                pipeline,
+            });
+        }
+
+        let image = Image::new(
+            device,
+            &ImageDesc::storage_2d("frame image", desc.width, desc.height),
+        )?;
+        let params = Buffer::new(
+            device,
+            &BufferDesc::uniform("params", std::mem::size_of::<Params>() as u64),
+        )?;
+        let readback = Buffer::new(device, &BufferDesc::readback("readback", pixels * 4))?;
+        // A buffer the frame's passes do not use still has to be bound: it
+        // gets one word.
+        let storage = |name: &str, bytes: u64, used: bool, location| {
+            Buffer::new(
+                device,
+                &BufferDesc {
+                    name,
+                    size: if used { pixels * bytes } else { 16 },
+                    usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                    location,
+                },
+            )
+        };
+        let counts = storage(
+            "evaluation counts",
+            COUNTS,
+            desc.count_evals,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let per_pixel = vec![
+            storage("g-buffer", GBUFFER, true, MemoryLocation::GpuOnly)?,
+            storage(
+                "visibility",
+                VISIBILITY,
+                has("shadow"),
+                MemoryLocation::GpuOnly,
+            )?,
+            storage("occlusion", OCCLUSION, has("ao"), MemoryLocation::GpuOnly)?,
+            storage(
+                "reflected",
+                REFLECTED,
+                has("reflect"),
+                MemoryLocation::GpuOnly,
+            )?,
+            storage("accumulation", ACCUM, true, MemoryLocation::GpuOnly)?,
+        ];
+        set.bind_storage_image(0, image.view);
+        set.bind_buffer(1, T::UNIFORM_BUFFER, params.raw);
+        set.bind_buffer(2, T::STORAGE_BUFFER, counts.raw);
+        for (i, b) in per_pixel.iter().enumerate() {
+            set.bind_buffer(3 + i as u32, T::STORAGE_BUFFER, b.raw);
+        }
+        let stamps = 2 * passes.len() as u32 * desc.samples;
+        Ok(Self {
+            commands: Commands::new(device, "frame commands")?,
+            timestamps: TimestampPool::new(device, "pass timestamps", stamps)?,
+            device: device.clone(),
+            passes,
+            set,
+            image,
+            params,
+            readback,
+            counts,
+            _per_pixel: per_pixel,
+            samples: desc.samples,
+            count_evals: desc.count_evals,
+        })
+    }
+
+    pub fn device(&self) -> &Arc<Device> {
+        &self.device
+    }
+
+    /// The passes this renderer dispatches, in order.
+    pub fn pass_names(&self) -> Vec<&'static str> {
+        self.passes.iter().map(|p| p.name).collect()
+    }
+
+    /// Renders one frame and reads it back.
+    pub fn frame(&mut self, params: &Params) -> Result<Frame> {
+        let vk::Extent2D { width, height } = self.image.extent;
+        let mut params = *params;
+        params.counts[2] = width;
+        params.counts[3] = height;
+        self.params.write(params.as_bytes());
+
+        let cmd = self.commands.begin()?;
+        self.record(cmd);
+        self.commands
+            .submit_and_wait()
+            .context("rendering a frame")?;
+
+        let (gpu_ms, passes) = match &self.timestamps {
+            Some(t) => {
+                let ns = t.read_ns()?;
+                let mut passes: Vec<PassTime> = self
+                    .passes
+                    .iter()
+                    .map(|p| PassTime {
+                        name: p.name,
+                        ms: 0.0,
+                    })
+                    .collect();
+                for (k, pair) in ns.chunks(2).enumerate() {
+                    passes[k % self.passes.len()].ms += (pair[1] - pair[0]).max(0.0) / 1e6;
+                }
+                let total = (ns[ns.len() - 1] - ns[0]).max(0.0) / 1e6;
+                (Some(total), passes)
+            }
+            None => (None, vec![]),
+        };
+        let size = (width * height * 4) as usize;
+        Ok(Frame {
+            width,
+            height,
+            rgba: self.readback.mapped()[..size].to_vec(),
+            gpu_ms,
+            passes,
+            evals: self
+                .count_evals
+                .then(|| bytemuck::cast_slice::<u8, u32>(&self.counts.mapped()[..size]).to_vec()),
+        })
+    }
+
+    /// Debug label, timestamps around the dispatch, and a barrier that
+    /// makes its writes visible to the next pass: what every pass gets.
+    fn record_pass(&self, cmd: vk::CommandBuffer, pass: &Pass, sample: u32, stamp: u32) {
+        let vk::Extent2D { width, height } = self.image.extent;
+        if let Some(t) = &self.timestamps {
+            t.write(cmd, stamp, vk::PipelineStageFlags::TOP_OF_PIPE);
+        }
+        pass.pipeline
+            .dispatch(cmd, &self.set, &sample.to_le_bytes(), width, height);
+        if let Some(t) = &self.timestamps {
+            t.write(cmd, stamp + 1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        }
+        let barrier = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE);
+        // SAFETY: cmd is recording outside a render pass.
+        unsafe {
+            self.device.raw.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::DependencyFlags::empty(),
+                &[barrier],
+                &[],
+                &[],
+            );
+        }
+    }
+
+    fn record(&self, cmd: vk::CommandBuffer) {
+        let d = &self.device.raw;
+        let vk::Extent2D { width, height } = self.image.extent;
+        let range = Image::color_range();
+        let image_barrier = |src, dst, old, new| {
+            vk::ImageMemoryBarrier::default()
+                .src_access_mask(src)
+                .dst_access_mask(dst)
+                .old_layout(old)
+                .new_layout(new)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(self.image.raw)
+                .subresource_range(range)
+        };
+        let to_general = image_barrier(
+            vk::AccessFlags::empty(),
+            vk::AccessFlags::SHADER_WRITE,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::GENERAL,
+        );
+        let to_transfer = image_barrier(
+            vk::AccessFlags::SHADER_WRITE,
+            vk::AccessFlags::TRANSFER_READ,
+            vk::ImageLayout::GENERAL,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
+        let to_host = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE | vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ);
+        let copy = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width,
+                height,
+                depth: 1,
+            });
+        // SAFETY: cmd is recording; every handle is owned by self and alive.
+        unsafe {
+            if let Some(t) = &self.timestamps {
+                t.reset(cmd);
+            }
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_general],
+            );
+        }
+        let mut stamp = 0;
+        for sample in 0..self.samples {
+            for pass in &self.passes {
+                self.record_pass(cmd, pass, sample, stamp);
+                stamp += 2;
+            }
+        }
+        // SAFETY: as above.
+        unsafe {
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_transfer],
+            );
+            d.cmd_copy_image_to_buffer(
+                cmd,
+                self.image.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                self.readback.raw,
+                &[copy],
+            );
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::HOST,
+                vk::DependencyFlags::empty(),
+                &[to_host],
+                &[],
+                &[],
+            );
+        }
+    }
+}
