@@ -106,7 +106,7 @@ const VARIANTS: &[(&str, &[(&str, &str)])] = &[
         ],
     ),
     ("[hard]", &[("SHADOW_MODE", "1")]),
-    ("[count]", &[("COUNT_EVALS", "1")]),
+    ("[count]", &[("COUNT_EVALS", "1"), ("WRITE_DEPTH", "1")]),
 ];
 
 fn collect(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) {

@@ -25,6 +25,12 @@ layout(std430, set = 0, binding = 6) buffer Reflected { vec4 reflected[]; };
 // rgb: the sum of the samples so far; a: 1 once a sample was NaN or infinite.
 layout(std430, set = 0, binding = 7) buffer Accum { vec4 accum[]; };
 
+#ifdef WRITE_DEPTH
+// Distance along the centre ray of each pixel, -1 for a miss, for error
+// metrics; written only when the host asks for it.
+layout(std430, set = 0, binding = 8) writeonly buffer Depth { float depth[]; };
+#endif
+
 layout(push_constant) uniform Push {
     uint sample_index;
 } PC;

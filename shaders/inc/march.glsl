@@ -17,10 +17,12 @@ struct March {
 const float GLOW_GAIN = 0.3;
 
 // Marches from ro along unit rd. A hit is a step whose distance falls below
-// the hit epsilon; running out of steps or ray length is a miss.
+// the hit epsilon, or below the relative epsilon times the width of a pixel
+// at that distance, whichever is larger; running out of steps or ray length
+// is a miss.
 March march(vec3 ro, vec3 rd) {
-    float eps = P.march.x;
     float max_t = P.march.y;
+    float footprint = P.effects2.y * 2.0 * P.cam_pos.w / float(P.counts.z);
     March m = March(0.0, 0.0, false);
     for (uint i = 0u; i < P.counts.x; i++) {
         vec3 p = ro + rd * m.t;
@@ -35,7 +37,7 @@ March march(vec3 ro, vec3 rd) {
 #else
         float d = mapD(p);
 #endif
-        if (d < eps) {
+        if (d < max(P.march.x, footprint * m.t)) {
             m.hit = true;
             break;
         }
@@ -70,7 +72,7 @@ vec3 estimateNormal(vec3 p, float h) {
 // soft shadows a penumbra estimate in between.
 // https://iquilezles.org/articles/rmshadows/
 float shadow(vec3 ro, vec3 rd, float max_t) {
-    float eps = P.march.x;
+    float eps = P.effects2.z > 0.0 ? P.effects2.z : P.march.x;
     float k = P.effects.z;
     float res = 1.0;
     float t = 0.0;

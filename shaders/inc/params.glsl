@@ -30,7 +30,7 @@ layout(std140, set = 0, binding = 1) uniform Params {
     vec4 march;       // hit epsilon, max ray length, normal epsilon, time
     vec4 glow;        // rgb: glow colour; a: intensity
     vec4 effects;     // glow radius, attenuation coefficient, shadow k, AO distance
-    vec4 effects2;    // AO strength, -, -, -
+    vec4 effects2;    // AO strength, hit epsilon per unit of pixel footprint, shadow epsilon (0: the hit epsilon), -
     vec4 background;  // rgb
     uvec4 counts;     // max steps, shadow max steps, width, height
     uvec4 counts2;    // light count, -, -, -

@@ -32,9 +32,10 @@ pub struct RenderDesc {
     pub passes: Vec<PassShader>,
     /// Anti-aliasing samples per pixel: each runs every pass once.
     pub samples: u32,
-    /// Whether the shaders count distance evaluations per pixel (compiled
-    /// in only then, so counting costs nothing otherwise).
-    pub count_evals: bool,
+    /// Whether the shaders count distance evaluations per pixel and write
+    /// each pixel's depth (compiled in only then, so that measuring costs
+    /// nothing otherwise).
+    pub instrumented: bool,
 }
 
 impl RenderDesc {
@@ -43,20 +44,20 @@ impl RenderDesc {
         Self::for_scene_with(scene, width, height, false)
     }
 
-    /// As `for_scene`, with the evaluation counter compiled in or not.
+    /// As `for_scene`, instrumented (evaluation counts and depth) or not.
     pub fn for_scene_with(
         scene: &Scene,
         width: u32,
         height: u32,
-        count_evals: bool,
+        instrumented: bool,
     ) -> Result<Self> {
         Ok(Self {
             width,
             height,
             workgroup: DEFAULT_WORKGROUP,
-            passes: passes::compile(scene, count_evals)?,
+            passes: passes::compile(scene, instrumented)?,
             samples: scene.samples(),
-            count_evals,
+            instrumented,
         })
     }
 }
@@ -79,8 +80,10 @@ pub struct Frame {
     pub gpu_ms: Option<f64>,
     /// Each pass's GPU time, in dispatch order (empty without timestamps).
     pub passes: Vec<PassTime>,
-    /// Distance evaluations per pixel, where the renderer counts them.
+    /// Distance evaluations per pixel, where the renderer is instrumented.
     pub evals: Option<Vec<u32>>,
+    /// Distance along each pixel's centre ray (-1 for a miss), likewise.
+    pub depth: Option<Vec<f32>>,
 }
 
 impl Frame {

@@ -46,7 +46,8 @@ pub struct Params {
     pub glow: [f32; 4],
     /// glow radius, attenuation coefficient, shadow k, AO distance.
     pub effects: [f32; 4],
-    /// AO strength, -, -, -.
+    /// AO strength, hit epsilon per unit of pixel footprint, shadow epsilon
+    /// (0: the hit epsilon), -.
     pub effects2: [f32; 4],
     pub background: [f32; 4],
     /// max steps, shadow max steps, width, height.

@@ -30,9 +30,9 @@ pub fn pass_names(scene: &Scene) -> Vec<&'static str> {
 
 /// Compiles every pass the scene needs, in parallel (shaderc takes a tenth
 /// of a second or so for each).
-pub fn compile(scene: &Scene, count_evals: bool) -> Result<Vec<PassShader>> {
-    let defines: &[(&str, &str)] = if count_evals {
-        &[("COUNT_EVALS", "1")]
+pub fn compile(scene: &Scene, instrumented: bool) -> Result<Vec<PassShader>> {
+    let defines: &[(&str, &str)] = if instrumented {
+        &[("COUNT_EVALS", "1"), ("WRITE_DEPTH", "1")]
     } else {
         &[]
     };

@@ -22,6 +22,7 @@ const VISIBILITY: u64 = 32;
 const OCCLUSION: u64 = 4;
 const REFLECTED: u64 = 16;
 const ACCUM: u64 = 16;
+const DEPTH: u64 = 4;
 
 struct Pass {
     name: &'static str,
@@ -37,9 +38,10 @@ pub struct Renderer {
     params: Buffer,
     readback: Buffer,
     counts: Buffer,
+    depth: Buffer,
     _per_pixel: Vec<Buffer>,
     samples: u32,
-    count_evals: bool,
+    instrumented: bool,
     commands: Commands,
     timestamps: Option<TimestampPool>,
 }
@@ -58,6 +60,7 @@ impl Renderer {
             &[
                 T::STORAGE_IMAGE,
                 T::UNIFORM_BUFFER,
+                T::STORAGE_BUFFER,
                 T::STORAGE_BUFFER,
                 T::STORAGE_BUFFER,
                 T::STORAGE_BUFFER,
@@ -109,9 +112,10 @@ impl Renderer {
         let counts = storage(
             "evaluation counts",
             COUNTS,
-            desc.count_evals,
+            desc.instrumented,
             MemoryLocation::GpuToCpu,
         )?;
+        let depth = storage("depth", DEPTH, desc.instrumented, MemoryLocation::GpuToCpu)?;
         let per_pixel = vec![
             storage("g-buffer", GBUFFER, true, MemoryLocation::GpuOnly)?,
             storage(
@@ -135,6 +139,7 @@ impl Renderer {
         for (i, b) in per_pixel.iter().enumerate() {
             set.bind_buffer(3 + i as u32, T::STORAGE_BUFFER, b.raw);
         }
+        set.bind_buffer(8, T::STORAGE_BUFFER, depth.raw);
         let stamps = 2 * passes.len() as u32 * desc.samples;
         Ok(Self {
             commands: Commands::new(device, "frame commands")?,
@@ -146,9 +151,10 @@ impl Renderer {
             params,
             readback,
             counts,
+            depth,
             _per_pixel: per_pixel,
             samples: desc.samples,
-            count_evals: desc.count_evals,
+            instrumented: desc.instrumented,
         })
     }
 
@@ -202,8 +208,11 @@ impl Renderer {
             gpu_ms,
             passes,
             evals: self
-                .count_evals
+                .instrumented
                 .then(|| bytemuck::cast_slice::<u8, u32>(&self.counts.mapped()[..size]).to_vec()),
+            depth: self
+                .instrumented
+                .then(|| bytemuck::cast_slice::<u8, f32>(&self.depth.mapped()[..size]).to_vec()),
         })
     }
 
@@ -211,6 +220,7 @@ impl Renderer {
     /// makes its writes visible to the next pass: what every pass gets.
     fn record_pass(&self, cmd: vk::CommandBuffer, pass: &Pass, sample: u32, stamp: u32) {
         let vk::Extent2D { width, height } = self.image.extent;
+        self.device.begin_label(cmd, pass.name);
         if let Some(t) = &self.timestamps {
             t.write(cmd, stamp, vk::PipelineStageFlags::TOP_OF_PIPE);
         }
@@ -219,6 +229,7 @@ impl Renderer {
         if let Some(t) = &self.timestamps {
             t.write(cmd, stamp + 1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
         }
+        self.device.end_label(cmd);
         let barrier = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
             .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE);

@@ -326,7 +326,12 @@ pub struct March {
     pub normal: NormalEstimator,
     /// Offset of the normal estimate; the hit epsilon when absent.
     pub normal_epsilon: Option<f32>,
+    /// A hit also when the distance is below this many pixel widths at the
+    /// ray's distance (0: the absolute epsilon alone).
+    pub relative_epsilon: f32,
     pub shadow_steps: u32,
+    /// The shadow march's hit epsilon; the hit epsilon when absent.
+    pub shadow_epsilon: Option<f32>,
 }
 
 impl Default for March {
@@ -337,7 +342,9 @@ impl Default for March {
             hit_epsilon: 0.001,
             normal: NormalEstimator::default(),
             normal_epsilon: None,
+            relative_epsilon: 0.0,
             shadow_steps: 64,
+            shadow_epsilon: None,
         }
     }
 }

@@ -497,6 +497,10 @@ fn march(m: &March, l: &Lighting) -> Check {
     if let Some(e) = m.normal_epsilon {
         positive("march.normal_epsilon", e)?;
     }
+    if let Some(e) = m.shadow_epsilon {
+        positive("march.shadow_epsilon", e)?;
+    }
+    non_negative("march.relative_epsilon", m.relative_epsilon)?;
     non_negative("lighting.ambient", l.ambient)?;
     non_negative("lighting.diffuse", l.diffuse)?;
     non_negative("lighting.specular", l.specular)?;

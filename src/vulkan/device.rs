@@ -244,6 +244,24 @@ impl Device {
         let _ = unsafe { utils.set_debug_utils_object_name(&info) };
     }
 
+    /// Opens a debug label around commands (shown by debuggers and in
+    /// validation messages); a no-op without debug utils.
+    pub fn begin_label(&self, cmd: vk::CommandBuffer, name: &str) {
+        let (Some(utils), Ok(name)) = (&self.debug_utils, std::ffi::CString::new(name)) else {
+            return;
+        };
+        let label = vk::DebugUtilsLabelEXT::default().label_name(&name);
+        // SAFETY: cmd is recording on this device.
+        unsafe { utils.cmd_begin_debug_utils_label(cmd, &label) };
+    }
+
+    pub fn end_label(&self, cmd: vk::CommandBuffer) {
+        if let Some(utils) = &self.debug_utils {
+            // SAFETY: matches a begin_label on the same command buffer.
+            unsafe { utils.cmd_end_debug_utils_label(cmd) };
+        }
+    }
+
     pub fn wait_idle(&self) -> VkResult<()> {
         // SAFETY: a plain call on a live device.
         unsafe { self.raw.device_wait_idle() }.check("waiting for the device")

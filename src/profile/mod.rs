@@ -1,0 +1,198 @@
+//! Measuring: per-pass GPU time over many frames (`profile`), and what
+//! each accuracy setting costs in time and leaves in error (`sweep`).
+
+pub mod metrics;
+pub mod plot;
+pub mod sweep;
+
+use std::sync::Arc;
+
+use anyhow::Result;
+use serde::Serialize;
+
+use crate::render::{RenderDesc, Renderer};
+use crate::scene::Scene;
+use crate::vulkan::Device;
+
+/// Minimum, median and maximum of a set of timings, in milliseconds.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Stats {
+    pub min: f64,
+    pub median: f64,
+    pub max: f64,
+}
+
+impl Stats {
+    pub fn of(values: &[f64]) -> Self {
+        let mut v = values.to_vec();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        let median = if n == 0 {
+            0.0
+        } else if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        };
+        Self {
+            min: v.first().copied().unwrap_or(0.0),
+            median,
+            max: v.last().copied().unwrap_or(0.0),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct PassStats {
+    pub name: &'static str,
+    pub ms: Stats,
+}
+
+/// One profile of a scene at one size and workgroup.
+#[derive(Clone, Debug, Serialize)]
+pub struct Profile {
+    pub scene: String,
+    pub device: String,
+    pub width: u32,
+    pub height: u32,
+    pub workgroup: [u32; 2],
+    pub frames: u32,
+    pub samples_per_pixel: u32,
+    pub passes: Vec<PassStats>,
+    pub total_ms: Stats,
+    /// Camera rays (pixels times samples) per second, at the median time.
+    pub primary_rays_per_second: f64,
+    /// Distance evaluations per pixel, all passes together, from one extra
+    /// frame rendered with the counter compiled in.
+    pub evals_per_pixel_mean: f64,
+    pub evals_per_pixel_p99: f64,
+}
+
+#[derive(Clone, Debug)]
+pub struct ProfileConfig {
+    pub width: u32,
+    pub height: u32,
+    pub time: f32,
+    pub frames: u32,
+    pub warmup: u32,
+    pub workgroup: [u32; 2],
+}
+
+/// Renders `warmup` frames, then `frames` timed ones, then one counted.
+pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Result<Profile> {
+    let (w, h) = (cfg.width, cfg.height);
+    let params = scene.params(cfg.time, w, h);
+    let mut desc = RenderDesc::for_scene(scene, w, h)?;
+    desc.workgroup = cfg.workgroup;
+    let mut renderer = Renderer::new(device, &desc)?;
+    for _ in 0..cfg.warmup {
+        renderer.frame(&params)?;
+    }
+    let names = renderer.pass_names();
+    let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
+    let mut totals = Vec::new();
+    for _ in 0..cfg.frames {
+        let f = renderer.frame(&params)?;
+        let Some(total) = f.gpu_ms else {
+            anyhow::bail!(
+                "{} cannot write timestamps on its compute queue, so it cannot be profiled",
+                device.adapter.name
+            );
+        };
+        totals.push(total);
+        for (i, p) in f.passes.iter().enumerate() {
+            per_pass[i].push(p.ms);
+        }
+    }
+    drop(renderer);
+
+    let mut desc = RenderDesc::for_scene_with(scene, w, h, true)?;
+    desc.workgroup = cfg.workgroup;
+    let counted = Renderer::new(device, &desc)?.frame(&params)?;
+    let mut evals: Vec<u32> = counted.evals.unwrap_or_default();
+    evals.sort_unstable();
+    let mean = evals.iter().map(|&e| f64::from(e)).sum::<f64>() / evals.len().max(1) as f64;
+    let p99 = evals
+        .get(((evals.len() as f64) * 0.99) as usize)
+        .copied()
+        .unwrap_or(0);
+
+    let total_ms = Stats::of(&totals);
+    let rays = f64::from(w) * f64::from(h) * f64::from(desc.samples);
+    Ok(Profile {
+        scene: scene.path.display().to_string(),
+        device: device.adapter.name.clone(),
+        width: w,
+        height: h,
+        workgroup: cfg.workgroup,
+        frames: cfg.frames,
+        samples_per_pixel: desc.samples,
+        passes: names
+            .iter()
+            .zip(&per_pass)
+            .map(|(name, v)| PassStats {
+                name,
+                ms: Stats::of(v),
+            })
+            .collect(),
+        total_ms,
+        primary_rays_per_second: rays / (total_ms.median / 1e3).max(1e-12),
+        evals_per_pixel_mean: mean,
+        evals_per_pixel_p99: f64::from(p99),
+    })
+}
+
+/// The profile as a table for a terminal.
+pub fn table(p: &Profile) -> String {
+    let mut s = format!(
+        "{} at {}x{} ({} sample{} per pixel), workgroup {}x{}, {} frames, on {}\n",
+        p.scene,
+        p.width,
+        p.height,
+        p.samples_per_pixel,
+        if p.samples_per_pixel == 1 { "" } else { "s" },
+        p.workgroup[0],
+        p.workgroup[1],
+        p.frames,
+        p.device
+    );
+    s.push_str(&format!(
+        "{:<12} {:>10} {:>10} {:>10}\n",
+        "pass", "min ms", "median ms", "max ms"
+    ));
+    for pass in &p.passes {
+        s.push_str(&format!(
+            "{:<12} {:>10.3} {:>10.3} {:>10.3}\n",
+            pass.name, pass.ms.min, pass.ms.median, pass.ms.max
+        ));
+    }
+    s.push_str(&format!(
+        "{:<12} {:>10.3} {:>10.3} {:>10.3}\n",
+        "total", p.total_ms.min, p.total_ms.median, p.total_ms.max
+    ));
+    s.push_str(&format!(
+        "primary rays per second: {:.3} M; distance evaluations per pixel: mean {:.1}, p99 {:.0}\n",
+        p.primary_rays_per_second / 1e6,
+        p.evals_per_pixel_mean,
+        p.evals_per_pixel_p99
+    ));
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_take_the_middle() {
+        assert_eq!(
+            Stats::of(&[3.0, 1.0, 2.0]),
+            Stats {
+                min: 1.0,
+                median: 2.0,
+                max: 3.0
+            }
+        );
+        assert_eq!(Stats::of(&[4.0, 1.0, 2.0, 3.0]).median, 2.5);
+    }
+}
