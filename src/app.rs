@@ -2,7 +2,7 @@
 
 use anyhow::{Context as _, Result};
 
-use crate::cli::{Command, GalleryConfig, Opts, RenderConfig};
+use crate::cli::{Command, GalleryConfig, Opts, ProfileOpts, RenderConfig, SweepOpts};
 use crate::error::bad_input;
 use crate::render::{check_extent, check_workgroup, RenderDesc, Renderer};
 use crate::scene::Scene;
@@ -20,6 +20,8 @@ pub fn run(opts: Opts) -> Result<()> {
             let config = gallery_opts.into_config()?;
             gallery(&config, opts.device.as_ref())
         }
+        Command::Profile(p) => profile(&p, opts.device.as_ref()),
+        Command::Sweep(s) => sweep(&s, opts.device.as_ref()),
     }
 }
 
@@ -128,4 +130,152 @@ fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<
         );
     }
     Ok(())
+}
+
+fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> {
+    opts.check()?;
+    let scene = load_scene(opts.scene.as_deref())?;
+    let device = Device::open(selector)?;
+    check_extent(&device, opts.width, opts.height).map_err(bad_input)?;
+    for wg in &opts.workgroup {
+        check_workgroup(&device, *wg).map_err(bad_input)?;
+    }
+    let mut profiles = Vec::new();
+    for wg in &opts.workgroup {
+        let cfg = crate::profile::ProfileConfig {
+            width: opts.width,
+            height: opts.height,
+            time: opts.time,
+            frames: opts.frames,
+            warmup: opts.warmup,
+            workgroup: *wg,
+        };
+        profiles.push(crate::profile::profile(&device, &scene, &cfg)?);
+    }
+    if opts.json {
+        let value = if profiles.len() == 1 {
+            serde_json::to_string_pretty(&profiles[0])?
+        } else {
+            serde_json::to_string_pretty(&profiles)?
+        };
+        println!("{value}");
+        return Ok(());
+    }
+    if profiles.len() == 1 {
+        print!("{}", crate::profile::table(&profiles[0]));
+        return Ok(());
+    }
+    print!("{}", crate::profile::workgroup_table(&profiles));
+    Ok(())
+}
+
+/// Set by Ctrl-C during a sweep: finish the row at hand, keep the rows done.
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
+    use crate::profile::{plot, sweep};
+    let scene = load_scene(opts.scene.as_deref())?;
+    let knobs = opts.knobs(&scene)?;
+    if opts.out.exists() && !opts.out.is_dir() {
+        return Err(bad_input(format!(
+            "`{}` is not a folder",
+            opts.out.display()
+        )));
+    }
+    let files = ["sweep.csv", "sweep.md", "sweep.png"].map(|f| opts.out.join(f));
+    if opts.out.is_dir() {
+        for f in &files {
+            output::check_writable(f, opts.force)?;
+        }
+    }
+    let device = Device::open(selector)?;
+    check_extent(&device, opts.width, opts.height).map_err(bad_input)?;
+    if !device.adapter.timestamps {
+        anyhow::bail!(
+            "{} cannot write timestamps, so a sweep cannot time anything",
+            device.adapter.name
+        );
+    }
+    std::fs::create_dir_all(&opts.out)
+        .with_context(|| format!("making the folder `{}`", opts.out.display()))?;
+    let _ = ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::Relaxed));
+
+    let cfg = sweep::SweepConfig {
+        width: opts.width,
+        height: opts.height,
+        time: opts.time,
+        frames: opts.frames,
+        knobs,
+    };
+    let bar = indicatif::ProgressBar::new(sweep::row_count(&cfg) as u64);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let rows = sweep::sweep(&device, &scene, &cfg, &STOP, &mut |row| {
+        bar.set_message(format!("{}={}", row.knob, row.value));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    let stopped = STOP.load(std::sync::atomic::Ordering::Relaxed);
+
+    let points: Vec<plot::Point> = rows
+        .iter()
+        .filter(|r| r.knob != "reference")
+        .map(|r| plot::Point {
+            knob: &r.knob,
+            label: r.value.clone(),
+            ms: r.total_ms.median,
+            error: r.error.mean_error,
+        })
+        .collect();
+    // Pareto rows, as indices into `rows` (the reference is row 0).
+    let front: Vec<usize> = plot::pareto_front(&points)
+        .into_iter()
+        .map(|i| i + 1)
+        .collect();
+    let title = format!(
+        "{}: GPU time against error, {}x{} on {}",
+        scene.path.display(),
+        opts.width,
+        opts.height,
+        device.adapter.name
+    );
+    write_text(&files[0], &sweep::csv(&rows), opts.force)?;
+    write_text(&files[1], &sweep::markdown(&rows, &front), opts.force)?;
+    plot::draw(
+        &files[2],
+        &title,
+        "mean error per pixel (levels of 255)",
+        &points,
+    )?;
+    println!(
+        "{} rows{} in {}: sweep.csv, sweep.md, sweep.png",
+        rows.len(),
+        if stopped { " (stopped early)" } else { "" },
+        opts.out.display()
+    );
+    if stopped {
+        return Err(anyhow::anyhow!("interrupted; the rows done were kept"));
+    }
+    Ok(())
+}
+
+/// Text through a temporary file and a rename, like the PNGs.
+fn write_text(path: &std::path::Path, text: &str, force: bool) -> Result<()> {
+    use std::io::Write as _;
+    let folder = path.parent().unwrap_or(std::path::Path::new("."));
+    let mut temp = tempfile::Builder::new()
+        .prefix(".marcher-")
+        .tempfile_in(folder)
+        .with_context(|| format!("creating a temporary file in `{}`", folder.display()))?;
+    temp.write_all(text.as_bytes())
+        .with_context(|| format!("writing `{}`", path.display()))?;
+    let persisted = if force {
+        temp.persist(path).map(|_| ())
+    } else {
+        temp.persist_noclobber(path).map(|_| ())
+    };
+    persisted
+        .map_err(|e| anyhow::Error::new(e.error).context(format!("writing `{}`", path.display())))
 }

@@ -33,6 +33,65 @@ pub enum Command {
     Devices,
     /// Render every scene in a folder to a thumbnail each (the README's gallery).
     Gallery(GalleryOpts),
+    /// Time every pass of a scene over many frames (GPU timestamps).
+    Profile(ProfileOpts),
+    /// What accuracy costs in time: sweep each accuracy knob against a reference render.
+    Sweep(SweepOpts),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ProfileOpts {
+    /// Scene file (RON); the built-in seed scene when absent.
+    pub scene: Option<PathBuf>,
+    #[arg(long, default_value_t = 640)]
+    pub width: u32,
+    #[arg(long, default_value_t = 360)]
+    pub height: u32,
+    /// Scene time in seconds (every frame renders the same instant).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub time: f32,
+    /// Timed frames.
+    #[arg(long, default_value_t = 20)]
+    pub frames: u32,
+    /// Untimed frames first.
+    #[arg(long, default_value_t = 3)]
+    pub warmup: u32,
+    /// Workgroup sizes, comma separated (8x8,16x8,...): a table of pass times per size.
+    #[arg(long, default_value = "8x8", value_delimiter = ',', value_parser = parse_workgroup)]
+    pub workgroup: Vec<[u32; 2]>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct SweepOpts {
+    /// Scene file (RON); the built-in seed scene when absent.
+    pub scene: Option<PathBuf>,
+    /// Folder for sweep.csv, sweep.md and sweep.png (made if missing).
+    #[arg(short, long, default_value = "sweep")]
+    pub out: PathBuf,
+    #[arg(long, default_value_t = 320)]
+    pub width: u32,
+    #[arg(long, default_value_t = 180)]
+    pub height: u32,
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub time: f32,
+    /// Timed frames per setting (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub frames: u32,
+    /// Knobs to sweep, comma separated; every one the scene uses when absent.
+    #[arg(long, value_delimiter = ',')]
+    pub knobs: Vec<String>,
+    /// Values for a knob: KNOB=V1,V2,... (repeatable).
+    #[arg(long)]
+    pub values: Vec<String>,
+    /// A range for a knob: KNOB=LOW..HIGH, six steps spaced evenly on a log scale (repeatable).
+    #[arg(long)]
+    pub range: Vec<String>,
+    /// Overwrite existing results.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -209,6 +268,199 @@ impl RenderOpts {
             force: self.force,
             frames,
         })
+    }
+}
+
+fn size_and_time(width: u32, height: u32, time: f32) -> Result<()> {
+    if width == 0 || height == 0 {
+        return Err(bad_input(format!(
+            "the image size {width}x{height} is empty; --width and --height must be at least 1"
+        )));
+    }
+    if !time.is_finite() {
+        return Err(bad_input("--time must be a finite number of seconds"));
+    }
+    Ok(())
+}
+
+impl ProfileOpts {
+    pub fn check(&self) -> Result<()> {
+        size_and_time(self.width, self.height, self.time)?;
+        if self.frames == 0 {
+            return Err(bad_input("--frames must be at least 1"));
+        }
+        if self.workgroup.is_empty() {
+            return Err(bad_input("--workgroup needs at least one size"));
+        }
+        Ok(())
+    }
+}
+
+/// The knob named, or a list of the valid names.
+fn knob_name(name: &str) -> Result<&'static str> {
+    crate::profile::sweep::KNOBS
+        .iter()
+        .find(|k| **k == name)
+        .copied()
+        .ok_or_else(|| {
+            bad_input(format!(
+                "there is no knob `{name}`; the knobs are {}",
+                crate::profile::sweep::KNOBS.join(", ")
+            ))
+        })
+}
+
+fn parse_number(knob: &str, s: &str) -> Result<f64> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| bad_input(format!("`{s}` is not a number (for {knob})")))?;
+    if !v.is_finite() || v <= 0.0 {
+        return Err(bad_input(format!("{knob}: {s} must be a positive number")));
+    }
+    Ok(v)
+}
+
+/// `KNOB=...` split, with the knob checked.
+fn knob_arg<'a>(arg: &'a str, flag: &str) -> Result<(&'static str, &'a str)> {
+    let (k, v) = arg
+        .split_once('=')
+        .ok_or_else(|| bad_input(format!("{flag} `{arg}`: write KNOB=...")))?;
+    Ok((knob_name(k.trim())?, v))
+}
+
+/// The values a `--values` argument names (numbers, or the names of a
+/// normal estimator or shadow method).
+pub fn parse_values(arg: &str) -> Result<(&'static str, Vec<crate::profile::sweep::Value>)> {
+    use crate::profile::sweep::Value;
+    use crate::scene::types::NormalEstimator as N;
+    let (knob, list) = knob_arg(arg, "--values")?;
+    let mut out = Vec::new();
+    for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let v = match (knob, item) {
+            ("normal", "Forward") => Value::Normal(N::Forward),
+            ("normal", "Central") => Value::Normal(N::Central),
+            ("normal", "Tetrahedral") => Value::Normal(N::Tetrahedral),
+            ("normal", other) => {
+                return Err(bad_input(format!(
+                    "normal: `{other}` is not an estimator; they are Forward, Central, Tetrahedral"
+                )))
+            }
+            ("shadow-method", "Hard") => Value::Shadow(0),
+            ("shadow-method", "Soft") => Value::Shadow(1),
+            ("shadow-method", "Improved") => Value::Shadow(2),
+            ("shadow-method", other) => {
+                return Err(bad_input(format!(
+                    "shadow-method: `{other}` is not a method; they are Hard, Soft, Improved"
+                )))
+            }
+            (k, s) => {
+                let v = parse_number(k, s)?;
+                Value::Number(if crate::profile::sweep::is_integer(k) {
+                    v.round()
+                } else {
+                    v
+                })
+            }
+        };
+        out.push(v);
+    }
+    if out.is_empty() {
+        return Err(bad_input(format!("--values {arg}: the list is empty")));
+    }
+    Ok((knob, out))
+}
+
+/// A `--range KNOB=LOW..HIGH`: six values spaced evenly on a log scale.
+pub fn parse_range(arg: &str) -> Result<(&'static str, Vec<crate::profile::sweep::Value>)> {
+    use crate::profile::sweep::Value;
+    let (knob, range) = knob_arg(arg, "--range")?;
+    if matches!(knob, "normal" | "shadow-method") {
+        return Err(bad_input(format!(
+            "{knob} has no range; name its values with --values"
+        )));
+    }
+    let (lo, hi) = range
+        .split_once("..")
+        .ok_or_else(|| bad_input(format!("--range {arg}: write KNOB=LOW..HIGH")))?;
+    let (lo, hi) = (parse_number(knob, lo)?, parse_number(knob, hi)?);
+    if lo >= hi {
+        return Err(bad_input(format!(
+            "--range {arg}: the range is {} (LOW must be below HIGH)",
+            if lo == hi { "empty" } else { "inverted" }
+        )));
+    }
+    let mut v: Vec<f64> = (0..6)
+        .map(|i| lo * (hi / lo).powf(f64::from(i) / 5.0))
+        .collect();
+    if crate::profile::sweep::is_integer(knob) {
+        v = v.iter().map(|x| x.round()).collect();
+        v.dedup();
+    }
+    Ok((knob, v.into_iter().map(Value::Number).collect()))
+}
+
+impl SweepOpts {
+    /// The knobs and their values, checked against the scene.
+    pub fn knobs(
+        &self,
+        scene: &crate::scene::Scene,
+    ) -> Result<Vec<(String, Vec<crate::profile::sweep::Value>)>> {
+        use crate::profile::sweep::{applies, default_values, KNOBS};
+        size_and_time(self.width, self.height, self.time)?;
+        if self.frames == 0 {
+            return Err(bad_input("--frames must be at least 1"));
+        }
+        let mut chosen: Vec<(&'static str, Vec<crate::profile::sweep::Value>)> = Vec::new();
+        let mut explicit = Vec::new();
+        for k in &self.knobs {
+            explicit.push(knob_name(k.trim())?);
+        }
+        for a in &self.values {
+            let (k, v) = parse_values(a)?;
+            explicit.push(k);
+            chosen.push((k, v));
+        }
+        for a in &self.range {
+            let (k, v) = parse_range(a)?;
+            explicit.push(k);
+            chosen.push((k, v));
+        }
+        for k in &explicit {
+            if !applies(k, scene) {
+                return Err(bad_input(format!(
+                    "{k} changes nothing in {} (it lists no effect or node that uses it)",
+                    scene.path.display()
+                )));
+            }
+        }
+        let names: Vec<&'static str> = if explicit.is_empty() {
+            KNOBS
+                .iter()
+                .copied()
+                .filter(|k| applies(k, scene))
+                .collect()
+        } else {
+            let mut v: Vec<&'static str> = Vec::new();
+            for k in explicit {
+                if !v.contains(&k) {
+                    v.push(k);
+                }
+            }
+            v
+        };
+        Ok(names
+            .into_iter()
+            .map(|k| {
+                let values = chosen
+                    .iter()
+                    .rev()
+                    .find(|(n, _)| *n == k)
+                    .map(|(_, v)| v.clone())
+                    .unwrap_or_else(|| default_values(k, scene));
+                (k.to_string(), values)
+            })
+            .collect())
     }
 }
 

@@ -53,7 +53,10 @@ void lightVisibility(vec3 p, vec3 n, out float visible[MAX_LIGHTS]) {
         float dist;
         vec3 l = toLight(i, p, dist);
         if (dot(n, l) > 0.0) {
-            visible[i] = shadow(offsetFrom(p, n), l, dist);
+            // Leave by a few shadow epsilons too, or a coarse one would
+            // find the surface itself at the ray's start.
+            float eps = max(P.march.x, P.effects2.z);
+            visible[i] = shadow(p + n * (4.0 * eps), l, dist);
         }
     }
 }

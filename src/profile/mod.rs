@@ -179,6 +179,46 @@ pub fn table(p: &Profile) -> String {
     s
 }
 
+/// Pass times for several workgroup sizes side by side, the fastest total
+/// marked.
+pub fn workgroup_table(profiles: &[Profile]) -> String {
+    let Some(first) = profiles.first() else {
+        return String::new();
+    };
+    let fastest = profiles
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.total_ms.median.total_cmp(&b.1.total_ms.median))
+        .map(|(i, _)| i);
+    let mut s = format!(
+        "{} at {}x{}, median GPU ms of {} frames, on {}\n{:<10}",
+        first.scene, first.width, first.height, first.frames, first.device, "workgroup"
+    );
+    for pass in &first.passes {
+        s.push_str(&format!(" {:>10}", pass.name));
+    }
+    s.push_str(&format!(" {:>10}\n", "total"));
+    for (i, p) in profiles.iter().enumerate() {
+        s.push_str(&format!(
+            "{:<10}",
+            format!("{}x{}", p.workgroup[0], p.workgroup[1])
+        ));
+        for pass in &p.passes {
+            s.push_str(&format!(" {:>10.3}", pass.ms.median));
+        }
+        s.push_str(&format!(
+            " {:>10.3}{}\n",
+            p.total_ms.median,
+            if Some(i) == fastest {
+                "  <- fastest"
+            } else {
+                ""
+            }
+        ));
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
