@@ -305,13 +305,19 @@ impl Renderers<'_> {
     }
 }
 
+/// What one setting measured.
+struct Measured {
+    /// The last timed frame, with the instrumented frame's depth.
+    frame: Frame,
+    /// Median GPU time per pass.
+    passes: Vec<(String, f64)>,
+    total_ms: Stats,
+    evals_per_pixel: f64,
+}
+
 /// Renders a setting: one warm-up, `frames` timed frames, and one
 /// instrumented frame (depth and evaluation counts).
-fn measure(
-    renderers: &mut Renderers<'_>,
-    scene: &Scene,
-    cfg: &SweepConfig,
-) -> Result<(Frame, Vec<(String, f64)>, Stats, f64)> {
+fn measure(renderers: &mut Renderers<'_>, scene: &Scene, cfg: &SweepConfig) -> Result<Measured> {
     let params = scene.params(cfg.time, cfg.width, cfg.height);
     let r = renderers.get(scene, false)?;
     r.frame(&params)?;
@@ -338,7 +344,12 @@ fn measure(
         .into_iter()
         .map(|(n, v)| (n, Stats::of(&v).median))
         .collect();
-    Ok((frame, passes, Stats::of(&totals), mean))
+    Ok(Measured {
+        frame,
+        passes,
+        total_ms: Stats::of(&totals),
+        evals_per_pixel: mean,
+    })
 }
 
 /// Runs the study; `on_row` sees each row as it is done (for progress), and
@@ -357,8 +368,7 @@ pub fn sweep(
         cache: HashMap::new(),
     };
     let reference_scene = reference(scene);
-    let (reference_frame, ref_passes, ref_total, ref_evals) =
-        measure(&mut renderers, &reference_scene, cfg)?;
+    let reference = measure(&mut renderers, &reference_scene, cfg)?;
     let mut rows = Vec::new();
     let mut push = |rows: &mut Vec<Row>, row: Row| {
         on_row(&row);
@@ -369,10 +379,10 @@ pub fn sweep(
         Row {
             knob: "reference".into(),
             value: "most accurate".into(),
-            passes: ref_passes,
-            total_ms: ref_total,
-            error: compare(&reference_frame, &reference_frame),
-            evals_per_pixel: ref_evals,
+            passes: reference.passes.clone(),
+            total_ms: reference.total_ms,
+            error: compare(&reference.frame, &reference.frame),
+            evals_per_pixel: reference.evals_per_pixel,
         },
     );
     let mut settings: Vec<(String, String, Scene)> =
@@ -386,16 +396,16 @@ pub fn sweep(
         if stop.load(Ordering::Relaxed) {
             break;
         }
-        let (frame, passes, total_ms, evals) = measure(&mut renderers, &s, cfg)?;
+        let m = measure(&mut renderers, &s, cfg)?;
         push(
             &mut rows,
             Row {
                 knob,
                 value,
-                passes,
-                total_ms,
-                error: compare(&frame, &reference_frame),
-                evals_per_pixel: evals,
+                passes: m.passes,
+                total_ms: m.total_ms,
+                error: compare(&m.frame, &reference.frame),
+                evals_per_pixel: m.evals_per_pixel,
             },
         );
     }
