@@ -79,11 +79,17 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
         output::write_png(path, frame.width, frame.height, &frame.rgba, config.force)?;
         match frame.gpu_ms {
             Some(ms) => println!(
-                "wrote {} ({}x{}, t = {time:.3} s, GPU {ms:.2} ms on {})",
+                "wrote {} ({}x{}, t = {time:.3} s, GPU {ms:.2} ms on {}: {})",
                 path.display(),
                 frame.width,
                 frame.height,
-                device.adapter.name
+                device.adapter.name,
+                frame
+                    .passes
+                    .iter()
+                    .map(|p| format!("{} {:.2}", p.name, p.ms))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
             None => println!(
                 "wrote {} ({}x{}, t = {time:.3} s; this device has no timestamps)",
@@ -134,7 +140,27 @@ fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<
 
 fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> {
     opts.check()?;
-    let scene = load_scene(opts.scene.as_deref())?;
+    let mut scene = load_scene(opts.scene.as_deref())?;
+    for effect in &opts.without {
+        if !scene.has_effect(effect) {
+            let listed: Vec<&str> = scene
+                .file
+                .effects
+                .iter()
+                .map(crate::scene::effect_name)
+                .collect();
+            return Err(bad_input(format!(
+                "--without {effect}: {} lists no such effect; it lists {}",
+                scene.path.display(),
+                if listed.is_empty() {
+                    "none".to_string()
+                } else {
+                    listed.join(", ")
+                }
+            )));
+        }
+        scene = scene.without_effect(effect);
+    }
     let device = Device::open(selector)?;
     check_extent(&device, opts.width, opts.height).map_err(bad_input)?;
     for wg in &opts.workgroup {

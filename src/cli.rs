@@ -62,6 +62,9 @@ pub struct ProfileOpts {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
+    /// Leave out an effect the scene lists (Shadows, Glow, ...), to see what it costs (repeatable).
+    #[arg(long, value_name = "EFFECT")]
+    pub without: Vec<String>,
 }
 
 #[derive(clap::Args, Debug)]

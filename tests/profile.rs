@@ -1,0 +1,351 @@
+//! The profiler and the sweep: per-pass times that add up, the reference
+//! that has no error against itself, coarse settings that show their error,
+//! an evaluation counter that agrees with the CPU, and outputs that parse.
+
+mod common;
+
+use std::process::Command;
+
+use glam::Vec3;
+use marcher::profile::metrics::compare;
+use marcher::profile::sweep;
+use marcher::render::{RenderDesc, Renderer};
+use marcher::scene::Scene;
+
+fn marcher(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn profile_json_lists_the_scenes_passes_and_they_add_up() {
+    let o = marcher(&[
+        "profile", "--width", "64", "--height", "36", "--frames", "1", "--warmup", "0", "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let passes: Vec<&str> = v["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(passes, ["primary", "shadow", "composite"]);
+    let sum: f64 = v["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["ms"]["median"].as_f64().unwrap())
+        .sum();
+    let total = v["total_ms"]["median"].as_f64().unwrap();
+    for p in v["passes"].as_array().unwrap() {
+        assert!(p["ms"]["min"].as_f64().unwrap() > 0.0, "{p}");
+    }
+    assert!(
+        sum <= total * (1.0 + 1e-9),
+        "passes {sum} ms exceed the frame's {total} ms"
+    );
+    assert!(v["evals_per_pixel_mean"].as_f64().unwrap() > 1.0);
+    assert!(v["primary_rays_per_second"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn a_scene_without_shadows_shows_no_shadow_pass() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("plain.ron");
+    std::fs::write(&path, "Scene(root: Sphere(radius: 1))").unwrap();
+    let o = marcher(&[
+        "profile",
+        path.to_str().unwrap(),
+        "--width",
+        "32",
+        "--height",
+        "18",
+        "--frames",
+        "2",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let passes: Vec<&str> = v["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(passes, ["primary", "composite"]);
+    // And the table form names the passes too.
+    let o = marcher(&[
+        "profile",
+        path.to_str().unwrap(),
+        "--width",
+        "32",
+        "--height",
+        "18",
+        "--frames",
+        "2",
+    ]);
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        table.contains("primary") && table.contains("composite") && !table.contains("shadow"),
+        "{table}"
+    );
+}
+
+#[test]
+fn every_frame_s_passes_fit_in_its_total() {
+    let device = common::device();
+    for name in ["mirrors", "csg"] {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"));
+        let scene = Scene::load(&path).unwrap();
+        let mut r =
+            Renderer::new(&device, &RenderDesc::for_scene(&scene, 48, 27).unwrap()).unwrap();
+        let f = r.frame(&scene.params(1.0, 48, 27)).unwrap();
+        let names: Vec<&str> = f.passes.iter().map(|p| p.name).collect();
+        assert_eq!(names, marcher::render::pass_names(&scene));
+        let sum: f64 = f.passes.iter().map(|p| p.ms).sum();
+        assert!(f.passes.iter().all(|p| p.ms > 0.0));
+        assert!(
+            sum <= f.gpu_ms.unwrap() + 1e-9,
+            "{name}: {sum} > {:?}",
+            f.gpu_ms
+        );
+    }
+}
+
+fn instrumented(
+    device: &std::sync::Arc<marcher::vulkan::Device>,
+    scene: &Scene,
+    w: u32,
+    h: u32,
+) -> marcher::render::Frame {
+    let mut r = Renderer::new(
+        device,
+        &RenderDesc::for_scene_with(scene, w, h, true).unwrap(),
+    )
+    .unwrap();
+    r.frame(&scene.params(1.0, w, h)).unwrap()
+}
+
+#[test]
+fn the_reference_has_no_error_and_coarse_settings_do() {
+    let device = common::device();
+    let (w, h) = (96, 54);
+    let seed = Scene::seed();
+    let reference = sweep::reference(&seed);
+    let r1 = instrumented(&device, &reference, w, h);
+    let r2 = instrumented(&device, &reference, w, h);
+    let none = compare(&r2, &r1);
+    assert!(
+        none.psnr_db.is_infinite()
+            && none.mean_error == 0.0
+            && none.hit_miss == 0.0
+            && none.depth_error == 0.0
+    );
+
+    let baseline = compare(&instrumented(&device, &seed, w, h), &r1);
+    let coarse_scene = sweep::apply(
+        &sweep::apply(&seed, "epsilon", sweep::Value::Number(0.1)),
+        "steps",
+        sweep::Value::Number(16.0),
+    );
+    let coarse = compare(&instrumented(&device, &coarse_scene, w, h), &r1);
+    assert!(
+        coarse.mean_error > 2.0 * baseline.mean_error && coarse.psnr_db < baseline.psnr_db - 3.0,
+        "coarse {coarse:?} against the default {baseline:?}"
+    );
+    assert!(coarse.depth_error > 10.0 * baseline.depth_error);
+    assert!(coarse.hit_miss > baseline.hit_miss);
+}
+
+/// A plane facing the camera at distance 5: along a ray at angle θ to its
+/// normal each step leaves (1 - cos θ) of the gap, so the march takes
+/// n = the first step with 5 (1 - cos θ)^n below the epsilon. Replayed on
+/// the CPU in f32 with the shader's own arithmetic, plus the 4 evaluations
+/// of the tetrahedral normal and the 1 of the composite's material lookup.
+#[test]
+fn the_evaluation_counter_agrees_with_the_cpu() {
+    let scene = common::scene(
+        "Scene(camera: LookAt(eye: (0, 0, 5), target: (0, 0, 0), fov: 90), \
+         march: (max_steps: 500, max_distance: 100, hit_epsilon: 0.001), \
+         root: Plane(normal: (0, 0, 1), offset: 0))",
+    );
+    let device = common::device();
+    let (w, h) = (40, 24);
+    let f = instrumented(&device, &scene, w, h);
+    let evals = f.evals.unwrap();
+    let view = scene.view(1.0);
+    let (mut exact, mut off_by_one) = (0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let uv_x = (2.0 * (x as f32 + 0.5) - w as f32) / w as f32;
+            let uv_y = -((2.0 * (y as f32 + 0.5) - h as f32) / w as f32);
+            let rd = (view.forward + view.tan_half_fov * (uv_x * view.right + uv_y * view.up))
+                .normalize();
+            let (mut t, mut steps) = (0.0f32, 0u32);
+            loop {
+                let p: Vec3 = view.eye + rd * t;
+                let d = p.z;
+                steps += 1;
+                if d < 0.001 {
+                    break;
+                }
+                t += d;
+            }
+            let want = steps + 4 + 1;
+            let got = evals[(y * w + x) as usize];
+            if got == want {
+                exact += 1;
+            } else if got.abs_diff(want) == 1 {
+                off_by_one += 1; // the last step's rounding, f32 on both sides
+            } else {
+                panic!("pixel {x},{y}: counted {got}, the CPU {want}");
+            }
+        }
+    }
+    assert!(
+        exact >= (w * h * 95 / 100) as usize,
+        "{exact} exact, {off_by_one} off by one"
+    );
+}
+
+#[test]
+fn the_sweep_writes_a_csv_a_table_and_a_plot_that_parse() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sw");
+    let o = marcher(&[
+        "sweep",
+        "--out",
+        out.to_str().unwrap(),
+        "--width",
+        "48",
+        "--height",
+        "27",
+        "--frames",
+        "1",
+        "--values",
+        "epsilon=0.1,0.01",
+        "--range",
+        "steps=16..64",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(&header[..3], ["knob", "value", "total_ms"]);
+    assert!(
+        header.contains(&"shadow_ms")
+            && header.contains(&"psnr_db")
+            && header.contains(&"hit_miss")
+    );
+    // reference, baseline, 2 epsilons, and 16..64 in six log steps rounded: 16,21,28,36,48,64.
+    assert_eq!(lines.len(), 1 + 2 + 2 + 6, "{csv}");
+    for line in &lines[1..] {
+        let cells: Vec<&str> = line.split(',').collect();
+        assert_eq!(cells.len(), header.len(), "{line}");
+        for c in &cells[2..] {
+            assert!(c.parse::<f64>().is_ok() || *c == "inf", "`{c}` in {line}");
+        }
+    }
+    assert!(lines[1].starts_with("reference,"));
+    let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
+    assert_eq!(md.lines().count(), 2 + 10);
+    let plot = image::open(out.join("sweep.png")).unwrap();
+    assert_eq!((plot.width(), plot.height()), (1000, 640));
+    // Not a blank canvas: the plot drew lines in colour.
+    assert!(plot
+        .to_rgb8()
+        .pixels()
+        .any(|p| p[0] != p[1] || p[1] != p[2]));
+    // A second run does not overwrite without --force.
+    let o = marcher(&[
+        "sweep",
+        "--out",
+        out.to_str().unwrap(),
+        "--knobs",
+        "epsilon",
+        "--width",
+        "8",
+        "--height",
+        "8",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+}
+
+#[test]
+fn bad_knobs_ranges_and_workgroups_are_named() {
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["sweep", "--knobs", "epsilonn"],
+            "there is no knob `epsilonn`; the knobs are epsilon,",
+        ),
+        (&["sweep", "--range", "steps=64..16"], "inverted"),
+        (&["sweep", "--range", "steps=16..16"], "empty"),
+        (&["sweep", "--values", "epsilon="], "the list is empty"),
+        (
+            &["sweep", "--values", "epsilon=abc"],
+            "`abc` is not a number",
+        ),
+        (&["sweep", "--knobs", "bounces"], "bounces changes nothing"),
+        (
+            &["profile", "--workgroup", "64x64"],
+            "maxComputeWorkGroupInvocations",
+        ),
+    ];
+    let dir = tempfile::tempdir().unwrap();
+    for (args, needle) in cases {
+        let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected `{needle}` in {err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    // A refused sweep makes no folder and writes nothing.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+}
+
+#[test]
+fn ctrl_c_keeps_the_rows_done() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sw");
+    let child = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "sweep",
+            "--out",
+            out.to_str().unwrap(),
+            "--width",
+            "160",
+            "--height",
+            "90",
+            "--frames",
+            "3",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(4));
+    Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "it finished before the interrupt");
+    assert!(err.contains("interrupted"), "{err}");
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let rows = csv.lines().count() - 1;
+    assert!(rows >= 2 && rows < 50, "{rows} rows kept");
+    assert!(out.join("sweep.png").exists() && out.join("sweep.md").exists());
+}
