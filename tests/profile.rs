@@ -346,6 +346,6 @@ fn ctrl_c_keeps_the_rows_done() {
     assert!(err.contains("interrupted"), "{err}");
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let rows = csv.lines().count() - 1;
-    assert!(rows >= 2 && rows < 50, "{rows} rows kept");
+    assert!((2..50).contains(&rows), "{rows} rows kept");
     assert!(out.join("sweep.png").exists() && out.join("sweep.md").exists());
 }
