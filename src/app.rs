@@ -20,6 +20,7 @@ pub fn run(opts: Opts) -> Result<()> {
             let config = gallery_opts.into_config()?;
             gallery(&config, opts.device.as_ref())
         }
+        Command::View(v) => crate::view::run(v.into_config(opts.device)?),
         Command::Profile(p) => profile(&p, opts.device.as_ref()),
         Command::Sweep(s) => sweep(&s, opts.device.as_ref()),
     }

@@ -33,10 +33,104 @@ pub enum Command {
     Devices,
     /// Render every scene in a folder to a thumbnail each (the README's gallery).
     Gallery(GalleryOpts),
+    /// Open a scene in a window with a control panel (borderless fullscreen unless --windowed).
+    View(ViewOpts),
     /// Time every pass of a scene over many frames (GPU timestamps).
     Profile(ProfileOpts),
     /// What accuracy costs in time: sweep each accuracy knob against a reference render.
     Sweep(SweepOpts),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct ViewOpts {
+    /// Scene file (RON), watched and reloaded on save; the built-in seed scene when absent.
+    pub scene: Option<PathBuf>,
+    /// A window of WIDTHxHEIGHT instead of borderless fullscreen.
+    #[arg(long, value_parser = parse_size)]
+    pub windowed: Option<[u32; 2]>,
+    /// `off` presents without waiting for the display (mailbox or immediate where offered).
+    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
+    pub vsync: String,
+    /// Render at this fraction of the window and scale up (0.1 to 1).
+    #[arg(long, default_value_t = 1.0)]
+    pub scale: f32,
+    /// Scene time to start at, in seconds.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub time: f32,
+    /// Start with time stopped (Space resumes).
+    #[arg(long)]
+    pub paused: bool,
+    /// Start with the panel hidden (Tab or F1 shows it).
+    #[arg(long)]
+    pub no_panel: bool,
+    /// For scripts and tests: exit after this many frames.
+    #[arg(long)]
+    pub frames: Option<u64>,
+    /// For scripts and tests: write the last frame to this PNG before exiting.
+    #[arg(long)]
+    pub screenshot: Option<PathBuf>,
+    /// For scripts and tests: ask for a new window size at a frame, FRAME:WIDTHxHEIGHT (repeatable).
+    #[arg(long, value_parser = parse_resize)]
+    pub resize_at: Vec<(u64, u32, u32)>,
+    /// For scripts and tests: exit a few frames after this many successful reloads.
+    #[arg(long)]
+    pub exit_after_reloads: Option<u32>,
+    /// For scripts and tests: print resident memory after warm-up and at exit.
+    #[arg(long)]
+    pub memory_report: bool,
+}
+
+fn parse_size(s: &str) -> Result<[u32; 2], String> {
+    let bad = || format!("`{s}` is not a size; write WIDTHxHEIGHT, such as 1280x720");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if w == 0 || h == 0 {
+        return Err(format!("the size `{s}` is empty"));
+    }
+    Ok([w, h])
+}
+
+fn parse_resize(s: &str) -> Result<(u64, u32, u32), String> {
+    let bad = || format!("`{s}`: write FRAME:WIDTHxHEIGHT, such as 30:200x100");
+    let (f, size) = s.split_once(':').ok_or_else(bad)?;
+    let frame: u64 = f.trim().parse().map_err(|_| bad())?;
+    let [w, h] = parse_size(size)?;
+    Ok((frame, w, h))
+}
+
+impl ViewOpts {
+    pub fn into_config(self, device: Option<DeviceSelector>) -> Result<crate::view::ViewConfig> {
+        if !(self.scale.is_finite() && (0.1..=1.0).contains(&self.scale)) {
+            return Err(bad_input(format!(
+                "--scale {} must be from 0.1 to 1",
+                self.scale
+            )));
+        }
+        if !self.time.is_finite() {
+            return Err(bad_input("--time must be a finite number of seconds"));
+        }
+        if self.frames == Some(0) {
+            return Err(bad_input("--frames must be at least 1"));
+        }
+        Ok(crate::view::ViewConfig {
+            scene: self.scene,
+            windowed: self.windowed.map(|[w, h]| (w, h)),
+            vsync: self.vsync == "on",
+            scale: self.scale,
+            frames: self.frames,
+            screenshot: self.screenshot,
+            panel: !self.no_panel,
+            time: self.time,
+            paused: self.paused,
+            resize_at: self.resize_at,
+            exit_after_reloads: self.exit_after_reloads,
+            memory_report: self.memory_report,
+            device,
+        })
+    }
 }
 
 #[derive(clap::Args, Debug)]

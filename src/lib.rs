@@ -16,4 +16,5 @@ pub mod profile;
 pub mod render;
 pub mod scene;
 pub mod shader_compile;
+pub mod view;
 pub mod vulkan;

@@ -42,6 +42,8 @@ pub struct Renderer {
     _per_pixel: Vec<Buffer>,
     samples: u32,
     instrumented: bool,
+    /// Whether frames write timestamps (see `set_timing`).
+    timing: bool,
     commands: Commands,
     timestamps: Option<TimestampPool>,
 }
@@ -155,6 +157,7 @@ impl Renderer {
             _per_pixel: per_pixel,
             samples: desc.samples,
             instrumented: desc.instrumented,
+            timing: true,
         })
     }
 
@@ -167,39 +170,46 @@ impl Renderer {
         self.passes.iter().map(|p| p.name).collect()
     }
 
-    /// Renders one frame and reads it back.
-    pub fn frame(&mut self, params: &Params) -> Result<Frame> {
+    /// The image the passes write (GENERAL layout after `record_into`).
+    pub fn image(&self) -> &Image {
+        &self.image
+    }
+
+    /// Renders a frame into the image and waits for it, without reading it
+    /// back (the viewer blits it). The image ends in GENERAL layout; `times`
+    /// then gives the GPU times. A submission of its own, so that its
+    /// timestamps are taken as headless ones are.
+    /// Returns the wall-clock milliseconds from submission to completion.
+    pub fn render(&mut self, params: &Params) -> Result<f64> {
+        self.write_params(params);
+        let cmd = self.commands.begin()?;
+        self.record_passes(cmd);
+        let start = std::time::Instant::now();
+        self.commands
+            .submit_and_wait()
+            .context("rendering a frame")?;
+        Ok(start.elapsed().as_secs_f64() * 1e3)
+    }
+
+    fn write_params(&mut self, params: &Params) {
         let vk::Extent2D { width, height } = self.image.extent;
         let mut params = *params;
         params.counts[2] = width;
         params.counts[3] = height;
         self.params.write(params.as_bytes());
+    }
 
+    /// Renders one frame and reads it back.
+    pub fn frame(&mut self, params: &Params) -> Result<Frame> {
+        let vk::Extent2D { width, height } = self.image.extent;
+        self.write_params(params);
         let cmd = self.commands.begin()?;
-        self.record(cmd);
+        self.record_passes(cmd);
+        self.record_readback(cmd);
         self.commands
             .submit_and_wait()
             .context("rendering a frame")?;
-
-        let (gpu_ms, passes) = match &self.timestamps {
-            Some(t) => {
-                let ns = t.read_ns()?;
-                let mut passes: Vec<PassTime> = self
-                    .passes
-                    .iter()
-                    .map(|p| PassTime {
-                        name: p.name,
-                        ms: 0.0,
-                    })
-                    .collect();
-                for (k, pair) in ns.chunks(2).enumerate() {
-                    passes[k % self.passes.len()].ms += (pair[1] - pair[0]).max(0.0) / 1e6;
-                }
-                let total = (ns[ns.len() - 1] - ns[0]).max(0.0) / 1e6;
-                (Some(total), passes)
-            }
-            None => (None, vec![]),
-        };
+        let (gpu_ms, passes) = self.times()?;
         let size = (width * height * 4) as usize;
         Ok(Frame {
             width,
@@ -216,59 +226,134 @@ impl Renderer {
         })
     }
 
+    /// Turns timestamps off and on. Lavapipe (Mesa 22.3) keeps some 37 KB
+    /// for every timestamp written, for good, so a viewer that runs for
+    /// hours writes them only while they are shown.
+    pub fn set_timing(&mut self, on: bool) {
+        self.timing = on;
+    }
+
+    fn stamps(&self) -> Option<&TimestampPool> {
+        self.timestamps.as_ref().filter(|_| self.timing)
+    }
+
+    /// The last finished frame's GPU time, in total and per pass.
+    pub fn times(&self) -> Result<(Option<f64>, Vec<PassTime>)> {
+        let Some(t) = self.stamps() else {
+            return Ok((None, vec![]));
+        };
+        let ns = t.read_ns()?;
+        let mut passes: Vec<PassTime> = self
+            .passes
+            .iter()
+            .map(|p| PassTime {
+                name: p.name,
+                ms: 0.0,
+            })
+            .collect();
+        for (k, pair) in ns.chunks(2).enumerate() {
+            passes[k % self.passes.len()].ms += (pair[1] - pair[0]).max(0.0) / 1e6;
+        }
+        let total = (ns[ns.len() - 1] - ns[0]).max(0.0) / 1e6;
+        Ok((Some(total), passes))
+    }
+
     /// Debug label, timestamps around the dispatch, and a barrier that
-    /// makes its writes visible to the next pass: what every pass gets.
+    /// makes its writes visible to the next pass: what every pass gets. The
+    /// closing timestamp comes after the barrier, so that the pass is timed
+    /// to its completion even where a driver (lavapipe) writes a
+    /// BOTTOM_OF_PIPE timestamp as soon as a dispatch is queued.
     fn record_pass(&self, cmd: vk::CommandBuffer, pass: &Pass, sample: u32, stamp: u32) {
         let vk::Extent2D { width, height } = self.image.extent;
         self.device.begin_label(cmd, pass.name);
-        if let Some(t) = &self.timestamps {
+        if let Some(t) = self.stamps() {
             t.write(cmd, stamp, vk::PipelineStageFlags::TOP_OF_PIPE);
         }
         pass.pipeline
             .dispatch(cmd, &self.set, &sample.to_le_bytes(), width, height);
-        if let Some(t) = &self.timestamps {
-            t.write(cmd, stamp + 1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
-        }
-        self.device.end_label(cmd);
+        // Toward the next pass, and toward the copy or blit of the image
+        // after the last one.
         let barrier = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
-            .dst_access_mask(vk::AccessFlags::SHADER_READ | vk::AccessFlags::SHADER_WRITE);
+            .dst_access_mask(
+                vk::AccessFlags::SHADER_READ
+                    | vk::AccessFlags::SHADER_WRITE
+                    | vk::AccessFlags::TRANSFER_READ,
+            );
         // SAFETY: cmd is recording outside a render pass.
         unsafe {
             self.device.raw.cmd_pipeline_barrier(
                 cmd,
                 vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER,
                 vk::DependencyFlags::empty(),
                 &[barrier],
                 &[],
                 &[],
             );
         }
+        if let Some(t) = self.stamps() {
+            t.write(cmd, stamp + 1, vk::PipelineStageFlags::BOTTOM_OF_PIPE);
+        }
+        self.device.end_label(cmd);
     }
 
-    fn record(&self, cmd: vk::CommandBuffer) {
-        let d = &self.device.raw;
-        let vk::Extent2D { width, height } = self.image.extent;
-        let range = Image::color_range();
-        let image_barrier = |src, dst, old, new| {
-            vk::ImageMemoryBarrier::default()
-                .src_access_mask(src)
-                .dst_access_mask(dst)
-                .old_layout(old)
-                .new_layout(new)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(self.image.raw)
-                .subresource_range(range)
-        };
-        let to_general = image_barrier(
+    /// A barrier on the output image.
+    pub fn image_barrier(
+        &self,
+        src: vk::AccessFlags,
+        dst: vk::AccessFlags,
+        old: vk::ImageLayout,
+        new: vk::ImageLayout,
+    ) -> vk::ImageMemoryBarrier<'static> {
+        vk::ImageMemoryBarrier::default()
+            .src_access_mask(src)
+            .dst_access_mask(dst)
+            .old_layout(old)
+            .new_layout(new)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(self.image.raw)
+            .subresource_range(Image::color_range())
+    }
+
+    /// The image made writable, then every pass for every sample.
+    fn record_passes(&self, cmd: vk::CommandBuffer) {
+        let to_general = self.image_barrier(
             vk::AccessFlags::empty(),
             vk::AccessFlags::SHADER_WRITE,
             vk::ImageLayout::UNDEFINED,
             vk::ImageLayout::GENERAL,
         );
-        let to_transfer = image_barrier(
+        // SAFETY: cmd is recording; every handle is owned by self and alive.
+        unsafe {
+            if let Some(t) = self.stamps() {
+                t.reset(cmd);
+            }
+            self.device.raw.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_general],
+            );
+        }
+        let mut stamp = 0;
+        for sample in 0..self.samples {
+            for pass in &self.passes {
+                self.record_pass(cmd, pass, sample, stamp);
+                stamp += 2;
+            }
+        }
+    }
+
+    /// The image copied to the readback buffer, visible to the host.
+    fn record_readback(&self, cmd: vk::CommandBuffer) {
+        let d = &self.device.raw;
+        let vk::Extent2D { width, height } = self.image.extent;
+        let to_transfer = self.image_barrier(
             vk::AccessFlags::SHADER_WRITE,
             vk::AccessFlags::TRANSFER_READ,
             vk::ImageLayout::GENERAL,
@@ -290,28 +375,6 @@ impl Renderer {
                 depth: 1,
             });
         // SAFETY: cmd is recording; every handle is owned by self and alive.
-        unsafe {
-            if let Some(t) = &self.timestamps {
-                t.reset(cmd);
-            }
-            d.cmd_pipeline_barrier(
-                cmd,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
-                vk::PipelineStageFlags::COMPUTE_SHADER,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[to_general],
-            );
-        }
-        let mut stamp = 0;
-        for sample in 0..self.samples {
-            for pass in &self.passes {
-                self.record_pass(cmd, pass, sample, stamp);
-                stamp += 2;
-            }
-        }
-        // SAFETY: as above.
         unsafe {
             d.cmd_pipeline_barrier(
                 cmd,

@@ -34,6 +34,12 @@ impl View {
         }
     }
 
+    /// The same view with another field of view.
+    pub fn with_tan_half_fov(mut self, tan_half_fov: f32) -> Self {
+        self.tan_half_fov = tan_half_fov;
+        self
+    }
+
     /// The pixel (x right, y down, centres at +0.5) a world point lands on
     /// in a `width` x `height` image, as the shader casts rays; `None`
     /// behind the eye.

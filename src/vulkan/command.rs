@@ -50,6 +50,11 @@ impl Commands {
         Ok(this)
     }
 
+    /// The pool, for a library that records uploads of its own (the UI).
+    pub fn pool(&self) -> vk::CommandPool {
+        self.pool
+    }
+
     /// Resets the command buffer and begins a one-time recording.
     pub fn begin(&self) -> VkResult<vk::CommandBuffer> {
         let info = vk::CommandBufferBeginInfo::default()
@@ -70,8 +75,23 @@ impl Commands {
 
     /// Ends recording, submits, and waits for the GPU to finish.
     pub fn submit_and_wait(&self) -> VkResult<()> {
+        self.submit_and_wait_with(&[], &[], &[])
+    }
+
+    /// As `submit_and_wait`, waiting on and signalling semaphores (a
+    /// swapchain image's).
+    pub fn submit_and_wait_with(
+        &self,
+        waits: &[vk::Semaphore],
+        wait_stages: &[vk::PipelineStageFlags],
+        signals: &[vk::Semaphore],
+    ) -> VkResult<()> {
         let cmds = [self.cmd];
-        let submit = [vk::SubmitInfo::default().command_buffers(&cmds)];
+        let submit = [vk::SubmitInfo::default()
+            .command_buffers(&cmds)
+            .wait_semaphores(waits)
+            .wait_dst_stage_mask(wait_stages)
+            .signal_semaphores(signals)];
         // SAFETY: the buffer is in the recording state (begin was called).
         unsafe {
             let d = &self.device.raw;

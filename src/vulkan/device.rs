@@ -2,6 +2,7 @@
 //! the memory allocator. `Device` owns the `Instance`, so dropping the last
 //! `Arc<Device>` releases allocator, device and instance in that order.
 
+use std::ffi::CStr;
 use std::mem::ManuallyDrop;
 use std::sync::{Arc, Mutex, MutexGuard};
 
@@ -155,7 +156,8 @@ pub struct Device {
     pub adapter: Adapter,
     pub queue: vk::Queue,
     pub queue_family: u32,
-    allocator: ManuallyDrop<Mutex<Allocator>>,
+    /// Shared (an `Arc`) with the UI renderer, which allocates its own.
+    allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
     debug_utils: Option<debug_utils::Device>,
     /// Last field: dropped after the device is destroyed in `Drop`.
     pub instance: Instance,
@@ -163,12 +165,39 @@ pub struct Device {
 
 impl Device {
     pub fn new(instance: Instance, adapter: Adapter) -> VkResult<Arc<Self>> {
+        Self::with_extensions(instance, adapter, &[])
+    }
+
+    /// A device with extra device extensions (the swapchain, for a window).
+    pub fn with_extensions(
+        instance: Instance,
+        adapter: Adapter,
+        extensions: &[&CStr],
+    ) -> VkResult<Arc<Self>> {
         let queue_family = adapter.compute_family.ok_or(VkError::NoDevice)?;
         let priorities = [1.0];
         let queue_info = [vk::DeviceQueueCreateInfo::default()
             .queue_family_index(queue_family)
             .queue_priorities(&priorities)];
-        let info = vk::DeviceCreateInfo::default().queue_create_infos(&queue_info);
+        // SAFETY: a plain query on a live instance.
+        let available = unsafe {
+            instance
+                .raw
+                .enumerate_device_extension_properties(adapter.raw)
+        }
+        .check("listing device extensions")?;
+        for e in extensions {
+            if !available
+                .iter()
+                .any(|x| x.extension_name_as_c_str() == Ok(*e))
+            {
+                return Err(VkError::MissingExtension(e.to_string_lossy().into_owned()));
+            }
+        }
+        let names: Vec<*const i8> = extensions.iter().map(|e| e.as_ptr()).collect();
+        let info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_extension_names(&names);
         // SAFETY: the adapter came from this instance; info outlives the call.
         let raw = unsafe { instance.raw.create_device(adapter.raw, &info, None) }
             .check(format!("creating a logical device on {}", adapter.name))?;
@@ -202,7 +231,7 @@ impl Device {
             adapter,
             queue,
             queue_family,
-            allocator: ManuallyDrop::new(Mutex::new(allocator)),
+            allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
             debug_utils,
             instance,
         });
@@ -214,13 +243,27 @@ impl Device {
     /// device on the chosen adapter.
     pub fn open(selector: Option<&DeviceSelector>) -> VkResult<Arc<Self>> {
         let instance = Instance::new(&super::InstanceDesc::default())?;
+        Self::open_on(instance, selector, &[])
+    }
+
+    /// A device on the chosen adapter of a given instance.
+    pub fn open_on(
+        instance: Instance,
+        selector: Option<&DeviceSelector>,
+        extensions: &[&CStr],
+    ) -> VkResult<Arc<Self>> {
         let all = adapters(&instance)?;
         if all.is_empty() {
             return Err(VkError::NoDevice);
         }
         let adapter = choose(&all, selector).map_err(VkError::NoSuchDevice)?;
         log::info!("using device {}: {}", adapter.index, adapter.name);
-        Self::new(instance, adapter)
+        Self::with_extensions(instance, adapter, extensions)
+    }
+
+    /// The allocator itself, for a library that allocates on its own (the UI).
+    pub fn shared_allocator(&self) -> Arc<Mutex<Allocator>> {
+        Arc::clone(&self.allocator)
     }
 
     pub fn allocator(&self) -> MutexGuard<'_, Allocator> {
@@ -274,6 +317,11 @@ impl Drop for Device {
         // allocator frees its memory blocks before the device goes.
         unsafe {
             let _ = self.raw.device_wait_idle();
+            if Arc::strong_count(&self.allocator) > 1 {
+                log::error!(
+                    "the allocator outlives the device: a UI renderer was not dropped first"
+                );
+            }
             ManuallyDrop::drop(&mut self.allocator);
             self.raw.destroy_device(None);
         }

@@ -16,6 +16,8 @@ const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
 pub struct InstanceDesc {
     /// Ask for the Khronos validation layer (used only where installed).
     pub validation: bool,
+    /// Instance extensions beyond debug utils (a window's surface ones).
+    pub extensions: Vec<&'static CStr>,
 }
 
 impl Default for InstanceDesc {
@@ -27,7 +29,10 @@ impl Default for InstanceDesc {
             Ok("0") | Ok("off") | Ok("false") => false,
             _ => cfg!(debug_assertions),
         };
-        Self { validation }
+        Self {
+            validation,
+            extensions: Vec::new(),
+        }
     }
 }
 
@@ -101,11 +106,20 @@ impl Instance {
         } else {
             vec![]
         };
-        let extension_names: Vec<*const i8> = if has_debug_utils {
+        let mut extension_names: Vec<*const i8> = if has_debug_utils {
             vec![debug_utils::NAME.as_ptr()]
         } else {
             vec![]
         };
+        for e in &desc.extensions {
+            if !extensions
+                .iter()
+                .any(|x| x.extension_name_as_c_str() == Ok(*e))
+            {
+                return Err(VkError::MissingExtension(e.to_string_lossy().into_owned()));
+            }
+            extension_names.push(e.as_ptr());
+        }
 
         let counters = Arc::<Counters>::default();
         let mut messenger_info = vk::DebugUtilsMessengerCreateInfoEXT::default()

@@ -12,6 +12,7 @@ mod instance;
 mod pipeline;
 mod query;
 pub mod shader;
+mod swapchain;
 
 pub use buffer::{Buffer, BufferDesc};
 pub use command::Commands;
@@ -21,6 +22,7 @@ pub use image::{Image, ImageDesc};
 pub use instance::{Instance, InstanceDesc, ValidationCounts};
 pub use pipeline::{ComputePipeline, PipelineDesc};
 pub use query::TimestampPool;
+pub use swapchain::{Surface, Swapchain};
 
 use ash::vk;
 
@@ -38,6 +40,10 @@ pub enum VkError {
          the CPU driver (scripts/setup.sh does)"
     )]
     NoDevice,
+    #[error("{0} cannot present to this window (no surface support on its compute queue)")]
+    NoPresent(String),
+    #[error("the Vulkan driver lacks the extension {0}")]
+    MissingExtension(String),
     /// `--device` named nothing that exists: the user's mistake, not the system's.
     #[error("{0}")]
     NoSuchDevice(String),

@@ -1,0 +1,599 @@
+//! `marcher view`: the scene in a window, with a control panel, free
+//! camera, screenshots and hot reload. The window is winit's; each frame
+//! the renderer's passes write their image, which `present` blits to the
+//! swapchain under the egui panel.
+
+mod camera;
+mod panel;
+mod present;
+mod reload;
+
+use std::path::PathBuf;
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context as _, Result};
+use glam::Vec3;
+use winit::application::ApplicationHandler;
+use winit::dpi::PhysicalSize;
+use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
+use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::keyboard::{KeyCode, PhysicalKey};
+use winit::raw_window_handle::HasDisplayHandle;
+use winit::window::{Fullscreen, Window, WindowId};
+
+use crate::error::bad_input;
+use crate::render::{RenderDesc, Renderer};
+use crate::scene::Scene;
+use crate::vulkan::{Device, DeviceSelector, Instance, InstanceDesc, Surface};
+use camera::{Camera, Mode};
+use panel::{Controls, Stats};
+use present::{Drawn, Presenter};
+
+/// A viewer run, checked before any window or device exists.
+#[derive(Clone, Debug)]
+pub struct ViewConfig {
+    pub scene: Option<PathBuf>,
+    /// A window of this size; borderless fullscreen when `None`.
+    pub windowed: Option<(u32, u32)>,
+    pub vsync: bool,
+    pub scale: f32,
+    pub frames: Option<u64>,
+    pub screenshot: Option<PathBuf>,
+    pub panel: bool,
+    pub time: f32,
+    pub paused: bool,
+    /// (frame, width, height): ask the window for a new size at that frame.
+    pub resize_at: Vec<(u64, u32, u32)>,
+    pub exit_after_reloads: Option<u32>,
+    pub memory_report: bool,
+    pub device: Option<DeviceSelector>,
+}
+
+/// Opens the window and runs until it closes (or `--frames` is reached).
+pub fn run(cfg: ViewConfig) -> Result<()> {
+    let scene = crate::app::load_scene(cfg.scene.as_deref())?;
+    if let Some(p) = &cfg.screenshot {
+        crate::output::check_writable(p, false)?;
+    }
+    let event_loop = EventLoop::new().map_err(|e| {
+        anyhow::anyhow!(
+            "no display to open a window on ({e}); set DISPLAY or WAYLAND_DISPLAY, or use \
+             `marcher render` headless"
+        )
+    })?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let mut app = App {
+        cfg,
+        scene: Some(scene),
+        running: None,
+        error: None,
+    };
+    event_loop
+        .run_app(&mut app)
+        .context("running the window's event loop")?;
+    match app.error {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
+struct App {
+    cfg: ViewConfig,
+    scene: Option<Scene>,
+    running: Option<Running>,
+    error: Option<anyhow::Error>,
+}
+
+/// What a background compile (or reload) hands back.
+enum Built {
+    Code(String, std::result::Result<RenderDesc, String>),
+    Reloaded(Box<Scene>, String, RenderDesc),
+    ReloadFailed(String),
+}
+
+struct Running {
+    // Drop order matters: everything on the device before the device, the
+    // surface (inside the presenter) before the window.
+    renderer: Renderer,
+    presenter: Presenter,
+    egui_state: egui_winit::State,
+    egui: egui::Context,
+    device: Arc<Device>,
+    window: Arc<Window>,
+    _watcher: Option<reload::Watcher>,
+
+    desc: RenderDesc,
+    code_key: String,
+    compiling: bool,
+    built_tx: Sender<Built>,
+    built_rx: Receiver<Built>,
+    file_changes: Option<Receiver<()>>,
+    controls: Controls,
+    stats: Stats,
+    camera: Camera,
+    held: std::collections::HashSet<KeyCode>,
+    dragging: bool,
+    last_cursor: Option<(f64, f64)>,
+    resize_pending: bool,
+    screenshot_requested: bool,
+    last_instant: Instant,
+    frame: u64,
+    reloads: u32,
+    frames_since_reload: u32,
+    error: Option<String>,
+    rss_after_warmup: Option<u64>,
+}
+
+/// The key that says whether two scenes run the same shader code.
+fn code_key(scene: &Scene) -> String {
+    format!("{}\n{}", scene.samples(), scene.generate().source)
+}
+
+fn render_size(window: PhysicalSize<u32>, scale: f32) -> (u32, u32) {
+    let s = scale.clamp(0.05, 1.0);
+    (
+        ((window.width as f32 * s).round() as u32).max(1),
+        ((window.height as f32 * s).round() as u32).max(1),
+    )
+}
+
+impl App {
+    fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<Running> {
+        let scene = self.scene.take().expect("started once");
+        let mut attrs =
+            Window::default_attributes().with_title(format!("marcher: {}", scene.path.display()));
+        attrs = match self.cfg.windowed {
+            Some((w, h)) => attrs.with_inner_size(PhysicalSize::new(w, h)),
+            None => attrs.with_fullscreen(Some(Fullscreen::Borderless(None))),
+        };
+        let window = Arc::new(
+            event_loop
+                .create_window(attrs)
+                .context("opening a window")?,
+        );
+
+        let display = event_loop
+            .display_handle()
+            .context("reading the display handle")?;
+        let surface_exts = ash_window::enumerate_required_extensions(display.as_raw())
+            .context("asking which Vulkan extensions a window surface needs")?;
+        let desc = InstanceDesc {
+            // SAFETY: ash-window returns pointers to static extension names.
+            extensions: surface_exts
+                .iter()
+                .map(|p| unsafe { std::ffi::CStr::from_ptr(*p) })
+                .collect(),
+            ..InstanceDesc::default()
+        };
+        let instance = Instance::new(&desc)?;
+        let device = Device::open_on(
+            instance,
+            self.cfg.device.as_ref(),
+            &[ash::khr::swapchain::NAME],
+        )?;
+        let surface = Surface::new(&device, window.as_ref())?;
+        let size = window.inner_size();
+        let presenter = Presenter::new(
+            &device,
+            surface,
+            (size.width.max(1), size.height.max(1)),
+            self.cfg.vsync,
+        )?;
+
+        let (rw, rh) = render_size(size, self.cfg.scale);
+        let mut rdesc = RenderDesc::for_scene(&scene, rw, rh)?;
+        crate::render::check_extent(&device, rw, rh).map_err(bad_input)?;
+        let renderer = Renderer::new(&device, &rdesc)?;
+        rdesc.width = rw;
+        rdesc.height = rh;
+
+        let egui = egui::Context::default();
+        let egui_state = egui_winit::State::new(
+            egui.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(device.adapter.limits.max_image_dimension2_d as usize),
+        );
+        let (built_tx, built_rx) = channel();
+        let (watcher, file_changes) = match reload::Watcher::new(&scene) {
+            Ok((w, rx)) => (Some(w), Some(rx)),
+            Err(e) => {
+                log::warn!("hot reload is off: {e:#}");
+                (None, None)
+            }
+        };
+        let key = code_key(&scene);
+        let mut controls = Controls::new(scene, self.cfg.time, self.cfg.paused, self.cfg.scale);
+        controls.camera = Mode::Scene;
+        Ok(Running {
+            renderer,
+            presenter,
+            egui_state,
+            egui,
+            device,
+            window,
+            _watcher: watcher,
+            desc: rdesc,
+            code_key: key,
+            compiling: false,
+            built_tx,
+            built_rx,
+            file_changes,
+            controls,
+            stats: Stats::new(),
+            camera: Camera::new(),
+            held: Default::default(),
+            dragging: false,
+            last_cursor: None,
+            resize_pending: false,
+            screenshot_requested: false,
+            last_instant: Instant::now(),
+            frame: 0,
+            reloads: 0,
+            frames_since_reload: 0,
+            error: None,
+            rss_after_warmup: None,
+        })
+    }
+
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: anyhow::Error) {
+        self.error = Some(e);
+        event_loop.exit();
+    }
+}
+
+impl ApplicationHandler for App {
+    fn resumed(&mut self, event_loop: &ActiveEventLoop) {
+        if self.running.is_some() || self.scene.is_none() {
+            return;
+        }
+        match self.start(event_loop) {
+            Ok(r) => self.running = Some(r),
+            Err(e) => self.fail(event_loop, e),
+        }
+    }
+
+    fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        let Some(r) = self.running.as_mut() else {
+            return;
+        };
+        let consumed = r.egui_state.on_window_event(&r.window, &event).consumed;
+        match event {
+            WindowEvent::CloseRequested => event_loop.exit(),
+            WindowEvent::Resized(_) | WindowEvent::ScaleFactorChanged { .. } => {
+                r.resize_pending = true
+            }
+            WindowEvent::KeyboardInput { event, .. } => {
+                let PhysicalKey::Code(code) = event.physical_key else {
+                    return;
+                };
+                let pressed = event.state == ElementState::Pressed;
+                if !pressed {
+                    r.held.remove(&code);
+                    return;
+                }
+                if consumed && !matches!(code, KeyCode::F1 | KeyCode::F11 | KeyCode::F12) {
+                    return;
+                }
+                if event.repeat {
+                    return;
+                }
+                match code {
+                    KeyCode::Tab | KeyCode::F1 => self.cfg.panel = !self.cfg.panel,
+                    KeyCode::F11 => {
+                        let full = r.window.fullscreen().is_some();
+                        r.window
+                            .set_fullscreen((!full).then_some(Fullscreen::Borderless(None)));
+                    }
+                    KeyCode::F12 => r.screenshot_requested = true,
+                    KeyCode::Space => r.controls.paused = !r.controls.paused,
+                    KeyCode::KeyR => {
+                        r.controls.camera = Mode::Scene;
+                        r.camera.mode = Mode::Scene;
+                    }
+                    _ => {
+                        r.held.insert(code);
+                    }
+                }
+            }
+            WindowEvent::MouseInput {
+                state,
+                button: MouseButton::Left,
+                ..
+            } => {
+                r.dragging = state == ElementState::Pressed && !consumed;
+                r.last_cursor = None;
+            }
+            WindowEvent::CursorMoved { position, .. } if r.dragging => {
+                if let Some((x, y)) = r.last_cursor {
+                    r.camera
+                        .look((position.x - x) as f32, (position.y - y) as f32);
+                }
+                r.last_cursor = Some((position.x, position.y));
+            }
+            WindowEvent::MouseWheel { delta, .. } if !consumed => {
+                let lines = match delta {
+                    MouseScrollDelta::LineDelta(_, y) => y,
+                    MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
+                };
+                r.camera.scroll(lines);
+            }
+            WindowEvent::RedrawRequested => {
+                let panel = self.cfg.panel;
+                match frame(r, &self.cfg, panel) {
+                    Ok(true) => {}
+                    Ok(false) => event_loop.exit(),
+                    Err(e) => self.fail(event_loop, e),
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(r) = &self.running {
+            r.window.request_redraw();
+        }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        if let Some(r) = &self.running {
+            let _ = r.device.wait_idle();
+        }
+        // Everything on the device goes before the device, in field order.
+        self.running = None;
+    }
+}
+
+/// Resident memory of this process, in KiB (Linux).
+fn rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+/// Frames after which resident memory counts as warmed up.
+const WARMUP_FRAMES: u64 = 300;
+
+/// One frame; `false` when the viewer is done.
+fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
+    let now = Instant::now();
+    let dt = (now - r.last_instant).as_secs_f32().min(0.25);
+    r.last_instant = now;
+
+    for (at, w, h) in &cfg.resize_at {
+        if *at == r.frame {
+            let _ = r.window.request_inner_size(PhysicalSize::new(*w, *h));
+        }
+    }
+    let size = r.window.inner_size();
+    if size.width == 0 || size.height == 0 {
+        return Ok(true); // minimised: nothing to draw into
+    }
+    if r.resize_pending
+        || size.width != r.presenter.extent().width
+        || size.height != r.presenter.extent().height
+    {
+        r.resize_pending = false;
+        r.presenter.resize(size.width, size.height)?;
+        remake_renderer(r)?;
+    }
+    take_builds(r)?;
+    if let Some(rx) = &r.file_changes {
+        if rx.try_iter().count() > 0 {
+            reload::rebuild(r.controls.scene.path.clone(), r.built_tx.clone());
+            r.compiling = true;
+        }
+    }
+
+    // Time and camera.
+    if !r.controls.paused {
+        r.controls.time += dt * r.controls.speed;
+    }
+    if r.controls.reset_camera {
+        r.controls.reset_camera = false;
+        r.controls.camera = Mode::Scene;
+    }
+    let scene_view = r.controls.scene.view(r.controls.time);
+    if r.controls.camera != r.camera.mode {
+        r.camera.take_over(r.controls.camera, &scene_view);
+    }
+    let axis = |pos: KeyCode, neg: KeyCode| {
+        f32::from(u8::from(r.held.contains(&pos))) - f32::from(u8::from(r.held.contains(&neg)))
+    };
+    let dir = Vec3::new(
+        axis(KeyCode::KeyD, KeyCode::KeyA),
+        axis(KeyCode::KeyE, KeyCode::KeyQ),
+        axis(KeyCode::KeyW, KeyCode::KeyS),
+    );
+    r.camera.fly(dir, dt);
+
+    // The panel.
+    let input = r.egui_state.take_egui_input(&r.window);
+    let status: Vec<String> = if r.compiling {
+        vec!["compiling...".into()]
+    } else {
+        vec![]
+    };
+    let error = r.error.clone();
+    let mut changed = false;
+    let output = {
+        let controls = &mut r.controls;
+        let stats = &r.stats;
+        r.egui.run_ui(input, |ui| {
+            if panel {
+                changed |= panel::show(ui, controls, stats, &status, error.as_deref());
+            }
+        })
+    };
+    r.egui_state
+        .handle_platform_output(&r.window, output.platform_output);
+    if changed {
+        let key = code_key(&r.controls.scene);
+        if key != r.code_key && !r.compiling {
+            compile(r, key);
+        }
+        if (r.controls.scale - r.desc_scale()).abs() > 1e-3 {
+            remake_renderer(r)?;
+        }
+    }
+    let primitives = r.egui.tessellate(output.shapes, output.pixels_per_point);
+    // Applied (set before the frame, freed after it) or, on an error,
+    // cleared: egui insists that no delta is dropped unhandled.
+    let mut textures = Deltas(output.textures_delta);
+    r.presenter.update_textures(&mut textures.0)?;
+
+    // Draw.
+    let (rw, rh) = (r.desc.width, r.desc.height);
+    let mut params = r.controls.scene.params(r.controls.time, rw, rh);
+    let view = r.camera.view(scene_view);
+    params.cam_pos = view.eye.extend(view.tan_half_fov).to_array();
+    params.cam_right = view.right.extend(0.0).to_array();
+    params.cam_up = view.up.extend(0.0).to_array();
+    params.cam_fwd = view.forward.extend(0.0).to_array();
+
+    let last = cfg.frames.is_some_and(|n| r.frame + 1 >= n)
+        || cfg
+            .exit_after_reloads
+            .is_some_and(|n| r.reloads >= n && r.frames_since_reload >= 5);
+    let want_shot = r.screenshot_requested || (last && cfg.screenshot.is_some());
+    let ui = (!primitives.is_empty()).then_some((primitives.as_slice(), output.pixels_per_point));
+    r.renderer.set_timing(panel);
+    let drawn = r.presenter.draw(&mut r.renderer, &params, ui, want_shot)?;
+    r.presenter.free_textures(&mut textures.0)?;
+    match drawn {
+        Drawn::Stale => {
+            r.resize_pending = true;
+            return Ok(true);
+        }
+        Drawn::Shown(shot, render_ms) => {
+            r.stats.add_wall(render_ms);
+            if let Some((w, h, rgba)) = shot {
+                let path = if last && cfg.screenshot.is_some() {
+                    cfg.screenshot.clone().expect("checked")
+                } else {
+                    screenshot_name()
+                };
+                crate::output::write_png(&path, w, h, &rgba, false)?;
+                println!("wrote {} ({w}x{h})", path.display());
+                r.screenshot_requested = false;
+            }
+        }
+    }
+    let (gpu, passes) = r.renderer.times()?;
+    r.stats.add(gpu, &passes);
+    r.frame += 1;
+    r.frames_since_reload += 1;
+    if r.frame == WARMUP_FRAMES {
+        r.rss_after_warmup = rss_kib();
+    }
+    if last {
+        if cfg.memory_report {
+            println!(
+                "resident memory: {} KiB after {WARMUP_FRAMES} frames, {} KiB after {} frames",
+                r.rss_after_warmup.map_or("-".into(), |v| v.to_string()),
+                rss_kib().map_or("-".into(), |v| v.to_string()),
+                r.frame
+            );
+        }
+        return Ok(false);
+    }
+    Ok(true)
+}
+
+impl Running {
+    fn desc_scale(&self) -> f32 {
+        let size = self.window.inner_size();
+        self.desc.width as f32 / size.width.max(1) as f32
+    }
+}
+
+/// A new renderer at the window's render size, from the compiled passes.
+fn remake_renderer(r: &mut Running) -> Result<()> {
+    let (rw, rh) = render_size(r.window.inner_size(), r.controls.scale);
+    crate::render::check_extent(&r.device, rw, rh).map_err(anyhow::Error::msg)?;
+    r.desc.width = rw;
+    r.desc.height = rh;
+    r.device.wait_idle()?;
+    r.renderer = Renderer::new(&r.device, &r.desc)?;
+    Ok(())
+}
+
+/// Compiles the panel's scene in the background; the old pipelines keep
+/// drawing until it is done.
+fn compile(r: &mut Running, key: String) {
+    r.compiling = true;
+    let scene = r.controls.scene.clone();
+    let tx = r.built_tx.clone();
+    std::thread::spawn(move || {
+        let result = RenderDesc::for_scene(&scene, 1, 1).map_err(|e| format!("{e:#}"));
+        let _ = tx.send(Built::Code(key, result));
+    });
+}
+
+/// Swaps in what background compiles and reloads finished.
+fn take_builds(r: &mut Running) -> Result<()> {
+    while let Ok(built) = r.built_rx.try_recv() {
+        r.compiling = false;
+        match built {
+            Built::Code(key, Ok(desc)) => {
+                r.desc.passes = desc.passes;
+                r.desc.samples = desc.samples;
+                r.code_key = key;
+                r.error = None;
+                remake_renderer(r)?;
+            }
+            Built::Code(_, Err(e)) => r.error = Some(e),
+            Built::Reloaded(scene, key, desc) => {
+                log::info!("reloaded {}", scene.path.display());
+                r.controls.scene = *scene;
+                r.controls.restock();
+                r.desc.passes = desc.passes;
+                r.desc.samples = desc.samples;
+                r.code_key = key;
+                r.error = None;
+                r.reloads += 1;
+                r.frames_since_reload = 0;
+                remake_renderer(r)?;
+            }
+            Built::ReloadFailed(e) => {
+                // The last good scene stays on screen.
+                eprintln!("marcher: reload failed: {e}");
+                r.error = Some(e);
+            }
+        }
+        // An edit made while compiling may need another compile.
+        let key = code_key(&r.controls.scene);
+        if key != r.code_key && !r.compiling {
+            compile(r, key);
+        }
+    }
+    Ok(())
+}
+
+struct Deltas(egui::TexturesDelta);
+
+impl Drop for Deltas {
+    fn drop(&mut self) {
+        self.0.clear();
+    }
+}
+
+/// `screenshot-<seconds>.png` in the current folder, never one that exists.
+fn screenshot_name() -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    let mut path = PathBuf::from(format!("screenshot-{secs}.png"));
+    let mut n = 1;
+    while path.exists() {
+        path = PathBuf::from(format!("screenshot-{secs}-{n}.png"));
+        n += 1;
+    }
+    path
+}

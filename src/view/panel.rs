@@ -1,0 +1,385 @@
+//! The control panel: the seed's controls, every effect the scene can have,
+//! the accuracy knobs, time, camera, and the frame rate with each pass's
+//! GPU time.
+
+use std::time::{Duration, Instant};
+
+use egui::{Color32, RichText};
+
+use super::camera::Mode;
+use crate::scene::types::{Effect, NormalEstimator, Shadows};
+use crate::scene::{effect_name, Scene};
+
+/// What the panel edits.
+pub struct Controls {
+    pub scene: Scene,
+    /// Effects switched off, kept so switching them back restores them.
+    pub stash: Vec<Effect>,
+    pub time: f32,
+    pub paused: bool,
+    pub speed: f32,
+    pub scale: f32,
+    pub camera: Mode,
+    pub reset_camera: bool,
+}
+
+impl Controls {
+    pub fn new(scene: Scene, time: f32, paused: bool, scale: f32) -> Self {
+        let mut c = Self {
+            scene,
+            stash: Vec::new(),
+            time,
+            paused,
+            speed: 1.0,
+            scale,
+            camera: Mode::Scene,
+            reset_camera: false,
+        };
+        c.restock();
+        c
+    }
+
+    /// Offers every effect the scene lacks, with the seed's settings.
+    pub fn restock(&mut self) {
+        let defaults = [
+            Effect::Shadows(Shadows::Soft { k: 32.0 }),
+            Effect::Glow {
+                color: [1.0, 0.6, 0.8],
+                intensity: 1.0,
+                radius: 0.3,
+            },
+            Effect::Attenuation { coefficient: 0.05 },
+            Effect::Reflections { bounces: 2 },
+            Effect::AmbientOcclusion {
+                samples: 5,
+                distance: 0.5,
+                strength: 1.0,
+            },
+            Effect::AntiAliasing { samples: 4 },
+        ];
+        self.stash.clear();
+        for d in defaults {
+            if !self.scene.has_effect(effect_name(&d)) {
+                self.stash.push(d);
+            }
+        }
+    }
+
+    fn toggle(&mut self, name: &str, on: bool) {
+        if on {
+            if let Some(i) = self.stash.iter().position(|e| effect_name(e) == name) {
+                let e = self.stash.remove(i);
+                self.scene.file.effects.push(e);
+            }
+        } else if let Some(i) = self
+            .scene
+            .file
+            .effects
+            .iter()
+            .position(|e| effect_name(e) == name)
+        {
+            let e = self.scene.file.effects.remove(i);
+            self.stash.push(e);
+        }
+    }
+}
+
+/// Frame rate and GPU times, averaged over the last second.
+pub struct Stats {
+    since: Instant,
+    frames: u32,
+    sums: Vec<(&'static str, f64)>,
+    total: f64,
+    wall: f64,
+    pub fps: f64,
+    /// Wall-clock milliseconds of the renderer's submission.
+    pub wall_ms: f64,
+    pub passes: Vec<(&'static str, f64)>,
+    pub gpu_ms: f64,
+}
+
+impl Stats {
+    pub fn new() -> Self {
+        Self {
+            since: Instant::now(),
+            frames: 0,
+            sums: Vec::new(),
+            total: 0.0,
+            wall: 0.0,
+            fps: 0.0,
+            wall_ms: 0.0,
+            passes: Vec::new(),
+            gpu_ms: 0.0,
+        }
+    }
+
+    pub fn add_wall(&mut self, ms: f64) {
+        self.wall += ms;
+    }
+
+    pub fn add(&mut self, gpu_ms: Option<f64>, passes: &[crate::render::PassTime]) {
+        self.frames += 1;
+        self.total += gpu_ms.unwrap_or(0.0);
+        if self
+            .sums
+            .iter()
+            .map(|s| s.0)
+            .ne(passes.iter().map(|p| p.name))
+        {
+            self.sums = passes.iter().map(|p| (p.name, 0.0)).collect();
+        }
+        for (s, p) in self.sums.iter_mut().zip(passes) {
+            s.1 += p.ms;
+        }
+        let elapsed = self.since.elapsed();
+        if elapsed >= Duration::from_secs(1) {
+            let n = f64::from(self.frames);
+            self.fps = n / elapsed.as_secs_f64();
+            self.gpu_ms = self.total / n;
+            self.wall_ms = self.wall / n;
+            self.wall = 0.0;
+            self.passes = self.sums.iter().map(|(k, v)| (*k, v / n)).collect();
+            self.frames = 0;
+            self.total = 0.0;
+            for s in &mut self.sums {
+                s.1 = 0.0;
+            }
+            self.since = Instant::now();
+        }
+    }
+}
+
+impl Default for Stats {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Draws the panel; returns whether anything was changed.
+pub fn show(
+    ui: &mut egui::Ui,
+    c: &mut Controls,
+    stats: &Stats,
+    status: &[String],
+    error: Option<&str>,
+) -> bool {
+    let mut changed = false;
+    egui::Panel::left("controls")
+        .resizable(false)
+        .default_size(260.0)
+        .show(ui, |ui| {
+            egui::ScrollArea::vertical().show(ui, |ui| {
+                ui.heading("marcher");
+                ui.label(c.scene.path.display().to_string());
+                ui.label(format!("{:.1} fps; render {:.1} ms wall", stats.fps, stats.wall_ms));
+                ui.label(format!("GPU timestamps {:.2} ms:", stats.gpu_ms));
+                for (name, ms) in &stats.passes {
+                    ui.label(format!("  {name}: {ms:.2} ms"));
+                }
+                for s in status {
+                    ui.label(RichText::new(s).color(Color32::LIGHT_BLUE));
+                }
+                if let Some(e) = error {
+                    ui.label(RichText::new(e).color(Color32::from_rgb(255, 110, 110)));
+                }
+                ui.separator();
+                changed |= time_and_camera(ui, c);
+                ui.separator();
+                changed |= lighting(ui, c);
+                ui.separator();
+                changed |= effects(ui, c);
+                ui.separator();
+                changed |= accuracy(ui, c);
+                ui.separator();
+                ui.label("Tab or F1 hides this panel; F11 fullscreen; F12 screenshot; Space pauses; R resets the camera");
+            });
+        });
+    changed
+}
+
+fn time_and_camera(ui: &mut egui::Ui, c: &mut Controls) -> bool {
+    let mut changed = false;
+    ui.horizontal(|ui| {
+        changed |= ui.checkbox(&mut c.paused, "paused").changed();
+        changed |= ui
+            .add(egui::Slider::new(&mut c.speed, 0.0..=4.0).text("speed"))
+            .changed();
+    });
+    changed |= ui
+        .add(egui::Slider::new(&mut c.time, 0.0..=120.0).text("time s"))
+        .changed();
+    ui.horizontal(|ui| {
+        ui.label("camera");
+        changed |= ui
+            .radio_value(&mut c.camera, Mode::Scene, "scene")
+            .changed();
+        changed |= ui.radio_value(&mut c.camera, Mode::Fly, "fly").changed();
+        changed |= ui
+            .radio_value(&mut c.camera, Mode::Orbit, "orbit")
+            .changed();
+    });
+    if ui.button("reset camera (R)").clicked() {
+        c.reset_camera = true;
+        changed = true;
+    }
+    changed |= ui
+        .add(egui::Slider::new(&mut c.scale, 0.1..=1.0).text("render scale"))
+        .changed();
+    changed
+}
+
+fn lighting(ui: &mut egui::Ui, c: &mut Controls) -> bool {
+    let l = &mut c.scene.file.lighting;
+    let mut changed = false;
+    ui.label("lighting");
+    changed |= ui
+        .add(egui::Slider::new(&mut l.ambient, 0.0..=1.0).text("ambient"))
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut l.diffuse, 0.0..=2.0).text("diffuse"))
+        .changed();
+    changed |= ui
+        .add(egui::Slider::new(&mut l.specular, 0.0..=2.0).text("specular"))
+        .changed();
+    changed |= ui
+        .add(
+            egui::Slider::new(&mut l.shininess, 1.0..=256.0)
+                .logarithmic(true)
+                .text("shininess"),
+        )
+        .changed();
+    changed
+}
+
+fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
+    let mut changed = false;
+    ui.label("effects (switching one recompiles in the background)");
+    for name in [
+        "Shadows",
+        "Glow",
+        "Attenuation",
+        "Reflections",
+        "AmbientOcclusion",
+        "AntiAliasing",
+    ] {
+        let mut on = c.scene.has_effect(name);
+        if ui.checkbox(&mut on, name).changed() {
+            c.toggle(name, on);
+            changed = true;
+        }
+    }
+    for e in &mut c.scene.file.effects {
+        changed |= match e {
+            Effect::Shadows(s) => {
+                let mut kind = match s {
+                    Shadows::Hard => 0,
+                    Shadows::Soft { .. } => 1,
+                    Shadows::Improved { .. } => 2,
+                };
+                let mut k = match s {
+                    Shadows::Soft { k } | Shadows::Improved { k } => *k,
+                    Shadows::Hard => 32.0,
+                };
+                let mut ch = false;
+                ui.horizontal(|ui| {
+                    ui.label("shadows");
+                    ch |= ui.radio_value(&mut kind, 0, "hard").changed();
+                    ch |= ui.radio_value(&mut kind, 1, "soft").changed();
+                    ch |= ui.radio_value(&mut kind, 2, "improved").changed();
+                });
+                if kind > 0 {
+                    ch |= ui
+                        .add(
+                            egui::Slider::new(&mut k, 1.0..=128.0)
+                                .logarithmic(true)
+                                .text("penumbra k"),
+                        )
+                        .changed();
+                }
+                *s = match kind {
+                    0 => Shadows::Hard,
+                    1 => Shadows::Soft { k },
+                    _ => Shadows::Improved { k },
+                };
+                ch
+            }
+            Effect::Glow {
+                intensity, radius, ..
+            } => {
+                ui.add(egui::Slider::new(intensity, 0.0..=4.0).text("glow intensity"))
+                    .changed()
+                    | ui.add(egui::Slider::new(radius, 0.01..=2.0).text("glow radius"))
+                        .changed()
+            }
+            Effect::Attenuation { coefficient } => ui
+                .add(egui::Slider::new(coefficient, 0.0..=0.5).text("attenuation"))
+                .changed(),
+            Effect::Reflections { bounces } => ui
+                .add(egui::Slider::new(bounces, 1..=8).text("reflection bounces"))
+                .changed(),
+            Effect::AmbientOcclusion {
+                samples,
+                distance,
+                strength,
+            } => {
+                ui.add(egui::Slider::new(samples, 1..=32).text("AO samples"))
+                    .changed()
+                    | ui.add(egui::Slider::new(distance, 0.01..=2.0).text("AO distance"))
+                        .changed()
+                    | ui.add(egui::Slider::new(strength, 0.0..=4.0).text("AO strength"))
+                        .changed()
+            }
+            Effect::AntiAliasing { samples } => ui
+                .add(egui::Slider::new(samples, 1..=16).text("samples per pixel"))
+                .changed(),
+        };
+    }
+    changed
+}
+
+fn accuracy(ui: &mut egui::Ui, c: &mut Controls) -> bool {
+    let m = &mut c.scene.file.march;
+    let mut changed = false;
+    ui.label("accuracy");
+    changed |= ui
+        .add(
+            egui::Slider::new(&mut m.hit_epsilon, 1e-5..=0.1)
+                .logarithmic(true)
+                .text("hit epsilon"),
+        )
+        .changed();
+    changed |= ui
+        .add(
+            egui::Slider::new(&mut m.max_steps, 8..=2000)
+                .logarithmic(true)
+                .text("step cap"),
+        )
+        .changed();
+    changed |= ui
+        .add(
+            egui::Slider::new(&mut m.max_distance, 1.0..=500.0)
+                .logarithmic(true)
+                .text("ray length"),
+        )
+        .changed();
+    changed |= ui
+        .add(
+            egui::Slider::new(&mut m.shadow_steps, 4..=1024)
+                .logarithmic(true)
+                .text("shadow steps"),
+        )
+        .changed();
+    ui.horizontal(|ui| {
+        ui.label("normals");
+        changed |= ui
+            .radio_value(&mut m.normal, NormalEstimator::Forward, "forward")
+            .changed();
+        changed |= ui
+            .radio_value(&mut m.normal, NormalEstimator::Central, "central")
+            .changed();
+        changed |= ui
+            .radio_value(&mut m.normal, NormalEstimator::Tetrahedral, "tetrahedral")
+            .changed();
+    });
+    changed
+}

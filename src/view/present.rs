@@ -1,0 +1,466 @@
+//! Putting frames on the window: the swapchain, the blit of the renderer's
+//! image (scaled) into it, the egui panel drawn over it in a render pass,
+//! and screenshots copied back out. One frame in flight: each frame waits
+//! for its fence, which keeps the viewer simple and its memory flat.
+
+use std::sync::Arc;
+
+use anyhow::{Context as _, Result};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+use crate::render::{Params, Renderer};
+use crate::vulkan::{Buffer, BufferDesc, Commands, Device, Image, Surface, Swapchain};
+
+pub struct Presenter {
+    // Declared in drop order: the UI renderer (it shares the allocator)
+    // and everything on the swapchain before the swapchain and surface.
+    pub ui: egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>,
+    framebuffers: Vec<vk::Framebuffer>,
+    render_pass: vk::RenderPass,
+    commands: Commands,
+    image_available: vk::Semaphore,
+    render_finished: Vec<vk::Semaphore>,
+    pub swapchain: Swapchain,
+    pub surface: Surface,
+    vsync: bool,
+    device: Arc<Device>,
+}
+
+/// What a frame drew, for the caller's bookkeeping.
+pub enum Drawn {
+    /// On screen (with the RGBA pixels of a screenshot, if asked for), and
+    /// the wall-clock milliseconds the renderer's submission took.
+    Shown(Option<(u32, u32, Vec<u8>)>, f64),
+    /// The swapchain no longer fits the window: remake it and draw again.
+    Stale,
+}
+
+impl Presenter {
+    pub fn new(
+        device: &Arc<Device>,
+        surface: Surface,
+        size: (u32, u32),
+        vsync: bool,
+    ) -> Result<Self> {
+        let swapchain = Swapchain::new(
+            device,
+            &surface,
+            size.0,
+            size.1,
+            vsync,
+            vk::SwapchainKHR::null(),
+        )?;
+        let render_pass = make_render_pass(device, swapchain.format)?;
+        let commands = Commands::new(device, "viewer commands")?;
+        // SAFETY: plain create calls on a live device.
+        let image_available = unsafe {
+            device
+                .raw
+                .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
+        }
+        .context("creating a semaphore")?;
+        let ui = egui_ash_renderer::Renderer::with_gpu_allocator(
+            device.shared_allocator(),
+            device.raw.clone(),
+            egui_ash_renderer::RenderMode::RenderPass(render_pass),
+            egui_ash_renderer::Options {
+                in_flight_frames: 1,
+                srgb_framebuffer: false,
+                ..Default::default()
+            },
+        )
+        .context("creating the UI renderer")?;
+        let mut this = Self {
+            ui,
+            framebuffers: Vec::new(),
+            render_pass,
+            commands,
+            image_available,
+            render_finished: Vec::new(),
+            swapchain,
+            surface,
+            vsync,
+            device: device.clone(),
+        };
+        this.make_targets()?;
+        Ok(this)
+    }
+
+    fn make_targets(&mut self) -> Result<()> {
+        let d = &self.device.raw;
+        for view in &self.swapchain.views {
+            let attachments = [*view];
+            let info = vk::FramebufferCreateInfo::default()
+                .render_pass(self.render_pass)
+                .attachments(&attachments)
+                .width(self.swapchain.extent.width)
+                .height(self.swapchain.extent.height)
+                .layers(1);
+            // SAFETY: the view and the render pass are alive and compatible.
+            self.framebuffers.push(
+                unsafe { d.create_framebuffer(&info, None) }.context("creating a framebuffer")?,
+            );
+            self.render_finished.push(
+                unsafe { d.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
+                    .context("creating a semaphore")?,
+            );
+        }
+        Ok(())
+    }
+
+    fn drop_targets(&mut self) {
+        // SAFETY: the device is idle (callers wait first).
+        unsafe {
+            for f in self.framebuffers.drain(..) {
+                self.device.raw.destroy_framebuffer(f, None);
+            }
+            for s in self.render_finished.drain(..) {
+                self.device.raw.destroy_semaphore(s, None);
+            }
+        }
+    }
+
+    /// Remakes the swapchain for a new window size.
+    pub fn resize(&mut self, width: u32, height: u32) -> Result<()> {
+        self.device.wait_idle()?;
+        self.drop_targets();
+        let old = self.swapchain.raw;
+        let new = Swapchain::new(&self.device, &self.surface, width, height, self.vsync, old)?;
+        if new.format != self.swapchain.format {
+            anyhow::bail!("the window's surface format changed; restart the viewer");
+        }
+        self.swapchain = new;
+        self.make_targets()
+    }
+
+    pub fn extent(&self) -> vk::Extent2D {
+        self.swapchain.extent
+    }
+
+    /// Renders, blits, draws the UI, presents; with `screenshot`, also
+    /// copies the finished image back.
+    pub fn draw(
+        &mut self,
+        renderer: &mut Renderer,
+        params: &Params,
+        ui: Option<(&[egui::ClippedPrimitive], f32)>,
+        screenshot: bool,
+    ) -> Result<Drawn> {
+        let Some(index) = self.swapchain.acquire(self.image_available)? else {
+            return Ok(Drawn::Stale);
+        };
+        let i = index as usize;
+        let target = self.swapchain.images[i];
+        let extent = self.swapchain.extent;
+        let screenshot = screenshot && self.swapchain.can_copy_out(&self.surface);
+        let shot = if screenshot {
+            Some(Buffer::new(
+                &self.device,
+                &BufferDesc {
+                    name: "screenshot",
+                    size: u64::from(extent.width) * u64::from(extent.height) * 4,
+                    usage: vk::BufferUsageFlags::TRANSFER_DST,
+                    location: MemoryLocation::GpuToCpu,
+                },
+            )?)
+        } else {
+            None
+        };
+
+        let render_ms = renderer.render(params)?;
+        let cmd = self.commands.begin()?;
+        self.record_blit(cmd, renderer, target);
+        self.record_ui(cmd, i, ui)?;
+        if let Some(buffer) = &shot {
+            self.record_copy_out(cmd, target, buffer.raw);
+        }
+        let wait_stage = [vk::PipelineStageFlags::TRANSFER];
+        self.commands
+            .submit_and_wait_with(
+                &[self.image_available],
+                &wait_stage,
+                &[self.render_finished[i]],
+            )
+            .context("drawing a frame")?;
+        let pixels = shot.map(|b| {
+            let bgra = &b.mapped()[..(extent.width * extent.height * 4) as usize];
+            let bgr = matches!(
+                self.swapchain.format,
+                vk::Format::B8G8R8A8_UNORM | vk::Format::B8G8R8A8_SRGB
+            );
+            let rgba = bgra
+                .chunks(4)
+                .flat_map(|p| {
+                    if bgr {
+                        [p[2], p[1], p[0], 255]
+                    } else {
+                        [p[0], p[1], p[2], 255]
+                    }
+                })
+                .collect();
+            (extent.width, extent.height, rgba)
+        });
+        if !self.swapchain.present(index, self.render_finished[i])? {
+            return Ok(Drawn::Stale);
+        }
+        Ok(Drawn::Shown(pixels, render_ms))
+    }
+
+    fn record_blit(&self, cmd: vk::CommandBuffer, renderer: &Renderer, target: vk::Image) {
+        let d = &self.device.raw;
+        let src = renderer.image();
+        let extent = self.swapchain.extent;
+        // The renderer's submission finished (it waits), so only the layout
+        // changes here.
+        let src_barrier = renderer.image_barrier(
+            vk::AccessFlags::empty(),
+            vk::AccessFlags::TRANSFER_READ,
+            vk::ImageLayout::GENERAL,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
+        let dst_barrier = swapchain_barrier(
+            target,
+            vk::AccessFlags::empty(),
+            vk::AccessFlags::TRANSFER_WRITE,
+            vk::ImageLayout::UNDEFINED,
+            vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+        );
+        let layers = vk::ImageSubresourceLayers {
+            aspect_mask: vk::ImageAspectFlags::COLOR,
+            mip_level: 0,
+            base_array_layer: 0,
+            layer_count: 1,
+        };
+        let corner = |w: u32, h: u32| vk::Offset3D {
+            x: w as i32,
+            y: h as i32,
+            z: 1,
+        };
+        let blit = vk::ImageBlit {
+            src_subresource: layers,
+            src_offsets: [
+                vk::Offset3D::default(),
+                corner(src.extent.width, src.extent.height),
+            ],
+            dst_subresource: layers,
+            dst_offsets: [vk::Offset3D::default(), corner(extent.width, extent.height)],
+        };
+        let filter = if src.extent == extent {
+            vk::Filter::NEAREST
+        } else {
+            vk::Filter::LINEAR
+        };
+        // SAFETY: cmd is recording; both images are alive.
+        unsafe {
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[src_barrier, dst_barrier],
+            );
+            d.cmd_blit_image(
+                cmd,
+                src.raw,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                target,
+                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                &[blit],
+                filter,
+            );
+        }
+    }
+
+    fn record_ui(
+        &mut self,
+        cmd: vk::CommandBuffer,
+        i: usize,
+        ui: Option<(&[egui::ClippedPrimitive], f32)>,
+    ) -> Result<()> {
+        let extent = self.swapchain.extent;
+        let begin = vk::RenderPassBeginInfo::default()
+            .render_pass(self.render_pass)
+            .framebuffer(self.framebuffers[i])
+            .render_area(vk::Rect2D {
+                offset: vk::Offset2D::default(),
+                extent,
+            });
+        // SAFETY: cmd is recording outside a render pass; the framebuffer
+        // matches the image the blit wrote (TRANSFER_DST, as the pass expects).
+        unsafe {
+            self.device
+                .raw
+                .cmd_begin_render_pass(cmd, &begin, vk::SubpassContents::INLINE);
+        }
+        if let Some((primitives, pixels_per_point)) = ui {
+            self.device.begin_label(cmd, "ui");
+            self.ui
+                .cmd_draw(cmd, extent, pixels_per_point, primitives)
+                .context("drawing the panel")?;
+            self.device.end_label(cmd);
+        }
+        // SAFETY: as above.
+        unsafe { self.device.raw.cmd_end_render_pass(cmd) };
+        Ok(())
+    }
+
+    fn record_copy_out(&self, cmd: vk::CommandBuffer, target: vk::Image, buffer: vk::Buffer) {
+        let d = &self.device.raw;
+        let extent = self.swapchain.extent;
+        let to_src = swapchain_barrier(
+            target,
+            vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+            vk::AccessFlags::TRANSFER_READ,
+            vk::ImageLayout::PRESENT_SRC_KHR,
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+        );
+        let back = swapchain_barrier(
+            target,
+            vk::AccessFlags::TRANSFER_READ,
+            vk::AccessFlags::empty(),
+            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+            vk::ImageLayout::PRESENT_SRC_KHR,
+        );
+        let host = vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
+            .dst_access_mask(vk::AccessFlags::HOST_READ);
+        let copy = vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            });
+        // SAFETY: cmd is recording after the render pass left the image in
+        // PRESENT_SRC; it goes back there before the present.
+        unsafe {
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::DependencyFlags::empty(),
+                &[],
+                &[],
+                &[to_src],
+            );
+            d.cmd_copy_image_to_buffer(
+                cmd,
+                target,
+                vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                buffer,
+                &[copy],
+            );
+            d.cmd_pipeline_barrier(
+                cmd,
+                vk::PipelineStageFlags::TRANSFER,
+                vk::PipelineStageFlags::HOST | vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                vk::DependencyFlags::empty(),
+                &[host],
+                &[],
+                &[back],
+            );
+        }
+    }
+
+    /// Uploads the UI's new textures (before a frame) and frees old ones
+    /// (after it; one frame in flight, so right away).
+    pub fn update_textures(&mut self, delta: &mut egui::TexturesDelta) -> Result<()> {
+        for (id, deltas) in std::mem::take(&mut delta.set) {
+            for image in &deltas {
+                self.ui
+                    .set_texture(self.device.queue, self.commands.pool(), id, image)
+                    .context("uploading a UI texture")?;
+            }
+        }
+        Ok(())
+    }
+
+    pub fn free_textures(&mut self, delta: &mut egui::TexturesDelta) -> Result<()> {
+        for id in std::mem::take(&mut delta.free) {
+            self.ui.free_texture(id).context("freeing a UI texture")?;
+        }
+        Ok(())
+    }
+}
+
+fn swapchain_barrier(
+    image: vk::Image,
+    src: vk::AccessFlags,
+    dst: vk::AccessFlags,
+    old: vk::ImageLayout,
+    new: vk::ImageLayout,
+) -> vk::ImageMemoryBarrier<'static> {
+    vk::ImageMemoryBarrier::default()
+        .src_access_mask(src)
+        .dst_access_mask(dst)
+        .old_layout(old)
+        .new_layout(new)
+        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+        .image(image)
+        .subresource_range(Image::color_range())
+}
+
+/// The UI's render pass: it loads what the blit wrote, draws over it, and
+/// leaves the image ready to present.
+fn make_render_pass(device: &Device, format: vk::Format) -> Result<vk::RenderPass> {
+    let attachments = [vk::AttachmentDescription::default()
+        .format(format)
+        .samples(vk::SampleCountFlags::TYPE_1)
+        .load_op(vk::AttachmentLoadOp::LOAD)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
+        .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
+        .initial_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+        .final_layout(vk::ImageLayout::PRESENT_SRC_KHR)];
+    let refs = [vk::AttachmentReference {
+        attachment: 0,
+        layout: vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+    }];
+    let subpasses = [vk::SubpassDescription::default()
+        .pipeline_bind_point(vk::PipelineBindPoint::GRAPHICS)
+        .color_attachments(&refs)];
+    let deps = [vk::SubpassDependency {
+        src_subpass: vk::SUBPASS_EXTERNAL,
+        dst_subpass: 0,
+        src_stage_mask: vk::PipelineStageFlags::TRANSFER,
+        dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
+        src_access_mask: vk::AccessFlags::TRANSFER_WRITE,
+        dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_READ
+            | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
+        dependency_flags: vk::DependencyFlags::empty(),
+    }];
+    let info = vk::RenderPassCreateInfo::default()
+        .attachments(&attachments)
+        .subpasses(&subpasses)
+        .dependencies(&deps);
+    // SAFETY: valid create info on a live device.
+    let pass = unsafe { device.raw.create_render_pass(&info, None) }
+        .context("creating the UI render pass")?;
+    device.set_name(pass, "ui render pass");
+    Ok(pass)
+}
+
+impl Drop for Presenter {
+    fn drop(&mut self) {
+        let _ = self.device.wait_idle();
+        self.drop_targets();
+        // SAFETY: the device is idle. A pipeline does not need its render
+        // pass after creation, so the UI renderer (dropped after this body,
+        // in field order) may outlive it.
+        unsafe {
+            self.device
+                .raw
+                .destroy_semaphore(self.image_available, None);
+            self.device.raw.destroy_render_pass(self.render_pass, None);
+        }
+    }
+}
