@@ -463,15 +463,18 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     let want_shot = r.screenshot_requested || (last && cfg.screenshot.is_some());
     let ui = (!primitives.is_empty()).then_some((primitives.as_slice(), output.pixels_per_point));
     r.renderer.set_timing(panel);
-    let drawn = r.presenter.draw(&mut r.renderer, &params, ui, want_shot)?;
+    let drawn = r
+        .presenter
+        .draw(&mut r.renderer, &params, ui, want_shot, panel)?;
     r.presenter.free_textures(&mut textures.0)?;
     match drawn {
         Drawn::Stale => {
             r.resize_pending = true;
             return Ok(true);
         }
-        Drawn::Shown(shot, render_ms) => {
+        Drawn::Shown(shot, render_ms, blit_ms) => {
             r.stats.add_wall(render_ms);
+            r.stats.add_blit(blit_ms);
             if let Some((w, h, rgba)) = shot {
                 let path = if last && cfg.screenshot.is_some() {
                     cfg.screenshot.clone().expect("checked")

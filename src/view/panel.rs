@@ -91,9 +91,12 @@ pub struct Stats {
     sums: Vec<(&'static str, f64)>,
     total: f64,
     wall: f64,
+    blit: f64,
     pub fps: f64,
     /// Wall-clock milliseconds of the renderer's submission.
     pub wall_ms: f64,
+    /// GPU milliseconds of the blit to the window.
+    pub blit_ms: f64,
     pub passes: Vec<(&'static str, f64)>,
     pub gpu_ms: f64,
 }
@@ -106,8 +109,10 @@ impl Stats {
             sums: Vec::new(),
             total: 0.0,
             wall: 0.0,
+            blit: 0.0,
             fps: 0.0,
             wall_ms: 0.0,
+            blit_ms: 0.0,
             passes: Vec::new(),
             gpu_ms: 0.0,
         }
@@ -115,6 +120,10 @@ impl Stats {
 
     pub fn add_wall(&mut self, ms: f64) {
         self.wall += ms;
+    }
+
+    pub fn add_blit(&mut self, ms: Option<f64>) {
+        self.blit += ms.unwrap_or(0.0);
     }
 
     pub fn add(&mut self, gpu_ms: Option<f64>, passes: &[crate::render::PassTime]) {
@@ -138,6 +147,8 @@ impl Stats {
             self.gpu_ms = self.total / n;
             self.wall_ms = self.wall / n;
             self.wall = 0.0;
+            self.blit_ms = self.blit / n;
+            self.blit = 0.0;
             self.passes = self.sums.iter().map(|(k, v)| (*k, v / n)).collect();
             self.frames = 0;
             self.total = 0.0;
@@ -176,6 +187,7 @@ pub fn show(
                 for (name, ms) in &stats.passes {
                     ui.label(format!("  {name}: {ms:.2} ms"));
                 }
+                ui.label(format!("  blit: {:.2} ms", stats.blit_ms));
                 for s in status {
                     ui.label(RichText::new(s).color(Color32::LIGHT_BLUE));
                 }

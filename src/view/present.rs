@@ -10,7 +10,9 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use crate::render::{Params, Renderer};
-use crate::vulkan::{Buffer, BufferDesc, Commands, Device, Image, Surface, Swapchain};
+use crate::vulkan::{
+    Buffer, BufferDesc, Commands, Device, Image, Surface, Swapchain, TimestampPool,
+};
 
 pub struct Presenter {
     // Declared in drop order: the UI renderer (it shares the allocator)
@@ -19,6 +21,8 @@ pub struct Presenter {
     framebuffers: Vec<vk::Framebuffer>,
     render_pass: vk::RenderPass,
     commands: Commands,
+    /// Around the blit, the viewer's own pass.
+    blit_stamps: Option<TimestampPool>,
     image_available: vk::Semaphore,
     render_finished: Vec<vk::Semaphore>,
     pub swapchain: Swapchain,
@@ -29,9 +33,10 @@ pub struct Presenter {
 
 /// What a frame drew, for the caller's bookkeeping.
 pub enum Drawn {
-    /// On screen (with the RGBA pixels of a screenshot, if asked for), and
-    /// the wall-clock milliseconds the renderer's submission took.
-    Shown(Option<(u32, u32, Vec<u8>)>, f64),
+    /// On screen (with the RGBA pixels of a screenshot, if asked for), the
+    /// wall-clock milliseconds the renderer's submission took, and the
+    /// blit's GPU time where it was timed.
+    Shown(Option<(u32, u32, Vec<u8>)>, f64, Option<f64>),
     /// The swapchain no longer fits the window: remake it and draw again.
     Stale,
 }
@@ -76,6 +81,7 @@ impl Presenter {
             framebuffers: Vec::new(),
             render_pass,
             commands,
+            blit_stamps: TimestampPool::new(device, "blit timestamps", 2)?,
             image_available,
             render_finished: Vec::new(),
             swapchain,
@@ -146,6 +152,7 @@ impl Presenter {
         params: &Params,
         ui: Option<(&[egui::ClippedPrimitive], f32)>,
         screenshot: bool,
+        timed: bool,
     ) -> Result<Drawn> {
         let Some(index) = self.swapchain.acquire(self.image_available)? else {
             return Ok(Drawn::Stale);
@@ -170,7 +177,15 @@ impl Presenter {
 
         let render_ms = renderer.render(params)?;
         let cmd = self.commands.begin()?;
+        let timed = timed && self.blit_stamps.is_some();
+        if let Some(t) = self.blit_stamps.as_ref().filter(|_| timed) {
+            t.reset(cmd);
+            t.write(cmd, 0, vk::PipelineStageFlags::TOP_OF_PIPE);
+        }
         self.record_blit(cmd, renderer, target);
+        if let Some(t) = self.blit_stamps.as_ref().filter(|_| timed) {
+            t.write(cmd, 1, vk::PipelineStageFlags::TRANSFER);
+        }
         self.record_ui(cmd, i, ui)?;
         if let Some(buffer) = &shot {
             self.record_copy_out(cmd, target, buffer.raw);
@@ -201,10 +216,17 @@ impl Presenter {
                 .collect();
             (extent.width, extent.height, rgba)
         });
+        let blit_ms = match self.blit_stamps.as_ref().filter(|_| timed) {
+            Some(t) => {
+                let ns = t.read_ns()?;
+                Some(TimestampPool::elapsed_ns(&ns, 0, 1) / 1e6)
+            }
+            None => None,
+        };
         if !self.swapchain.present(index, self.render_finished[i])? {
             return Ok(Drawn::Stale);
         }
-        Ok(Drawn::Shown(pixels, render_ms))
+        Ok(Drawn::Shown(pixels, render_ms, blit_ms))
     }
 
     fn record_blit(&self, cmd: vk::CommandBuffer, renderer: &Renderer, target: vk::Image) {
