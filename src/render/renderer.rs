@@ -352,7 +352,6 @@ impl Renderer {
     /// The image copied to the readback buffer, visible to the host.
     fn record_readback(&self, cmd: vk::CommandBuffer) {
         let d = &self.device.raw;
-        let vk::Extent2D { width, height } = self.image.extent;
         let to_transfer = self.image_barrier(
             vk::AccessFlags::SHADER_WRITE,
             vk::AccessFlags::TRANSFER_READ,
@@ -362,18 +361,7 @@ impl Renderer {
         let to_host = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::TRANSFER_WRITE | vk::AccessFlags::SHADER_WRITE)
             .dst_access_mask(vk::AccessFlags::HOST_READ);
-        let copy = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D {
-                width,
-                height,
-                depth: 1,
-            });
+        let copy = Image::whole_copy(self.image.extent);
         // SAFETY: cmd is recording; every handle is owned by self and alive.
         unsafe {
             d.cmd_pipeline_barrier(

@@ -75,36 +75,37 @@ impl Scene {
         let mut user_files = Vec::new();
         let mut error = None;
         walk(&file.root, &mut |node| {
-            if let types::Node::Glsl { file: f, .. } = node {
-                let resolved = dir.join(f);
-                match std::fs::read_to_string(&resolved) {
-                    Ok(text) if !defines_sdf(&text) && error.is_none() => {
-                        let shown = f.to_string_lossy();
-                        let (line, col) =
-                            parse::string_position(source, &shown, 0).unwrap_or((1, 1));
-                        error = Some(SceneError {
-                            file: path.to_path_buf(),
-                            line,
-                            col,
-                            message: format!(
-                                "Glsl: `{}` does not define `float sdf(vec3 p)`",
-                                resolved.display()
-                            ),
-                        });
-                    }
-                    Ok(text) => user_files.push((f.clone(), resolved, text)),
-                    Err(e) if error.is_none() => {
-                        let shown = f.to_string_lossy();
-                        let (line, col) =
-                            parse::string_position(source, &shown, 0).unwrap_or((1, 1));
-                        error = Some(SceneError {
-                            file: path.to_path_buf(),
-                            line,
-                            col,
-                            message: format!("Glsl: cannot read `{}`: {e}", resolved.display()),
-                        });
-                    }
-                    Err(_) => {}
+            let types::Node::Glsl { file: f, .. } = node else {
+                return;
+            };
+            if error.is_some() {
+                return;
+            }
+            let resolved = dir.join(f);
+            // Errors point at the file's name in the scene text.
+            let located = |message: String| {
+                let (line, col) =
+                    parse::string_position(source, &f.to_string_lossy(), 0).unwrap_or((1, 1));
+                SceneError {
+                    file: path.to_path_buf(),
+                    line,
+                    col,
+                    message,
+                }
+            };
+            match std::fs::read_to_string(&resolved) {
+                Ok(text) if !defines_sdf(&text) => {
+                    error = Some(located(format!(
+                        "Glsl: `{}` does not define `float sdf(vec3 p)`",
+                        resolved.display()
+                    )));
+                }
+                Ok(text) => user_files.push((f.clone(), resolved, text)),
+                Err(e) => {
+                    error = Some(located(format!(
+                        "Glsl: cannot read `{}`: {e}",
+                        resolved.display()
+                    )));
                 }
             }
         });

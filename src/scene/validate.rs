@@ -445,21 +445,10 @@ fn material(m: &Material) -> Check {
     }
 }
 
-fn effect_name(e: &Effect) -> &'static str {
-    match e {
-        Effect::Shadows(_) => "Shadows",
-        Effect::Reflections { .. } => "Reflections",
-        Effect::Glow { .. } => "Glow",
-        Effect::Attenuation { .. } => "Attenuation",
-        Effect::AmbientOcclusion { .. } => "AmbientOcclusion",
-        Effect::AntiAliasing { .. } => "AntiAliasing",
-    }
-}
-
 fn effects(list: &[Effect]) -> Check {
     let mut seen = BTreeSet::new();
     for e in list {
-        let name = effect_name(e);
+        let name = super::effect_name(e);
         if !seen.insert(name) {
             return Err(format!("effect {name} is listed twice"));
         }

@@ -331,7 +331,6 @@ impl Presenter {
 
     fn record_copy_out(&self, cmd: vk::CommandBuffer, target: vk::Image, buffer: vk::Buffer) {
         let d = &self.device.raw;
-        let extent = self.swapchain.extent;
         let to_src = swapchain_barrier(
             target,
             vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
@@ -349,18 +348,7 @@ impl Presenter {
         let host = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::TRANSFER_WRITE)
             .dst_access_mask(vk::AccessFlags::HOST_READ);
-        let copy = vk::BufferImageCopy::default()
-            .image_subresource(vk::ImageSubresourceLayers {
-                aspect_mask: vk::ImageAspectFlags::COLOR,
-                mip_level: 0,
-                base_array_layer: 0,
-                layer_count: 1,
-            })
-            .image_extent(vk::Extent3D {
-                width: extent.width,
-                height: extent.height,
-                depth: 1,
-            });
+        let copy = Image::whole_copy(self.swapchain.extent);
         // SAFETY: cmd is recording after the render pass left the image in
         // PRESENT_SRC; it goes back there before the present.
         unsafe {

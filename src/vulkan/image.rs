@@ -104,6 +104,23 @@ impl Image {
         Ok(image)
     }
 
+    /// The whole of a 2D colour image of `extent`, copied to the start of a
+    /// tightly packed buffer.
+    pub fn whole_copy(extent: vk::Extent2D) -> vk::BufferImageCopy {
+        vk::BufferImageCopy::default()
+            .image_subresource(vk::ImageSubresourceLayers {
+                aspect_mask: vk::ImageAspectFlags::COLOR,
+                mip_level: 0,
+                base_array_layer: 0,
+                layer_count: 1,
+            })
+            .image_extent(vk::Extent3D {
+                width: extent.width,
+                height: extent.height,
+                depth: 1,
+            })
+    }
+
     pub fn color_range() -> vk::ImageSubresourceRange {
         vk::ImageSubresourceRange {
             aspect_mask: vk::ImageAspectFlags::COLOR,
