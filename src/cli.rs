@@ -223,15 +223,7 @@ pub struct GalleryConfig {
 
 impl GalleryOpts {
     pub fn into_config(self) -> Result<GalleryConfig> {
-        if self.width == 0 || self.height == 0 {
-            return Err(bad_input(format!(
-                "the image size {}x{} is empty; --width and --height must be at least 1",
-                self.width, self.height
-            )));
-        }
-        if !self.time.is_finite() {
-            return Err(bad_input("--time must be a finite number of seconds"));
-        }
+        size_and_time(self.width, self.height, self.time)?;
         let entries = std::fs::read_dir(&self.scenes).map_err(|e| {
             bad_input(format!(
                 "cannot read the scene folder `{}`: {e}",
@@ -327,15 +319,7 @@ pub struct RenderConfig {
 
 impl RenderOpts {
     pub fn into_config(self) -> Result<RenderConfig> {
-        if self.width == 0 || self.height == 0 {
-            return Err(bad_input(format!(
-                "the image size {}x{} is empty; --width and --height must be at least 1",
-                self.width, self.height
-            )));
-        }
-        if !self.time.is_finite() {
-            return Err(bad_input("--time must be a finite number of seconds"));
-        }
+        size_and_time(self.width, self.height, self.time)?;
         if !(self.fps.is_finite() && self.fps > 0.0) {
             return Err(bad_input(format!(
                 "--fps {} must be a positive number",
