@@ -113,8 +113,8 @@ impl Probe {
             .bind_buffer(2, vk::DescriptorType::STORAGE_BUFFER, input.raw);
 
         let cmd = self.commands.begin()?;
-        self.pipeline
-            .dispatch(cmd, &self.set, &[], points.len() as u32, 1);
+        self.pipeline.bind_set(cmd, &self.set);
+        self.pipeline.dispatch(cmd, &[], points.len() as u32, 1);
         let barrier = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE)
             .dst_access_mask(vk::AccessFlags::HOST_READ);

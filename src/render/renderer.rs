@@ -270,7 +270,7 @@ impl Renderer {
             t.write(cmd, stamp, vk::PipelineStageFlags::TOP_OF_PIPE);
         }
         pass.pipeline
-            .dispatch(cmd, &self.set, &sample.to_le_bytes(), width, height);
+            .dispatch(cmd, &sample.to_le_bytes(), width, height);
         // Toward the next pass, and toward the copy or blit of the image
         // after the last one.
         let barrier = vk::MemoryBarrier::default()
@@ -339,6 +339,11 @@ impl Renderer {
                 &[],
                 &[to_general],
             );
+        }
+        // Every pass's pipeline has the same set layout and push-constant
+        // range, so one bind serves them all.
+        if let Some(first) = self.passes.first() {
+            first.pipeline.bind_set(cmd, &self.set);
         }
         let mut stamp = 0;
         for sample in 0..self.samples {

@@ -101,22 +101,13 @@ impl ComputePipeline {
         Ok(this)
     }
 
-    /// Binds the pipeline and `set`, pushes `constants`, and dispatches
-    /// enough workgroups to cover `width` x `height` invocations.
-    pub fn dispatch(
-        &self,
-        cmd: vk::CommandBuffer,
-        set: &DescriptorSet,
-        constants: &[u8],
-        width: u32,
-        height: u32,
-    ) {
-        let [wx, wy] = self.workgroup;
+    /// Binds `set` as set 0 for this pipeline and every pipeline of a
+    /// compatible layout dispatched after it in `cmd`, so passes that share
+    /// a set bind it once a frame.
+    pub fn bind_set(&self, cmd: vk::CommandBuffer, set: &DescriptorSet) {
         // SAFETY: cmd is recording; the set's bindings were written.
         unsafe {
-            let d = &self.device.raw;
-            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw);
-            d.cmd_bind_descriptor_sets(
+            self.device.raw.cmd_bind_descriptor_sets(
                 cmd,
                 vk::PipelineBindPoint::COMPUTE,
                 self.layout,
@@ -124,6 +115,18 @@ impl ComputePipeline {
                 &[set.raw],
                 &[],
             );
+        }
+    }
+
+    /// Binds the pipeline, pushes `constants`, and dispatches enough
+    /// workgroups to cover `width` x `height` invocations. Set 0 must have
+    /// been bound (`bind_set`) with this or a compatible layout.
+    pub fn dispatch(&self, cmd: vk::CommandBuffer, constants: &[u8], width: u32, height: u32) {
+        let [wx, wy] = self.workgroup;
+        // SAFETY: cmd is recording; set 0 is bound.
+        unsafe {
+            let d = &self.device.raw;
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, self.raw);
             if self.push_constants > 0 {
                 d.cmd_push_constants(
                     cmd,
