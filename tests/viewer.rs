@@ -245,11 +245,12 @@ fn an_edited_scene_is_reloaded_and_a_broken_edit_keeps_the_last_good_one() {
     );
 }
 
-/// Not yet true, so not run by default (`cargo test -- --ignored` runs it):
-/// on lavapipe (Mesa 22.3) resident memory grows by roughly 160 to 500 KB a
-/// frame, in the viewer and in `marcher render --frames` alike, with or
-/// without timestamps, debug labels, the blit or the panel; only skipping
-/// the renderer's submission keeps it flat. The cause is still open.
+/// Not yet true, so not run by default (`cargo test -- --ignored` runs it,
+/// in about 3.5 minutes under Xvfb): lavapipe (Mesa 22.3) keeps ~32 KB per
+/// dispatch until the compute pipeline is destroyed. The viewer remakes its
+/// renderer every 200 frames on lavapipe, which brought the growth from
+/// 1.3 GB to 39 MB over these 2700 frames (228 MB to 267 MB); the few
+/// megabytes asked for are not reached yet.
 #[test]
 #[ignore]
 fn thousands_of_frames_in_flat_memory() {
