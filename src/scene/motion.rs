@@ -84,6 +84,22 @@ pub fn view(camera: &Camera, t: f32) -> View {
     }
 }
 
+/// Where time `t` falls among increasing key times (at least two): the
+/// index of the key before it and the fraction of the way to the next,
+/// clamped at the ends or wrapped when `looped`.
+fn segment(times: &[f32], t: f32, looped: bool) -> (usize, f32) {
+    let n = times.len();
+    let (first, last) = (times[0], times[n - 1]);
+    let t = if looped {
+        first + (t - first).rem_euclid(last - first)
+    } else {
+        t.clamp(first, last)
+    };
+    let i = times.partition_point(|&k| k <= t).clamp(1, n - 1) - 1;
+    let u = ((t - times[i]) / (times[i + 1] - times[i])).clamp(0.0, 1.0);
+    (i, u)
+}
+
 /// Catmull-Rom through the keys' eyes and targets (clamped at the ends, or
 /// wrapped when `looped`).
 fn path(keys: &[CameraKey], t: f32, looped: bool) -> (Vec3, Vec3) {
@@ -91,15 +107,8 @@ fn path(keys: &[CameraKey], t: f32, looped: bool) -> (Vec3, Vec3) {
     if n == 1 {
         return (keys[0].eye.into(), keys[0].target.into());
     }
-    let (first, last) = (keys[0].time, keys[n - 1].time);
-    let t = if looped {
-        first + (t - first).rem_euclid(last - first)
-    } else {
-        t.clamp(first, last)
-    };
-    let i = keys.partition_point(|k| k.time <= t).clamp(1, n - 1) - 1;
-    let span = keys[i + 1].time - keys[i].time;
-    let u = ((t - keys[i].time) / span).clamp(0.0, 1.0);
+    let times: Vec<f32> = keys.iter().map(|k| k.time).collect();
+    let (i, u) = segment(&times, t, looped);
     let at = |j: isize| -> &CameraKey {
         let j = if looped {
             j.rem_euclid(n as isize)
@@ -153,14 +162,8 @@ pub fn position(motion: &Motion, t: f32) -> Vec3 {
             if n == 1 {
                 return keys[0].1.into();
             }
-            let (first, last) = (keys[0].0, keys[n - 1].0);
-            let t = if *looped {
-                first + (t - first).rem_euclid(last - first)
-            } else {
-                t.clamp(first, last)
-            };
-            let i = keys.partition_point(|k| k.0 <= t).clamp(1, n - 1) - 1;
-            let u = ((t - keys[i].0) / (keys[i + 1].0 - keys[i].0)).clamp(0.0, 1.0);
+            let times: Vec<f32> = keys.iter().map(|k| k.0).collect();
+            let (i, u) = segment(&times, t, *looped);
             Vec3::from(keys[i].1).lerp(keys[i + 1].1.into(), u)
         }
     }
