@@ -245,23 +245,18 @@ fn an_edited_scene_is_reloaded_and_a_broken_edit_keeps_the_last_good_one() {
     );
 }
 
-/// Not yet true, so not run by default (`cargo test -- --ignored` runs it,
-/// in about 3.5 minutes under Xvfb): lavapipe (Mesa 22.3) keeps ~32 KB per
-/// dispatch until the compute pipeline is destroyed. The viewer remakes its
-/// renderer every 200 frames on lavapipe, which brought the growth from
-/// 1.3 GB to 39 MB over these 2700 frames (228 MB to 267 MB); the few
-/// megabytes asked for are not reached yet.
+/// 3000 frames with the panel shown (so with egui and the timestamp
+/// queries): resident memory after the first 300 may grow by less than
+/// 2 MB. Measured on lavapipe under Xvfb: 20 KB (123228 -> 123248 KiB).
 #[test]
-#[ignore]
 fn thousands_of_frames_in_flat_memory() {
     let x = Xvfb::start(3);
     let o = finish(x.view(
         &[
             "--windowed",
-            "64x36",
+            "96x54",
             "--frames",
             "3000",
-            "--no-panel",
             "--vsync",
             "off",
             "--memory-report",
@@ -277,7 +272,7 @@ fn thousands_of_frames_in_flat_memory() {
         .collect();
     let (a, b) = (nums[0], nums[2]);
     println!("resident memory after warm-up {a} KiB, after 3000 frames {b} KiB");
-    assert!(b < a + 4096, "grew from {a} KiB to {b} KiB: {out}");
+    assert!(b < a + 2048, "grew from {a} KiB to {b} KiB: {out}");
 }
 
 #[test]

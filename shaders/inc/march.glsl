@@ -24,7 +24,11 @@ March march(vec3 ro, vec3 rd) {
     float max_t = P.march.y;
     float footprint = P.effects2.y * 2.0 * P.cam_pos.w / float(P.counts.z);
     March m = March(0.0, 0.0, false);
-    for (uint i = 0u; i < P.counts.x; i++) {
+    // The ray length is tested in the loop's condition, not by a break
+    // after the step: a loop bound made of uniforms alone makes lavapipe
+    // (Mesa 22.3) compile a new copy of the shader with the value inlined
+    // on every dispatch, which costs milliseconds and leaks memory.
+    for (uint i = 0u; i < P.counts.x && m.t <= max_t; i++) {
         vec3 p = ro + rd * m.t;
 #if GLOW
         vec2 s = mapDG(p);
@@ -42,9 +46,6 @@ March march(vec3 ro, vec3 rd) {
             break;
         }
         m.t += d;
-        if (m.t > max_t) {
-            break;
-        }
     }
     return m;
 }

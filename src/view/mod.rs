@@ -91,17 +91,7 @@ enum Built {
     Code(String, std::result::Result<RenderDesc, String>),
     Reloaded(Box<Scene>, String, RenderDesc),
     ReloadFailed(String),
-    /// The same renderer made afresh (see `REFRESH_FRAMES`), with the code
-    /// key and size it was made for.
-    Fresh(Box<Renderer>, String, (u32, u32)),
 }
-
-/// Lavapipe (Mesa 22.3) keeps some 32 KB for every dispatch until the
-/// compute pipeline is destroyed (measured: a renderer whose pipelines are
-/// remade every 100 frames stays near 140 MB where one kept for 1000 frames
-/// reaches 250 MB). So on lavapipe the viewer remakes its renderer in the
-/// background this often and swaps it in, which keeps memory flat.
-const REFRESH_FRAMES: u64 = 200;
 
 struct Running {
     // Drop order matters: everything on the device before the device, the
@@ -132,7 +122,6 @@ struct Running {
     frame: u64,
     reloads: u32,
     frames_since_reload: u32,
-    refreshing: bool,
     error: Option<String>,
     rss_after_warmup: Option<u64>,
 }
@@ -246,7 +235,6 @@ impl App {
             frame: 0,
             reloads: 0,
             frames_since_reload: 0,
-            refreshing: false,
             error: None,
             rss_after_warmup: None,
         })
@@ -395,13 +383,6 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
         remake_renderer(r)?;
     }
     take_builds(r)?;
-    if r.frame > 0
-        && r.frame % REFRESH_FRAMES == 0
-        && !r.refreshing
-        && r.device.adapter.name.contains("llvmpipe")
-    {
-        refresh(r);
-    }
     if let Some(rx) = &r.file_changes {
         if rx.try_iter().count() > 0 {
             reload::rebuild(r.controls.scene.path.clone(), r.built_tx.clone());
@@ -545,25 +526,6 @@ fn remake_renderer(r: &mut Running) -> Result<()> {
     Ok(())
 }
 
-/// Makes the renderer afresh in the background from the compiled passes.
-fn refresh(r: &mut Running) {
-    r.refreshing = true;
-    let device = r.device.clone();
-    let desc = r.desc.clone();
-    let key = r.code_key.clone();
-    let tx = r.built_tx.clone();
-    std::thread::spawn(move || match Renderer::new(&device, &desc) {
-        Ok(renderer) => {
-            let _ = tx.send(Built::Fresh(
-                Box::new(renderer),
-                key,
-                (desc.width, desc.height),
-            ));
-        }
-        Err(e) => log::warn!("remaking the renderer failed: {e:#}"),
-    });
-}
-
 /// Compiles the panel's scene in the background; the old pipelines keep
 /// drawing until it is done.
 fn compile(r: &mut Running, key: String) {
@@ -579,14 +541,6 @@ fn compile(r: &mut Running, key: String) {
 /// Swaps in what background compiles and reloads finished.
 fn take_builds(r: &mut Running) -> Result<()> {
     while let Ok(built) = r.built_rx.try_recv() {
-        if let Built::Fresh(renderer, key, size) = built {
-            r.refreshing = false;
-            // Only if nothing changed meanwhile; a stale one is dropped.
-            if key == r.code_key && size == (r.desc.width, r.desc.height) {
-                r.renderer = *renderer;
-            }
-            continue;
-        }
         r.compiling = false;
         match built {
             Built::Code(key, Ok(desc)) => {
@@ -609,7 +563,6 @@ fn take_builds(r: &mut Running) -> Result<()> {
                 r.frames_since_reload = 0;
                 remake_renderer(r)?;
             }
-            Built::Fresh(..) => unreachable!("handled above"),
             Built::ReloadFailed(e) => {
                 // The last good scene stays on screen.
                 eprintln!("marcher: reload failed: {e}");
