@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 
 use crate::error::bad_input;
 use crate::output;
+use crate::view::PresentPath;
 use crate::vulkan::DeviceSelector;
 
 #[derive(Parser, Debug)]
@@ -75,9 +76,14 @@ pub struct ViewOpts {
     /// For scripts and tests: exit a few frames after this many successful reloads.
     #[arg(long)]
     pub exit_after_reloads: Option<u32>,
-    /// For scripts and tests: print resident memory after warm-up and at exit.
+    /// For scripts and tests: print median frame times and resident memory (after warm-up and at exit).
     #[arg(long)]
-    pub memory_report: bool,
+    pub report: bool,
+    /// How frames reach the window: `direct` has the compute pass write the swapchain image (needs
+    /// storage-capable swapchain images and --scale 1), `blit` copies (and scales) the renderer's
+    /// image; `auto` is direct where it can be.
+    #[arg(long, default_value = "auto", value_parser = ["auto", "blit", "direct"])]
+    pub present: String,
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -115,6 +121,18 @@ impl ViewOpts {
         if self.frames == Some(0) {
             return Err(bad_input("--frames must be at least 1"));
         }
+        let present = match self.present.as_str() {
+            "blit" => PresentPath::Blit,
+            "direct" => PresentPath::Direct,
+            _ => PresentPath::Auto,
+        };
+        if present == PresentPath::Direct && self.scale != 1.0 {
+            return Err(bad_input(format!(
+                "--present direct writes the window's own image, at its size; it cannot render at \
+                 --scale {} (use --present blit or auto)",
+                self.scale
+            )));
+        }
         Ok(crate::view::ViewConfig {
             scene: self.scene,
             windowed: self.windowed.map(|[w, h]| (w, h)),
@@ -127,7 +145,8 @@ impl ViewOpts {
             paused: self.paused,
             resize_at: self.resize_at,
             exit_after_reloads: self.exit_after_reloads,
-            memory_report: self.memory_report,
+            report: self.report,
+            present,
             device,
         })
     }

@@ -88,41 +88,12 @@ fn mean_and_p99(a: &image::RgbImage, b: &image::RgbImage) -> (f32, f32) {
     (mean, d[d.len() * 99 / 100])
 }
 
+/// Both ways to the window: the compute pass writing the swapchain image
+/// (lavapipe's X11 swapchain allows storage), and the blit.
 #[test]
 fn the_viewer_renders_resizes_and_matches_a_headless_render() {
     let x = Xvfb::start(0);
     let dir = tempfile::tempdir().unwrap();
-    let shot = dir.path().join("shot.png");
-    let o = finish(x.view(
-        &[
-            "--windowed",
-            "320x180",
-            "--frames",
-            "90",
-            "--time",
-            "1",
-            "--paused",
-            "--no-panel",
-            "--resize-at",
-            "20:200x120",
-            "--resize-at",
-            "40:1x1",
-            "--resize-at",
-            "60:320x180",
-            "--screenshot",
-            shot.to_str().unwrap(),
-        ],
-        &[("MARCHER_VALIDATION", "1")],
-    ));
-    let err = text(&o.stderr);
-    assert!(o.status.success(), "{err}");
-    assert!(
-        !err.to_lowercase().contains("vulkan"),
-        "validation messages: {err}"
-    );
-    let viewed = image::open(&shot).unwrap().to_rgb8();
-    assert_eq!(viewed.dimensions(), (320, 180));
-
     let headless = dir.path().join("headless.png");
     let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
         .args([
@@ -140,15 +111,70 @@ fn the_viewer_renders_resizes_and_matches_a_headless_render() {
         .unwrap();
     assert!(o.status.success(), "{}", text(&o.stderr));
     let rendered = image::open(&headless).unwrap().to_rgb8();
-    // The same passes at the same size and time, blitted 1:1: identical on
-    // lavapipe; the tolerance leaves room for a driver's blit.
-    let (mean, p99) = mean_and_p99(&viewed, &rendered);
+    for path in ["direct", "blit"] {
+        let shot = dir.path().join(format!("{path}.png"));
+        let o = finish(x.view(
+            &[
+                "--present",
+                path,
+                "--report",
+                "--windowed",
+                "320x180",
+                "--frames",
+                "90",
+                "--time",
+                "1",
+                "--paused",
+                "--no-panel",
+                "--resize-at",
+                "20:200x120",
+                "--resize-at",
+                "40:1x1",
+                "--resize-at",
+                "60:320x180",
+                "--screenshot",
+                shot.to_str().unwrap(),
+            ],
+            &[("MARCHER_VALIDATION", "1")],
+        ));
+        let err = text(&o.stderr);
+        assert!(o.status.success(), "{path}: {err}");
+        assert!(
+            !err.to_lowercase().contains("vulkan"),
+            "{path}: validation messages: {err}"
+        );
+        let out = text(&o.stdout);
+        assert!(
+            out.contains(&format!("presented by {path}:")),
+            "{path}: {out}"
+        );
+        let viewed = image::open(&shot).unwrap().to_rgb8();
+        assert_eq!(viewed.dimensions(), (320, 180));
+        // The same passes at the same size and time, written or blitted
+        // 1:1: identical on lavapipe; the tolerance leaves room for a
+        // driver's blit.
+        let (mean, p99) = mean_and_p99(&viewed, &rendered);
+        assert!(
+            mean <= 0.5 && p99 <= 4.0,
+            "{path}: viewer against headless: mean {mean}, p99 {p99}"
+        );
+        // And it is the seed scene, not a blank window.
+        assert!(viewed.pixels().filter(|p| p[0] > 150 && p[1] < 60).count() > 500);
+    }
+}
+
+#[test]
+fn direct_presentation_cannot_scale() {
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args(["view", "--present", "direct", "--scale", "0.5"])
+        .output()
+        .unwrap();
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        mean <= 0.5 && p99 <= 4.0,
-        "viewer against headless: mean {mean}, p99 {p99}"
+        err.contains("--present direct") && err.contains("--scale 0.5"),
+        "{err}"
     );
-    // And it is the seed scene, not a blank window.
-    assert!(viewed.pixels().filter(|p| p[0] > 150 && p[1] < 60).count() > 500);
 }
 
 #[test]
@@ -246,33 +272,42 @@ fn an_edited_scene_is_reloaded_and_a_broken_edit_keeps_the_last_good_one() {
 }
 
 /// 3000 frames with the panel shown (so with egui and the timestamp
-/// queries): resident memory after the first 300 may grow by less than
-/// 2 MB. Measured on lavapipe under Xvfb: 20 KB (123228 -> 123248 KiB).
+/// queries), on each path to the window: resident memory after the first
+/// 300 may grow by less than 2 MB. Measured on lavapipe under Xvfb: 20 KB
+/// (123228 -> 123248 KiB) written directly, about as little blitted.
 #[test]
 fn thousands_of_frames_in_flat_memory() {
     let x = Xvfb::start(3);
-    let o = finish(x.view(
-        &[
-            "--windowed",
-            "96x54",
-            "--frames",
-            "3000",
-            "--vsync",
-            "off",
-            "--memory-report",
-        ],
-        &[("MARCHER_VALIDATION", "0")],
-    ));
-    let out = text(&o.stdout);
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    // "resident memory: A KiB after 300 frames, B KiB after 3000 frames"
-    let nums: Vec<u64> = out
-        .split(|c: char| !c.is_ascii_digit())
-        .filter_map(|s| s.parse().ok())
-        .collect();
-    let (a, b) = (nums[0], nums[2]);
-    println!("resident memory after warm-up {a} KiB, after 3000 frames {b} KiB");
-    assert!(b < a + 2048, "grew from {a} KiB to {b} KiB: {out}");
+    for path in ["direct", "blit"] {
+        let o = finish(x.view(
+            &[
+                "--present",
+                path,
+                "--windowed",
+                "96x54",
+                "--frames",
+                "3000",
+                "--vsync",
+                "off",
+                "--report",
+            ],
+            &[("MARCHER_VALIDATION", "0")],
+        ));
+        let out = text(&o.stdout);
+        assert!(o.status.success(), "{path}: {}", text(&o.stderr));
+        // "resident memory: A KiB after 300 frames, B KiB after 3000 frames"
+        let memory = out
+            .lines()
+            .find(|l| l.starts_with("resident memory"))
+            .unwrap_or_else(|| panic!("{path}: no memory report: {out}"));
+        let nums: Vec<u64> = memory
+            .split(|c: char| !c.is_ascii_digit())
+            .filter_map(|s| s.parse().ok())
+            .collect();
+        let (a, b) = (nums[0], nums[2]);
+        println!("{path}: resident memory after warm-up {a} KiB, after 3000 frames {b} KiB");
+        assert!(b < a + 2048, "{path}: grew from {a} KiB to {b} KiB: {out}");
+    }
 }
 
 #[test]

@@ -4,7 +4,10 @@
 #ifndef FRAME_GLSL
 #define FRAME_GLSL
 
-layout(set = 0, binding = 0, rgba8) uniform writeonly image2D out_image;
+// No format qualifier (shaderStorageImageWriteWithoutFormat): the image is
+// the renderer's RGBA8 one, or in the viewer a BGRA8 swapchain image that
+// the composite pass writes directly.
+layout(set = 0, binding = 0) uniform writeonly image2D out_image;
 // binding 1: the Params uniform block (params.glsl)
 
 // Distance evaluations per pixel, summed over passes; written only when

@@ -11,7 +11,7 @@ mod renderer;
 pub use params::Params;
 pub use passes::{pass_names, PassShader};
 pub use probe::Probe;
-pub use renderer::Renderer;
+pub use renderer::{Renderer, Target};
 
 use anyhow::Result;
 

@@ -29,6 +29,15 @@ struct Pass {
     pipeline: ComputePipeline,
 }
 
+/// An image of the renderer's size that a frame's composite pass writes in
+/// place of the renderer's own: in the viewer, the swapchain image.
+#[derive(Clone, Copy, Debug)]
+pub struct Target {
+    pub image: vk::Image,
+    pub view: vk::ImageView,
+    pub extent: vk::Extent2D,
+}
+
 pub struct Renderer {
     device: Arc<Device>,
     // Pipelines before the set they use, so they are destroyed first.
@@ -42,8 +51,8 @@ pub struct Renderer {
     _per_pixel: Vec<Buffer>,
     samples: u32,
     instrumented: bool,
-    /// Whether frames write timestamps (see `set_timing`).
-    timing: bool,
+    /// The view bound as the output image (binding 0).
+    bound: vk::ImageView,
     commands: Commands,
     timestamps: Option<TimestampPool>,
 }
@@ -143,6 +152,7 @@ impl Renderer {
         }
         set.bind_buffer(8, T::STORAGE_BUFFER, depth.raw);
         let stamps = 2 * passes.len() as u32 * desc.samples;
+        let bound = image.view;
         Ok(Self {
             commands: Commands::new(device, "frame commands")?,
             timestamps: TimestampPool::new(device, "pass timestamps", stamps)?,
@@ -157,7 +167,7 @@ impl Renderer {
             _per_pixel: per_pixel,
             samples: desc.samples,
             instrumented: desc.instrumented,
-            timing: true,
+            bound,
         })
     }
 
@@ -170,23 +180,48 @@ impl Renderer {
         self.passes.iter().map(|p| p.name).collect()
     }
 
-    /// The image the passes write (GENERAL layout after `record_into`).
+    /// The image the passes write (GENERAL layout after `render`).
     pub fn image(&self) -> &Image {
         &self.image
     }
 
-    /// Renders a frame into the image and waits for it, without reading it
-    /// back (the viewer blits it). The image ends in GENERAL layout; `times`
-    /// then gives the GPU times. A submission of its own, so that its
-    /// timestamps are taken as headless ones are.
+    /// Renders a frame into the renderer's image, or into `target`, and
+    /// waits for it, without reading it back (the viewer blits the image or
+    /// presents the target). The written image ends in GENERAL layout;
+    /// `times` then gives the GPU times. A submission of its own, so that
+    /// its timestamps are taken as headless ones are; with `wait`, it waits
+    /// on that semaphore (a swapchain image's acquisition) before computing.
     /// Returns the wall-clock milliseconds from submission to completion.
-    pub fn render(&mut self, params: &Params) -> Result<f64> {
+    pub fn render(
+        &mut self,
+        params: &Params,
+        target: Option<Target>,
+        wait: Option<vk::Semaphore>,
+    ) -> Result<f64> {
+        let (image, view) = match target {
+            Some(t) if t.extent != self.image.extent => anyhow::bail!(
+                "a {}x{} target for a {}x{} renderer",
+                t.extent.width,
+                t.extent.height,
+                self.image.extent.width,
+                self.image.extent.height
+            ),
+            Some(t) => (t.image, t.view),
+            None => (self.image.raw, self.image.view),
+        };
+        if view != self.bound {
+            // No submission of this renderer is pending (each is waited for).
+            self.set.bind_storage_image(0, view);
+            self.bound = view;
+        }
         self.write_params(params);
         let cmd = self.commands.begin()?;
-        self.record_passes(cmd);
+        self.record_passes(cmd, image);
         let start = std::time::Instant::now();
+        let waits: Vec<vk::Semaphore> = wait.into_iter().collect();
+        let stages = vec![vk::PipelineStageFlags::COMPUTE_SHADER; waits.len()];
         self.commands
-            .submit_and_wait()
+            .submit_and_wait_with(&waits, &stages, &[])
             .context("rendering a frame")?;
         Ok(start.elapsed().as_secs_f64() * 1e3)
     }
@@ -202,9 +237,13 @@ impl Renderer {
     /// Renders one frame and reads it back.
     pub fn frame(&mut self, params: &Params) -> Result<Frame> {
         let vk::Extent2D { width, height } = self.image.extent;
+        if self.bound != self.image.view {
+            self.set.bind_storage_image(0, self.image.view);
+            self.bound = self.image.view;
+        }
         self.write_params(params);
         let cmd = self.commands.begin()?;
-        self.record_passes(cmd);
+        self.record_passes(cmd, self.image.raw);
         self.record_readback(cmd);
         self.commands
             .submit_and_wait()
@@ -226,15 +265,8 @@ impl Renderer {
         })
     }
 
-    /// Turns timestamps off and on. Lavapipe (Mesa 22.3) keeps some 37 KB
-    /// for every timestamp written, for good, so a viewer that runs for
-    /// hours writes them only while they are shown.
-    pub fn set_timing(&mut self, on: bool) {
-        self.timing = on;
-    }
-
     fn stamps(&self) -> Option<&TimestampPool> {
-        self.timestamps.as_ref().filter(|_| self.timing)
+        self.timestamps.as_ref()
     }
 
     /// The last finished frame's GPU time, in total and per pass.
@@ -267,7 +299,25 @@ impl Renderer {
         let vk::Extent2D { width, height } = self.image.extent;
         self.device.begin_label(cmd, pass.name);
         if let Some(t) = self.stamps() {
-            t.write(cmd, stamp, vk::PipelineStageFlags::TOP_OF_PIPE);
+            // Lavapipe takes a timestamp's time only when the command queue
+            // is next flushed, which a barrier does (and a timestamp of any
+            // stage but TOP_OF_PIPE, before itself): without this barrier
+            // the opening stamp would read the time after the dispatch, and
+            // every pass would show the next one's time. On a GPU it waits
+            // for nothing (the last pass's barrier already did).
+            t.write(cmd, stamp, vk::PipelineStageFlags::COMPUTE_SHADER);
+            // SAFETY: cmd is recording outside a render pass.
+            unsafe {
+                self.device.raw.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::PipelineStageFlags::COMPUTE_SHADER,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &[],
+                );
+            }
         }
         pass.pipeline
             .dispatch(cmd, &sample.to_le_bytes(), width, height);
@@ -298,7 +348,7 @@ impl Renderer {
         self.device.end_label(cmd);
     }
 
-    /// A barrier on the output image.
+    /// A barrier on the renderer's own output image.
     pub fn image_barrier(
         &self,
         src: vk::AccessFlags,
@@ -306,20 +356,15 @@ impl Renderer {
         old: vk::ImageLayout,
         new: vk::ImageLayout,
     ) -> vk::ImageMemoryBarrier<'static> {
-        vk::ImageMemoryBarrier::default()
-            .src_access_mask(src)
-            .dst_access_mask(dst)
-            .old_layout(old)
-            .new_layout(new)
-            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-            .image(self.image.raw)
-            .subresource_range(Image::color_range())
+        Image::barrier(self.image.raw, src, dst, old, new)
     }
 
-    /// The image made writable, then every pass for every sample.
-    fn record_passes(&self, cmd: vk::CommandBuffer) {
-        let to_general = self.image_barrier(
+    /// The output image made writable, then every pass for every sample.
+    fn record_passes(&self, cmd: vk::CommandBuffer, image: vk::Image) {
+        // From the compute stage, which is where a submission waits for a
+        // swapchain image: the layout change comes after that wait.
+        let to_general = Image::barrier(
+            image,
             vk::AccessFlags::empty(),
             vk::AccessFlags::SHADER_WRITE,
             vk::ImageLayout::UNDEFINED,
@@ -332,7 +377,7 @@ impl Renderer {
             }
             self.device.raw.cmd_pipeline_barrier(
                 cmd,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
+                vk::PipelineStageFlags::COMPUTE_SHADER,
                 vk::PipelineStageFlags::COMPUTE_SHADER,
                 vk::DependencyFlags::empty(),
                 &[],

@@ -29,6 +29,7 @@ use crate::scene::Scene;
 use crate::vulkan::{Device, DeviceSelector, Instance, InstanceDesc, Surface};
 use camera::{Camera, Mode};
 use panel::{Controls, Stats};
+pub use present::PresentPath;
 use present::{Drawn, Presenter};
 
 /// A viewer run, checked before any window or device exists.
@@ -47,7 +48,9 @@ pub struct ViewConfig {
     /// (frame, width, height): ask the window for a new size at that frame.
     pub resize_at: Vec<(u64, u32, u32)>,
     pub exit_after_reloads: Option<u32>,
-    pub memory_report: bool,
+    /// Print frame times and resident memory at exit.
+    pub report: bool,
+    pub present: PresentPath,
     pub device: Option<DeviceSelector>,
 }
 
@@ -124,6 +127,17 @@ struct Running {
     frames_since_reload: u32,
     error: Option<String>,
     rss_after_warmup: Option<u64>,
+    /// With `--report`: what each frame after the first few took.
+    timings: Vec<FrameTiming>,
+}
+
+/// Milliseconds of one frame, for `--report`.
+struct FrameTiming {
+    /// From this frame's start to the next's: what the frame rate counts.
+    interval: f64,
+    render: f64,
+    blit: Option<f64>,
+    direct: bool,
 }
 
 /// The key that says whether two scenes run the same shader code.
@@ -180,6 +194,7 @@ impl App {
             surface,
             (size.width.max(1), size.height.max(1)),
             self.cfg.vsync,
+            self.cfg.present,
         )?;
 
         let (rw, rh) = render_size(size, self.cfg.scale);
@@ -237,6 +252,7 @@ impl App {
             frames_since_reload: 0,
             error: None,
             rss_after_warmup: None,
+            timings: Vec::new(),
         })
     }
 
@@ -358,12 +374,18 @@ fn rss_kib() -> Option<u64> {
 
 /// Frames after which resident memory counts as warmed up.
 const WARMUP_FRAMES: u64 = 300;
+/// Frames left out of `--report`'s times (first compiles, window setup).
+const TIMING_SKIP: u64 = 30;
 
 /// One frame; `false` when the viewer is done.
 fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     let now = Instant::now();
-    let dt = (now - r.last_instant).as_secs_f32().min(0.25);
+    let interval = (now - r.last_instant).as_secs_f64();
+    let dt = (interval as f32).min(0.25);
     r.last_instant = now;
+    if let Some(last) = r.timings.last_mut() {
+        last.interval = interval * 1e3;
+    }
 
     for (at, w, h) in &cfg.resize_at {
         if *at == r.frame {
@@ -462,20 +484,26 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
             .is_some_and(|n| r.reloads >= n && r.frames_since_reload >= 5);
     let want_shot = r.screenshot_requested || (last && cfg.screenshot.is_some());
     let ui = (!primitives.is_empty()).then_some((primitives.as_slice(), output.pixels_per_point));
-    r.renderer.set_timing(panel);
-    let drawn = r
-        .presenter
-        .draw(&mut r.renderer, &params, ui, want_shot, panel)?;
+    let drawn = r.presenter.draw(&mut r.renderer, &params, ui, want_shot)?;
     r.presenter.free_textures(&mut textures.0)?;
     match drawn {
         Drawn::Stale => {
             r.resize_pending = true;
             return Ok(true);
         }
-        Drawn::Shown(shot, render_ms, blit_ms) => {
-            r.stats.add_wall(render_ms);
-            r.stats.add_blit(blit_ms);
-            if let Some((w, h, rgba)) = shot {
+        Drawn::Shown(shown) => {
+            r.stats.add_wall(shown.render_ms);
+            r.stats.add_blit(shown.blit_ms);
+            r.stats.direct = shown.direct;
+            if cfg.report && r.frame >= TIMING_SKIP {
+                r.timings.push(FrameTiming {
+                    interval: f64::NAN,
+                    render: shown.render_ms,
+                    blit: shown.blit_ms,
+                    direct: shown.direct,
+                });
+            }
+            if let Some((w, h, rgba)) = shown.shot {
                 let path = if last && cfg.screenshot.is_some() {
                     cfg.screenshot.clone().expect("checked")
                 } else {
@@ -495,17 +523,44 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
         r.rss_after_warmup = rss_kib();
     }
     if last {
-        if cfg.memory_report {
-            println!(
-                "resident memory: {} KiB after {WARMUP_FRAMES} frames, {} KiB after {} frames",
-                r.rss_after_warmup.map_or("-".into(), |v| v.to_string()),
-                rss_kib().map_or("-".into(), |v| v.to_string()),
-                r.frame
-            );
+        if cfg.report {
+            report(r);
         }
         return Ok(false);
     }
     Ok(true)
+}
+
+/// `--report`: medians of the frame times after the first few, and
+/// resident memory after warm-up and now.
+fn report(r: &Running) {
+    fn median(mut v: Vec<f64>) -> Option<f64> {
+        v.retain(|x| x.is_finite());
+        v.sort_by(f64::total_cmp);
+        (!v.is_empty()).then(|| v[v.len() / 2])
+    }
+    let show = |v: Option<f64>| v.map_or("-".into(), |ms| format!("{ms:.3} ms"));
+    let t = &r.timings;
+    let direct = t.iter().filter(|f| f.direct).count();
+    let path = match direct {
+        0 => "blit",
+        n if n == t.len() => "direct",
+        _ => "blit and direct",
+    };
+    println!(
+        "frames: {} timed of {}, presented by {path}: median frame {}, render {} (wall), blit {} (GPU)",
+        t.len(),
+        r.frame,
+        show(median(t.iter().map(|f| f.interval).collect())),
+        show(median(t.iter().map(|f| f.render).collect())),
+        show(median(t.iter().filter_map(|f| f.blit).collect())),
+    );
+    println!(
+        "resident memory: {} KiB after {WARMUP_FRAMES} frames, {} KiB after {} frames",
+        r.rss_after_warmup.map_or("-".into(), |v| v.to_string()),
+        rss_kib().map_or("-".into(), |v| v.to_string()),
+        r.frame
+    );
 }
 
 impl Running {

@@ -99,6 +99,8 @@ pub struct Stats {
     pub blit_ms: f64,
     pub passes: Vec<(&'static str, f64)>,
     pub gpu_ms: f64,
+    /// The last frame was written straight into the swapchain image.
+    pub direct: bool,
 }
 
 impl Stats {
@@ -115,6 +117,7 @@ impl Stats {
             blit_ms: 0.0,
             passes: Vec::new(),
             gpu_ms: 0.0,
+            direct: false,
         }
     }
 
@@ -187,7 +190,11 @@ pub fn show(
                 for (name, ms) in &stats.passes {
                     ui.label(format!("  {name}: {ms:.2} ms"));
                 }
-                ui.label(format!("  blit: {:.2} ms", stats.blit_ms));
+                if stats.direct {
+                    ui.label("  (written to the window directly: no blit)");
+                } else {
+                    ui.label(format!("  blit: {:.2} ms", stats.blit_ms));
+                }
                 for s in status {
                     ui.label(RichText::new(s).color(Color32::LIGHT_BLUE));
                 }

@@ -9,17 +9,34 @@ use anyhow::{Context as _, Result};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use crate::render::{Params, Renderer};
+use crate::render::{Params, Renderer, Target};
 use crate::vulkan::{
     Buffer, BufferDesc, Commands, Device, Image, Surface, Swapchain, TimestampPool,
 };
+
+/// How a frame gets into the window.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PresentPath {
+    /// The renderer writes its own image, which is blitted (and scaled) to
+    /// the swapchain image.
+    Blit,
+    /// The composite pass writes the swapchain image itself: no blit and no
+    /// copy, where the swapchain allows storage writes and the render scale
+    /// is 1.
+    Direct,
+    /// Direct where it can be, the blit otherwise.
+    Auto,
+}
 
 pub struct Presenter {
     // Declared in drop order: the UI renderer (it shares the allocator)
     // and everything on the swapchain before the swapchain and surface.
     pub ui: egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>,
     framebuffers: Vec<vk::Framebuffer>,
+    /// The UI's render pass after a blit, and after a direct write (the
+    /// two are compatible, so one set of framebuffers and pipelines serves).
     render_pass: vk::RenderPass,
+    render_pass_direct: vk::RenderPass,
     commands: Commands,
     /// Around the blit, the viewer's own pass.
     blit_stamps: Option<TimestampPool>,
@@ -28,17 +45,27 @@ pub struct Presenter {
     pub swapchain: Swapchain,
     pub surface: Surface,
     vsync: bool,
+    path: PresentPath,
     device: Arc<Device>,
 }
 
 /// What a frame drew, for the caller's bookkeeping.
 pub enum Drawn {
-    /// On screen (with the RGBA pixels of a screenshot, if asked for), the
-    /// wall-clock milliseconds the renderer's submission took, and the
-    /// blit's GPU time where it was timed.
-    Shown(Option<(u32, u32, Vec<u8>)>, f64, Option<f64>),
+    Shown(Shown),
     /// The swapchain no longer fits the window: remake it and draw again.
     Stale,
+}
+
+/// A frame on screen.
+pub struct Shown {
+    /// The RGBA pixels of a screenshot, if one was asked for.
+    pub shot: Option<(u32, u32, Vec<u8>)>,
+    /// Wall-clock milliseconds of the renderer's submission.
+    pub render_ms: f64,
+    /// The blit's GPU time, where there was a blit and it was timed.
+    pub blit_ms: Option<f64>,
+    /// The frame was written directly into the swapchain image.
+    pub direct: bool,
 }
 
 impl Presenter {
@@ -47,6 +74,7 @@ impl Presenter {
         surface: Surface,
         size: (u32, u32),
         vsync: bool,
+        path: PresentPath,
     ) -> Result<Self> {
         let swapchain = Swapchain::new(
             device,
@@ -56,7 +84,16 @@ impl Presenter {
             vsync,
             vk::SwapchainKHR::null(),
         )?;
-        let render_pass = make_render_pass(device, swapchain.format)?;
+        if path == PresentPath::Direct && !swapchain.storage {
+            anyhow::bail!(
+                "--present direct: this window's swapchain images ({:?}) do not allow storage \
+                 writes on {}; use --present blit",
+                swapchain.format,
+                device.adapter.name
+            );
+        }
+        let render_pass = make_render_pass(device, swapchain.format, false)?;
+        let render_pass_direct = make_render_pass(device, swapchain.format, true)?;
         let commands = Commands::new(device, "viewer commands")?;
         // SAFETY: plain create calls on a live device.
         let image_available = unsafe {
@@ -80,6 +117,7 @@ impl Presenter {
             ui,
             framebuffers: Vec::new(),
             render_pass,
+            render_pass_direct,
             commands,
             blit_stamps: TimestampPool::new(device, "blit timestamps", 2)?,
             image_available,
@@ -87,6 +125,7 @@ impl Presenter {
             swapchain,
             surface,
             vsync,
+            path,
             device: device.clone(),
         };
         this.make_targets()?;
@@ -152,7 +191,6 @@ impl Presenter {
         params: &Params,
         ui: Option<(&[egui::ClippedPrimitive], f32)>,
         screenshot: bool,
-        timed: bool,
     ) -> Result<Drawn> {
         let Some(index) = self.swapchain.acquire(self.image_available)? else {
             return Ok(Drawn::Stale);
@@ -175,28 +213,47 @@ impl Presenter {
             None
         };
 
-        let render_ms = renderer.render(params)?;
+        let direct = self.path != PresentPath::Blit
+            && self.swapchain.storage
+            && renderer.image().extent == extent;
+        let render_ms = if direct {
+            let into = Target {
+                image: target,
+                view: self.swapchain.views[i],
+                extent,
+            };
+            renderer.render(params, Some(into), Some(self.image_available))?
+        } else {
+            renderer.render(params, None, None)?
+        };
         let cmd = self.commands.begin()?;
-        let timed = timed && self.blit_stamps.is_some();
-        if let Some(t) = self.blit_stamps.as_ref().filter(|_| timed) {
-            t.reset(cmd);
-            t.write(cmd, 0, vk::PipelineStageFlags::TOP_OF_PIPE);
+        let timed = !direct && self.blit_stamps.is_some();
+        if !direct {
+            if let Some(t) = self.blit_stamps.as_ref().filter(|_| timed) {
+                t.reset(cmd);
+                t.write(cmd, 0, vk::PipelineStageFlags::TOP_OF_PIPE);
+            }
+            self.record_blit(cmd, renderer, target);
+            if let Some(t) = self.blit_stamps.as_ref().filter(|_| timed) {
+                t.write(cmd, 1, vk::PipelineStageFlags::TRANSFER);
+            }
         }
-        self.record_blit(cmd, renderer, target);
-        if let Some(t) = self.blit_stamps.as_ref().filter(|_| timed) {
-            t.write(cmd, 1, vk::PipelineStageFlags::TRANSFER);
-        }
-        self.record_ui(cmd, i, ui)?;
+        self.record_ui(cmd, i, ui, direct)?;
         if let Some(buffer) = &shot {
             self.record_copy_out(cmd, target, buffer.raw);
         }
-        let wait_stage = [vk::PipelineStageFlags::TRANSFER];
-        self.commands
-            .submit_and_wait_with(
-                &[self.image_available],
-                &wait_stage,
-                &[self.render_finished[i]],
+        // The acquisition was waited for by the renderer's submission when
+        // it wrote the image, else here, before the blit.
+        let (waits, stages) = if direct {
+            (vec![], vec![])
+        } else {
+            (
+                vec![self.image_available],
+                vec![vk::PipelineStageFlags::TRANSFER],
             )
+        };
+        self.commands
+            .submit_and_wait_with(&waits, &stages, &[self.render_finished[i]])
             .context("drawing a frame")?;
         let pixels = shot.map(|b| {
             let bgra = &b.mapped()[..(extent.width * extent.height * 4) as usize];
@@ -226,7 +283,12 @@ impl Presenter {
         if !self.swapchain.present(index, self.render_finished[i])? {
             return Ok(Drawn::Stale);
         }
-        Ok(Drawn::Shown(pixels, render_ms, blit_ms))
+        Ok(Drawn::Shown(Shown {
+            shot: pixels,
+            render_ms,
+            blit_ms,
+            direct,
+        }))
     }
 
     fn record_blit(&self, cmd: vk::CommandBuffer, renderer: &Renderer, target: vk::Image) {
@@ -241,7 +303,7 @@ impl Presenter {
             vk::ImageLayout::GENERAL,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
         );
-        let dst_barrier = swapchain_barrier(
+        let dst_barrier = Image::barrier(
             target,
             vk::AccessFlags::empty(),
             vk::AccessFlags::TRANSFER_WRITE,
@@ -301,17 +363,25 @@ impl Presenter {
         cmd: vk::CommandBuffer,
         i: usize,
         ui: Option<(&[egui::ClippedPrimitive], f32)>,
+        direct: bool,
     ) -> Result<()> {
         let extent = self.swapchain.extent;
+        let pass = if direct {
+            self.render_pass_direct
+        } else {
+            self.render_pass
+        };
         let begin = vk::RenderPassBeginInfo::default()
-            .render_pass(self.render_pass)
+            .render_pass(pass)
             .framebuffer(self.framebuffers[i])
             .render_area(vk::Rect2D {
                 offset: vk::Offset2D::default(),
                 extent,
             });
         // SAFETY: cmd is recording outside a render pass; the framebuffer
-        // matches the image the blit wrote (TRANSFER_DST, as the pass expects).
+        // is compatible with both passes, and the image is in the layout
+        // the chosen one expects (TRANSFER_DST after the blit, GENERAL
+        // after the compute pass wrote it).
         unsafe {
             self.device
                 .raw
@@ -331,14 +401,14 @@ impl Presenter {
 
     fn record_copy_out(&self, cmd: vk::CommandBuffer, target: vk::Image, buffer: vk::Buffer) {
         let d = &self.device.raw;
-        let to_src = swapchain_barrier(
+        let to_src = Image::barrier(
             target,
             vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
             vk::AccessFlags::TRANSFER_READ,
             vk::ImageLayout::PRESENT_SRC_KHR,
             vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
         );
-        let back = swapchain_barrier(
+        let back = Image::barrier(
             target,
             vk::AccessFlags::TRANSFER_READ,
             vk::AccessFlags::empty(),
@@ -401,27 +471,16 @@ impl Presenter {
     }
 }
 
-fn swapchain_barrier(
-    image: vk::Image,
-    src: vk::AccessFlags,
-    dst: vk::AccessFlags,
-    old: vk::ImageLayout,
-    new: vk::ImageLayout,
-) -> vk::ImageMemoryBarrier<'static> {
-    vk::ImageMemoryBarrier::default()
-        .src_access_mask(src)
-        .dst_access_mask(dst)
-        .old_layout(old)
-        .new_layout(new)
-        .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-        .image(image)
-        .subresource_range(Image::color_range())
-}
-
-/// The UI's render pass: it loads what the blit wrote, draws over it, and
-/// leaves the image ready to present.
-fn make_render_pass(device: &Device, format: vk::Format) -> Result<vk::RenderPass> {
+/// The UI's render pass: it loads what the blit (or, `direct`, the compute
+/// pass) wrote, draws over it, and leaves the image ready to present.
+fn make_render_pass(device: &Device, format: vk::Format, direct: bool) -> Result<vk::RenderPass> {
+    let layout = if direct {
+        vk::ImageLayout::GENERAL
+    } else {
+        vk::ImageLayout::TRANSFER_DST_OPTIMAL
+    };
+    // The same dependency in both (passes that differ in one are not
+    // compatible): on the blit's writes or the compute pass's.
     let attachments = [vk::AttachmentDescription::default()
         .format(format)
         .samples(vk::SampleCountFlags::TYPE_1)
@@ -429,7 +488,7 @@ fn make_render_pass(device: &Device, format: vk::Format) -> Result<vk::RenderPas
         .store_op(vk::AttachmentStoreOp::STORE)
         .stencil_load_op(vk::AttachmentLoadOp::DONT_CARE)
         .stencil_store_op(vk::AttachmentStoreOp::DONT_CARE)
-        .initial_layout(vk::ImageLayout::TRANSFER_DST_OPTIMAL)
+        .initial_layout(layout)
         .final_layout(vk::ImageLayout::PRESENT_SRC_KHR)];
     let refs = [vk::AttachmentReference {
         attachment: 0,
@@ -441,9 +500,9 @@ fn make_render_pass(device: &Device, format: vk::Format) -> Result<vk::RenderPas
     let deps = [vk::SubpassDependency {
         src_subpass: vk::SUBPASS_EXTERNAL,
         dst_subpass: 0,
-        src_stage_mask: vk::PipelineStageFlags::TRANSFER,
+        src_stage_mask: vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::COMPUTE_SHADER,
         dst_stage_mask: vk::PipelineStageFlags::COLOR_ATTACHMENT_OUTPUT,
-        src_access_mask: vk::AccessFlags::TRANSFER_WRITE,
+        src_access_mask: vk::AccessFlags::TRANSFER_WRITE | vk::AccessFlags::SHADER_WRITE,
         dst_access_mask: vk::AccessFlags::COLOR_ATTACHMENT_READ
             | vk::AccessFlags::COLOR_ATTACHMENT_WRITE,
         dependency_flags: vk::DependencyFlags::empty(),
@@ -455,7 +514,14 @@ fn make_render_pass(device: &Device, format: vk::Format) -> Result<vk::RenderPas
     // SAFETY: valid create info on a live device.
     let pass = unsafe { device.raw.create_render_pass(&info, None) }
         .context("creating the UI render pass")?;
-    device.set_name(pass, "ui render pass");
+    device.set_name(
+        pass,
+        if direct {
+            "ui render pass (after a direct write)"
+        } else {
+            "ui render pass (after the blit)"
+        },
+    );
     Ok(pass)
 }
 
@@ -471,6 +537,9 @@ impl Drop for Presenter {
                 .raw
                 .destroy_semaphore(self.image_available, None);
             self.device.raw.destroy_render_pass(self.render_pass, None);
+            self.device
+                .raw
+                .destroy_render_pass(self.render_pass_direct, None);
         }
     }
 }

@@ -194,10 +194,23 @@ impl Device {
                 return Err(VkError::MissingExtension(e.to_string_lossy().into_owned()));
             }
         }
+        // The frame's output image is written without a format in the
+        // shader, so that the viewer can hand it a BGRA swapchain image.
+        // SAFETY: a plain query on a live instance.
+        let supported = unsafe { instance.raw.get_physical_device_features(adapter.raw) };
+        if supported.shader_storage_image_write_without_format == vk::FALSE {
+            return Err(VkError::MissingFeature {
+                device: adapter.name.clone(),
+                feature: "shaderStorageImageWriteWithoutFormat",
+            });
+        }
+        let features =
+            vk::PhysicalDeviceFeatures::default().shader_storage_image_write_without_format(true);
         let names: Vec<*const i8> = extensions.iter().map(|e| e.as_ptr()).collect();
         let info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
-            .enabled_extension_names(&names);
+            .enabled_extension_names(&names)
+            .enabled_features(&features);
         // SAFETY: the adapter came from this instance; info outlives the call.
         let raw = unsafe { instance.raw.create_device(adapter.raw, &info, None) }
             .check(format!("creating a logical device on {}", adapter.name))?;

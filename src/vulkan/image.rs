@@ -130,6 +130,26 @@ impl Image {
             layer_count: 1,
         }
     }
+
+    /// A barrier on the whole of a 2D colour image (this one or another,
+    /// such as a swapchain's), on one queue family.
+    pub fn barrier(
+        image: vk::Image,
+        src: vk::AccessFlags,
+        dst: vk::AccessFlags,
+        old: vk::ImageLayout,
+        new: vk::ImageLayout,
+    ) -> vk::ImageMemoryBarrier<'static> {
+        vk::ImageMemoryBarrier::default()
+            .src_access_mask(src)
+            .dst_access_mask(dst)
+            .old_layout(old)
+            .new_layout(new)
+            .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+            .image(image)
+            .subresource_range(Self::color_range())
+    }
 }
 
 impl Drop for Image {

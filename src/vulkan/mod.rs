@@ -44,6 +44,11 @@ pub enum VkError {
     NoPresent(String),
     #[error("the Vulkan driver lacks the extension {0}")]
     MissingExtension(String),
+    #[error("{device} lacks the feature {feature}, which marcher needs")]
+    MissingFeature {
+        device: String,
+        feature: &'static str,
+    },
     /// `--device` named nothing that exists: the user's mistake, not the system's.
     #[error("{0}")]
     NoSuchDevice(String),

@@ -65,6 +65,9 @@ pub struct Swapchain {
     pub format: vk::Format,
     pub extent: vk::Extent2D,
     pub present_mode: vk::PresentModeKHR,
+    /// The images allow storage writes, so a compute pass can write them
+    /// directly instead of through a blit.
+    pub storage: bool,
 }
 
 impl Swapchain {
@@ -131,9 +134,26 @@ impl Swapchain {
         if caps.max_image_count > 0 {
             count = count.min(caps.max_image_count);
         }
+        // SAFETY: a plain query.
+        let format_features = unsafe {
+            device
+                .instance
+                .raw
+                .get_physical_device_format_properties(pd, format.format)
+        }
+        .optimal_tiling_features;
+        let storage = caps
+            .supported_usage_flags
+            .contains(vk::ImageUsageFlags::STORAGE)
+            && format_features.contains(vk::FormatFeatureFlags::STORAGE_IMAGE);
         let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT
             | vk::ImageUsageFlags::TRANSFER_DST
-            | (caps.supported_usage_flags & vk::ImageUsageFlags::TRANSFER_SRC);
+            | (caps.supported_usage_flags & vk::ImageUsageFlags::TRANSFER_SRC)
+            | if storage {
+                vk::ImageUsageFlags::STORAGE
+            } else {
+                vk::ImageUsageFlags::empty()
+            };
         let info = vk::SwapchainCreateInfoKHR::default()
             .surface(surface.raw)
             .min_image_count(count)
@@ -163,6 +183,7 @@ impl Swapchain {
             format: format.format,
             extent,
             present_mode,
+            storage,
         };
         for (i, image) in this.images.iter().enumerate() {
             let view_info = vk::ImageViewCreateInfo::default()
