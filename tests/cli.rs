@@ -191,6 +191,13 @@ fn bad_sizes_are_refused() {
         2,
         "beyond this device's limit",
     );
+    // Within it, but with a G-buffer beyond lavapipe's largest storage
+    // buffer (128 MiB): said before anything is bound.
+    assert_fails(
+        &marcher(&["render", "--width", "2048", "--height", "2048", "-o", out]),
+        2,
+        "beyond the largest storage buffer",
+    );
     assert_fails(
         &marcher(&["render", "--fps", "0", "--frames", "2", "-o", out]),
         2,
@@ -285,4 +292,42 @@ fn no_vulkan_device_says_what_to_install() {
         ],
     );
     assert_fails(&o, 1, "mesa-vulkan-drivers");
+}
+
+/// A frame that does not finish in time (a hang, as far as marcher can
+/// tell) is one clear line and exit code 1, promptly, with nothing written:
+/// the device is given up, not waited for. A 1600x1600 seed frame takes
+/// lavapipe about half a second, five times the 0.1 s allowed here.
+#[test]
+fn a_frame_past_the_timeout_is_given_up_promptly() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let start = std::time::Instant::now();
+    let o = marcher_env(
+        &[
+            "render",
+            "--width",
+            "1600",
+            "--height",
+            "1600",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        &[
+            ("MARCHER_FRAME_TIMEOUT", "0.1"),
+            ("MARCHER_VALIDATION", "0"),
+        ],
+    );
+    assert_fails(&o, 1, "did not finish a frame within 0.1 s");
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(30),
+        "took {:?} to give up",
+        start.elapsed()
+    );
+    assert!(files_in(dir.path()).is_empty());
+    assert_fails(
+        &marcher_env(&["devices"], &[("MARCHER_FRAME_TIMEOUT", "soon")]),
+        2,
+        "MARCHER_FRAME_TIMEOUT=soon",
+    );
 }

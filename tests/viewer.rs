@@ -310,6 +310,30 @@ fn thousands_of_frames_in_flat_memory() {
     }
 }
 
+/// A frame that runs past the frame timeout in the viewer: one clear line,
+/// exit code 1, promptly (no wait on the abandoned device, no hang).
+#[test]
+fn a_frame_past_the_timeout_ends_the_viewer_with_one_line() {
+    let x = Xvfb::start(4);
+    let start = Instant::now();
+    let o = finish(x.view(
+        &["--windowed", "1000x700", "--frames", "30", "--no-panel"],
+        &[
+            ("MARCHER_FRAME_TIMEOUT", "0.1"),
+            ("MARCHER_VALIDATION", "0"),
+        ],
+    ));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("did not finish a frame within 0.1 s"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        start.elapsed()
+    );
+}
+
 #[test]
 fn no_display_is_one_clear_line() {
     let o = Command::new(env!("CARGO_BIN_EXE_marcher"))

@@ -106,6 +106,19 @@ pub fn check_extent(device: &Device, width: u32, height: u32) -> Result<(), Stri
             device.adapter.name
         ));
     }
+    // Each per-pixel buffer is bound whole; the G-buffer is the largest.
+    let bytes = u64::from(width) * u64::from(height) * renderer::GBUFFER;
+    let range = u64::from(device.adapter.limits.max_storage_buffer_range);
+    if bytes > range {
+        return Err(format!(
+            "the image size {width}x{height} needs a {} MB G-buffer, beyond the largest storage \
+             buffer of {} ({} MB, so at most {} pixels)",
+            bytes / 1_000_000,
+            device.adapter.name,
+            range / 1_000_000,
+            range / renderer::GBUFFER
+        ));
+    }
     Ok(())
 }
 

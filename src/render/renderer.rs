@@ -17,7 +17,7 @@ use crate::vulkan::{
 
 /// Bytes per pixel of each per-pixel buffer, by binding (see frame.glsl).
 const COUNTS: u64 = 4;
-const GBUFFER: u64 = 48;
+pub(super) const GBUFFER: u64 = 48;
 const VISIBILITY: u64 = 32;
 const OCCLUSION: u64 = 4;
 const REFLECTED: u64 = 16;

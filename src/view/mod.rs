@@ -214,8 +214,14 @@ impl App {
             Some(device.adapter.limits.max_image_dimension2_d as usize),
         );
         let (built_tx, built_rx) = channel();
+        // The built-in seed scene is watched as scenes/seed.ron where that
+        // file exists (in a checkout), so that editing it shows.
         let (watcher, file_changes) = match reload::Watcher::new(&scene) {
             Ok((w, rx)) => (Some(w), Some(rx)),
+            Err(_) if !scene.path.exists() => {
+                log::info!("hot reload is off: {} is not here", scene.path.display());
+                (None, None)
+            }
             Err(e) => {
                 log::warn!("hot reload is off: {e:#}");
                 (None, None)

@@ -31,7 +31,10 @@ pub enum PresentPath {
 pub struct Presenter {
     // Declared in drop order: the UI renderer (it shares the allocator)
     // and everything on the swapchain before the swapchain and surface.
-    pub ui: egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>,
+    /// Dropped by hand: not at all once the device is abandoned.
+    pub ui: std::mem::ManuallyDrop<
+        egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>,
+    >,
     framebuffers: Vec<vk::Framebuffer>,
     /// The UI's render pass after a blit, and after a direct write (the
     /// two are compatible, so one set of framebuffers and pipelines serves).
@@ -114,7 +117,7 @@ impl Presenter {
         )
         .context("creating the UI renderer")?;
         let mut this = Self {
-            ui,
+            ui: std::mem::ManuallyDrop::new(ui),
             framebuffers: Vec::new(),
             render_pass,
             render_pass_direct,
@@ -527,12 +530,16 @@ fn make_render_pass(device: &Device, format: vk::Format, direct: bool) -> Result
 
 impl Drop for Presenter {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            return; // see Device::abandon
+        }
         let _ = self.device.wait_idle();
         self.drop_targets();
-        // SAFETY: the device is idle. A pipeline does not need its render
-        // pass after creation, so the UI renderer (dropped after this body,
-        // in field order) may outlive it.
+        // SAFETY: the device is idle, and the UI renderer is not used again.
+        // A pipeline does not need its render pass after creation, so it
+        // may go after the passes.
         unsafe {
+            std::mem::ManuallyDrop::drop(&mut self.ui);
             self.device
                 .raw
                 .destroy_semaphore(self.image_available, None);

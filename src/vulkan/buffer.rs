@@ -112,6 +112,9 @@ impl Buffer {
 
 impl Drop for Buffer {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            return; // the GPU may still be using it; see Device::abandon
+        }
         if let Some(allocation) = self.allocation.take() {
             if let Err(e) = self.device.allocator().free(allocation) {
                 log::error!("freeing a buffer's memory failed: {e}");

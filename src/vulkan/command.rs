@@ -1,15 +1,41 @@
 //! A command pool with one primary command buffer and the fence that says
 //! when its last submission finished.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use ash::vk;
 
 use super::{Check, Device, VkError, VkResult};
 
-/// How long a submission may take before marcher gives up on it: far beyond
-/// any frame a CPU driver renders, short of looking like a hang.
-const FRAME_TIMEOUT_NS: u64 = 120_000_000_000;
+/// How long a submission may take before marcher gives up on it, unless
+/// `MARCHER_FRAME_TIMEOUT` (seconds) says otherwise: far beyond any frame a
+/// CPU driver renders, short of looking like a hang.
+const DEFAULT_FRAME_TIMEOUT_S: f64 = 120.0;
+
+/// The frame timeout in nanoseconds, or what is wrong with
+/// `MARCHER_FRAME_TIMEOUT`.
+pub fn frame_timeout() -> Result<u64, String> {
+    static TIMEOUT: OnceLock<Result<u64, String>> = OnceLock::new();
+    TIMEOUT
+        .get_or_init(|| {
+            let Ok(text) = std::env::var("MARCHER_FRAME_TIMEOUT") else {
+                return Ok((DEFAULT_FRAME_TIMEOUT_S * 1e9) as u64);
+            };
+            match text.trim().parse::<f64>() {
+                Ok(s) if s.is_finite() && (0.1..=86_400.0).contains(&s) => Ok((s * 1e9) as u64),
+                _ => Err(format!(
+                    "MARCHER_FRAME_TIMEOUT={text}: give the seconds to wait for a frame, \
+                     from 0.1 to 86400"
+                )),
+            }
+        })
+        .clone()
+}
+
+/// The frame timeout; `app::run` has checked `MARCHER_FRAME_TIMEOUT`.
+pub fn frame_timeout_ns() -> u64 {
+    frame_timeout().unwrap_or((DEFAULT_FRAME_TIMEOUT_S * 1e9) as u64)
+}
 
 pub struct Commands {
     device: Arc<Device>,
@@ -98,15 +124,20 @@ impl Commands {
             d.end_command_buffer(self.cmd)
                 .check("ending a command buffer")?;
             d.reset_fences(&[self.fence]).check("resetting a fence")?;
-            d.queue_submit(self.device.queue, &submit, self.fence)
-                .check("submitting a frame")?;
-            match d.wait_for_fences(&[self.fence], true, FRAME_TIMEOUT_NS) {
+            self.device.watch(
+                d.queue_submit(self.device.queue, &submit, self.fence)
+                    .check("submitting a frame"),
+            )?;
+            let timeout = frame_timeout_ns();
+            match d.wait_for_fences(&[self.fence], true, timeout) {
+                // Still running: a hang, or a lost device that does not say
+                // so. Nothing more is waited for or destroyed.
                 Err(vk::Result::TIMEOUT) => {
-                    // The fence is still pending; waiting for the device lets
-                    // the pool be destroyed safely if the work ever finishes.
-                    return Err(VkError::Timeout(FRAME_TIMEOUT_NS / 1_000_000_000));
+                    return self
+                        .device
+                        .watch(Err(VkError::Timeout(timeout as f64 / 1e9)));
                 }
-                r => r.check("waiting for a frame")?,
+                r => self.device.watch(r.check("waiting for a frame"))?,
             }
         }
         Ok(())
@@ -115,6 +146,9 @@ impl Commands {
 
 impl Drop for Commands {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            return; // the GPU may still be using it; see Device::abandon
+        }
         // SAFETY: submissions are always waited for, so nothing is in flight.
         unsafe {
             self.device.raw.destroy_fence(self.fence, None);

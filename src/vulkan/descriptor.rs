@@ -111,6 +111,9 @@ impl DescriptorSet {
 
 impl Drop for DescriptorSet {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            return; // the GPU may still be using it; see Device::abandon
+        }
         // SAFETY: no submission using the set is in flight; the set goes
         // with its pool.
         unsafe {

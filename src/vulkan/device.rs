@@ -4,6 +4,7 @@
 
 use std::ffi::CStr;
 use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 use ash::{ext::debug_utils, vk};
@@ -159,8 +160,10 @@ pub struct Device {
     /// Shared (an `Arc`) with the UI renderer, which allocates its own.
     allocator: ManuallyDrop<Arc<Mutex<Allocator>>>,
     debug_utils: Option<debug_utils::Device>,
-    /// Last field: dropped after the device is destroyed in `Drop`.
-    pub instance: Instance,
+    /// Set once the device is lost or hung (see `abandon`).
+    abandoned: AtomicBool,
+    /// Last field: destroyed after the device in `Drop`.
+    pub instance: ManuallyDrop<Instance>,
 }
 
 impl Device {
@@ -246,7 +249,8 @@ impl Device {
             queue_family,
             allocator: ManuallyDrop::new(Arc::new(Mutex::new(allocator))),
             debug_utils,
-            instance,
+            abandoned: AtomicBool::new(false),
+            instance: ManuallyDrop::new(instance),
         });
         device.set_name(device.queue, "compute queue");
         Ok(device)
@@ -319,13 +323,41 @@ impl Device {
     }
 
     pub fn wait_idle(&self) -> VkResult<()> {
+        if self.abandoned() {
+            return Ok(());
+        }
         // SAFETY: a plain call on a live device.
-        unsafe { self.raw.device_wait_idle() }.check("waiting for the device")
+        self.watch(unsafe { self.raw.device_wait_idle() }.check("waiting for the device"))
+    }
+
+    /// Gives the device up: it was lost, or a submission never finished.
+    /// From then on nothing waits on it and nothing it may still be using
+    /// is destroyed (a hung CPU driver is still running the frame); the
+    /// error goes up to `main`, which says so and exits.
+    pub fn abandon(&self) {
+        self.abandoned.store(true, Ordering::SeqCst);
+    }
+
+    pub fn abandoned(&self) -> bool {
+        self.abandoned.load(Ordering::SeqCst)
+    }
+
+    /// Passes `result` on, abandoning the device where it says the device
+    /// was lost or hung.
+    pub fn watch<T>(&self, result: VkResult<T>) -> VkResult<T> {
+        if matches!(result, Err(VkError::DeviceLost(_) | VkError::Timeout(_))) {
+            self.abandon();
+        }
+        result
     }
 }
 
 impl Drop for Device {
     fn drop(&mut self) {
+        if self.abandoned() {
+            // Leaked on purpose: the process exits with the error.
+            return;
+        }
         // SAFETY: every resource holds an Arc<Device>, so none is left. The
         // allocator frees its memory blocks before the device goes.
         unsafe {
@@ -337,6 +369,7 @@ impl Drop for Device {
             }
             ManuallyDrop::drop(&mut self.allocator);
             self.raw.destroy_device(None);
+            ManuallyDrop::drop(&mut self.instance);
         }
     }
 }

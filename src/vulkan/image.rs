@@ -154,6 +154,9 @@ impl Image {
 
 impl Drop for Image {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            return; // the GPU may still be using it; see Device::abandon
+        }
         // SAFETY: the GPU is done with the image (frames end on a fence wait);
         // null handles are ignored by vkDestroy*.
         unsafe {

@@ -15,7 +15,7 @@ pub mod shader;
 mod swapchain;
 
 pub use buffer::{Buffer, BufferDesc};
-pub use command::Commands;
+pub use command::{frame_timeout, frame_timeout_ns, Commands};
 pub use descriptor::DescriptorSet;
 pub use device::{adapters, choose, Adapter, Device, DeviceSelector};
 pub use image::{Image, ImageDesc};
@@ -52,10 +52,17 @@ pub enum VkError {
     /// `--device` named nothing that exists: the user's mistake, not the system's.
     #[error("{0}")]
     NoSuchDevice(String),
-    #[error("the Vulkan device was lost while {0}")]
+    #[error(
+        "the Vulkan device was lost while {0} (the driver gave up on the GPU, as it does after \
+         a frame that runs too long); marcher stops"
+    )]
     DeviceLost(String),
-    #[error("the GPU did not finish a frame within {0} s")]
-    Timeout(u64),
+    #[error(
+        "the GPU did not finish a frame within {0} s, so marcher gave up on it: a hang (a \
+         distance function that never returns?) or a driver fault; MARCHER_FRAME_TIMEOUT sets \
+         the wait in seconds"
+    )]
+    Timeout(f64),
     #[error("{what} failed: {result:?}")]
     Call { what: String, result: vk::Result },
     #[error("could not allocate memory for `{name}`: {source}")]

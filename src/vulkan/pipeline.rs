@@ -147,6 +147,9 @@ impl ComputePipeline {
 
 impl Drop for ComputePipeline {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            return; // the GPU may still be using it; see Device::abandon
+        }
         // SAFETY: nothing using the pipeline is in flight; null handles are ignored.
         unsafe {
             self.device.raw.destroy_pipeline(self.raw, None);

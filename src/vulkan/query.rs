@@ -94,6 +94,9 @@ impl TimestampPool {
 
 impl Drop for TimestampPool {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            return; // the GPU may still be using it; see Device::abandon
+        }
         // SAFETY: no submission using the pool is in flight.
         unsafe { self.device.raw.destroy_query_pool(self.pool, None) };
     }

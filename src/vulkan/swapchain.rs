@@ -7,11 +7,11 @@ use std::sync::Arc;
 use ash::{khr, vk};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 
-use super::{Check, Device, VkError, VkResult};
+use super::{frame_timeout_ns, Check, Device, VkError, VkResult};
 
 pub struct Surface {
     /// Held so the instance (owned by the device) outlives the surface.
-    _device: Arc<Device>,
+    device: Arc<Device>,
     pub loader: khr::surface::Instance,
     pub raw: vk::SurfaceKHR,
 }
@@ -38,7 +38,7 @@ impl Surface {
         }
         .unwrap_or(false);
         let this = Self {
-            _device: device.clone(),
+            device: device.clone(),
             loader,
             raw,
         };
@@ -51,6 +51,9 @@ impl Surface {
 
 impl Drop for Surface {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            return; // see Device::abandon
+        }
         // SAFETY: every swapchain of this surface was destroyed first.
         unsafe { self.loader.destroy_surface(self.raw, None) };
     }
@@ -222,11 +225,16 @@ impl Swapchain {
         // SAFETY: the semaphore is unsignalled (each frame waits on it).
         match unsafe {
             self.loader
-                .acquire_next_image(self.raw, u64::MAX, signal, vk::Fence::null())
+                .acquire_next_image(self.raw, frame_timeout_ns(), signal, vk::Fence::null())
         } {
             Ok((index, _suboptimal)) => Ok(Some(index)),
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(None),
-            Err(e) => Err(e).check("acquiring a swapchain image"),
+            Err(vk::Result::TIMEOUT | vk::Result::NOT_READY) => self
+                .device
+                .watch(Err(VkError::Timeout(frame_timeout_ns() as f64 / 1e9))),
+            Err(e) => self
+                .device
+                .watch(Err(e).check("acquiring a swapchain image")),
         }
     }
 
@@ -243,13 +251,16 @@ impl Swapchain {
         match unsafe { self.loader.queue_present(self.device.queue, &info) } {
             Ok(false) => Ok(true),
             Ok(true) | Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => Ok(false),
-            Err(e) => Err(e).check("presenting a frame"),
+            Err(e) => self.device.watch(Err(e).check("presenting a frame")),
         }
     }
 }
 
 impl Drop for Swapchain {
     fn drop(&mut self) {
+        if self.device.abandoned() {
+            return; // the GPU may still be using it; see Device::abandon
+        }
         // SAFETY: the device is idle (the viewer waits before remaking or
         // dropping the swapchain).
         unsafe {
