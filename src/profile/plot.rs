@@ -138,6 +138,21 @@ pub fn draw(path: &Path, title: &str, error_label: &str, points: &[Point<'_>]) -
         .with_context(|| format!("writing the plot {}", path.display()))
 }
 
+/// A log axis's label: only at 1, 2 and 5 times a power of ten (the others
+/// crowd each other out), in the shortest form.
+fn tick(v: &f64) -> String {
+    if !(v.is_finite() && *v > 0.0) {
+        return String::new();
+    }
+    let power = 10f64.powf(v.log10().floor());
+    let mantissa = v / power;
+    if [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 0.02) {
+        format!("{}", (v * 1e6).round() / 1e6)
+    } else {
+        String::new()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -158,20 +173,5 @@ mod tests {
             p(2.0, 7.0),
         ];
         assert_eq!(pareto_front(&points), vec![0, 1, 3]);
-    }
-}
-
-/// A log axis's label: only at 1, 2 and 5 times a power of ten (the others
-/// crowd each other out), in the shortest form.
-fn tick(v: &f64) -> String {
-    if !(v.is_finite() && *v > 0.0) {
-        return String::new();
-    }
-    let power = 10f64.powf(v.log10().floor());
-    let mantissa = v / power;
-    if [1.0, 2.0, 5.0].iter().any(|m| (mantissa - m).abs() < 0.02) {
-        format!("{}", (v * 1e6).round() / 1e6)
-    } else {
-        String::new()
     }
 }
