@@ -9,9 +9,10 @@ packages=(
   libshaderc-dev glslang-dev spirv-tools pkg-config g++
   # run: the Vulkan loader, lavapipe, and the validation layers for tests
   libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
-  # the viewer: the X client libraries winit loads, and Xvfb for its tests
+  # the viewer: the X client libraries winit loads, and for its tests Xvfb
+  # and xdotool (which types keys and drags the mouse in it)
   libx11-6 libx11-xcb1 libxcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon0 libxkbcommon-x11-0
-  xvfb
+  xvfb xdotool
 )
 
 missing=()

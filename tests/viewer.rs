@@ -334,6 +334,160 @@ fn a_frame_past_the_timeout_ends_the_viewer_with_one_line() {
     );
 }
 
+/// xdotool, typing and dragging into the window through XTEST.
+fn xdotool(display: &str, args: &[&str]) -> String {
+    let o = Command::new("xdotool")
+        .args(args)
+        .env("DISPLAY", display)
+        .output()
+        .expect("xdotool (Debian package xdotool; scripts/setup.sh installs it)");
+    text(&o.stdout)
+}
+
+/// Presses F12 and waits for the screenshot it writes into `dir`.
+fn f12(display: &str, dir: &Path) -> image::RgbImage {
+    let count = || {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter(|e| {
+                let name = e.as_ref().unwrap().file_name();
+                let name = name.to_string_lossy();
+                name.starts_with("screenshot-") && name.ends_with(".png")
+            })
+            .count()
+    };
+    let before = count();
+    xdotool(display, &["key", "F12"]);
+    let start = Instant::now();
+    while count() == before {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "F12 wrote nothing"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let mut newest: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().contains("screenshot-"))
+        .collect();
+    newest.sort_by_key(|p| std::fs::metadata(p).unwrap().modified().unwrap());
+    image::open(newest.last().unwrap()).unwrap().to_rgb8()
+}
+
+/// Mean brightness of a rectangle.
+fn brightness(img: &image::RgbImage, x0: u32, x1: u32) -> f32 {
+    let mut sum = 0.0;
+    let mut n = 0.0;
+    for y in 0..img.height() {
+        for x in x0..x1 {
+            let p = img.get_pixel(x, y);
+            sum += f32::from(p[0]) + f32::from(p[1]) + f32::from(p[2]);
+            n += 3.0;
+        }
+    }
+    sum / n
+}
+
+/// The controls a person uses, driven by xdotool: a drag on the panel's
+/// ambient slider brightens the scene, F12 writes a screenshot into the
+/// working folder, Tab hides the panel, Space starts time (the picture then
+/// moves, where paused it did not), and destroying the window from outside
+/// ends the viewer cleanly.
+#[test]
+fn keys_and_the_mouse_drive_the_viewer() {
+    let x = Xvfb::start(5);
+    let dir = tempfile::tempdir().unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
+    cmd.current_dir(dir.path())
+        .arg("view")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron"))
+        .args([
+            "--windowed",
+            "640x360",
+            "--frames",
+            "1000000",
+            "--time",
+            "1",
+            "--paused",
+        ])
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("MARCHER_VALIDATION", "0")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let child = cmd.spawn().unwrap();
+    let d = x.display.as_str();
+    let start = Instant::now();
+    let window = loop {
+        let found = xdotool(d, &["search", "--name", "marcher"]);
+        if let Some(id) = found.split_whitespace().next() {
+            break id.to_string();
+        }
+        assert!(start.elapsed() < Duration::from_secs(30), "no window");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    xdotool(d, &["windowfocus", "--sync", &window]);
+    std::thread::sleep(Duration::from_millis(500));
+
+    let before = f12(d, dir.path());
+    // The ambient slider (0.2 of 0..1) sits at y = 302 in the panel; drag
+    // its handle to the right end.
+    // A pause after each step, so that egui sees them in separate frames.
+    let pause = || std::thread::sleep(Duration::from_millis(300));
+    xdotool(d, &["mousemove", "--window", &window, "30", "302"]);
+    pause();
+    xdotool(d, &["mousedown", "1"]);
+    pause();
+    xdotool(d, &["mousemove", "--window", &window, "70", "302"]);
+    pause();
+    xdotool(d, &["mousemove", "--window", &window, "120", "302"]);
+    pause();
+    xdotool(d, &["mouseup", "1"]);
+    std::thread::sleep(Duration::from_millis(500));
+    let brighter = f12(d, dir.path());
+    // The scene, right of the panel.
+    let (b0, b1) = (
+        brightness(&before, 320, 640),
+        brightness(&brighter, 320, 640),
+    );
+    assert!(b1 > b0 + 5.0, "ambient up: scene brightness {b0} -> {b1}");
+
+    xdotool(d, &["key", "Tab"]);
+    std::thread::sleep(Duration::from_millis(500));
+    let hidden = f12(d, dir.path());
+    let grey = |img: &image::RgbImage| {
+        (0..200)
+            .flat_map(|x| (40..300).map(move |y| (x, y)))
+            .filter(|&(x, y)| {
+                let p = img.get_pixel(x, y);
+                p[0] == p[1] && p[1] == p[2] && (20..=40).contains(&p[0])
+            })
+            .count()
+    };
+    assert!(grey(&brighter) > 10_000, "no panel before Tab");
+    assert!(grey(&hidden) < 1_000, "the panel still shows after Tab");
+    let still = f12(d, dir.path());
+    let (mean, _) = mean_and_p99(&hidden, &still);
+    assert!(mean < 0.01, "paused, yet the picture moved: {mean}");
+
+    xdotool(d, &["key", "space"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let moved = f12(d, dir.path());
+    let (mean, _) = mean_and_p99(&still, &moved);
+    assert!(
+        mean > 1.0,
+        "time started, yet the picture did not move: {mean}"
+    );
+
+    xdotool(d, &["windowclose", &window]);
+    let start = Instant::now();
+    let o = finish(child);
+    assert!(start.elapsed() < Duration::from_secs(30));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(!text(&o.stderr).contains("panicked"), "{}", text(&o.stderr));
+}
+
 #[test]
 fn no_display_is_one_clear_line() {
     let o = Command::new(env!("CARGO_BIN_EXE_marcher"))

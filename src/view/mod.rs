@@ -120,6 +120,8 @@ struct Running {
     dragging: bool,
     last_cursor: Option<(f64, f64)>,
     resize_pending: bool,
+    /// The window was destroyed from outside.
+    window_gone: bool,
     screenshot_requested: bool,
     last_instant: Instant,
     frame: u64,
@@ -251,6 +253,7 @@ impl App {
             dragging: false,
             last_cursor: None,
             resize_pending: false,
+            window_gone: false,
             screenshot_requested: false,
             last_instant: Instant::now(),
             frame: 0,
@@ -283,6 +286,16 @@ impl ApplicationHandler for App {
         let Some(r) = self.running.as_mut() else {
             return;
         };
+        // Destroyed from outside (not closed): nothing may ask the window
+        // anything any more (winit panics on an X error then).
+        if r.window_gone {
+            return;
+        }
+        if event == WindowEvent::Destroyed {
+            r.window_gone = true;
+            event_loop.exit();
+            return;
+        }
         let consumed = r.egui_state.on_window_event(&r.window, &event).consumed;
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
@@ -298,7 +311,11 @@ impl ApplicationHandler for App {
                     r.held.remove(&code);
                     return;
                 }
-                if consumed && !matches!(code, KeyCode::F1 | KeyCode::F11 | KeyCode::F12) {
+                // The viewer's keys are its own unless a text field of the
+                // panel has the keyboard (egui also claims Tab and Space
+                // for its focus, which would swallow them).
+                let typing = r.egui.text_edit_focused();
+                if typing && !matches!(code, KeyCode::F1 | KeyCode::F11 | KeyCode::F12) {
                     return;
                 }
                 if event.repeat {
@@ -357,7 +374,7 @@ impl ApplicationHandler for App {
     }
 
     fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
-        if let Some(r) = &self.running {
+        if let Some(r) = self.running.as_ref().filter(|r| !r.window_gone) {
             r.window.request_redraw();
         }
     }
