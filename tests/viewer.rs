@@ -488,6 +488,30 @@ fn keys_and_the_mouse_drive_the_viewer() {
     assert!(!text(&o.stderr).contains("panicked"), "{}", text(&o.stderr));
 }
 
+/// Without --windowed the viewer covers the screen (Xvfb's is 1024x768;
+/// with no window manager there, fullscreen is only a request, so the
+/// window is also made the monitor's size).
+#[test]
+fn fullscreen_by_default_covers_the_screen() {
+    let x = Xvfb::start(6);
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("full.png");
+    let o = finish(x.view(
+        &[
+            "--frames",
+            "10",
+            "--scale",
+            "0.25",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ],
+        &[("MARCHER_VALIDATION", "0")],
+    ));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let img = image::open(&shot).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (1024, 768));
+}
+
 #[test]
 fn no_display_is_one_clear_line() {
     let o = Command::new(env!("CARGO_BIN_EXE_marcher"))

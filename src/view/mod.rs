@@ -162,7 +162,18 @@ impl App {
             Window::default_attributes().with_title(format!("marcher: {}", scene.path.display()));
         attrs = match self.cfg.windowed {
             Some((w, h)) => attrs.with_inner_size(PhysicalSize::new(w, h)),
-            None => attrs.with_fullscreen(Some(Fullscreen::Borderless(None))),
+            // The monitor's size too, for a display without a window
+            // manager (Xvfb), where fullscreen is only a request.
+            None => {
+                let monitor = event_loop
+                    .primary_monitor()
+                    .or_else(|| event_loop.available_monitors().next());
+                let attrs = match monitor {
+                    Some(m) => attrs.with_inner_size(m.size()),
+                    None => attrs,
+                };
+                attrs.with_fullscreen(Some(Fullscreen::Borderless(None)))
+            }
         };
         let window = Arc::new(
             event_loop
