@@ -577,6 +577,7 @@ fn report(r: &Running) {
     let t = &r.timings;
     let direct = t.iter().filter(|f| f.direct).count();
     let path = match direct {
+        _ if t.is_empty() => "-",
         0 => "blit",
         n if n == t.len() => "direct",
         _ => "blit and direct",

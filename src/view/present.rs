@@ -29,9 +29,10 @@ pub enum PresentPath {
 }
 
 pub struct Presenter {
-    // Declared in drop order: the UI renderer (it shares the allocator)
-    // and everything on the swapchain before the swapchain and surface.
-    /// Dropped by hand: not at all once the device is abandoned.
+    // The UI renderer (it shares the allocator) is dropped by hand in
+    // `drop`, and not at all once the device is abandoned; the rest go in
+    // declaration order, everything on the swapchain before the swapchain
+    // and the surface.
     pub ui: std::mem::ManuallyDrop<
         egui_ash_renderer::Renderer<egui_ash_renderer::allocator::GpuAllocator>,
     >,
