@@ -7,38 +7,43 @@ use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-/// An Xvfb server of our own on a display number no other test uses.
+/// An Xvfb server of our own, on a display number it picks itself (so no
+/// two tests, and no stale lock of an earlier run, can collide).
 struct Xvfb {
     child: Child,
     display: String,
 }
 
 impl Xvfb {
-    fn start(n: u32) -> Self {
-        let display = format!(":{}", 100 + (std::process::id() % 500) * 8 + n);
-        let child = Command::new("Xvfb")
+    fn start() -> Self {
+        use std::io::BufRead;
+        let mut child = Command::new("Xvfb")
             .args([
-                display.as_str(),
+                "-displayfd",
+                "1",
                 "-screen",
                 "0",
                 "1024x768x24",
                 "-nolisten",
                 "tcp",
             ])
-            .stdout(Stdio::null())
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("Xvfb (Debian package xvfb; scripts/setup.sh installs it)");
-        let socket = format!("/tmp/.X11-unix/X{}", &display[1..]);
-        let start = Instant::now();
-        while !Path::new(&socket).exists() {
-            assert!(
-                start.elapsed() < Duration::from_secs(10),
-                "Xvfb did not start"
-            );
-            std::thread::sleep(Duration::from_millis(50));
+        // Xvfb writes its display number once it accepts connections.
+        let mut line = String::new();
+        std::io::BufReader::new(child.stdout.take().unwrap())
+            .read_line(&mut line)
+            .unwrap();
+        let n: u32 = line.trim().parse().unwrap_or_else(|_| {
+            let _ = child.kill();
+            panic!("Xvfb did not start: {line:?}")
+        });
+        Self {
+            child,
+            display: format!(":{n}"),
         }
-        Self { child, display }
     }
 
     fn view(&self, args: &[&str], env: &[(&str, &str)]) -> Child {
@@ -59,7 +64,11 @@ impl Xvfb {
 
 impl Drop for Xvfb {
     fn drop(&mut self) {
-        let _ = self.child.kill();
+        // SIGTERM, so that Xvfb removes its lock and socket (a kill would
+        // leave them for a later run to trip over).
+        let _ = Command::new("kill")
+            .arg(self.child.id().to_string())
+            .status();
         let _ = self.child.wait();
     }
 }
@@ -92,7 +101,7 @@ fn mean_and_p99(a: &image::RgbImage, b: &image::RgbImage) -> (f32, f32) {
 /// (lavapipe's X11 swapchain allows storage), and the blit.
 #[test]
 fn the_viewer_renders_resizes_and_matches_a_headless_render() {
-    let x = Xvfb::start(0);
+    let x = Xvfb::start();
     let dir = tempfile::tempdir().unwrap();
     let headless = dir.path().join("headless.png");
     let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
@@ -179,7 +188,7 @@ fn direct_presentation_cannot_scale() {
 
 #[test]
 fn the_panel_draws_over_the_image() {
-    let x = Xvfb::start(1);
+    let x = Xvfb::start();
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("panel.png");
     let o = finish(x.view(
@@ -211,7 +220,7 @@ fn the_panel_draws_over_the_image() {
 
 #[test]
 fn an_edited_scene_is_reloaded_and_a_broken_edit_keeps_the_last_good_one() {
-    let x = Xvfb::start(2);
+    let x = Xvfb::start();
     let dir = tempfile::tempdir().unwrap();
     let scene = dir.path().join("live.ron");
     let write = |color: &str| {
@@ -277,7 +286,7 @@ fn an_edited_scene_is_reloaded_and_a_broken_edit_keeps_the_last_good_one() {
 /// (123228 -> 123248 KiB) written directly, about as little blitted.
 #[test]
 fn thousands_of_frames_in_flat_memory() {
-    let x = Xvfb::start(3);
+    let x = Xvfb::start();
     for path in ["direct", "blit"] {
         let o = finish(x.view(
             &[
@@ -314,7 +323,7 @@ fn thousands_of_frames_in_flat_memory() {
 /// exit code 1, promptly (no wait on the abandoned device, no hang).
 #[test]
 fn a_frame_past_the_timeout_ends_the_viewer_with_one_line() {
-    let x = Xvfb::start(4);
+    let x = Xvfb::start();
     let start = Instant::now();
     let o = finish(x.view(
         &["--windowed", "1000x700", "--frames", "30", "--no-panel"],
@@ -396,7 +405,7 @@ fn brightness(img: &image::RgbImage, x0: u32, x1: u32) -> f32 {
 /// ends the viewer cleanly.
 #[test]
 fn keys_and_the_mouse_drive_the_viewer() {
-    let x = Xvfb::start(5);
+    let x = Xvfb::start();
     let dir = tempfile::tempdir().unwrap();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
     cmd.current_dir(dir.path())
@@ -493,7 +502,7 @@ fn keys_and_the_mouse_drive_the_viewer() {
 /// window is also made the monitor's size).
 #[test]
 fn fullscreen_by_default_covers_the_screen() {
-    let x = Xvfb::start(6);
+    let x = Xvfb::start();
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("full.png");
     let o = finish(x.view(
