@@ -142,3 +142,189 @@ fn uniform_settings_change_the_picture_without_new_code() {
     assert!(changed > 64 * 36 / 2, "only {changed} pixels changed");
     common::assert_no_validation_errors(&device);
 }
+
+/// The seed scene with one of the viewer panel's controls moved, as the
+/// panel moves it (each control of `src/view/panel.rs` but the camera and
+/// render-scale ones, which the viewer tests drive), and whether the
+/// picture changes: every control must change it visibly.
+#[test]
+fn every_panel_control_changes_the_seed_picture() {
+    use marcher::scene::types::{Effect, NormalEstimator, Shadows};
+    type Edit = fn(&mut Scene);
+    fn effect(scene: &mut Scene, f: impl Fn(&mut Effect)) {
+        scene.file.effects.iter_mut().for_each(f);
+    }
+    fn add(scene: &mut Scene, e: Effect) {
+        scene.file.effects.push(e);
+    }
+    fn drop(scene: &mut Scene, name: &str) {
+        scene
+            .file
+            .effects
+            .retain(|e| marcher::scene::effect_name(e) != name);
+    }
+    let ao = Effect::AmbientOcclusion {
+        samples: 5,
+        distance: 0.5,
+        strength: 1.0,
+    };
+    let controls: Vec<(&str, Edit)> = vec![
+        ("time", |_| {}),
+        ("ambient", |s| s.file.lighting.ambient = 0.8),
+        ("diffuse", |s| s.file.lighting.diffuse = 0.2),
+        ("specular", |s| s.file.lighting.specular = 2.0),
+        ("shininess", |s| s.file.lighting.shininess = 2.0),
+        ("Shadows off", |s| drop(s, "Shadows")),
+        ("hard shadows", |s| {
+            effect(s, |e| {
+                if let Effect::Shadows(k) = e {
+                    *k = Shadows::Hard
+                }
+            })
+        }),
+        ("improved shadows", |s| {
+            effect(s, |e| {
+                if let Effect::Shadows(k) = e {
+                    *k = Shadows::Improved { k: 32.0 }
+                }
+            })
+        }),
+        ("penumbra k", |s| {
+            effect(s, |e| {
+                if let Effect::Shadows(Shadows::Soft { k }) = e {
+                    *k = 2.0
+                }
+            })
+        }),
+        ("Glow off", |s| drop(s, "Glow")),
+        ("glow intensity", |s| {
+            effect(s, |e| {
+                if let Effect::Glow { intensity, .. } = e {
+                    *intensity = 3.0
+                }
+            })
+        }),
+        ("glow radius", |s| {
+            effect(s, |e| {
+                if let Effect::Glow { radius, .. } = e {
+                    *radius = 1.5
+                }
+            })
+        }),
+        ("Attenuation off", |s| drop(s, "Attenuation")),
+        ("attenuation", |s| {
+            effect(s, |e| {
+                if let Effect::Attenuation { coefficient } = e {
+                    *coefficient = 0.3
+                }
+            })
+        }),
+        ("Reflections on", |s| {
+            add(s, Effect::Reflections { bounces: 2 });
+            s.make_reflective();
+        }),
+        ("AmbientOcclusion on", |s| {
+            add(
+                s,
+                Effect::AmbientOcclusion {
+                    samples: 5,
+                    distance: 0.5,
+                    strength: 1.0,
+                },
+            )
+        }),
+        ("AntiAliasing on", |s| {
+            add(s, Effect::AntiAliasing { samples: 4 })
+        }),
+        ("hit epsilon", |s| s.file.march.hit_epsilon = 0.1),
+        ("step cap", |s| s.file.march.max_steps = 12),
+        ("ray length", |s| s.file.march.max_distance = 8.0),
+        ("shadow steps", |s| s.file.march.shadow_steps = 4),
+    ];
+    // The normal estimator changes what a frame costs (3, 4 or 6 extra
+    // evaluations), not what the seed looks like: its flat faces give the
+    // same normal every way (2 pixels of 5184 differ by more than 2
+    // levels). It only has to draw the same scene.
+    let normals: Vec<(&str, Edit)> = vec![
+        ("forward normals", |s| {
+            s.file.march.normal = NormalEstimator::Forward
+        }),
+        ("central normals", |s| {
+            s.file.march.normal = NormalEstimator::Central
+        }),
+    ];
+    // AO's own sliders, on top of AO switched on.
+    let ao_controls: Vec<(&str, Edit)> = vec![
+        ("AO samples", |s| {
+            effect(s, |e| {
+                if let Effect::AmbientOcclusion { samples, .. } = e {
+                    *samples = 1
+                }
+            })
+        }),
+        ("AO distance", |s| {
+            effect(s, |e| {
+                if let Effect::AmbientOcclusion { distance, .. } = e {
+                    *distance = 2.0
+                }
+            })
+        }),
+        ("AO strength", |s| {
+            effect(s, |e| {
+                if let Effect::AmbientOcclusion { strength, .. } = e {
+                    *strength = 4.0
+                }
+            })
+        }),
+    ];
+    let device = common::device();
+    let (w, h) = (96, 54);
+    let render = |scene: &Scene, time: f32| {
+        let desc = RenderDesc::for_scene(scene, w, h).unwrap();
+        let mut r = Renderer::new(&device, &desc).unwrap();
+        r.frame(&scene.params(time, w, h)).unwrap().rgba
+    };
+    let changed = |a: &[u8], b: &[u8]| {
+        a.chunks(4)
+            .zip(b.chunks(4))
+            .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.abs_diff(*q) > 2))
+            .count()
+    };
+    let mut unchanged = Vec::new();
+    for (base, list) in [
+        (Scene::seed(), &controls),
+        (
+            {
+                let mut s = Scene::seed();
+                add(&mut s, ao.clone());
+                s
+            },
+            &ao_controls,
+        ),
+    ] {
+        let before = render(&base, 1.0);
+        for (name, edit) in list.iter() {
+            let mut scene = base.clone();
+            edit(&mut scene);
+            let time = if *name == "time" { 3.0 } else { 1.0 };
+            let n = changed(&before, &render(&scene, time));
+            println!("{name}: {n} of {} pixels changed", w * h);
+            // One pixel in two hundred, at least.
+            if n < (w * h / 200) as usize {
+                unchanged.push(format!("{name} ({n} pixels)"));
+            }
+        }
+    }
+    assert!(
+        unchanged.is_empty(),
+        "controls that change nothing visible: {unchanged:?}"
+    );
+    let before = render(&Scene::seed(), 1.0);
+    for (name, edit) in normals {
+        let mut scene = Scene::seed();
+        edit(&mut scene);
+        let n = changed(&before, &render(&scene, 1.0));
+        assert!(n < (w * h / 100) as usize, "{name}: {n} pixels changed");
+    }
+    common::assert_no_validation_errors(&device);
+}

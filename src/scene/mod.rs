@@ -181,6 +181,17 @@ impl Scene {
             .unwrap_or(1)
     }
 
+    /// Gives every material some reflectivity where none has any, so that
+    /// switching reflections on shows them (the viewer's panel does this).
+    pub fn make_reflective(&mut self) {
+        let materials = &mut self.file.materials;
+        if materials.values().all(|m| m.reflectivity == 0.0) {
+            for m in materials.values_mut() {
+                m.reflectivity = 0.3;
+            }
+        }
+    }
+
     /// Whether the scene lists an effect (by its name in the file).
     pub fn has_effect(&self, name: &str) -> bool {
         self.file.effects.iter().any(|e| effect_name(e) == name)

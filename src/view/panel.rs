@@ -70,6 +70,10 @@ impl Controls {
             if let Some(i) = self.stash.iter().position(|e| effect_name(e) == name) {
                 let e = self.stash.remove(i);
                 self.scene.file.effects.push(e);
+                if name == "Reflections" {
+                    // Or there is nothing to see.
+                    self.scene.make_reflective();
+                }
             }
         } else if let Some(i) = self
             .scene
@@ -287,7 +291,8 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             changed = true;
         }
     }
-    for e in &mut c.scene.file.effects {
+    let file = &mut c.scene.file;
+    for e in &mut file.effects {
         changed |= match e {
             Effect::Shadows(s) => {
                 let mut kind = match s {
@@ -333,9 +338,20 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             Effect::Attenuation { coefficient } => ui
                 .add(egui::Slider::new(coefficient, 0.0..=0.5).text("attenuation"))
                 .changed(),
-            Effect::Reflections { bounces } => ui
-                .add(egui::Slider::new(bounces, 1..=8).text("reflection bounces"))
-                .changed(),
+            Effect::Reflections { bounces } => {
+                let mut ch = ui
+                    .add(egui::Slider::new(bounces, 1..=8).text("reflection bounces"))
+                    .changed();
+                for (name, m) in &mut file.materials {
+                    ch |= ui
+                        .add(
+                            egui::Slider::new(&mut m.reflectivity, 0.0..=1.0)
+                                .text(format!("{name} reflects")),
+                        )
+                        .changed();
+                }
+                ch
+            }
             Effect::AmbientOcclusion {
                 samples,
                 distance,
