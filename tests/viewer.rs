@@ -399,7 +399,8 @@ fn brightness(img: &image::RgbImage, x0: u32, x1: u32) -> f32 {
 }
 
 /// The controls a person uses, driven by xdotool: a drag on the panel's
-/// ambient slider brightens the scene, F12 writes a screenshot into the
+/// ambient slider brightens the scene, the fly camera moves with W and R
+/// brings the scene's camera back, F12 writes a screenshot into the
 /// working folder, Tab hides the panel, Space starts time (the picture then
 /// moves, where paused it did not), and destroying the window from outside
 /// ends the viewer cleanly.
@@ -461,6 +462,32 @@ fn keys_and_the_mouse_drive_the_viewer() {
         brightness(&brighter, 320, 640),
     );
     assert!(b1 > b0 + 5.0, "ambient up: scene brightness {b0} -> {b1}");
+
+    // The free camera: the panel's "fly" radio, then W held down moves it;
+    // R puts the scene's camera back (time is paused, so exactly).
+    let scene_part = |a: &image::RgbImage, b: &image::RgbImage| {
+        let crop = |i: &image::RgbImage| image::imageops::crop_imm(i, 320, 0, 320, 360).to_image();
+        mean_and_p99(&crop(a), &crop(b)).0
+    };
+    xdotool(d, &["mousemove", "--window", &window, "125", "212"]);
+    pause();
+    xdotool(d, &["click", "1"]);
+    pause();
+    xdotool(d, &["keydown", "w"]);
+    std::thread::sleep(Duration::from_millis(800));
+    xdotool(d, &["keyup", "w"]);
+    pause();
+    let flown = f12(d, dir.path());
+    let moved = scene_part(&brighter, &flown);
+    assert!(
+        moved > 1.0,
+        "W in fly mode did not move the camera: {moved}"
+    );
+    xdotool(d, &["key", "r"]);
+    pause();
+    let back = f12(d, dir.path());
+    let off = scene_part(&brighter, &back);
+    assert!(off < 0.01, "R did not restore the scene's camera: {off}");
 
     xdotool(d, &["key", "Tab"]);
     std::thread::sleep(Duration::from_millis(500));
