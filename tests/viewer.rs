@@ -16,6 +16,10 @@ struct Xvfb {
 
 impl Xvfb {
     fn start() -> Self {
+        Self::with_screen("1024x768x24")
+    }
+
+    fn with_screen(screen: &str) -> Self {
         use std::io::BufRead;
         let mut child = Command::new("Xvfb")
             .args([
@@ -23,7 +27,7 @@ impl Xvfb {
                 "1",
                 "-screen",
                 "0",
-                "1024x768x24",
+                screen,
                 "-nolisten",
                 "tcp",
             ])
@@ -546,6 +550,31 @@ fn fullscreen_by_default_covers_the_screen() {
     assert!(o.status.success(), "{}", text(&o.stderr));
     let img = image::open(&shot).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (1024, 768));
+}
+
+/// A screen with more pixels than lavapipe can hold a G-buffer for
+/// (2048x1536 is 3.1 million; its largest storage buffer holds 2.8): the
+/// viewer renders at the largest size that fits and scales it up, where it
+/// would otherwise refuse to start.
+#[test]
+fn a_screen_beyond_the_devices_buffers_renders_smaller() {
+    let x = Xvfb::with_screen("2048x1536x24");
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("big.png");
+    let o = finish(x.view(
+        &[
+            "--frames",
+            "3",
+            "--no-panel",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ],
+        &[("MARCHER_VALIDATION", "0")],
+    ));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let img = image::open(&shot).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (2048, 1536));
+    assert!(img.pixels().filter(|p| p[0] > 150 && p[1] < 60).count() > 5000);
 }
 
 #[test]

@@ -94,6 +94,12 @@ impl Frame {
 }
 
 /// Checks an image size against the device before anything is allocated.
+/// The most pixels a frame may have on this device: its largest storage
+/// buffer must hold the G-buffer (lavapipe: 128 MiB, 2.8 million pixels).
+pub fn max_pixels(device: &Device) -> u64 {
+    u64::from(device.adapter.limits.max_storage_buffer_range) / renderer::GBUFFER
+}
+
 pub fn check_extent(device: &Device, width: u32, height: u32) -> Result<(), String> {
     let max = device.adapter.limits.max_image_dimension2_d;
     if width == 0 || height == 0 {
@@ -106,7 +112,8 @@ pub fn check_extent(device: &Device, width: u32, height: u32) -> Result<(), Stri
             device.adapter.name
         ));
     }
-    // Each per-pixel buffer is bound whole; the G-buffer is the largest.
+    // Each per-pixel buffer is bound whole; the G-buffer is the largest
+    // (see `max_pixels`).
     let bytes = u64::from(width) * u64::from(height) * renderer::GBUFFER;
     let range = u64::from(device.adapter.limits.max_storage_buffer_range);
     if bytes > range {

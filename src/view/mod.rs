@@ -122,6 +122,10 @@ struct Running {
     resize_pending: bool,
     /// The window was destroyed from outside.
     window_gone: bool,
+    /// The render scale the renderer was made for, and whether the
+    /// device's limit made its size smaller than that.
+    made_scale: f32,
+    limited: bool,
     screenshot_requested: bool,
     last_instant: Instant,
     frame: u64,
@@ -147,11 +151,24 @@ fn code_key(scene: &Scene) -> String {
     format!("{}\n{}", scene.samples(), scene.generate().source)
 }
 
-fn render_size(window: PhysicalSize<u32>, scale: f32) -> (u32, u32) {
+/// The size to render a window at: `scale` of it, but no more pixels than
+/// the device can hold a G-buffer for (lavapipe: 2.8 million, less than a
+/// 4K screen), keeping the aspect; and whether that limit lowered it.
+fn render_size(device: &Device, window: PhysicalSize<u32>, scale: f32) -> ((u32, u32), bool) {
     let s = scale.clamp(0.05, 1.0);
+    let w = (window.width as f32 * s).round().max(1.0);
+    let h = (window.height as f32 * s).round().max(1.0);
+    let max = crate::render::max_pixels(device) as f32;
+    if w * h <= max {
+        return ((w as u32, h as u32), false);
+    }
+    let f = (max / (w * h)).sqrt();
     (
-        ((window.width as f32 * s).round() as u32).max(1),
-        ((window.height as f32 * s).round() as u32).max(1),
+        (
+            ((w * f).floor() as u32).max(1),
+            ((h * f).floor() as u32).max(1),
+        ),
+        true,
     )
 }
 
@@ -210,7 +227,10 @@ impl App {
             self.cfg.present,
         )?;
 
-        let (rw, rh) = render_size(size, self.cfg.scale);
+        let ((rw, rh), limited) = render_size(&device, size, self.cfg.scale);
+        if limited {
+            log::info!("rendering at {rw}x{rh}: the most pixels this device holds a G-buffer for");
+        }
         let mut rdesc = RenderDesc::for_scene(&scene, rw, rh)?;
         crate::render::check_extent(&device, rw, rh).map_err(bad_input)?;
         let renderer = Renderer::new(&device, &rdesc)?;
@@ -265,6 +285,8 @@ impl App {
             last_cursor: None,
             resize_pending: false,
             window_gone: false,
+            made_scale: self.cfg.scale,
+            limited,
             screenshot_requested: false,
             last_instant: Instant::now(),
             frame: 0,
@@ -470,11 +492,16 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
 
     // The panel.
     let input = r.egui_state.take_egui_input(&r.window);
-    let status: Vec<String> = if r.compiling {
-        vec!["compiling...".into()]
-    } else {
-        vec![]
-    };
+    let mut status: Vec<String> = Vec::new();
+    if r.compiling {
+        status.push("compiling...".into());
+    }
+    if r.limited {
+        status.push(format!(
+            "rendering at {}x{}: the most pixels this device holds a G-buffer for",
+            r.desc.width, r.desc.height
+        ));
+    }
     let error = r.error.clone();
     let mut changed = false;
     let output = {
@@ -493,7 +520,7 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
         if key != r.code_key && !r.compiling {
             compile(r, key);
         }
-        if (r.controls.scale - r.desc_scale()).abs() > 1e-3 {
+        if r.controls.scale != r.made_scale {
             remake_renderer(r)?;
         }
     }
@@ -598,19 +625,16 @@ fn report(r: &Running) {
     );
 }
 
-impl Running {
-    fn desc_scale(&self) -> f32 {
-        let size = self.window.inner_size();
-        self.desc.width as f32 / size.width.max(1) as f32
-    }
-}
+impl Running {}
 
 /// A new renderer at the window's render size, from the compiled passes.
 fn remake_renderer(r: &mut Running) -> Result<()> {
-    let (rw, rh) = render_size(r.window.inner_size(), r.controls.scale);
+    let ((rw, rh), limited) = render_size(&r.device, r.window.inner_size(), r.controls.scale);
     crate::render::check_extent(&r.device, rw, rh).map_err(anyhow::Error::msg)?;
     r.desc.width = rw;
     r.desc.height = rh;
+    r.made_scale = r.controls.scale;
+    r.limited = limited;
     r.device.wait_idle()?;
     r.renderer = Renderer::new(&r.device, &r.desc)?;
     Ok(())
