@@ -26,6 +26,35 @@ fn validation_counts_a_deliberate_error() {
     assert!(device.instance.validation_errors() > 0);
 }
 
+/// And synchronization validation is on with it: two writes of one buffer
+/// with no barrier between them must be counted too, or "zero validation
+/// errors" would say nothing about the frame's barriers.
+#[test]
+fn validation_counts_a_missing_barrier() {
+    use marcher::vulkan::{Buffer, BufferDesc, Commands};
+    let device = common::device();
+    let buffer = Buffer::new(
+        &device,
+        &BufferDesc {
+            name: "twice-written",
+            size: 256,
+            usage: vk::BufferUsageFlags::TRANSFER_DST,
+            location: gpu_allocator::MemoryLocation::GpuOnly,
+        },
+    )
+    .unwrap();
+    let commands = Commands::new(&device, "hazard").unwrap();
+    let cmd = commands.begin().unwrap();
+    // SAFETY: deliberately unsynchronized, but harmless: both fill the
+    // same buffer with constants.
+    unsafe {
+        device.raw.cmd_fill_buffer(cmd, buffer.raw, 0, 256, 1);
+        device.raw.cmd_fill_buffer(cmd, buffer.raw, 0, 256, 2);
+    }
+    commands.submit_and_wait().unwrap();
+    assert!(device.instance.validation_errors() > 0);
+}
+
 #[test]
 fn run_time_compile_matches_build_time_spirv() {
     // build.rs compiled composite.comp against the stand-in scene; the run-time

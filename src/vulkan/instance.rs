@@ -140,6 +140,21 @@ impl Instance {
             .application_version(vk::make_api_version(0, 0, 1, 0))
             .engine_name(c"marcher")
             .api_version(vk::API_VERSION_1_2);
+        // With validation, synchronization validation too: a missing or
+        // wrong barrier is an error like any other. The layer provides the
+        // extension that asks for it.
+        // SAFETY: a plain query.
+        let sync_validation = validation
+            && unsafe { entry.enumerate_instance_extension_properties(Some(VALIDATION_LAYER)) }
+                .unwrap_or_default()
+                .iter()
+                .any(|e| e.extension_name_as_c_str() == Ok(ash::ext::validation_features::NAME));
+        if sync_validation {
+            extension_names.push(ash::ext::validation_features::NAME.as_ptr());
+        }
+        let enables = [vk::ValidationFeatureEnableEXT::SYNCHRONIZATION_VALIDATION];
+        let mut features =
+            vk::ValidationFeaturesEXT::default().enabled_validation_features(&enables);
         let mut create_info = vk::InstanceCreateInfo::default()
             .application_info(&app_info)
             .enabled_layer_names(&layer_names)
@@ -147,6 +162,12 @@ impl Instance {
         if has_debug_utils {
             // Chained so that messages from instance creation itself are seen.
             create_info = create_info.push_next(&mut messenger_info);
+        }
+        if sync_validation {
+            // Pushed after the messenger's info, so that it goes in front of
+            // it and that info's own chain stays empty (it is used again to
+            // make the messenger).
+            create_info = create_info.push_next(&mut features);
         }
 
         // SAFETY: every pointer in create_info outlives the call.
