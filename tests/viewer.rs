@@ -528,27 +528,25 @@ fn keys_and_the_mouse_drive_the_viewer() {
     assert!(!text(&o.stderr).contains("panicked"), "{}", text(&o.stderr));
 }
 
-/// Without --windowed the viewer covers the screen (Xvfb's is 1024x768;
-/// with no window manager there, fullscreen is only a request, so the
-/// window is also made the monitor's size).
-#[test]
-fn fullscreen_by_default_covers_the_screen() {
-    let x = Xvfb::start();
+/// The last frame of a short fullscreen run (no --windowed) on an Xvfb
+/// screen of this size.
+fn fullscreen_shot(screen: &str, args: &[&str]) -> image::RgbImage {
+    let x = Xvfb::with_screen(screen);
     let dir = tempfile::tempdir().unwrap();
     let shot = dir.path().join("full.png");
-    let o = finish(x.view(
-        &[
-            "--frames",
-            "10",
-            "--scale",
-            "0.25",
-            "--screenshot",
-            shot.to_str().unwrap(),
-        ],
-        &[("MARCHER_VALIDATION", "0")],
-    ));
+    let mut all = vec!["--frames", "3", "--screenshot", shot.to_str().unwrap()];
+    all.extend_from_slice(args);
+    let o = finish(x.view(&all, &[("MARCHER_VALIDATION", "0")]));
     assert!(o.status.success(), "{}", text(&o.stderr));
-    let img = image::open(&shot).unwrap().to_rgb8();
+    image::open(&shot).unwrap().to_rgb8()
+}
+
+/// Without --windowed the viewer covers the screen (with no window manager
+/// under Xvfb, fullscreen is only a request, so the window is also made
+/// the monitor's size).
+#[test]
+fn fullscreen_by_default_covers_the_screen() {
+    let img = fullscreen_shot("1024x768x24", &["--scale", "0.25"]);
     assert_eq!(img.dimensions(), (1024, 768));
 }
 
@@ -558,21 +556,7 @@ fn fullscreen_by_default_covers_the_screen() {
 /// would otherwise refuse to start.
 #[test]
 fn a_screen_beyond_the_devices_buffers_renders_smaller() {
-    let x = Xvfb::with_screen("2048x1536x24");
-    let dir = tempfile::tempdir().unwrap();
-    let shot = dir.path().join("big.png");
-    let o = finish(x.view(
-        &[
-            "--frames",
-            "3",
-            "--no-panel",
-            "--screenshot",
-            shot.to_str().unwrap(),
-        ],
-        &[("MARCHER_VALIDATION", "0")],
-    ));
-    assert!(o.status.success(), "{}", text(&o.stderr));
-    let img = image::open(&shot).unwrap().to_rgb8();
+    let img = fullscreen_shot("2048x1536x24", &["--no-panel"]);
     assert_eq!(img.dimensions(), (2048, 1536));
     assert!(img.pixels().filter(|p| p[0] > 150 && p[1] < 60).count() > 5000);
 }
