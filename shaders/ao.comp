@@ -14,11 +14,11 @@ void main() {
     if (!pixelOf(pixel, i)) {
         return;
     }
-    GPixel g = gbuf[i];
+    GPixel g = readGPixel(pixel, i);
     float open = 1.0;
 #if AO_SAMPLES > 0
-    if (g.dir.w > 0.5) {
-        open = ambientOcclusion(g.pos_t.xyz, g.normal.xyz);
+    if (g.hit) {
+        open = ambientOcclusion(g.pos, g.normal);
     }
 #endif
     occlusion[i] = open;

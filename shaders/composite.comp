@@ -22,12 +22,12 @@ void main() {
     if (!pixelOf(pixel, i)) {
         return;
     }
-    GPixel g = gbuf[i];
-    bool hit = g.dir.w > 0.5;
+    GPixel g = readGPixel(pixel, i);
+    bool hit = g.hit;
     vec3 c = P.background.rgb;
     Surface s = noSurface();
     if (hit) {
-        s = mapM(g.pos_t.xyz).s;
+        s = mapM(g.pos).s;
         float visible[MAX_LIGHTS];
 #if SHADOW_MODE > 0
         vec4 v0 = visibility[2u * i];
@@ -41,7 +41,7 @@ void main() {
 #else
         float open = 1.0;
 #endif
-        c = shade(g.pos_t.xyz, g.normal.xyz, g.dir.xyz, g.pos_t.w, s, visible, open);
+        c = shade(g.pos, g.normal, g.dir, g.t, s, visible, open);
 #if REFLECTION_BOUNCES > 0
         vec4 r = reflected[i];
         c = mix(c, r.rgb, r.a);
@@ -51,7 +51,7 @@ void main() {
     // The halo shows around glowing surfaces, not on them: a ray that ends
     // on one keeps its shaded colour (the seed's look).
     if (!(hit && s.glow > 0.5)) {
-        c += P.glow.rgb * P.glow.a * g.normal.w;
+        c += P.glow.rgb * P.glow.a * g.glow;
     }
 #endif
     // A sample that came out NaN or infinite marks the pixel with alpha 0,

@@ -19,7 +19,7 @@ void main() {
     March m = march(ro, rd);
     vec3 p = ro + rd * m.t;
     vec3 n = m.hit ? estimateNormal(p, P.march.z) : vec3(0.0);
-    gbuf[i] = GPixel(vec4(p, m.t), vec4(n, m.glow), vec4(rd, m.hit ? 1.0 : 0.0));
+    writeGPixel(i, m.hit, m.t, n, m.glow);
 #ifdef WRITE_DEPTH
     if (PC.sample_index == 0u) {
         depth[i] = m.hit ? m.t : -1.0;

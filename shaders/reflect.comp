@@ -45,15 +45,15 @@ void main() {
     if (!pixelOf(pixel, i)) {
         return;
     }
-    GPixel g = gbuf[i];
+    GPixel g = readGPixel(pixel, i);
     vec4 result = vec4(0.0);
 #if REFLECTION_BOUNCES > 0
-    if (g.dir.w > 0.5) {
-        Surface s = mapM(g.pos_t.xyz).s;
+    if (g.hit) {
+        Surface s = mapM(g.pos).s;
         if (s.reflectivity > 0.0) {
-            vec3 p = g.pos_t.xyz;
-            vec3 n = g.normal.xyz;
-            vec3 rd = g.dir.xyz;
+            vec3 p = g.pos;
+            vec3 n = g.normal;
+            vec3 rd = g.dir;
             // Each bounce's colour gives way to what it reflects in turn.
             vec3 color = vec3(0.0);
             float weight = 1.0;

@@ -14,11 +14,11 @@ void main() {
     if (!pixelOf(pixel, i)) {
         return;
     }
-    GPixel g = gbuf[i];
+    GPixel g = readGPixel(pixel, i);
     float visible[MAX_LIGHTS] = allVisible();
 #if SHADOW_MODE > 0
-    if (g.dir.w > 0.5) {
-        lightVisibility(g.pos_t.xyz, g.normal.xyz, visible);
+    if (g.hit) {
+        lightVisibility(g.pos, g.normal, visible);
     }
 #endif
     visibility[2u * i] = vec4(visible[0], visible[1], visible[2], visible[3]);

@@ -191,10 +191,11 @@ fn bad_sizes_are_refused() {
         2,
         "beyond this device's limit",
     );
-    // Within it, but with a G-buffer beyond lavapipe's largest storage
-    // buffer (128 MiB): said before anything is bound.
+    // Within it, but with per-pixel buffers beyond lavapipe's largest
+    // storage buffer (128 MiB; 32 bytes a pixel): said before anything is
+    // bound.
     assert_fails(
-        &marcher(&["render", "--width", "2048", "--height", "2048", "-o", out]),
+        &marcher(&["render", "--width", "3000", "--height", "3000", "-o", out]),
         2,
         "beyond the largest storage buffer",
     );

@@ -550,14 +550,14 @@ fn fullscreen_by_default_covers_the_screen() {
     assert_eq!(img.dimensions(), (1024, 768));
 }
 
-/// A screen with more pixels than lavapipe can hold a G-buffer for
-/// (2048x1536 is 3.1 million; its largest storage buffer holds 2.8): the
+/// A screen with more pixels than lavapipe has buffers for (2560x1920 is
+/// 4.9 million; its largest storage buffer holds 4.2 at 32 bytes each): the
 /// viewer renders at the largest size that fits and scales it up, where it
 /// would otherwise refuse to start.
 #[test]
 fn a_screen_beyond_the_devices_buffers_renders_smaller() {
-    let img = fullscreen_shot("2048x1536x24", &["--no-panel"]);
-    assert_eq!(img.dimensions(), (2048, 1536));
+    let img = fullscreen_shot("2560x1920x24", &["--no-panel"]);
+    assert_eq!(img.dimensions(), (2560, 1920));
     assert!(img.pixels().filter(|p| p[0] > 150 && p[1] < 60).count() > 5000);
 }
 

@@ -14,12 +14,11 @@ layout(set = 0, binding = 0) uniform writeonly image2D out_image;
 // the host compiles the counter in.
 layout(std430, set = 0, binding = 2) buffer Counts { uint counts[]; };
 
-struct GPixel {
-    vec4 pos_t;   // xyz: hit point; w: distance along the ray
-    vec4 normal;  // xyz: surface normal; w: glow gathered along the ray
-    vec4 dir;     // xyz: ray direction; w: 1 for a hit, 0 for a miss
-};
-layout(std430, set = 0, binding = 3) buffer GBuffer { GPixel gbuf[]; };
+// One vec4 a pixel: xy the surface normal, octahedrally encoded; z the glow
+// gathered along the ray; w the distance along it, -1 for a miss. The ray
+// and the hit point are recomputed from the camera, exactly as the primary
+// pass made them, rather than stored (a third of the bytes to move).
+layout(std430, set = 0, binding = 3) buffer GBuffer { vec4 gbuf[]; };
 // Visibility of each light (up to 8) from the primary hit.
 layout(std430, set = 0, binding = 4) buffer Visibility { vec4 visibility[]; };
 layout(std430, set = 0, binding = 5) buffer Occlusion { float occlusion[]; };
@@ -57,6 +56,51 @@ vec3 cameraRay(uvec2 pixel, uint sample_index) {
     vec2 uv = (2.0 * (vec2(pixel) + jitter) - vec2(extent)) / float(extent.x);
     uv.y = -uv.y;
     return normalize(P.cam_fwd.xyz + P.cam_pos.w * (uv.x * P.cam_right.xyz + uv.y * P.cam_up.xyz));
+}
+
+// Octahedral unit vectors (Cigolle et al. 2014, "A Survey of Efficient
+// Representations for Independent Unit Vectors").
+vec2 signNotZero(vec2 v) {
+    return vec2(v.x >= 0.0 ? 1.0 : -1.0, v.y >= 0.0 ? 1.0 : -1.0);
+}
+
+vec2 octEncode(vec3 n) {
+    vec2 e = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
+    return n.z >= 0.0 ? e : (1.0 - abs(e.yx)) * signNotZero(e);
+}
+
+vec3 octDecode(vec2 e) {
+    vec3 n = vec3(e, 1.0 - abs(e.x) - abs(e.y));
+    if (n.z < 0.0) {
+        n.xy = (1.0 - abs(n.yx)) * signNotZero(n.xy);
+    }
+    return normalize(n);
+}
+
+// What the primary pass found for a pixel's sample.
+struct GPixel {
+    vec3 pos;     // the hit point (the ray's end for a miss)
+    vec3 normal;  // unit surface normal; 0 for a miss
+    vec3 dir;     // unit ray direction
+    float t;      // distance along the ray
+    float glow;   // glow gathered along the ray
+    bool hit;
+};
+
+void writeGPixel(uint index, bool hit, float t, vec3 normal, float glow) {
+    gbuf[index] = vec4(hit ? octEncode(normal) : vec2(0.0), glow, hit ? t : -1.0);
+}
+
+GPixel readGPixel(uvec2 pixel, uint index) {
+    vec4 v = gbuf[index];
+    GPixel g;
+    g.hit = v.w >= 0.0;
+    g.t = max(v.w, 0.0);
+    g.dir = cameraRay(pixel, PC.sample_index);
+    g.pos = P.cam_pos.xyz + g.dir * g.t;
+    g.normal = g.hit ? octDecode(v.xy) : vec3(0.0);
+    g.glow = v.z;
+    return g;
 }
 
 // Adds this pass's distance evaluations to the pixel's count.

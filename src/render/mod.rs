@@ -93,13 +93,14 @@ impl Frame {
     }
 }
 
-/// Checks an image size against the device before anything is allocated.
 /// The most pixels a frame may have on this device: its largest storage
-/// buffer must hold the G-buffer (lavapipe: 128 MiB, 2.8 million pixels).
+/// buffer must hold each per-pixel buffer (lavapipe: 128 MiB, so 4.2
+/// million pixels with the 32 bytes a pixel of the shadow pass's output).
 pub fn max_pixels(device: &Device) -> u64 {
-    u64::from(device.adapter.limits.max_storage_buffer_range) / renderer::GBUFFER
+    u64::from(device.adapter.limits.max_storage_buffer_range) / renderer::MOST_BYTES_PER_PIXEL
 }
 
+/// Checks an image size against the device before anything is allocated.
 pub fn check_extent(device: &Device, width: u32, height: u32) -> Result<(), String> {
     let max = device.adapter.limits.max_image_dimension2_d;
     if width == 0 || height == 0 {
@@ -112,18 +113,17 @@ pub fn check_extent(device: &Device, width: u32, height: u32) -> Result<(), Stri
             device.adapter.name
         ));
     }
-    // Each per-pixel buffer is bound whole; the G-buffer is the largest
-    // (see `max_pixels`).
-    let bytes = u64::from(width) * u64::from(height) * renderer::GBUFFER;
+    // Each per-pixel buffer is bound whole (see `max_pixels`).
+    let bytes = u64::from(width) * u64::from(height) * renderer::MOST_BYTES_PER_PIXEL;
     let range = u64::from(device.adapter.limits.max_storage_buffer_range);
     if bytes > range {
         return Err(format!(
-            "the image size {width}x{height} needs a {} MB G-buffer, beyond the largest storage \
-             buffer of {} ({} MB, so at most {} pixels)",
+            "the image size {width}x{height} needs {} MB per-pixel buffers, beyond the largest \
+             storage buffer of {} ({} MB, so at most {} pixels)",
             bytes / 1_000_000,
             device.adapter.name,
             range / 1_000_000,
-            range / renderer::GBUFFER
+            max_pixels(device)
         ));
     }
     Ok(())

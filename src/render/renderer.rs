@@ -17,12 +17,28 @@ use crate::vulkan::{
 
 /// Bytes per pixel of each per-pixel buffer, by binding (see frame.glsl).
 const COUNTS: u64 = 4;
-pub(super) const GBUFFER: u64 = 48;
+const GBUFFER: u64 = 16;
 const VISIBILITY: u64 = 32;
 const OCCLUSION: u64 = 4;
 const REFLECTED: u64 = 16;
 const ACCUM: u64 = 16;
 const DEPTH: u64 = 4;
+/// The most bytes a pixel has in any one per-pixel buffer (each is bound
+/// whole, so this is what the device's largest storage buffer must hold).
+pub(super) const MOST_BYTES_PER_PIXEL: u64 = {
+    let all = [
+        COUNTS, GBUFFER, VISIBILITY, OCCLUSION, REFLECTED, ACCUM, DEPTH,
+    ];
+    let mut most = 0;
+    let mut i = 0;
+    while i < all.len() {
+        if all[i] > most {
+            most = all[i];
+        }
+        i += 1;
+    }
+    most
+};
 
 struct Pass {
     name: &'static str,

@@ -152,7 +152,7 @@ fn code_key(scene: &Scene) -> String {
 }
 
 /// The size to render a window at: `scale` of it, but no more pixels than
-/// the device can hold a G-buffer for (lavapipe: 2.8 million, less than a
+/// the device can hold per-pixel buffers for (lavapipe: 4.2 million, less than a
 /// 4K screen), keeping the aspect; and whether that limit lowered it.
 fn render_size(device: &Device, window: PhysicalSize<u32>, scale: f32) -> ((u32, u32), bool) {
     let s = scale.clamp(0.05, 1.0);
@@ -229,7 +229,7 @@ impl App {
 
         let ((rw, rh), limited) = render_size(&device, size, self.cfg.scale);
         if limited {
-            log::info!("rendering at {rw}x{rh}: the most pixels this device holds a G-buffer for");
+            log::info!("rendering at {rw}x{rh}: the most pixels this device has buffers for");
         }
         let mut rdesc = RenderDesc::for_scene(&scene, rw, rh)?;
         crate::render::check_extent(&device, rw, rh).map_err(bad_input)?;
@@ -498,7 +498,7 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     }
     if r.limited {
         status.push(format!(
-            "rendering at {}x{}: the most pixels this device holds a G-buffer for",
+            "rendering at {}x{}: the most pixels this device has buffers for",
             r.desc.width, r.desc.height
         ));
     }
