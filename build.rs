@@ -93,6 +93,7 @@ const VARIANTS: &[(&str, &[(&str, &str)])] = &[
             ("GLOW", "0"),
             ("ATTENUATION", "0"),
             ("NORMAL_METHOD", "0"),
+            ("LIGHT_COUNT", "0"),
         ],
     ),
     (
@@ -103,6 +104,7 @@ const VARIANTS: &[(&str, &[(&str, &str)])] = &[
             ("AO_SAMPLES", "5"),
             ("AA_SAMPLES", "4"),
             ("NORMAL_METHOD", "1"),
+            ("LIGHT_COUNT", "8"),
         ],
     ),
     ("[hard]", &[("SHADOW_MODE", "1")]),

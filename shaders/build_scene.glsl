@@ -22,6 +22,9 @@
 #ifndef AA_SAMPLES
 #define AA_SAMPLES 1
 #endif
+#ifndef LIGHT_COUNT
+#define LIGHT_COUNT 1
+#endif
 #ifndef NORMAL_METHOD
 #define NORMAL_METHOD 2
 #endif

@@ -25,7 +25,7 @@ vec3 shade(vec3 p, vec3 n, vec3 rd, float t, Surface s, float visible[MAX_LIGHTS
     // Ambient (and emission) fade with distance to the eye, direct light
     // with distance to the light (seed report, 2.8).
     vec3 color = s.color * (ambient + s.emission) * exp(-a * t);
-    for (uint i = 0u; i < P.counts2.x; i++) {
+    for (uint i = 0u; i < uint(LIGHT_COUNT); i++) {
         float light_dist;
         vec3 l = toLight(i, p, light_dist);
         float diffuse = max(dot(n, l), 0.0);
@@ -49,7 +49,7 @@ vec3 offsetFrom(vec3 p, vec3 n) {
 // Visibility of every light from p, marched toward each lit one.
 void lightVisibility(vec3 p, vec3 n, out float visible[MAX_LIGHTS]) {
     visible = allVisible();
-    for (uint i = 0u; i < P.counts2.x; i++) {
+    for (uint i = 0u; i < uint(LIGHT_COUNT); i++) {
         float dist;
         vec3 l = toLight(i, p, dist);
         if (dot(n, l) > 0.0) {

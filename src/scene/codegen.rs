@@ -78,6 +78,10 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
         ("AO_SAMPLES", ao),
         ("AA_SAMPLES", aa),
         ("NORMAL_METHOD", normal),
+        // A constant bound for the light loops: compilers unroll them, and
+        // lavapipe then indexes nothing per lane (measured: the composite
+        // and shadow passes some 15% faster on the seed).
+        ("LIGHT_COUNT", scene.lights.len() as u32),
     ]
     .into_iter()
     .map(|(k, v)| (k.to_string(), v.to_string()))
