@@ -16,8 +16,8 @@ layout(std430, set = 0, binding = 2) buffer Counts { uint counts[]; };
 
 // One vec4 a pixel: xy the surface normal, octahedrally encoded; z the glow
 // gathered along the ray; w the distance along it, -1 for a miss. The ray
-// and the hit point are recomputed from the camera, exactly as the primary
-// pass made them, rather than stored (a third of the bytes to move).
+// and the hit point are recomputed from the camera, by the same expression
+// as in the primary pass, rather than stored (a third of the bytes to move).
 layout(std430, set = 0, binding = 3) buffer GBuffer { vec4 gbuf[]; };
 // Visibility of each light (up to 8) from the primary hit.
 layout(std430, set = 0, binding = 4) buffer Visibility { vec4 visibility[]; };
