@@ -30,8 +30,12 @@ void main() {
         s = mapM(g.pos).s;
         float visible[MAX_LIGHTS];
 #if SHADOW_MODE > 0
-        vec4 v0 = visibility[2u * i];
-        vec4 v1 = visibility[2u * i + 1u];
+        vec4 v0 = visibility[i];
+#if LIGHT_COUNT > 4
+        vec4 v1 = visibility2[i];
+#else
+        vec4 v1 = vec4(1.0);
+#endif
         visible = float[MAX_LIGHTS](v0.x, v0.y, v0.z, v0.w, v1.x, v1.y, v1.z, v1.w);
 #else
         visible = allVisible();

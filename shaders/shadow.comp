@@ -21,7 +21,9 @@ void main() {
         lightVisibility(g.pos, g.normal, visible);
     }
 #endif
-    visibility[2u * i] = vec4(visible[0], visible[1], visible[2], visible[3]);
-    visibility[2u * i + 1u] = vec4(visible[4], visible[5], visible[6], visible[7]);
+    visibility[i] = vec4(visible[0], visible[1], visible[2], visible[3]);
+#if LIGHT_COUNT > 4
+    visibility2[i] = vec4(visible[4], visible[5], visible[6], visible[7]);
+#endif
     countEvals(i, false);
 }

@@ -192,8 +192,8 @@ fn bad_sizes_are_refused() {
         "beyond this device's limit",
     );
     // Within it, but with per-pixel buffers beyond lavapipe's largest
-    // storage buffer (128 MiB; 32 bytes a pixel): said before anything is
-    // bound.
+    // storage buffer (128 MiB; 16 bytes a pixel, so 8.4 million pixels):
+    // said before anything is bound.
     assert_fails(
         &marcher(&["render", "--width", "3000", "--height", "3000", "-o", out]),
         2,

@@ -328,3 +328,45 @@ fn every_panel_control_changes_the_seed_picture() {
     }
     common::assert_no_validation_errors(&device);
 }
+
+/// Lights 4 to 7 have their own visibility buffer: the seed's light as the
+/// fifth of five (the first four dark) must cast the same shadows, and so
+/// give the same picture, as the seed's light alone.
+#[test]
+fn a_fifth_light_casts_its_shadows() {
+    use marcher::scene::types::Light;
+    let one = Scene::seed();
+    let mut five = one.clone();
+    let light = five.file.lights[0].clone();
+    let mut dark = light.clone();
+    match &mut dark {
+        Light::Point { intensity, .. } | Light::Directional { intensity, .. } => *intensity = 0.0,
+    }
+    five.file.lights = vec![dark.clone(), dark.clone(), dark.clone(), dark, light];
+    assert_ne!(one.generate().source, five.generate().source);
+    let device = common::device();
+    let render = |scene: &Scene| {
+        let desc = RenderDesc::for_scene(scene, 96, 54).unwrap();
+        let mut r = Renderer::new(&device, &desc).unwrap();
+        r.frame(&scene.params(1.0, 96, 54)).unwrap().rgba
+    };
+    let (a, b) = (render(&one), render(&five));
+    let differ = a
+        .chunks(4)
+        .zip(b.chunks(4))
+        .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.abs_diff(*q) > 1))
+        .count();
+    assert!(differ < 20, "{differ} pixels differ");
+    // And the shadows are there: without them the same five lights differ.
+    let unshadowed = render(&five.without_effect("Shadows"));
+    let differ = b
+        .chunks(4)
+        .zip(unshadowed.chunks(4))
+        .filter(|(x, y)| x != y)
+        .count();
+    assert!(
+        differ > 200,
+        "only {differ} pixels show the fifth light's shadows"
+    );
+    common::assert_no_validation_errors(&device);
+}

@@ -550,14 +550,14 @@ fn fullscreen_by_default_covers_the_screen() {
     assert_eq!(img.dimensions(), (1024, 768));
 }
 
-/// A screen with more pixels than lavapipe has buffers for (2560x1920 is
-/// 4.9 million; its largest storage buffer holds 4.2 at 32 bytes each): the
+/// A screen with more pixels than lavapipe has buffers for (4096x2304 is
+/// 9.4 million; its largest storage buffer holds 8.4 at 16 bytes each): the
 /// viewer renders at the largest size that fits and scales it up, where it
 /// would otherwise refuse to start.
 #[test]
 fn a_screen_beyond_the_devices_buffers_renders_smaller() {
-    let img = fullscreen_shot("2560x1920x24", &["--no-panel"]);
-    assert_eq!(img.dimensions(), (2560, 1920));
+    let img = fullscreen_shot("4096x2304x24", &["--no-panel"]);
+    assert_eq!(img.dimensions(), (4096, 2304));
     assert!(img.pixels().filter(|p| p[0] > 150 && p[1] < 60).count() > 5000);
 }
 

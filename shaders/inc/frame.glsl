@@ -19,8 +19,12 @@ layout(std430, set = 0, binding = 2) buffer Counts { uint counts[]; };
 // and the hit point are recomputed from the camera, by the same expression
 // as in the primary pass, rather than stored (a third of the bytes to move).
 layout(std430, set = 0, binding = 3) buffer GBuffer { vec4 gbuf[]; };
-// Visibility of each light (up to 8) from the primary hit.
+// Visibility of each light from the primary hit: lights 0 to 3, and 4 to
+// 7 (written only for scenes with more than four). Two buffers of 16 bytes
+// a pixel rather than one of 32, so that no per-pixel buffer is larger than
+// the G-buffer.
 layout(std430, set = 0, binding = 4) buffer Visibility { vec4 visibility[]; };
+layout(std430, set = 0, binding = 9) buffer Visibility2 { vec4 visibility2[]; };
 layout(std430, set = 0, binding = 5) buffer Occlusion { float occlusion[]; };
 // rgb: the colour seen in the mirror direction; a: how much of it shows.
 layout(std430, set = 0, binding = 6) buffer Reflected { vec4 reflected[]; };

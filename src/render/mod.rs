@@ -94,8 +94,8 @@ impl Frame {
 }
 
 /// The most pixels a frame may have on this device: its largest storage
-/// buffer must hold each per-pixel buffer (lavapipe: 128 MiB, so 4.2
-/// million pixels with the 32 bytes a pixel of the shadow pass's output).
+/// buffer must hold each per-pixel buffer (16 bytes a pixel at most; on
+/// lavapipe, 128 MiB: 8.4 million pixels, a little more than 3840x2160).
 pub fn max_pixels(device: &Device) -> u64 {
     u64::from(device.adapter.limits.max_storage_buffer_range) / renderer::MOST_BYTES_PER_PIXEL
 }

@@ -18,7 +18,8 @@ use crate::vulkan::{
 /// Bytes per pixel of each per-pixel buffer, by binding (see frame.glsl).
 const COUNTS: u64 = 4;
 const GBUFFER: u64 = 16;
-const VISIBILITY: u64 = 32;
+/// Each of the two visibility buffers (lights 0-3 and 4-7).
+const VISIBILITY: u64 = 16;
 const OCCLUSION: u64 = 4;
 const REFLECTED: u64 = 16;
 const ACCUM: u64 = 16;
@@ -94,6 +95,7 @@ impl Renderer {
                 T::STORAGE_BUFFER,
                 T::STORAGE_BUFFER,
                 T::STORAGE_BUFFER,
+                T::STORAGE_BUFFER,
             ],
         )?;
         let mut passes = Vec::new();
@@ -143,10 +145,16 @@ impl Renderer {
             MemoryLocation::GpuToCpu,
         )?;
         let depth = storage("depth", DEPTH, desc.instrumented, MemoryLocation::GpuToCpu)?;
-        let per_pixel = vec![
+        let visibility2 = storage(
+            "visibility, lights 4-7",
+            VISIBILITY,
+            has("shadow"),
+            MemoryLocation::GpuOnly,
+        )?;
+        let mut per_pixel = vec![
             storage("g-buffer", GBUFFER, true, MemoryLocation::GpuOnly)?,
             storage(
-                "visibility",
+                "visibility, lights 0-3",
                 VISIBILITY,
                 has("shadow"),
                 MemoryLocation::GpuOnly,
@@ -167,6 +175,8 @@ impl Renderer {
             set.bind_buffer(3 + i as u32, T::STORAGE_BUFFER, b.raw);
         }
         set.bind_buffer(8, T::STORAGE_BUFFER, depth.raw);
+        set.bind_buffer(9, T::STORAGE_BUFFER, visibility2.raw);
+        per_pixel.push(visibility2);
         let stamps = 2 * passes.len() as u32 * desc.samples;
         let bound = image.view;
         Ok(Self {

@@ -152,8 +152,8 @@ fn code_key(scene: &Scene) -> String {
 }
 
 /// The size to render a window at: `scale` of it, but no more pixels than
-/// the device can hold per-pixel buffers for (lavapipe: 4.2 million, less than a
-/// 4K screen), keeping the aspect; and whether that limit lowered it.
+/// the device can hold per-pixel buffers for (lavapipe: 8.4 million), keeping
+/// the aspect; and whether that limit lowered it.
 fn render_size(device: &Device, window: PhysicalSize<u32>, scale: f32) -> ((u32, u32), bool) {
     let s = scale.clamp(0.05, 1.0);
     let w = (window.width as f32 * s).round().max(1.0);
