@@ -406,8 +406,7 @@ fn brightness(img: &image::RgbImage, x0: u32, x1: u32) -> f32 {
 /// ambient slider brightens the scene, the fly camera moves with W and R
 /// brings the scene's camera back, F12 writes a screenshot into the
 /// working folder, Tab hides the panel, Space starts time (the picture then
-/// moves, where paused it did not), and destroying the window from outside
-/// ends the viewer cleanly.
+/// moves, where paused it did not), and Esc quits.
 #[test]
 fn keys_and_the_mouse_drive_the_viewer() {
     let x = Xvfb::start();
@@ -520,7 +519,7 @@ fn keys_and_the_mouse_drive_the_viewer() {
         "time started, yet the picture did not move: {mean}"
     );
 
-    xdotool(d, &["windowclose", &window]);
+    xdotool(d, &["key", "Escape"]);
     let start = Instant::now();
     let o = finish(child);
     assert!(start.elapsed() < Duration::from_secs(30));

@@ -362,6 +362,8 @@ impl ApplicationHandler for App {
                             .set_fullscreen((!full).then_some(Fullscreen::Borderless(None)));
                     }
                     KeyCode::F12 => r.screenshot_requested = true,
+                    // A borderless fullscreen window has no close button.
+                    KeyCode::Escape => event_loop.exit(),
                     KeyCode::Space => r.controls.paused = !r.controls.paused,
                     KeyCode::KeyR => {
                         r.controls.camera = Mode::Scene;
@@ -399,6 +401,11 @@ impl ApplicationHandler for App {
                 match frame(r, &self.cfg, panel) {
                     Ok(true) => {}
                     Ok(false) => event_loop.exit(),
+                    // Destroyed from outside before winit said so: as closed.
+                    Err(e) if surface_lost(&e) => {
+                        r.window_gone = true;
+                        event_loop.exit();
+                    }
                     Err(e) => self.fail(event_loop, e),
                 }
             }
@@ -419,6 +426,16 @@ impl ApplicationHandler for App {
         // Everything on the device goes before the device, in field order.
         self.running = None;
     }
+}
+
+/// Whether an error is the window's surface going away.
+fn surface_lost(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        matches!(
+            c.downcast_ref::<crate::vulkan::VkError>(),
+            Some(crate::vulkan::VkError::SurfaceLost)
+        )
+    })
 }
 
 /// Resident memory of this process, in KiB (Linux).

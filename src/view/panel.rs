@@ -214,7 +214,7 @@ pub fn show(
                 ui.separator();
                 changed |= accuracy(ui, c);
                 ui.separator();
-                ui.label("Tab or F1 hides this panel; F11 fullscreen; F12 screenshot; Space pauses; R resets the camera");
+                ui.label("Tab or F1 hides this panel; F11 fullscreen; F12 screenshot; Space pauses; R resets the camera; Esc quits");
             });
         });
     changed

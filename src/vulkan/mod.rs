@@ -42,6 +42,9 @@ pub enum VkError {
     NoDevice,
     #[error("{0} cannot present to this window (no surface support on its compute queue)")]
     NoPresent(String),
+    /// The window went away under the swapchain (destroyed from outside).
+    #[error("the window's surface is gone")]
+    SurfaceLost,
     #[error("the Vulkan driver lacks the extension {0}")]
     MissingExtension(String),
     #[error("{device} lacks the feature {feature}, which marcher needs")]
@@ -83,6 +86,7 @@ impl<T> Check<T> for Result<T, vk::Result> {
     fn check(self, what: impl Into<String>) -> VkResult<T> {
         self.map_err(|result| match result {
             vk::Result::ERROR_DEVICE_LOST => VkError::DeviceLost(what.into()),
+            vk::Result::ERROR_SURFACE_LOST_KHR => VkError::SurfaceLost,
             result => VkError::Call {
                 what: what.into(),
                 result,
