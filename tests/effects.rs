@@ -133,12 +133,7 @@ fn uniform_settings_change_the_picture_without_new_code() {
     let mut r = Renderer::new(&device, &desc).unwrap();
     let a = r.frame(&base.params(1.0, 64, 36)).unwrap();
     let b = r.frame(&brighter.params(1.0, 64, 36)).unwrap();
-    let changed = a
-        .rgba
-        .chunks(4)
-        .zip(b.rgba.chunks(4))
-        .filter(|(x, y)| x != y)
-        .count();
+    let changed = common::pixels_differing(&a.rgba, &b.rgba, 0);
     assert!(changed > 64 * 36 / 2, "only {changed} pixels changed");
     common::assert_no_validation_errors(&device);
 }
@@ -279,17 +274,8 @@ fn every_panel_control_changes_the_seed_picture() {
     ];
     let device = common::device();
     let (w, h) = (96, 54);
-    let render = |scene: &Scene, time: f32| {
-        let desc = RenderDesc::for_scene(scene, w, h).unwrap();
-        let mut r = Renderer::new(&device, &desc).unwrap();
-        r.frame(&scene.params(time, w, h)).unwrap().rgba
-    };
-    let changed = |a: &[u8], b: &[u8]| {
-        a.chunks(4)
-            .zip(b.chunks(4))
-            .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.abs_diff(*q) > 2))
-            .count()
-    };
+    let render = |scene: &Scene, time: f32| common::render(&device, scene, w, h, time).rgba;
+    let changed = |a: &[u8], b: &[u8]| common::pixels_differing(a, b, 2);
     let mut unchanged = Vec::new();
     for (base, list) in [
         (Scene::seed(), &controls),
@@ -345,25 +331,13 @@ fn a_fifth_light_casts_its_shadows() {
     five.file.lights = vec![dark.clone(), dark.clone(), dark.clone(), dark, light];
     assert_ne!(one.generate().source, five.generate().source);
     let device = common::device();
-    let render = |scene: &Scene| {
-        let desc = RenderDesc::for_scene(scene, 96, 54).unwrap();
-        let mut r = Renderer::new(&device, &desc).unwrap();
-        r.frame(&scene.params(1.0, 96, 54)).unwrap().rgba
-    };
+    let render = |scene: &Scene| common::render(&device, scene, 96, 54, 1.0).rgba;
     let (a, b) = (render(&one), render(&five));
-    let differ = a
-        .chunks(4)
-        .zip(b.chunks(4))
-        .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.abs_diff(*q) > 1))
-        .count();
+    let differ = common::pixels_differing(&a, &b, 1);
     assert!(differ < 20, "{differ} pixels differ");
     // And the shadows are there: without them the same five lights differ.
     let unshadowed = render(&five.without_effect("Shadows"));
-    let differ = b
-        .chunks(4)
-        .zip(unshadowed.chunks(4))
-        .filter(|(x, y)| x != y)
-        .count();
+    let differ = common::pixels_differing(&b, &unshadowed, 0);
     assert!(
         differ > 200,
         "only {differ} pixels show the fifth light's shadows"

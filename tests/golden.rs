@@ -33,20 +33,11 @@ struct Diff {
 
 fn diff(frame: &Frame, golden: &image::RgbaImage) -> Diff {
     assert_eq!((frame.width, frame.height), golden.dimensions());
-    let mut d: Vec<f32> = frame
-        .rgba
-        .chunks(4)
-        .zip(golden.as_raw().chunks(4))
-        .map(|(a, b)| {
-            (0..3)
-                .map(|k| (f32::from(a[k]) - f32::from(b[k])).abs())
-                .sum::<f32>()
-                / 3.0
-        })
-        .collect();
-    let mean = d.iter().sum::<f32>() / d.len() as f32;
-    d.sort_by(f32::total_cmp);
-    let p99 = d[(d.len() as f32 * 0.99) as usize];
+    let rgb = |p: &[u8]| [p[0], p[1], p[2]];
+    let (mean, p99) = common::mean_and_p99(
+        frame.rgba.chunks(4).map(rgb),
+        golden.as_raw().chunks(4).map(rgb),
+    );
     Diff { mean, p99 }
 }
 

@@ -3,6 +3,8 @@
 //! headless render, reloads an edited scene (and keeps the last good one
 //! through a broken edit), and runs thousands of frames in flat memory.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
@@ -85,20 +87,9 @@ fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
 }
 
+/// The per-pixel error between two RGB images (see common::mean_and_p99).
 fn mean_and_p99(a: &image::RgbImage, b: &image::RgbImage) -> (f32, f32) {
-    let mut d: Vec<f32> = a
-        .pixels()
-        .zip(b.pixels())
-        .map(|(p, q)| {
-            (0..3)
-                .map(|k| (f32::from(p[k]) - f32::from(q[k])).abs())
-                .sum::<f32>()
-                / 3.0
-        })
-        .collect();
-    let mean = d.iter().sum::<f32>() / d.len() as f32;
-    d.sort_by(f32::total_cmp);
-    (mean, d[d.len() * 99 / 100])
+    common::mean_and_p99(a.pixels().map(|p| p.0), b.pixels().map(|p| p.0))
 }
 
 /// Both ways to the window: the compute pass writing the swapchain image

@@ -109,3 +109,33 @@ pub fn points(n: usize, c: [f32; 3], r: f32, seed: u64) -> Vec<[f32; 3]> {
         .map(|_| [c[0] + r * next(), c[1] + r * next(), c[2] + r * next()])
         .collect()
 }
+
+/// How many pixels of two RGBA images differ in some channel by more than
+/// `levels` (0: any difference at all).
+pub fn pixels_differing(a: &[u8], b: &[u8], levels: u8) -> usize {
+    a.chunks(4)
+        .zip(b.chunks(4))
+        .filter(|(x, y)| x.iter().zip(y.iter()).any(|(p, q)| p.abs_diff(*q) > levels))
+        .count()
+}
+
+/// The per-pixel error between two images of RGB pixels (the mean over
+/// the channels of the difference in levels): its mean and its 99th
+/// percentile over the pixels.
+pub fn mean_and_p99(
+    a: impl Iterator<Item = [u8; 3]>,
+    b: impl Iterator<Item = [u8; 3]>,
+) -> (f32, f32) {
+    let mut d: Vec<f32> = a
+        .zip(b)
+        .map(|(p, q)| {
+            (0..3)
+                .map(|k| (f32::from(p[k]) - f32::from(q[k])).abs())
+                .sum::<f32>()
+                / 3.0
+        })
+        .collect();
+    let mean = d.iter().sum::<f32>() / d.len() as f32;
+    d.sort_by(f32::total_cmp);
+    (mean, d[d.len() * 99 / 100])
+}
