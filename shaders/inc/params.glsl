@@ -33,7 +33,6 @@ layout(std140, set = 0, binding = 1) uniform Params {
     vec4 effects2;    // AO strength, hit epsilon per unit of pixel footprint, shadow epsilon (0: the hit epsilon), -
     vec4 background;  // rgb
     uvec4 counts;     // max steps, shadow max steps, width, height
-    uvec4 counts2;    // light count (the code has it too, as LIGHT_COUNT), -, -, -
     LightParams lights[MAX_LIGHTS];
     MaterialParams materials[MAX_MATERIALS];
 } P;

@@ -52,8 +52,6 @@ pub struct Params {
     pub background: [f32; 4],
     /// max steps, shadow max steps, width, height.
     pub counts: [u32; 4],
-    /// light count, -, -, -.
-    pub counts2: [u32; 4],
     pub lights: [LightParams; MAX_LIGHTS],
     pub materials: [MaterialParams; MAX_MATERIALS],
 }
@@ -64,6 +62,6 @@ impl Params {
     }
 }
 
-// The GLSL block's size: 12 vec4s, 2 per light, 10 per material.
+// The GLSL block's size: 11 vec4s, 2 per light, 10 per material.
 const _: () =
-    assert!(std::mem::size_of::<Params>() == 16 * (12 + 2 * MAX_LIGHTS + 10 * MAX_MATERIALS));
+    assert!(std::mem::size_of::<Params>() == 16 * (11 + 2 * MAX_LIGHTS + 10 * MAX_MATERIALS));

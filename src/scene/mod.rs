@@ -227,7 +227,6 @@ impl Scene {
             ],
             background: Vec3::from(f.background).extend(1.0).to_array(),
             counts: [f.march.max_steps, f.march.shadow_steps, width, height],
-            counts2: [f.lights.len() as u32, 0, 0, 0],
             effects2: [
                 0.0,
                 f.march.relative_epsilon,
