@@ -74,7 +74,23 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
     let mut desc = RenderDesc::for_scene(&scene, config.width, config.height)?;
     desc.workgroup = config.workgroup;
     let mut renderer = Renderer::new(&device, &desc)?;
-    for (time, path) in &config.frames {
+    if let Some((_, first)) = config.frames.first() {
+        output::remove_stale_temporaries(
+            first
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(std::path::Path::new(".")),
+        );
+    }
+    // Ctrl-C stops between frames: the frame at hand is written whole.
+    crate::interrupt::install();
+    let total = config.frames.len();
+    for (done, (time, path)) in config.frames.iter().enumerate() {
+        if crate::interrupt::requested() {
+            return Err(
+                crate::interrupt::Interrupted(format!("wrote {done} of {total} frames")).into(),
+            );
+        }
         let frame = renderer
             .frame(&scene.params(*time, config.width, config.height))
             .with_context(|| format!("rendering t = {time}"))?;
@@ -197,9 +213,6 @@ fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> 
     Ok(())
 }
 
-/// Set by Ctrl-C during a sweep: finish the row at hand, keep the rows done.
-static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
 fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
     use crate::profile::{plot, sweep};
     let scene = load_scene(opts.scene.as_deref())?;
@@ -226,7 +239,8 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
     }
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("making the folder `{}`", opts.out.display()))?;
-    let _ = ctrlc::set_handler(|| STOP.store(true, std::sync::atomic::Ordering::Relaxed));
+    // Ctrl-C finishes the row at hand and keeps the rows done.
+    crate::interrupt::install();
 
     let cfg = sweep::SweepConfig {
         width: opts.width,
@@ -240,12 +254,18 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let rows = sweep::sweep(&device, &scene, &cfg, &STOP, &mut |row| {
-        bar.set_message(format!("{}={}", row.knob, row.value));
-        bar.inc(1);
-    })?;
+    let rows = sweep::sweep(
+        &device,
+        &scene,
+        &cfg,
+        crate::interrupt::flag(),
+        &mut |row| {
+            bar.set_message(format!("{}={}", row.knob, row.value));
+            bar.inc(1);
+        },
+    )?;
     bar.finish_and_clear();
-    let stopped = STOP.load(std::sync::atomic::Ordering::Relaxed);
+    let stopped = crate::interrupt::requested();
 
     let points: Vec<plot::Point> = rows
         .iter()
@@ -284,7 +304,7 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
         opts.out.display()
     );
     if stopped {
-        return Err(anyhow::anyhow!("interrupted; the rows done were kept"));
+        return Err(crate::interrupt::Interrupted("the rows done were kept".into()).into());
     }
     Ok(())
 }
@@ -292,18 +312,5 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
 /// Text through a temporary file and a rename, like the PNGs.
 fn write_text(path: &std::path::Path, text: &str, force: bool) -> Result<()> {
     use std::io::Write as _;
-    let folder = path.parent().unwrap_or(std::path::Path::new("."));
-    let mut temp = tempfile::Builder::new()
-        .prefix(".marcher-")
-        .tempfile_in(folder)
-        .with_context(|| format!("creating a temporary file in `{}`", folder.display()))?;
-    temp.write_all(text.as_bytes())
-        .with_context(|| format!("writing `{}`", path.display()))?;
-    let persisted = if force {
-        temp.persist(path).map(|_| ())
-    } else {
-        temp.persist_noclobber(path).map(|_| ())
-    };
-    persisted
-        .map_err(|e| anyhow::Error::new(e.error).context(format!("writing `{}`", path.display())))
+    output::write_atomically(path, force, |w| Ok(w.write_all(text.as_bytes())?))
 }

@@ -61,6 +61,9 @@ pub struct ViewOpts {
     /// Start with time stopped (Space resumes).
     #[arg(long)]
     pub paused: bool,
+    /// The camera to start with: the scene's own, free-flying (WASD, Q/E) or orbiting.
+    #[arg(long, value_enum, default_value = "scene")]
+    pub camera: crate::view::CameraMode,
     /// Start with the panel hidden (Tab or F1 shows it).
     #[arg(long)]
     pub no_panel: bool,
@@ -76,7 +79,8 @@ pub struct ViewOpts {
     /// For scripts and tests: exit a few frames after this many successful reloads.
     #[arg(long)]
     pub exit_after_reloads: Option<u32>,
-    /// For scripts and tests: print median frame times and resident memory (after warm-up and at exit).
+    /// For scripts and tests: print median frame times, resident memory (after warm-up and at
+    /// exit) and the camera's eye and view direction at exit.
     #[arg(long)]
     pub report: bool,
     /// How frames reach the window: `direct` has the compute pass write the swapchain image (needs
@@ -143,6 +147,7 @@ impl ViewOpts {
             panel: !self.no_panel,
             time: self.time,
             paused: self.paused,
+            camera: self.camera,
             resize_at: self.resize_at,
             exit_after_reloads: self.exit_after_reloads,
             report: self.report,

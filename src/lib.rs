@@ -11,6 +11,7 @@ use glslang_link as _;
 pub mod app;
 pub mod cli;
 pub mod error;
+pub mod interrupt;
 pub mod output;
 pub mod profile;
 pub mod render;

@@ -10,7 +10,9 @@ fn main() -> ExitCode {
         Err(e) => {
             // One line: the error and its causes, outermost first.
             eprintln!("marcher: error: {e:#}");
-            if marcher::error::is_bad_input(&e) {
+            if e.is::<marcher::interrupt::Interrupted>() {
+                ExitCode::from(130)
+            } else if marcher::error::is_bad_input(&e) {
                 ExitCode::from(2)
             } else {
                 ExitCode::from(1)

@@ -1,12 +1,23 @@
-//! Writing images: never over an existing file unless asked, and always
-//! through a temporary file in the same folder renamed into place, so a
-//! failure leaves no partial PNG behind.
+//! Writing images: never over an existing file unless asked (and never
+//! over anything but a regular file, even then), always through a
+//! temporary file in the same folder that is written, flushed and synced
+//! before it is renamed into place, so a failure (a full disk, an
+//! interruption, a crash) leaves no partial PNG under the final name.
+//! Temporary files carry the writing process's id, so that those of a
+//! killed run are recognised and removed by the next run over the folder.
 
+use std::fs::Permissions;
+use std::io::Write as _;
+use std::os::unix::fs::PermissionsExt as _;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result};
 
 use crate::error::bad_input;
+
+/// Temporary files are `.marcher-PID-RANDOM.part`.
+const TEMP_PREFIX: &str = ".marcher-";
+const TEMP_SUFFIX: &str = ".part";
 
 /// Where frame `index` of a sequence goes: `dir/name.png` becomes
 /// `dir/name_0007.png`.
@@ -30,8 +41,55 @@ fn folder_of(path: &Path) -> &Path {
     }
 }
 
+fn exists_error(path: &Path) -> anyhow::Error {
+    bad_input(format!(
+        "`{}` exists; pass --force to overwrite it",
+        path.display()
+    ))
+}
+
+/// What is at `path` now, if anything, refusing whatever marcher must not
+/// replace: a folder, or anything else that is not a regular file (a
+/// symbolic link, a FIFO, a device), whatever `force` says.
+fn check_target(path: &Path, force: bool) -> Result<()> {
+    let meta = match std::fs::symlink_metadata(path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => {
+            return Err(bad_input(format!(
+                "cannot look at the output `{}`: {e}",
+                path.display()
+            )))
+        }
+        Ok(m) => m,
+    };
+    let kind = meta.file_type();
+    if kind.is_dir() {
+        return Err(bad_input(format!(
+            "the output `{}` is a folder; give a file name such as `{}`",
+            path.display(),
+            path.join("frame.png").display()
+        )));
+    }
+    if !kind.is_file() {
+        let what = if kind.is_symlink() {
+            "a symbolic link"
+        } else {
+            "not a regular file (a FIFO, socket or device)"
+        };
+        return Err(bad_input(format!(
+            "the output `{}` is {what}; marcher replaces only regular files, even with --force",
+            path.display()
+        )));
+    }
+    if !force {
+        return Err(exists_error(path));
+    }
+    Ok(())
+}
+
 /// Checks, before any rendering, that `path` can be written: its folder
-/// exists, it is not a folder itself, and it does not exist unless `force`.
+/// exists, it is not a folder or other non-regular file, and it does not
+/// exist unless `force`.
 pub fn check_writable(path: &Path, force: bool) -> Result<()> {
     if path.file_name().is_none() {
         return Err(bad_input(format!(
@@ -46,41 +104,81 @@ pub fn check_writable(path: &Path, force: bool) -> Result<()> {
             folder.display()
         )));
     }
-    if path.is_dir() {
-        return Err(bad_input(format!(
-            "the output `{}` is a folder; give a file name such as `{}`",
-            path.display(),
-            path.join("frame.png").display()
-        )));
-    }
-    if !force && path.exists() {
-        return Err(bad_input(format!(
-            "`{}` exists; pass --force to overwrite it",
-            path.display()
-        )));
-    }
-    Ok(())
+    check_target(path, force)
 }
 
-/// Encodes RGBA8 pixels as PNG and moves the file into place.
-pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8], force: bool) -> Result<()> {
-    let image = image::RgbaImage::from_raw(width, height, rgba.to_vec())
-        .context("the pixel buffer does not match the image size")?;
+/// Whether a process with this id is running (on Linux, through /proc).
+fn process_alive(pid: u32) -> bool {
+    Path::new("/proc").join(pid.to_string()).exists()
+}
+
+/// Removes the temporary files that runs killed before they could clean
+/// up left in `folder` (those whose process is gone), and says how many.
+pub fn remove_stale_temporaries(folder: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(folder) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(rest) = name
+            .strip_prefix(TEMP_PREFIX)
+            .filter(|_| name.ends_with(TEMP_SUFFIX))
+        else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        let regular = e.file_type().is_ok_and(|t| t.is_file());
+        if regular && pid != std::process::id() && !process_alive(pid) {
+            match std::fs::remove_file(e.path()) {
+                Ok(()) => removed += 1,
+                Err(err) => {
+                    log::warn!("cannot remove the leftover `{}`: {err}", e.path().display())
+                }
+            }
+        }
+    }
+    if removed > 0 {
+        log::warn!(
+            "removed {removed} temporary file(s) that an interrupted run left in `{}`",
+            folder.display()
+        );
+    }
+    removed
+}
+
+/// Writes `bytes` (produced by `encode` into a writer) to `path`: into a
+/// temporary file beside it, flushed and synced, then renamed into place;
+/// the folder is synced after the rename. On any error nothing is left
+/// under the final name that was not there before, and no temporary file.
+pub fn write_atomically(
+    path: &Path,
+    force: bool,
+    encode: impl FnOnce(&mut std::io::BufWriter<&std::fs::File>) -> Result<()>,
+) -> Result<()> {
     let folder = folder_of(path);
-    let temp = tempfile::Builder::new()
-        .prefix(".marcher-")
-        .suffix(".png.part")
+    let mut temp = tempfile::Builder::new()
+        .prefix(&format!("{TEMP_PREFIX}{}-", std::process::id()))
+        .suffix(TEMP_SUFFIX)
+        // The mode any other tool gives a new file: 0666 less the umask.
+        .permissions(Permissions::from_mode(0o666))
         .tempfile_in(folder)
         .with_context(|| format!("creating a temporary file in `{}`", folder.display()))?;
-    image
-        .write_to(
-            &mut std::io::BufWriter::new(temp.as_file()),
-            image::ImageFormat::Png,
-        )
-        .with_context(|| format!("encoding `{}`", path.display()))?;
-    temp.as_file()
-        .sync_all()
-        .with_context(|| format!("writing `{}`", path.display()))?;
+    let writing = || format!("writing `{}`", path.display());
+    {
+        let mut w = std::io::BufWriter::new(temp.as_file());
+        encode(&mut w).with_context(writing)?;
+        // A BufWriter dropped unflushed would lose its last write error.
+        w.flush().with_context(writing)?;
+    }
+    temp.as_file_mut().sync_all().with_context(writing)?;
+    // Checked again at the last moment: whatever appeared since the early
+    // check is kept (without --force), and is never replaced unless it is
+    // a regular file.
+    check_target(path, force)?;
     // The temporary file is removed if persisting fails.
     let persisted = if force {
         temp.persist(path).map(|_| ())
@@ -89,13 +187,26 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8], force: bool)
     };
     persisted.map_err(|e| {
         if e.error.kind() == std::io::ErrorKind::AlreadyExists {
-            bad_input(format!(
-                "`{}` exists; pass --force to overwrite it",
-                path.display()
-            ))
+            exists_error(path)
         } else {
-            anyhow::Error::new(e.error).context(format!("writing `{}`", path.display()))
+            anyhow::Error::new(e.error).context(writing())
         }
+    })?;
+    // The rename itself is durable once the folder is synced.
+    if let Ok(dir) = std::fs::File::open(folder) {
+        let _ = dir.sync_all();
+    }
+    Ok(())
+}
+
+/// Encodes RGBA8 pixels as PNG and moves the file into place.
+pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8], force: bool) -> Result<()> {
+    let image = image::RgbaImage::from_raw(width, height, rgba.to_vec())
+        .context("the pixel buffer does not match the image size")?;
+    write_atomically(path, force, |w| {
+        image
+            .write_to(w, image::ImageFormat::Png)
+            .context("encoding the PNG")
     })
 }
 
@@ -132,5 +243,38 @@ mod tests {
         );
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(names.len(), 1, "temporary files left behind");
+    }
+
+    #[test]
+    fn only_regular_files_are_replaced_even_with_force() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("target.png");
+        std::fs::write(&target, b"kept").unwrap();
+        let link = dir.path().join("link.png");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let err = write_png(&link, 1, 1, &[1, 2, 3, 255], true).unwrap_err();
+        assert!(format!("{err:#}").contains("symbolic link"), "{err:#}");
+        assert!(std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(std::fs::read(&target).unwrap(), b"kept");
+        assert!(check_writable(&link, true).is_err());
+    }
+
+    #[test]
+    fn stale_temporaries_of_dead_processes_go_and_live_ones_stay() {
+        let dir = tempfile::tempdir().unwrap();
+        // No process has id 4000000000 (above Linux's pid_max).
+        let dead = dir.path().join(".marcher-4000000000-abc.png.part");
+        let live = dir
+            .path()
+            .join(format!(".marcher-{}-abc.png.part", std::process::id()));
+        let other = dir.path().join(".marcher-notes.txt");
+        for p in [&dead, &live, &other] {
+            std::fs::write(p, b"x").unwrap();
+        }
+        assert_eq!(remove_stale_temporaries(dir.path()), 1);
+        assert!(!dead.exists() && live.exists() && other.exists());
     }
 }

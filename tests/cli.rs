@@ -332,3 +332,55 @@ fn a_frame_past_the_timeout_is_given_up_promptly() {
         "MARCHER_FRAME_TIMEOUT=soon",
     );
 }
+
+/// The never-overwrite rule holds at the moment of writing, not only at
+/// the early check: a frame's file that appears while the sequence is
+/// rendering (after the check of every name) is kept, the run stops on it
+/// with one line and exit 2, and no temporary file is left.
+#[test]
+fn a_file_made_during_a_sequence_is_not_clobbered() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("f.png");
+    let frames = 300;
+    let child = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render",
+            "--width",
+            "64",
+            "--height",
+            "36",
+            "--frames",
+            &frames.to_string(),
+            "-o",
+            base.to_str().unwrap(),
+        ])
+        .env("RUST_LOG", "warn")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let first = dir.path().join("f_0000.png");
+    let last = dir.path().join(format!("f_{:04}.png", frames - 1));
+    let start = std::time::Instant::now();
+    while !first.exists() {
+        assert!(start.elapsed().as_secs() < 60, "no first frame");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    std::fs::write(&last, b"precious").unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_fails(&o, 2, &format!("f_{:04}.png", frames - 1));
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&last).unwrap(), b"precious");
+    let names = files_in(dir.path());
+    assert!(
+        names
+            .iter()
+            .all(|n| n.starts_with("f_") && n.ends_with(".png")),
+        "left behind: {names:?}"
+    );
+    // Every frame before it was written whole.
+    assert_eq!(names.len(), frames, "{names:?}");
+    for n in &names[..frames - 1] {
+        assert!(image::open(dir.path().join(n)).is_ok(), "{n}");
+    }
+}

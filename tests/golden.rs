@@ -1,34 +1,110 @@
-//! The seed scene against a golden image.
+//! Every scene against a golden image of its own.
 //!
-//! Tolerances were set on lavapipe (Mesa 22.3, LLVM 15, 2 cores), where the
-//! render is bit-identical from run to run. They leave room for another
-//! driver's rounding along sphere-traced rays (an edge pixel may flip between
-//! sponge and ground) while failing on any change to geometry, lighting or
-//! colour: moving the light by a tenth of a second of its swing, or turning
-//! off shadows or glow, each exceeds them (see `tolerances_catch_changes`).
+//! Each scene under `scenes/` (subfolders too) has a small golden,
+//! `tests/golden/NAME_96x54_t1.png` (a scene in a subfolder `hard/x.ron` is
+//! `hard_x_...`), and the seed one at 160x90 besides. Two tolerances, on
+//! the same per-pixel error (the mean over RGB of the difference in levels):
 //!
-//! To refresh the golden after an intended change of look:
-//! `MARCHER_UPDATE_GOLDEN=1 cargo test --test golden`, then look at it.
+//! - on lavapipe, where renders are bit-identical from run to run, nearly
+//!   exact: a mean under 0.05 levels and at most 0.2% of pixels more than
+//!   2 levels off in any channel;
+//! - on any other driver, the portable one: a mean under 1 level and a 99th
+//!   percentile under 12, room for another driver's rounding along
+//!   sphere-traced rays (an edge pixel may flip between two surfaces).
+//!
+//! `every_golden_catches_a_small_change` shows, for every scene, that the
+//! tolerance in force fails on small deliberate changes (a quarter pixel of
+//! camera motion, 3% less diffuse light, the light moved by 1% of its
+//! distance, a penumbra a quarter narrower).
+//!
+//! To refresh the goldens after an intended change of look, render them
+//! again and look at every one before committing:
+//! `MARCHER_UPDATE_GOLDEN=1 cargo test --test golden`. A scene without a
+//! golden fails until one is made this way.
 
 mod common;
 
-use marcher::render::Frame;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use marcher::render::params::Params;
+use marcher::render::{Frame, RenderDesc, Renderer};
 use marcher::scene::Scene;
+use marcher::vulkan::Device;
 
-const GOLDEN: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/tests/golden/seed_160x90_t1.png"
-);
-const W: u32 = 160;
-const H: u32 = 90;
-/// Mean per-pixel difference (mean over RGB, 0..255).
-const MEAN_TOLERANCE: f32 = 1.0;
-/// 99th percentile of the per-pixel difference.
-const P99_TOLERANCE: f32 = 12.0;
+const W: u32 = 96;
+const H: u32 = 54;
+const T: f32 = 1.0;
 
+fn manifest() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Every scene file under `scenes/`, sorted.
+fn scene_files() -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|e| e == "ron") {
+                out.push(p);
+            }
+        }
+    }
+    let mut v = Vec::new();
+    walk(&manifest().join("scenes"), &mut v);
+    v.sort();
+    v
+}
+
+/// One golden: a scene file rendered at a size at time `T`.
+struct Case {
+    scene: PathBuf,
+    width: u32,
+    height: u32,
+}
+
+impl Case {
+    /// `scenes/hard/x.ron` at 96x54 is `tests/golden/hard_x_96x54_t1.png`.
+    fn golden(&self) -> PathBuf {
+        let rel = self
+            .scene
+            .strip_prefix(manifest().join("scenes"))
+            .unwrap()
+            .with_extension("");
+        let name = rel.to_string_lossy().replace(['/', '\\'], "_");
+        manifest().join(format!(
+            "tests/golden/{name}_{}x{}_t1.png",
+            self.width, self.height
+        ))
+    }
+}
+
+fn cases() -> Vec<Case> {
+    let mut v: Vec<Case> = scene_files()
+        .into_iter()
+        .map(|scene| Case {
+            scene,
+            width: W,
+            height: H,
+        })
+        .collect();
+    v.push(Case {
+        scene: manifest().join("scenes/seed.ron"),
+        width: 160,
+        height: 90,
+    });
+    v
+}
+
+/// The difference between a render and a golden.
+#[derive(Debug)]
 struct Diff {
     mean: f32,
     p99: f32,
+    /// Share of pixels more than 2 levels off in some channel.
+    over2: f32,
 }
 
 fn diff(frame: &Frame, golden: &image::RgbaImage) -> Diff {
@@ -38,78 +114,258 @@ fn diff(frame: &Frame, golden: &image::RgbaImage) -> Diff {
         frame.rgba.chunks(4).map(rgb),
         golden.as_raw().chunks(4).map(rgb),
     );
-    Diff { mean, p99 }
+    // Alpha too: it marks NaN pixels.
+    let over = common::pixels_differing(&frame.rgba, golden.as_raw(), 2);
+    Diff {
+        mean,
+        p99,
+        over2: over as f32 / (frame.width * frame.height) as f32,
+    }
 }
 
-fn within(d: &Diff) -> bool {
-    d.mean <= MEAN_TOLERANCE && d.p99 <= P99_TOLERANCE
+#[derive(Clone, Copy, Debug)]
+enum Tolerance {
+    Lavapipe,
+    Portable,
+}
+
+impl Tolerance {
+    fn for_device(device: &Device) -> Self {
+        if common::is_lavapipe(device) {
+            Tolerance::Lavapipe
+        } else {
+            Tolerance::Portable
+        }
+    }
+
+    fn holds(self, d: &Diff) -> bool {
+        match self {
+            Tolerance::Lavapipe => d.mean <= 0.05 && d.over2 <= 0.002,
+            Tolerance::Portable => d.mean <= 1.0 && d.p99 <= 12.0,
+        }
+    }
+}
+
+fn render_with(
+    device: &Arc<Device>,
+    scene: &Scene,
+    w: u32,
+    h: u32,
+    change: impl FnOnce(&mut Params),
+) -> Frame {
+    let mut r = Renderer::new(device, &RenderDesc::for_scene(scene, w, h).unwrap()).unwrap();
+    let mut params = scene.params(T, w, h);
+    change(&mut params);
+    let f = r.frame(&params).unwrap();
+    drop(r);
+    common::assert_no_validation_errors(device);
+    f
+}
+
+fn load(path: &Path) -> Scene {
+    Scene::load(path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn read_golden(case: &Case) -> image::RgbaImage {
+    let path = case.golden();
+    image::open(&path)
+        .unwrap_or_else(|e| {
+            panic!(
+                "{}: no golden ({e}); make it with MARCHER_UPDATE_GOLDEN=1 cargo test --test \
+                 golden, and look at it",
+                path.display()
+            )
+        })
+        .to_rgba8()
 }
 
 #[test]
-fn seed_matches_golden() {
+fn every_scene_matches_its_golden() {
     let device = common::device();
-    let frame = common::render(&device, &Scene::seed(), W, H, 1.0);
-    if std::env::var_os("MARCHER_UPDATE_GOLDEN").is_some() {
-        marcher::output::write_png(GOLDEN.as_ref(), W, H, &frame.rgba, true).unwrap();
+    let tolerance = Tolerance::for_device(&device);
+    let update = std::env::var_os("MARCHER_UPDATE_GOLDEN").is_some();
+    let mut failed = Vec::new();
+    for case in cases() {
+        let scene = load(&case.scene);
+        let frame = render_with(&device, &scene, case.width, case.height, |_| {});
+        if update {
+            marcher::output::write_png(&case.golden(), case.width, case.height, &frame.rgba, true)
+                .unwrap();
+        }
+        let d = diff(&frame, &read_golden(&case));
+        eprintln!("{}: {d:?}", case.golden().display());
+        if !tolerance.holds(&d) {
+            failed.push(format!(
+                "{}: mean {:.3}, p99 {:.3}, {:.2}% of pixels off by more than 2 levels \
+                 ({tolerance:?} tolerance)",
+                case.golden().display(),
+                d.mean,
+                d.p99,
+                100.0 * d.over2
+            ));
+        }
     }
-    let golden = image::open(GOLDEN)
-        .expect("tests/golden/seed_160x90_t1.png")
-        .to_rgba8();
-    let d = diff(&frame, &golden);
     assert!(
-        within(&d),
-        "seed render differs from the golden: mean {:.3} (tolerance {MEAN_TOLERANCE}), \
-         p99 {:.3} (tolerance {P99_TOLERANCE})",
-        d.mean,
-        d.p99
+        failed.is_empty(),
+        "differs from the golden:\n{}",
+        failed.join("\n")
     );
 }
 
-/// The tolerances are tight enough to notice real changes.
+/// No golden without a scene (a renamed scene leaves none behind).
 #[test]
-fn tolerances_catch_changes() {
-    let device = common::device();
-    let golden = image::open(GOLDEN).unwrap().to_rgba8();
-    let no_shadows = Scene::seed().without_effect("Shadows");
-    let no_glow = Scene::seed().without_effect("Glow");
-    let cases = [
-        ("light moved (t = 1.02)", Scene::seed(), 1.02),
-        ("no shadows", no_shadows, 1.0),
-        ("no glow", no_glow, 1.0),
-    ];
-    for (what, scene, t) in cases {
-        let frame = common::render(&device, &scene, W, H, t);
-        let d = diff(&frame, &golden);
-        eprintln!("{what}: mean {:.3}, p99 {:.3}", d.mean, d.p99);
+fn every_golden_has_its_scene() {
+    let wanted: Vec<PathBuf> = cases().iter().map(Case::golden).collect();
+    for e in std::fs::read_dir(manifest().join("tests/golden")).unwrap() {
+        let p = e.unwrap().path();
         assert!(
-            !within(&d),
-            "{what}: passed the golden tolerances (mean {:.3}, p99 {:.3})",
-            d.mean,
-            d.p99
+            wanted.contains(&p),
+            "{}: a golden of no scene (remove it)",
+            p.display()
         );
     }
 }
 
-/// Against the seed program's own frame (WebGL, t = 1, 640x360), which CI
-/// has beside the checkout in `shared/`. On lavapipe the mean difference is
-/// about 1.1 levels of 255 and the 99th percentile about 26: the ground,
-/// light and sponge faces agree to the level, and what differs is the halo's
+/// Small deliberate changes, each of which the tolerance must catch.
+type Change = (&'static str, Box<dyn Fn(&mut Params)>);
+
+fn small_changes(scene: &Scene) -> Vec<Change> {
+    let mut v: Vec<Change> = vec![
+        (
+            "the eye moved a quarter pixel sideways",
+            Box::new(|p: &mut Params| {
+                // A pixel spans 2 tan(fov/2) / width at unit distance; a
+                // quarter of that at the eye's distance from the origin,
+                // which the gallery's cameras look at or near.
+                let e = p.cam_pos;
+                let dist = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt().max(1.0);
+                let step = 0.25 * 2.0 * e[3] / p.counts[2] as f32 * dist;
+                for k in 0..3 {
+                    p.cam_pos[k] += p.cam_right[k] * step;
+                }
+            }),
+        ),
+        (
+            "3% less diffuse light",
+            Box::new(|p: &mut Params| p.phong[1] *= 0.97),
+        ),
+        (
+            "the first light moved by 1% of its distance",
+            Box::new(|p: &mut Params| {
+                let l = &mut p.lights[0].pos;
+                if l[3] > 0.5 {
+                    // Directional: turned by about half a degree.
+                    let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
+                    l[0] += 0.01 * n;
+                } else {
+                    let eye = p.cam_pos;
+                    let d = ((l[0] - eye[0]).powi(2)
+                        + (l[1] - eye[1]).powi(2)
+                        + (l[2] - eye[2]).powi(2))
+                    .sqrt();
+                    l[0] += 0.01 * d;
+                }
+            }),
+        ),
+    ];
+    if scene.params(T, W, H).effects[2] > 0.0 {
+        v.push((
+            "a penumbra a quarter narrower (soft shadow k times 4/3)",
+            Box::new(|p: &mut Params| p.effects[2] *= 4.0 / 3.0),
+        ));
+    }
+    v
+}
+
+/// Guards the test above: for every scene, each small change fails the
+/// tolerance in force.
+#[test]
+fn every_golden_catches_a_small_change() {
+    let device = common::device();
+    let tolerance = Tolerance::for_device(&device);
+    let mut passed = Vec::new();
+    for case in cases().iter().filter(|c| c.width == W) {
+        let scene = load(&case.scene);
+        let golden = read_golden(case);
+        for (what, change) in small_changes(&scene) {
+            let frame = render_with(&device, &scene, W, H, change);
+            let d = diff(&frame, &golden);
+            eprintln!("{} with {what}: {d:?}", case.scene.display());
+            if tolerance.holds(&d) {
+                passed.push(format!(
+                    "{} with {what}: mean {:.3}, p99 {:.3}, {:.2}% over 2 levels",
+                    case.scene.display(),
+                    d.mean,
+                    d.p99,
+                    100.0 * d.over2
+                ));
+            }
+        }
+    }
+    assert!(
+        passed.is_empty(),
+        "changes the {tolerance:?} tolerance let through:\n{}",
+        passed.join("\n")
+    );
+}
+
+/// The portable tolerance, looser, still fails on real changes to the
+/// seed: moving the light by a tenth of a second of its swing, or turning
+/// off shadows or glow.
+#[test]
+fn the_portable_tolerance_catches_real_changes() {
+    let device = common::device();
+    let case = Case {
+        scene: manifest().join("scenes/seed.ron"),
+        width: 160,
+        height: 90,
+    };
+    let golden = read_golden(&case);
+    let seed = Scene::seed();
+    let later = seed.params(T + 0.02, case.width, case.height);
+    let cases: [(&str, Scene, Change); 3] = [
+        (
+            "light moved (t = 1.02)",
+            seed.clone(),
+            ("", Box::new(move |p: &mut Params| *p = later)),
+        ),
+        (
+            "no shadows",
+            seed.without_effect("Shadows"),
+            ("", Box::new(|_| {})),
+        ),
+        (
+            "no glow",
+            seed.without_effect("Glow"),
+            ("", Box::new(|_| {})),
+        ),
+    ];
+    for (what, scene, (_, change)) in cases {
+        let frame = render_with(&device, &scene, case.width, case.height, change);
+        let d = diff(&frame, &golden);
+        eprintln!("{what}: {d:?}");
+        assert!(
+            !Tolerance::Portable.holds(&d),
+            "{what}: passed the portable tolerance ({d:?})"
+        );
+    }
+}
+
+/// Against the seed program's own frame (WebGL, t = 1, 640x360), kept in
+/// the repository as test data. On lavapipe the mean difference is about
+/// 1.1 levels of 255 and the 99th percentile about 26: the ground, light
+/// and sponge faces agree to the level, and what differs is the halo's
 /// brightest pixel at the silhouettes and the shading inside the cavities.
 #[test]
 fn close_to_the_seed_programs_own_frame() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/seed-frame-t1.png");
-    let Ok(seed) = image::open(path) else {
-        eprintln!("skipped: {path} is not here");
-        return;
-    };
-    let seed = seed.to_rgba8();
+    let path = manifest().join("tests/data/seed-frame-t1.png");
+    let seed = image::open(&path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgba8();
     let device = common::device();
     let frame = common::render(&device, &Scene::seed(), 640, 360, 1.0);
     let d = diff(&frame, &seed);
-    eprintln!(
-        "against the seed's frame: mean {:.3}, p99 {:.3}",
-        d.mean, d.p99
-    );
+    eprintln!("against the seed's frame: {d:?}");
     assert!(
         d.mean <= 1.5 && d.p99 <= 32.0,
         "mean {:.3}, p99 {:.3} against the seed's frame",

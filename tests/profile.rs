@@ -349,3 +349,109 @@ fn ctrl_c_keeps_the_rows_done() {
     assert!((2..50).contains(&rows), "{rows} rows kept");
     assert!(out.join("sweep.png").exists() && out.join("sweep.md").exists());
 }
+
+/// The PSNR's scale, end to end through `compare`: a real render against
+/// itself with every channel of every pixel one level off is
+/// 10 log10(255^2 / 1) = 48.13 dB, and the other metrics say one level.
+#[test]
+fn a_one_level_offset_is_48_13_db() {
+    let device = common::device();
+    let frame = instrumented(&device, &Scene::seed(), 48, 27);
+    let mut off = frame.clone();
+    for (i, v) in off.rgba.iter_mut().enumerate() {
+        if i % 4 != 3 {
+            *v = if *v < 255 { *v + 1 } else { *v - 1 };
+        }
+    }
+    let m = compare(&off, &frame);
+    assert!((m.psnr_db - 48.1308).abs() < 1e-3, "{m:?}");
+    assert_eq!((m.mean_error, m.max_error, m.hit_miss), (1.0, 1.0, 0.0));
+}
+
+/// One row of the sweep's CSV against a second computation in this test:
+/// the reference and the row's setting rendered here (the setting written
+/// into the scene's text, not through the sweep's knob code), and the
+/// metrics computed here from their pixels and depths.
+#[test]
+fn a_sweep_row_agrees_with_an_independent_computation() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sw");
+    let (w, h) = (48u32, 27u32);
+    let o = marcher(&[
+        "sweep",
+        "--out",
+        out.to_str().unwrap(),
+        "--width",
+        &w.to_string(),
+        "--height",
+        &h.to_string(),
+        "--time",
+        "1",
+        "--frames",
+        "1",
+        "--knobs",
+        "epsilon",
+        "--values",
+        "epsilon=0.05",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv
+        .lines()
+        .find(|l| l.starts_with("epsilon,0.05,"))
+        .unwrap_or_else(|| panic!("no epsilon=0.05 row in {csv}"))
+        .split(',')
+        .collect();
+    let cell = |name: &str| -> f64 {
+        let i = header.iter().position(|h| *h == name).unwrap();
+        row[i].parse().unwrap()
+    };
+
+    let device = common::device();
+    let seed = Scene::seed();
+    let setting = common::scene(
+        &marcher::scene::SEED_SOURCE.replace("hit_epsilon: 0.001", "hit_epsilon: 0.05"),
+    );
+    assert_ne!(
+        setting.file.march, seed.file.march,
+        "the edit did not apply"
+    );
+    let test = instrumented(&device, &setting, w, h);
+    let reference = instrumented(&device, &sweep::reference(&seed), w, h);
+
+    let (mut sq, mut sum, mut max) = (0.0f64, 0.0f64, 0.0f64);
+    for (a, b) in test.rgba.chunks(4).zip(reference.rgba.chunks(4)) {
+        let d: Vec<f64> = (0..3).map(|k| f64::from(a[k]) - f64::from(b[k])).collect();
+        sq += d.iter().map(|x| x * x).sum::<f64>();
+        let px = d.iter().map(|x| x.abs()).sum::<f64>() / 3.0;
+        sum += px;
+        max = max.max(px);
+    }
+    let n = f64::from(w * h);
+    let psnr = 20.0 * 255.0f64.log10() - 10.0 * (sq / (3.0 * n)).log10();
+    let (da, db) = (test.depth.unwrap(), reference.depth.unwrap());
+    let flips = da
+        .iter()
+        .zip(&db)
+        .filter(|(a, b)| (**a < 0.0) != (**b < 0.0))
+        .count();
+    eprintln!(
+        "csv: {row:?}; here: psnr {psnr}, mean {}, max {max}",
+        sum / n
+    );
+    assert!((cell("psnr_db") - psnr).abs() < 2e-3, "psnr {psnr}");
+    assert!(
+        (cell("mean_error") - sum / n).abs() < 2e-4,
+        "mean {}",
+        sum / n
+    );
+    assert!((cell("max_error") - max).abs() < 0.01, "max {max}");
+    assert!(
+        (cell("hit_miss") - flips as f64 / n).abs() < 2e-6,
+        "hit/miss {}",
+        flips as f64 / n
+    );
+    // And the setting is measurably worse than the reference.
+    assert!(psnr.is_finite() && psnr < 40.0, "psnr {psnr}");
+}

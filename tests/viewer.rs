@@ -338,6 +338,22 @@ fn a_frame_past_the_timeout_ends_the_viewer_with_one_line() {
     );
 }
 
+/// The viewer's window once it shows, focused for the keys to come.
+fn focused_window(display: &str) -> String {
+    let start = Instant::now();
+    let window = loop {
+        let found = xdotool(display, &["search", "--name", "marcher"]);
+        if let Some(id) = found.split_whitespace().next() {
+            break id.to_string();
+        }
+        assert!(start.elapsed() < Duration::from_secs(30), "no window");
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    std::thread::sleep(Duration::from_millis(500));
+    window
+}
+
 /// xdotool, typing and dragging into the window through XTEST.
 fn xdotool(display: &str, args: &[&str]) -> String {
     let o = Command::new("xdotool")
@@ -422,17 +438,7 @@ fn keys_and_the_mouse_drive_the_viewer() {
         .stderr(Stdio::piped());
     let child = cmd.spawn().unwrap();
     let d = x.display.as_str();
-    let start = Instant::now();
-    let window = loop {
-        let found = xdotool(d, &["search", "--name", "marcher"]);
-        if let Some(id) = found.split_whitespace().next() {
-            break id.to_string();
-        }
-        assert!(start.elapsed() < Duration::from_secs(30), "no window");
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    xdotool(d, &["windowfocus", "--sync", &window]);
-    std::thread::sleep(Duration::from_millis(500));
+    let window = focused_window(d);
 
     let before = f12(d, dir.path());
     // The ambient slider (0.2 of 0..1) sits at y = 302 in the panel; drag
@@ -518,6 +524,62 @@ fn keys_and_the_mouse_drive_the_viewer() {
     assert!(!text(&o.stderr).contains("panicked"), "{}", text(&o.stderr));
 }
 
+/// W in the fly camera moves the eye along the view direction, not only
+/// somewhere: `--report` prints where the eye ended up, to compare with
+/// where the scene's camera was (time is paused, so it stays put).
+#[test]
+fn w_flies_the_eye_forward_along_the_view() {
+    let x = Xvfb::start();
+    let child = x.view(
+        &[
+            "--windowed",
+            "320x180",
+            "--camera",
+            "fly",
+            "--time",
+            "1",
+            "--paused",
+            "--no-panel",
+            "--report",
+        ],
+        &[("MARCHER_VALIDATION", "0")],
+    );
+    let d = x.display.as_str();
+    focused_window(d);
+    xdotool(d, &["keydown", "w"]);
+    std::thread::sleep(Duration::from_millis(800));
+    xdotool(d, &["keyup", "w"]);
+    std::thread::sleep(Duration::from_millis(300));
+    xdotool(d, &["key", "Escape"]);
+    let o = finish(child);
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // "camera: eye (x, y, z), looking along (x, y, z)"
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("camera: eye"))
+        .unwrap_or_else(|| panic!("no camera in the report: {out}"));
+    let nums: Vec<f32> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == 'e'))
+        .filter_map(|s| s.parse().ok())
+        .collect();
+    assert_eq!(nums.len(), 6, "{line}");
+    let eye = glam::Vec3::from_slice(&nums[0..3]);
+    let forward = glam::Vec3::from_slice(&nums[3..6]);
+    let start = marcher::scene::Scene::seed().view(1.0);
+    assert!(
+        (forward - start.forward).length() < 1e-4,
+        "the view turned: {line}"
+    );
+    let moved = eye - start.eye;
+    assert!(moved.length() > 0.5, "W moved the eye by only {moved:?}");
+    assert!(
+        moved.normalize().dot(start.forward) > 0.999,
+        "W moved the eye by {moved:?}, not along the view {:?}",
+        start.forward
+    );
+}
+
 /// The last frame of a short fullscreen run (no --windowed) on an Xvfb
 /// screen of this size.
 fn fullscreen_shot(screen: &str, args: &[&str]) -> image::RgbImage {
@@ -536,8 +598,30 @@ fn fullscreen_shot(screen: &str, args: &[&str]) -> image::RgbImage {
 /// the monitor's size).
 #[test]
 fn fullscreen_by_default_covers_the_screen() {
-    let img = fullscreen_shot("1024x768x24", &["--scale", "0.25"]);
+    let img = fullscreen_shot(
+        "1024x768x24",
+        &["--scale", "0.25", "--time", "1", "--paused", "--no-panel"],
+    );
     assert_eq!(img.dimensions(), (1024, 768));
+    // What is on screen is the scene: the headless render at the render
+    // size (a quarter of the screen), scaled up the same way.
+    let dir = tempfile::tempdir().unwrap();
+    let headless = dir.path().join("headless.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render", "--width", "256", "--height", "192", "--time", "1", "-o",
+        ])
+        .arg(&headless)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let small = image::open(&headless).unwrap().to_rgb8();
+    let up = image::imageops::resize(&small, 1024, 768, image::imageops::FilterType::Triangle);
+    let (mean, p99) = mean_and_p99(&img, &up);
+    assert!(
+        mean <= 2.0 && p99 <= 24.0,
+        "the screen against the scaled-up headless render: mean {mean}, p99 {p99}"
+    );
 }
 
 /// A screen with more pixels than lavapipe has buffers for (4096x2304 is

@@ -116,8 +116,10 @@ fn gpu_time_is_measured_and_workgroups_do_not_change_the_image() {
 fn devices_open_and_close_without_leaks() {
     // Opening and dropping devices repeatedly releases everything (the
     // validation layer reports leaked objects at vkDestroyDevice).
+    common::logger();
     for _ in 0..3 {
         let device = Device::open(None).unwrap();
+        common::require_validation(&device);
         let counts = device.instance.validation_counts();
         let mut r = Renderer::new(
             &device,
@@ -140,9 +142,8 @@ fn devices_open_and_close_without_leaks() {
 #[test]
 fn a_leaked_object_is_reported() {
     let device = Device::open(None).unwrap();
-    if !device.instance.validation() {
-        return; // nothing can report it
-    }
+    // Without the layer nothing could report it: fail, not pass.
+    common::require_validation(&device);
     let counts = device.instance.validation_counts();
     // SAFETY: a valid fence, deliberately never destroyed.
     let _fence = unsafe {

@@ -70,6 +70,7 @@ pub struct PassTime {
 }
 
 /// One rendered frame, read back to the host.
+#[derive(Clone, Debug)]
 pub struct Frame {
     pub width: u32,
     pub height: u32,

@@ -5,7 +5,7 @@ use glam::Vec3;
 
 use crate::scene::motion::View;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Mode {
     /// The scene file's camera, moving with time.
     Scene,

@@ -4,6 +4,7 @@
 //! swapchain under the egui panel.
 
 mod camera;
+mod input;
 mod panel;
 mod present;
 mod reload;
@@ -14,7 +15,6 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context as _, Result};
-use glam::Vec3;
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
 use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
@@ -27,7 +27,9 @@ use crate::error::bad_input;
 use crate::render::{RenderDesc, Renderer};
 use crate::scene::Scene;
 use crate::vulkan::{Device, DeviceSelector, Instance, InstanceDesc, Surface};
+pub use camera::Mode as CameraMode;
 use camera::{Camera, Mode};
+use input::Action;
 use panel::{Controls, Stats};
 pub use present::PresentPath;
 use present::{Drawn, Presenter};
@@ -45,6 +47,8 @@ pub struct ViewConfig {
     pub panel: bool,
     pub time: f32,
     pub paused: bool,
+    /// The camera at the start.
+    pub camera: Mode,
     /// (frame, width, height): ask the window for a new size at that frame.
     pub resize_at: Vec<(u64, u32, u32)>,
     pub exit_after_reloads: Option<u32>,
@@ -135,6 +139,8 @@ struct Running {
     rss_after_warmup: Option<u64>,
     /// With `--report`: what each frame after the first few took.
     timings: Vec<FrameTiming>,
+    /// The view of the last frame drawn.
+    last_view: Option<crate::scene::motion::View>,
 }
 
 /// Milliseconds of one frame, for `--report`.
@@ -262,7 +268,7 @@ impl App {
         };
         let key = code_key(&scene);
         let mut controls = Controls::new(scene, self.cfg.time, self.cfg.paused, self.cfg.scale);
-        controls.camera = Mode::Scene;
+        controls.camera = self.cfg.camera;
         Ok(Running {
             renderer,
             presenter,
@@ -295,6 +301,7 @@ impl App {
             error: None,
             rss_after_warmup: None,
             timings: Vec::new(),
+            last_view: None,
         })
     }
 
@@ -344,33 +351,36 @@ impl ApplicationHandler for App {
                     r.held.remove(&code);
                     return;
                 }
-                // The viewer's keys are its own unless a text field of the
-                // panel has the keyboard (egui also claims Tab and Space
-                // for its focus, which would swallow them).
-                let typing = r.egui.text_edit_focused();
-                if typing && !matches!(code, KeyCode::F1 | KeyCode::F11 | KeyCode::F12) {
-                    return;
-                }
                 if event.repeat {
                     return;
                 }
-                match code {
-                    KeyCode::Tab | KeyCode::F1 => self.cfg.panel = !self.cfg.panel,
-                    KeyCode::F11 => {
+                let Some(act) = input::action(code) else {
+                    // Movement keys are held; a text field of the panel
+                    // keeps them while it has the keyboard.
+                    if !r.egui.text_edit_focused() {
+                        r.held.insert(code);
+                    }
+                    return;
+                };
+                // The viewer's keys are its own unless a text field of the
+                // panel has the keyboard (egui also claims Tab and Space
+                // for its focus, which would swallow them).
+                if r.egui.text_edit_focused() && !act.while_typing() {
+                    return;
+                }
+                match act {
+                    Action::TogglePanel => self.cfg.panel = !self.cfg.panel,
+                    Action::ToggleFullscreen => {
                         let full = r.window.fullscreen().is_some();
                         r.window
                             .set_fullscreen((!full).then_some(Fullscreen::Borderless(None)));
                     }
-                    KeyCode::F12 => r.screenshot_requested = true,
-                    // A borderless fullscreen window has no close button.
-                    KeyCode::Escape => event_loop.exit(),
-                    KeyCode::Space => r.controls.paused = !r.controls.paused,
-                    KeyCode::KeyR => {
+                    Action::Screenshot => r.screenshot_requested = true,
+                    Action::Quit => event_loop.exit(),
+                    Action::TogglePause => r.controls.paused = !r.controls.paused,
+                    Action::ResetCamera => {
                         r.controls.camera = Mode::Scene;
                         r.camera.mode = Mode::Scene;
-                    }
-                    _ => {
-                        r.held.insert(code);
                     }
                 }
             }
@@ -421,6 +431,11 @@ impl ApplicationHandler for App {
 
     fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
         if let Some(r) = &self.running {
+            // However the viewer ends (--frames, Esc, the window closed),
+            // but not when it failed.
+            if self.cfg.report && self.error.is_none() {
+                report(r);
+            }
             let _ = r.device.wait_idle();
         }
         // Everything on the device goes before the device, in field order.
@@ -497,15 +512,7 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     if r.controls.camera != r.camera.mode {
         r.camera.take_over(r.controls.camera, &scene_view);
     }
-    let axis = |pos: KeyCode, neg: KeyCode| {
-        f32::from(u8::from(r.held.contains(&pos))) - f32::from(u8::from(r.held.contains(&neg)))
-    };
-    let dir = Vec3::new(
-        axis(KeyCode::KeyD, KeyCode::KeyA),
-        axis(KeyCode::KeyE, KeyCode::KeyQ),
-        axis(KeyCode::KeyW, KeyCode::KeyS),
-    );
-    r.camera.fly(dir, dt);
+    r.camera.fly(input::fly_axes(&r.held), dt);
 
     // The panel.
     let input = r.egui_state.take_egui_input(&r.window);
@@ -551,6 +558,7 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     let (rw, rh) = (r.desc.width, r.desc.height);
     let mut params = r.controls.scene.params(r.controls.time, rw, rh);
     let view = r.camera.view(scene_view);
+    r.last_view = Some(view);
     params.cam_pos = view.eye.extend(view.tan_half_fov).to_array();
     params.cam_right = view.right.extend(0.0).to_array();
     params.cam_up = view.up.extend(0.0).to_array();
@@ -601,9 +609,6 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
         r.rss_after_warmup = rss_kib();
     }
     if last {
-        if cfg.report {
-            report(r);
-        }
         return Ok(false);
     }
     Ok(true)
@@ -640,6 +645,11 @@ fn report(r: &Running) {
         rss_kib().map_or("-".into(), |v| v.to_string()),
         r.frame
     );
+    if let Some(v) = r.last_view {
+        let [ex, ey, ez] = v.eye.to_array();
+        let [fx, fy, fz] = v.forward.to_array();
+        println!("camera: eye ({ex}, {ey}, {ez}), looking along ({fx}, {fy}, {fz})");
+    }
 }
 
 impl Running {}

@@ -8,17 +8,40 @@ use marcher::render::{Frame, RenderDesc, Renderer};
 use marcher::scene::Scene;
 use marcher::vulkan::Device;
 
+/// Sends the library's log (the validation layer's messages among it) to
+/// the test's captured output, shown when a test fails. `RUST_LOG`
+/// overrides the level.
+pub fn logger() {
+    let _ = env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn"))
+        .is_test(true)
+        .try_init();
+}
+
 /// Opens the default device and checks that validation is really on, so
-/// that "zero validation errors" means something.
+/// that "zero validation errors" means something: with
+/// `MARCHER_VALIDATION=0` (or without the layer) these tests fail rather
+/// than pass vacuously.
 pub fn device() -> Arc<Device> {
+    logger();
     let device = Device::open(None).expect("a Vulkan device (run scripts/setup.sh)");
-    if std::env::var("MARCHER_VALIDATION").as_deref() != Ok("0") {
-        assert!(
-            device.instance.validation(),
-            "tests expect VK_LAYER_KHRONOS_validation (Debian package vulkan-validationlayers)"
-        );
-    }
+    require_validation(&device);
     device
+}
+
+/// Fails unless the validation layer is on for this device's instance.
+pub fn require_validation(device: &Device) {
+    assert!(
+        device.instance.validation(),
+        "this test checks for validation errors, so it needs VK_LAYER_KHRONOS_validation \
+         (Debian package vulkan-validationlayers) and MARCHER_VALIDATION unset or 1"
+    );
+}
+
+/// Whether the device is lavapipe (Mesa's CPU driver), whose renders are
+/// bit-identical from run to run, so image tests can hold it to (nearly)
+/// exact.
+pub fn is_lavapipe(device: &Device) -> bool {
+    device.adapter.name.contains("llvmpipe")
 }
 
 /// Renders one frame of `scene` at time `t` and checks no validation error
@@ -36,10 +59,11 @@ pub fn render(device: &Arc<Device>, scene: &Scene, width: u32, height: u32, t: f
 }
 
 pub fn assert_no_validation_errors(device: &Device) {
+    require_validation(device);
     assert_eq!(
         device.instance.validation_errors(),
         0,
-        "validation errors were reported (see the log above)"
+        "validation errors were reported (the layer's messages are in the captured output)"
     );
 }
 
