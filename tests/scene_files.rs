@@ -114,7 +114,7 @@ fn missing_materials_and_files_are_named() {
     assert_error(
         "Scene(\n  root: Glsl(file: \"nowhere.glsl\", lipschitz: 1),\n)",
         "2:20",
-        &["nowhere.glsl", "cannot read"],
+        &["nowhere.glsl", "there is no Glsl file here"],
     );
 }
 
@@ -163,7 +163,151 @@ fn the_binary_exits_2_and_writes_nothing() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("cannot read the scene file"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("/nonexistent/scene.ron: there is no scene file here"),
+        "{err}"
+    );
+}
+
+/// `marcher render FILE` on a file that is not a usable scene: one line
+/// about the file (no made-up `:0:0:` location, the place where there is
+/// one), exit 2, promptly (a FIFO is not waited on, `/dev/zero` not read
+/// until memory runs out), and no picture.
+#[test]
+fn unusable_scene_files_are_named_for_what_is_wrong() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("fifo.ron");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let utf8 = dir.path().join("latin1.ron");
+    std::fs::write(&utf8, b"Scene(\n  root: Sphere(radius: 1)), // caf\xe9\n").unwrap();
+    let big = dir.path().join("big.ron");
+    std::fs::write(&big, vec![b' '; 5 << 20]).unwrap();
+    let folder = dir.path().join("folder.ron");
+    std::fs::create_dir(&folder).unwrap();
+    let out = dir.path().join("out.png");
+    let cases: [(&Path, &str); 6] = [
+        (&fifo, "fifo.ron: not a regular file"),
+        (Path::new("/dev/zero"), "/dev/zero: not a regular file"),
+        (
+            &utf8,
+            "latin1.ron:2:35: the scene file is not UTF-8 text: the byte 0xe9",
+        ),
+        (
+            &big,
+            "big.ron: the scene file is 5242880 bytes or more; the limit is 4194304",
+        ),
+        (&folder, "folder.ron: this is a folder, not a scene file"),
+        (
+            &dir.path().join("none.ron"),
+            "none.ron: there is no scene file here",
+        ),
+    ];
+    for (scene, want) in cases {
+        let start = std::time::Instant::now();
+        let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+            .arg("render")
+            .arg(scene)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{}: {err}", scene.display());
+        assert!(err.contains(want), "expected `{want}` in {err}");
+        assert!(!err.contains(":0:0"), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(start.elapsed().as_secs() < 20, "{}", scene.display());
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn a_byte_order_mark_is_accepted() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("bom.ron");
+    std::fs::write(&scene, b"\xEF\xBB\xBFScene(root: Sphere(radius: 1))").unwrap();
+    assert!(Scene::load(&scene).is_ok());
+}
+
+#[test]
+fn a_material_defined_twice_is_an_error() {
+    assert_error(
+        "Scene(\n  materials: {\n    \"red\": (color: (1, 0, 0)),\n    \"red\": (color: (0, 1, 0)),\n  },\n  root: Sphere(radius: 1),\n)",
+        "4",
+        &["the material `red` is defined twice"],
+    );
+}
+
+/// A name with a newline or of a megabyte is echoed on one short line.
+#[test]
+fn echoed_names_are_escaped_and_shortened() {
+    let long = "m".repeat(1 << 20);
+    for name in ["a\nb", long.as_str()] {
+        let text = format!(
+            "Scene(materials: {{\"red\": ()}}, root: Material(name: {name:?}, of: Sphere(radius: 1)))"
+        );
+        let e = error_of(&text);
+        assert_eq!(e.lines().count(), 1, "{e}");
+        assert!(e.len() < 300, "{} characters", e.len());
+        assert!(e.contains("no material"), "{e}");
+    }
+    assert!(error_of(
+        "Scene(materials: {\"red\": ()}, root: Material(name: \"a\\nb\", of: Sphere(radius: 1)))"
+    )
+    .contains("`a\\nb`"));
+}
+
+/// The depth limit counts tree levels, the same for every kind of node:
+/// 64 nested smooth unions are accepted, as 64 translations are, and 65 of
+/// either are refused with the same words.
+#[test]
+fn the_depth_limit_is_the_same_for_every_node() {
+    let nest = |levels: usize, smooth: bool| {
+        let mut t = String::from("Sphere(radius: 1)");
+        for _ in 0..levels {
+            t = if smooth {
+                format!("SmoothUnion(radius: 0.1, of: [{t}, Sphere(radius: 1)])")
+            } else {
+                format!("Translate(by: (0, 0, 0), of: {t})")
+            };
+        }
+        format!("Scene(root: {t})")
+    };
+    for smooth in [false, true] {
+        let ok = nest(63, smooth);
+        Scene::from_source(&ok, Path::new("scene.ron"))
+            .unwrap_or_else(|e| panic!("smooth {smooth}: 63 levels refused: {e}"));
+        assert!(
+            error_of(&nest(65, smooth)).contains("nested deeper than 64"),
+            "smooth {smooth}"
+        );
+    }
+}
+
+#[test]
+fn glsl_files_with_nul_bytes_or_non_ascii_are_located() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.ron");
+    std::fs::write(&scene, "Scene(root: Glsl(file: \"f.glsl\", lipschitz: 1))").unwrap();
+    for (body, want) in [
+        (
+            &b"float sdf(vec3 p) {\n  return length(p) - 1.0;\0\n}\n"[..],
+            "f.glsl:2:26: GLSL is ASCII text; found a NUL byte",
+        ),
+        (
+            "// caf\u{e9}\nfloat sdf(vec3 p) { return length(p) - 1.0; }\n".as_bytes(),
+            "f.glsl:1:7: GLSL is ASCII text; found `\u{e9}`",
+        ),
+    ] {
+        std::fs::write(dir.path().join("f.glsl"), body).unwrap();
+        let e = Scene::load(&scene).unwrap_err().to_string();
+        assert!(e.contains(want), "expected `{want}` in {e}");
+    }
 }
 
 #[test]

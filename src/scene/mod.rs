@@ -5,6 +5,7 @@
 pub mod codegen;
 pub mod motion;
 pub mod parse;
+pub mod source;
 pub mod types;
 pub mod validate;
 
@@ -57,12 +58,15 @@ impl Scene {
 
     /// Reads and checks a scene file.
     pub fn load(path: &Path) -> Result<Self, SceneError> {
-        let source = std::fs::read_to_string(path).map_err(|e| SceneError {
-            file: path.to_path_buf(),
-            line: 0,
-            col: 0,
-            message: format!("cannot read the scene file: {e}"),
-        })?;
+        let source =
+            source::read_text(path, "scene file", source::MAX_SCENE_BYTES).map_err(|e| {
+                SceneError {
+                    file: path.to_path_buf(),
+                    line: e.line,
+                    col: e.col,
+                    message: e.message,
+                }
+            })?;
         Self::from_source(&source, path)
     }
 
@@ -93,7 +97,22 @@ impl Scene {
                     message,
                 }
             };
-            match std::fs::read_to_string(&resolved) {
+            let read = source::read_text(&resolved, "Glsl file", source::MAX_GLSL_BYTES).and_then(
+                |text| match source::non_ascii(&text) {
+                    Some(e) => Err(e),
+                    None => Ok(text),
+                },
+            );
+            match read {
+                Err(e) if e.line > 0 => {
+                    // Inside the GLSL file: its own line and column.
+                    error = Some(SceneError {
+                        file: resolved.clone(),
+                        line: e.line,
+                        col: e.col,
+                        message: e.message,
+                    });
+                }
                 Ok(text) if !defines_sdf(&text) => {
                     error = Some(located(format!(
                         "Glsl: `{}` does not define `float sdf(vec3 p)`",
@@ -103,8 +122,9 @@ impl Scene {
                 Ok(text) => user_files.push((f.clone(), resolved, text)),
                 Err(e) => {
                     error = Some(located(format!(
-                        "Glsl: cannot read `{}`: {e}",
-                        resolved.display()
+                        "Glsl: `{}`: {}",
+                        resolved.display(),
+                        e.message
                     )));
                 }
             }

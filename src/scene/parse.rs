@@ -16,6 +16,10 @@ pub struct SceneError {
 
 impl std::fmt::Display for SceneError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        // Line 0: about the whole file, which has no place to point at.
+        if self.line == 0 {
+            return write!(f, "{}: {}", self.file.display(), self.message);
+        }
         write!(
             f,
             "{}:{}:{}: {}",
@@ -29,6 +33,12 @@ impl std::fmt::Display for SceneError {
 
 impl std::error::Error for SceneError {}
 
+/// How deep RON may nest. A tree level takes two to four RON levels
+/// (`Union([...])`, `SmoothUnion(radius: .., of: [...])`), so this leaves
+/// room for the deepest tree of every kind of node, and the validator's
+/// count of tree levels is the one limit a user meets.
+const RON_RECURSION_LIMIT: usize = 6 * super::validate::MAX_DEPTH + 16;
+
 /// Parses scene text; `file` names it in errors.
 pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
     // Optional fields are written plainly (`shininess: 8`, not `Some(8)`).
@@ -36,7 +46,7 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
         .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
         // Room for the deepest tree validation allows (a few levels of
         // RON per node); what is deeper is reported in the same words.
-        .with_recursion_limit(4 * super::validate::MAX_DEPTH + 16)
+        .with_recursion_limit(RON_RECURSION_LIMIT)
         .from_str::<SceneFile>(source)
         .map_err(|e| {
             let start = e.span.start;
@@ -77,7 +87,7 @@ fn offending_text(source: &str, span: &ron::error::Span) -> String {
             .unwrap_or(rest.len());
         &rest[..end]
     };
-    text.trim().chars().take(60).collect()
+    super::source::shown(text.trim())
 }
 
 fn char_to_byte(line: &str, chars: usize) -> usize {

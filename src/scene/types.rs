@@ -19,7 +19,7 @@ pub struct SceneFile {
     pub camera: Camera,
     #[serde(default = "default_lights")]
     pub lights: Vec<Light>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "unique_materials")]
     pub materials: BTreeMap<String, Material>,
     #[serde(default)]
     pub effects: Vec<Effect>,
@@ -158,6 +158,41 @@ pub enum Motion {
 }
 
 // ---------------------------------------------------------------- materials
+
+/// The materials map, where a name written twice is an error (as a field
+/// written twice is) rather than the last one silently winning.
+fn unique_materials<'de, D>(d: D) -> Result<BTreeMap<String, Material>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    struct Unique;
+    impl<'de> serde::de::Visitor<'de> for Unique {
+        type Value = BTreeMap<String, Material>;
+
+        fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+            f.write_str("a map of material names to materials")
+        }
+
+        fn visit_map<A: serde::de::MapAccess<'de>>(
+            self,
+            mut map: A,
+        ) -> Result<Self::Value, A::Error> {
+            let mut out = BTreeMap::new();
+            while let Some(name) = map.next_key::<String>()? {
+                if out.contains_key(&name) {
+                    return Err(serde::de::Error::custom(format!(
+                        "the material `{}` is defined twice",
+                        super::source::shown(&name)
+                    )));
+                }
+                let m = map.next_value::<Material>()?;
+                out.insert(name, m);
+            }
+            Ok(out)
+        }
+    }
+    d.deserialize_map(Unique)
+}
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]

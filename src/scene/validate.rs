@@ -6,6 +6,7 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use super::parse::{node_positions, string_position, SceneError};
+use super::source::shown;
 use super::types::*;
 
 /// More nodes than this would make a `map()` too slow to be useful and
@@ -336,9 +337,14 @@ impl Checker<'_> {
                 if self.materials.contains(name) {
                     Ok(())
                 } else {
-                    let known: Vec<_> = self.materials.iter().map(|m| format!("`{m}`")).collect();
+                    let known: Vec<_> = self
+                        .materials
+                        .iter()
+                        .map(|m| format!("`{}`", shown(m)))
+                        .collect();
                     Err(format!(
-                        "there is no material `{name}`; the scene defines {}",
+                        "there is no material `{}`; the scene defines {}",
+                        shown(name),
                         if known.is_empty() {
                             "none".to_string()
                         } else {
@@ -384,7 +390,7 @@ pub fn validate(scene: &SceneFile, source: &str, file: &Path) -> Result<(), Scen
         ));
     }
     for (name, m) in &scene.materials {
-        material(m).map_err(|e| top(format!("material `{name}`: {e}"), name))?;
+        material(m).map_err(|e| top(format!("material `{}`: {e}", shown(name)), name))?;
     }
     effects(&scene.effects).map_err(|e| top(e, "effects"))?;
     march(&scene.march, &scene.lighting).map_err(|e| top(e, "march"))?;
