@@ -33,7 +33,12 @@ fn devices(selector: Option<&DeviceSelector>) -> Result<()> {
     if all.is_empty() {
         return Err(vulkan::VkError::NoDevice.into());
     }
-    let chosen = choose(&all, selector).ok().map(|a| a.index);
+    // A device the user named must exist, here as for every command.
+    let chosen = match choose(&all, selector) {
+        Ok(a) => Some(a.index),
+        Err(e) if selector.is_some() => return Err(bad_input(e)),
+        Err(_) => None,
+    };
     for a in &all {
         println!(
             "{}: {}  [{}, Vulkan {}, timestamps {}{}]{}",
@@ -74,25 +79,20 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
     let mut desc = RenderDesc::for_scene(&scene, config.width, config.height)?;
     desc.workgroup = config.workgroup;
     let mut renderer = Renderer::new(&device, &desc)?;
-    if let Some((_, first)) = config.frames.first() {
-        output::remove_stale_temporaries(
-            first
-                .parent()
-                .filter(|p| !p.as_os_str().is_empty())
-                .unwrap_or(std::path::Path::new(".")),
-        );
-    }
+    output::remove_stale_temporaries(output::folder_of(&config.output));
     // Ctrl-C stops between frames: the frame at hand is written whole.
     crate::interrupt::install();
-    let total = config.frames.len();
-    for (done, (time, path)) in config.frames.iter().enumerate() {
+    let total = config.frame_count();
+    for done in 0..total {
         if crate::interrupt::requested() {
             return Err(
                 crate::interrupt::Interrupted(format!("wrote {done} of {total} frames")).into(),
             );
         }
+        let (time, path) = config.frame(done);
+        let path = &path;
         let frame = renderer
-            .frame(&scene.params(*time, config.width, config.height))
+            .frame(&scene.params(time, config.width, config.height))
             .with_context(|| format!("rendering t = {time}"))?;
         output::write_png(path, frame.width, frame.height, &frame.rgba, config.force)?;
         match frame.gpu_ms {

@@ -337,8 +337,32 @@ pub struct RenderConfig {
     pub height: u32,
     pub workgroup: [u32; 2],
     pub force: bool,
-    /// Each frame's time and file.
-    pub frames: Vec<(f32, PathBuf)>,
+    /// The output file, or the base name of a sequence's files.
+    pub output: PathBuf,
+    /// The first frame's time, and the time step of a sequence.
+    pub time: f32,
+    pub fps: f32,
+    /// A sequence of this many frames; one frame at `output` when `None`.
+    pub sequence: Option<u32>,
+}
+
+impl RenderConfig {
+    /// How many frames the job renders.
+    pub fn frame_count(&self) -> u32 {
+        self.sequence.unwrap_or(1)
+    }
+
+    /// Frame `i`'s time and file (computed as they are needed: a sequence
+    /// of billions of frames allocates nothing up front).
+    pub fn frame(&self, i: u32) -> (f32, PathBuf) {
+        match self.sequence {
+            None => (self.time, self.output.clone()),
+            Some(_) => (
+                (f64::from(self.time) + f64::from(i) / f64::from(self.fps)) as f32,
+                output::sequence_path(&self.output, i),
+            ),
+        }
+    }
 }
 
 impl RenderOpts {
@@ -350,29 +374,36 @@ impl RenderOpts {
                 self.fps
             )));
         }
-        let frames = match self.frames {
-            None => vec![(self.time, self.output.clone())],
-            Some(0) => return Err(bad_input("--frames must be at least 1")),
-            Some(n) => (0..n)
-                .map(|i| {
-                    (
-                        self.time + i as f32 / self.fps,
-                        output::sequence_path(&self.output, i),
-                    )
-                })
-                .collect(),
-        };
-        for (_, path) in &frames {
-            output::check_writable(path, self.force)?;
+        if self.frames == Some(0) {
+            return Err(bad_input("--frames must be at least 1"));
         }
-        Ok(RenderConfig {
+        let config = RenderConfig {
             scene: self.scene,
             width: self.width,
             height: self.height,
             workgroup: self.workgroup,
             force: self.force,
-            frames,
-        })
+            output: self.output,
+            time: self.time,
+            fps: self.fps,
+            sequence: self.frames,
+        };
+        if let Some(n) = config.sequence {
+            // Every frame's time must be a number the scene can be
+            // evaluated at: the last is the largest.
+            let last = f64::from(config.time) + f64::from(n - 1) / f64::from(config.fps);
+            if !(last.abs() < f64::from(f32::MAX)) {
+                return Err(bad_input(format!(
+                    "--frames {n} at --fps {} from --time {} reaches t = {last:e} s, beyond what \
+                     a scene's time can be",
+                    config.fps, config.time
+                )));
+            }
+            output::check_sequence_writable(&config.output, n, config.force)?;
+        } else {
+            output::check_writable(&config.output, config.force)?;
+        }
+        Ok(config)
     }
 }
 

@@ -34,7 +34,7 @@ pub fn sequence_path(base: &Path, index: u32) -> PathBuf {
 }
 
 /// The folder a path will be written into ("" means the current one).
-fn folder_of(path: &Path) -> &Path {
+pub fn folder_of(path: &Path) -> &Path {
     match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -105,6 +105,57 @@ pub fn check_writable(path: &Path, force: bool) -> Result<()> {
         )));
     }
     check_target(path, force)
+}
+
+/// The early check of a sequence of `count` frames named after `base`:
+/// the folder can be written and no frame's file exists (unless `force`,
+/// and then only regular files). It lists the folder once rather than
+/// looking up every name, so a sequence of billions of frames is checked
+/// as fast as one of three.
+pub fn check_sequence_writable(base: &Path, count: u32, force: bool) -> Result<()> {
+    let first = sequence_path(base, 0);
+    check_writable(&first, force)?;
+    let folder = folder_of(base);
+    let name0 = first
+        .file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or_default()
+        .to_string();
+    // `stem_0000.ext`: what comes before and after the number.
+    let Some(at) = name0.rfind("_0000") else {
+        return Ok(());
+    };
+    let (head, tail) = (&name0[..at + 1], &name0[at + 5..]);
+    let entries = std::fs::read_dir(folder).map_err(|e| {
+        bad_input(format!(
+            "cannot list the output folder `{}`: {e}",
+            folder.display()
+        ))
+    })?;
+    let mut found: Vec<(u64, PathBuf)> = Vec::new();
+    for e in entries.flatten() {
+        let name = e.file_name();
+        let Some(name) = name.to_str() else { continue };
+        let Some(digits) = name
+            .strip_prefix(head)
+            .and_then(|r| r.strip_suffix(tail))
+            .filter(|d| d.len() >= 4 && d.bytes().all(|b| b.is_ascii_digit()))
+        else {
+            continue;
+        };
+        // Only the name marcher would write for that index (`_00007` is not
+        // frame 7's).
+        if let Ok(i) = digits.parse::<u64>() {
+            if i < u64::from(count) && sequence_path(base, i as u32).file_name() == Some(e.file_name().as_os_str()) {
+                found.push((i, e.path()));
+            }
+        }
+    }
+    found.sort();
+    for (_, path) in found {
+        check_target(&path, force)?;
+    }
+    Ok(())
 }
 
 /// Whether a process with this id is running (on Linux, through /proc).
