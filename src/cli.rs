@@ -53,7 +53,7 @@ pub struct ViewOpts {
     #[arg(long, default_value = "on", value_parser = ["on", "off"])]
     pub vsync: String,
     /// Render at this fraction of the window and scale up (0.1 to 1).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub scale: f32,
     /// Scene time to start at, in seconds.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
@@ -68,7 +68,7 @@ pub struct ViewOpts {
     #[arg(long)]
     pub no_panel: bool,
     /// For scripts and tests: exit after this many frames.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub frames: Option<u64>,
     /// For scripts and tests: write the last frame to this PNG before exiting.
     #[arg(long)]
@@ -77,7 +77,7 @@ pub struct ViewOpts {
     #[arg(long, value_parser = parse_resize)]
     pub resize_at: Vec<(u64, u32, u32)>,
     /// For scripts and tests: exit a few frames after this many successful reloads.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub exit_after_reloads: Option<u32>,
     /// For scripts and tests: print median frame times, resident memory (after warm-up and at
     /// exit) and the camera's eye and view direction at exit.
@@ -161,18 +161,18 @@ impl ViewOpts {
 pub struct ProfileOpts {
     /// Scene file (RON); the built-in seed scene when absent.
     pub scene: Option<PathBuf>,
-    #[arg(long, default_value_t = 640)]
+    #[arg(long, default_value_t = 640, allow_negative_numbers = true)]
     pub width: u32,
-    #[arg(long, default_value_t = 360)]
+    #[arg(long, default_value_t = 360, allow_negative_numbers = true)]
     pub height: u32,
     /// Scene time in seconds (every frame renders the same instant).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub time: f32,
     /// Timed frames.
-    #[arg(long, default_value_t = 20)]
+    #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
     pub frames: u32,
     /// Untimed frames first.
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
     pub warmup: u32,
     /// Workgroup sizes, comma separated (8x8,16x8,...): a table of pass times per size.
     #[arg(long, default_value = "8x8", value_delimiter = ',', value_parser = parse_workgroup)]
@@ -192,14 +192,14 @@ pub struct SweepOpts {
     /// Folder for sweep.csv, sweep.md and sweep.png (made if missing).
     #[arg(short, long, default_value = "sweep")]
     pub out: PathBuf,
-    #[arg(long, default_value_t = 320)]
+    #[arg(long, default_value_t = 320, allow_negative_numbers = true)]
     pub width: u32,
-    #[arg(long, default_value_t = 180)]
+    #[arg(long, default_value_t = 180, allow_negative_numbers = true)]
     pub height: u32,
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub time: f32,
     /// Timed frames per setting (the median is reported).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub frames: u32,
     /// Knobs to sweep, comma separated; every one the scene uses when absent.
     #[arg(long, value_delimiter = ',')]
@@ -223,9 +223,9 @@ pub struct GalleryOpts {
     /// Folder the thumbnails go to, as NAME.png.
     #[arg(short, long, default_value = "docs/gallery")]
     pub out: PathBuf,
-    #[arg(long, default_value_t = 320)]
+    #[arg(long, default_value_t = 320, allow_negative_numbers = true)]
     pub width: u32,
-    #[arg(long, default_value_t = 180)]
+    #[arg(long, default_value_t = 180, allow_negative_numbers = true)]
     pub height: u32,
     /// Scene time in seconds.
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
@@ -294,19 +294,19 @@ pub struct RenderOpts {
     #[arg(short, long, default_value = "frame.png")]
     pub output: PathBuf,
     /// Image width in pixels.
-    #[arg(long, default_value_t = 1280)]
+    #[arg(long, default_value_t = 1280, allow_negative_numbers = true)]
     pub width: u32,
     /// Image height in pixels.
-    #[arg(long, default_value_t = 720)]
+    #[arg(long, default_value_t = 720, allow_negative_numbers = true)]
     pub height: u32,
     /// Scene time in seconds (of the first frame, with --frames).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub time: f32,
     /// Render a sequence of this many frames.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub frames: Option<u32>,
     /// Frames per second of the sequence (its time step is 1/fps).
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     pub fps: f32,
     /// Overwrite existing files.
     #[arg(long)]
@@ -392,7 +392,7 @@ impl RenderOpts {
             // Every frame's time must be a number the scene can be
             // evaluated at: the last is the largest.
             let last = f64::from(config.time) + f64::from(n - 1) / f64::from(config.fps);
-            if !(last.abs() < f64::from(f32::MAX)) {
+            if last.is_nan() || last.abs() >= f64::from(f32::MAX) {
                 return Err(bad_input(format!(
                     "--frames {n} at --fps {} from --time {} reaches t = {last:e} s, beyond what \
                      a scene's time can be",
@@ -405,6 +405,19 @@ impl RenderOpts {
         }
         Ok(config)
     }
+}
+
+/// The most frames `profile` and `sweep` time per setting: a measurement,
+/// not a soak (at lavapipe's seed frame rate, about an hour).
+pub const MAX_TIMED_FRAMES: u64 = 100_000;
+
+fn at_most_timed(flag: &str, n: u64) -> Result<()> {
+    if n > MAX_TIMED_FRAMES {
+        return Err(bad_input(format!(
+            "{flag} {n} is more than a measurement needs; at most {MAX_TIMED_FRAMES}"
+        )));
+    }
+    Ok(())
 }
 
 fn size_and_time(width: u32, height: u32, time: f32) -> Result<()> {
@@ -425,6 +438,8 @@ impl ProfileOpts {
         if self.frames == 0 {
             return Err(bad_input("--frames must be at least 1"));
         }
+        at_most_timed("--frames", u64::from(self.frames))?;
+        at_most_timed("--warmup", u64::from(self.warmup))?;
         if self.workgroup.is_empty() {
             return Err(bad_input("--workgroup needs at least one size"));
         }
@@ -491,12 +506,8 @@ pub fn parse_values(arg: &str) -> Result<(&'static str, Vec<crate::profile::swee
                 )))
             }
             (k, s) => {
-                let v = parse_number(k, s)?;
-                Value::Number(if crate::profile::sweep::is_integer(k) {
-                    v.round()
-                } else {
-                    v
-                })
+                // Checked (whole numbers for counts) with the scene.
+                Value::Number(parse_number(k, s)?)
             }
         };
         out.push(v);
@@ -547,6 +558,7 @@ impl SweepOpts {
         if self.frames == 0 {
             return Err(bad_input("--frames must be at least 1"));
         }
+        at_most_timed("--frames", u64::from(self.frames))?;
         let mut chosen: Vec<(&'static str, Vec<crate::profile::sweep::Value>)> = Vec::new();
         let mut explicit = Vec::new();
         for k in &self.knobs {
@@ -585,7 +597,7 @@ impl SweepOpts {
             }
             v
         };
-        Ok(names
+        let knobs: Vec<(String, Vec<crate::profile::sweep::Value>)> = names
             .into_iter()
             .map(|k| {
                 let values = chosen
@@ -596,8 +608,35 @@ impl SweepOpts {
                     .unwrap_or_else(|| default_values(k, scene));
                 (k.to_string(), values)
             })
-            .collect())
+            .collect();
+        // Every value passes the checks a scene file's value passes.
+        for (k, values) in &knobs {
+            for v in values {
+                check_knob_value(scene, k, v)?;
+            }
+        }
+        Ok(knobs)
     }
+}
+
+/// A sweep value is refused as the same value in a scene file would be
+/// (and a count must be a whole number).
+fn check_knob_value(
+    scene: &crate::scene::Scene,
+    knob: &str,
+    value: &crate::profile::sweep::Value,
+) -> Result<()> {
+    use crate::profile::sweep::{apply, is_integer, Value};
+    if let Value::Number(n) = value {
+        if is_integer(knob) && (n.fract() != 0.0 || !n.is_finite()) {
+            return Err(bad_input(format!(
+                "{knob}={n}: {knob} is a count; give a whole number"
+            )));
+        }
+    }
+    let applied = apply(scene, knob, *value);
+    crate::scene::validate::validate(&applied.file, "", &scene.path)
+        .map_err(|e| bad_input(format!("{knob}={value}: {}", e.message)))
 }
 
 #[cfg(test)]

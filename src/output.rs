@@ -146,7 +146,9 @@ pub fn check_sequence_writable(base: &Path, count: u32, force: bool) -> Result<(
         // Only the name marcher would write for that index (`_00007` is not
         // frame 7's).
         if let Ok(i) = digits.parse::<u64>() {
-            if i < u64::from(count) && sequence_path(base, i as u32).file_name() == Some(e.file_name().as_os_str()) {
+            if i < u64::from(count)
+                && sequence_path(base, i as u32).file_name() == Some(e.file_name().as_os_str())
+            {
                 found.push((i, e.path()));
             }
         }

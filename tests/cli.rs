@@ -242,9 +242,9 @@ fn a_missing_output_folder_is_named() {
 
 #[test]
 fn an_unknown_device_lists_the_real_ones() {
+    // `devices` too: a device named that does not exist is an error.
     let o = marcher(&["--device", "7", "devices"]);
-    // `devices` itself lists everything; choosing is for rendering.
-    assert!(o.status.success());
+    assert_fails(&o, 2, "there is no device 7");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
     let o = marcher(&["--device", "7", "render", "-o", out.to_str().unwrap()]);
@@ -383,4 +383,93 @@ fn a_file_made_during_a_sequence_is_not_clobbered() {
     for n in &names[..frames - 1] {
         assert!(image::open(dir.path().join(n)).is_ok(), "{n}");
     }
+}
+
+/// Absurd numbers get one line and exit 2 before any work: a frame rate
+/// whose sequence runs past any representable time, timing runs beyond a
+/// measurement, sweep values a scene file would refuse (or a fractional
+/// count), an unknown device for `devices`, and a negative size (named by
+/// the argument parser as the value it is, not as an unknown argument).
+#[test]
+fn absurd_numbers_are_refused_in_one_line() {
+    let cases: [(&[&str], &str); 8] = [
+        (
+            &["render", "--fps", "1e-45", "--frames", "3"],
+            "beyond what a scene's time can be",
+        ),
+        (&["profile", "--frames", "4294967295"], "at most 100000"),
+        (&["profile", "--warmup", "4294967295"], "at most 100000"),
+        (&["sweep", "--values", "steps=0.4"], "steps is a count"),
+        (
+            &["sweep", "--values", "steps=1e30"],
+            "march.max_steps must be from 1",
+        ),
+        (
+            &["sweep", "--values", "epsilon=1e39"],
+            "march.hit_epsilon must be a positive",
+        ),
+        (
+            &["--device", "nosuch", "devices"],
+            "no device's name contains `nosuch`",
+        ),
+        (
+            &["render", "--width", "-3"],
+            "invalid value '-3' for '--width",
+        ),
+    ];
+    for (args, want) in cases {
+        let o = marcher(args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: expected `{want}` in {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        // clap adds a "For more information" line to its own errors.
+        assert!(err.trim().lines().count() <= 3, "{err}");
+    }
+}
+
+/// A sequence of 4294967295 frames starts at once and holds no memory per
+/// frame (the old code allocated 137 GB up front and aborted).
+#[test]
+fn a_huge_sequence_allocates_nothing_per_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("h.png");
+    let child = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render",
+            "--width",
+            "16",
+            "--height",
+            "16",
+            "--frames",
+            "4294967295",
+            "-o",
+        ])
+        .arg(&base)
+        .env("MARCHER_VALIDATION", "0")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let first = dir.path().join("h_0000.png");
+    let start = std::time::Instant::now();
+    while !first.exists() {
+        assert!(start.elapsed().as_secs() < 60, "no first frame");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
+    let rss_kib: u64 = status
+        .lines()
+        .find(|l| l.starts_with("VmRSS"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|n| n.parse().ok())
+        .unwrap();
+    assert!(Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap()
+        .success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(rss_kib < 400 * 1024, "resident {rss_kib} KiB");
 }
