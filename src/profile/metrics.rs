@@ -99,6 +99,23 @@ mod tests {
         );
     }
 
+    /// Found by cargo-mutants: the pixel count is width times height (the
+    /// other tests' frames are one row), and with no pixel hit in both
+    /// frames the depth error is 0, not 0 / 0.
+    #[test]
+    fn a_frame_of_several_rows_and_one_with_no_hits() {
+        let mut a = frame(&[[0, 0, 0], [30, 0, 0], [0, 0, 0], [0, 0, 0]], &[-1.0; 4]);
+        let mut b = frame(&[[0, 0, 0]; 4], &[-1.0; 4]);
+        for f in [&mut a, &mut b] {
+            f.width = 2;
+            f.height = 2;
+        }
+        let m = compare(&a, &b);
+        assert_eq!(m.mean_error, 2.5);
+        assert!((m.psnr_db - 10.0 * (65025.0f64 / 75.0).log10()).abs() < 1e-9);
+        assert_eq!((m.hit_miss, m.depth_error), (0.0, 0.0));
+    }
+
     #[test]
     fn errors_are_measured_as_documented() {
         let a = frame(
