@@ -90,11 +90,10 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
             );
         }
         let (time, path) = config.frame(done);
-        let path = &path;
         let frame = renderer
             .frame(&scene.params(time, config.width, config.height))
             .with_context(|| format!("rendering t = {time}"))?;
-        output::write_png(path, frame.width, frame.height, &frame.rgba, config.force)?;
+        output::write_png(&path, frame.width, frame.height, &frame.rgba, config.force)?;
         match frame.gpu_ms {
             Some(ms) => println!(
                 "wrote {} ({}x{}, t = {time:.3} s, GPU {ms:.2} ms on {}: {})",

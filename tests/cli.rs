@@ -2,6 +2,8 @@
 //! they get it wrong. Every bad input gets one line, exit code 2 (1 for a
 //! system without Vulkan), and no file written.
 
+mod common;
+
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -359,13 +361,8 @@ fn a_file_made_during_a_sequence_is_not_clobbered() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let first = dir.path().join("f_0000.png");
     let last = dir.path().join(format!("f_{:04}.png", frames - 1));
-    let start = std::time::Instant::now();
-    while !first.exists() {
-        assert!(start.elapsed().as_secs() < 60, "no first frame");
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
+    common::wait_for(&dir.path().join("f_0000.png"));
     std::fs::write(&last, b"precious").unwrap();
     let o = child.wait_with_output().unwrap();
     assert_fails(&o, 2, &format!("f_{:04}.png", frames - 1));
@@ -451,12 +448,7 @@ fn a_huge_sequence_allocates_nothing_per_frame() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let first = dir.path().join("h_0000.png");
-    let start = std::time::Instant::now();
-    while !first.exists() {
-        assert!(start.elapsed().as_secs() < 60, "no first frame");
-        std::thread::sleep(std::time::Duration::from_millis(5));
-    }
+    common::wait_for(&dir.path().join("h_0000.png"));
     let status = std::fs::read_to_string(format!("/proc/{}/status", child.id())).unwrap();
     let rss_kib: u64 = status
         .lines()
@@ -464,11 +456,7 @@ fn a_huge_sequence_allocates_nothing_per_frame() {
         .and_then(|l| l.split_whitespace().nth(1))
         .and_then(|n| n.parse().ok())
         .unwrap();
-    assert!(Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success());
+    common::signal(child.id(), "-INT");
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(rss_kib < 400 * 1024, "resident {rss_kib} KiB");

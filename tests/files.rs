@@ -4,10 +4,12 @@
 //! the next run), `--force` replaces only regular files, and new files
 //! follow the umask.
 
+mod common;
+
 use std::os::unix::fs::PermissionsExt as _;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn marcher() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_marcher"));
@@ -124,24 +126,6 @@ fn spawn_sequence(base: &Path, frames: u32) -> Child {
         .unwrap()
 }
 
-fn signal(child: &Child, sig: &str) {
-    let ok = Command::new("kill")
-        .args([sig, &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill {sig}");
-}
-
-/// Waits until the sequence has written `n` frames.
-fn wait_for_frames(dir: &Path, n: usize) {
-    let start = Instant::now();
-    while names(dir).iter().filter(|f| f.ends_with(".png")).count() < n {
-        assert!(start.elapsed() < Duration::from_secs(60), "no frames");
-        std::thread::sleep(Duration::from_millis(1));
-    }
-}
-
 /// Ctrl-C at many points of a sequence: every run stops with exit 130 and
 /// one line, every file left is a whole frame, and no temporary is left.
 #[test]
@@ -150,10 +134,10 @@ fn interrupted_sequences_leave_no_temporary_files() {
     for round in 0..12u64 {
         let base = dir.path().join(format!("r{round}.png"));
         let child = spawn_sequence(&base, 100_000);
-        wait_for_frames(dir.path(), 1);
+        common::wait_for(&dir.path().join(format!("r{round}_0000.png")));
         // Vary where in a frame the signal lands.
         std::thread::sleep(Duration::from_micros(round * 1700));
-        signal(&child, "-INT");
+        common::signal(child.id(), "-INT");
         let o = child.wait_with_output().unwrap();
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(130), "round {round}: {err}");
@@ -182,9 +166,9 @@ fn a_killed_runs_leftovers_are_removed_by_the_next_run() {
     std::fs::write(dir.path().join(".marcher-4000000000-x1y2z3.part"), b"half").unwrap();
     for round in 0..4u64 {
         let child = spawn_sequence(&base, 100_000);
-        wait_for_frames(dir.path(), 1);
+        common::wait_for(&dir.path().join("k_0000.png"));
         std::thread::sleep(Duration::from_micros(round * 2300));
-        signal(&child, "-KILL");
+        common::signal(child.id(), "-KILL");
         let _ = child.wait_with_output().unwrap();
         for n in names(dir.path())
             .into_iter()

@@ -28,7 +28,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use marcher::render::params::Params;
-use marcher::render::{Frame, RenderDesc, Renderer};
+use marcher::render::Frame;
 use marcher::scene::Scene;
 use marcher::vulkan::Device;
 
@@ -153,13 +153,7 @@ fn render_with(
     h: u32,
     change: impl FnOnce(&mut Params),
 ) -> Frame {
-    let mut r = Renderer::new(device, &RenderDesc::for_scene(scene, w, h).unwrap()).unwrap();
-    let mut params = scene.params(T, w, h);
-    change(&mut params);
-    let f = r.frame(&params).unwrap();
-    drop(r);
-    common::assert_no_validation_errors(device);
-    f
+    common::render_with(device, scene, w, h, T, change)
 }
 
 fn load(path: &Path) -> Scene {

@@ -4,6 +4,7 @@
 
 use std::sync::Arc;
 
+use marcher::render::params::Params;
 use marcher::render::{Frame, RenderDesc, Renderer};
 use marcher::scene::Scene;
 use marcher::vulkan::Device;
@@ -47,15 +48,52 @@ pub fn is_lavapipe(device: &Device) -> bool {
 /// Renders one frame of `scene` at time `t` and checks no validation error
 /// was reported while doing so.
 pub fn render(device: &Arc<Device>, scene: &Scene, width: u32, height: u32, t: f32) -> Frame {
+    render_with(device, scene, width, height, t, |_| {})
+}
+
+/// `render`, with the frame's uniforms changed by `change` first.
+pub fn render_with(
+    device: &Arc<Device>,
+    scene: &Scene,
+    width: u32,
+    height: u32,
+    t: f32,
+    change: impl FnOnce(&mut Params),
+) -> Frame {
     let mut renderer = Renderer::new(
         device,
         &RenderDesc::for_scene(scene, width, height).unwrap(),
     )
     .unwrap();
-    let frame = renderer.frame(&scene.params(t, width, height)).unwrap();
+    let mut params = scene.params(t, width, height);
+    change(&mut params);
+    let frame = renderer.frame(&params).unwrap();
     drop(renderer);
     assert_no_validation_errors(device);
     frame
+}
+
+/// Waits (at most a minute) until a file a child process writes appears.
+pub fn wait_for(path: &std::path::Path) {
+    let start = std::time::Instant::now();
+    while !path.exists() {
+        assert!(
+            start.elapsed().as_secs() < 60,
+            "{} did not appear",
+            path.display()
+        );
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+}
+
+/// Sends a signal (`-INT`, `-KILL`) to a process with kill(1).
+pub fn signal(pid: u32, sig: &str) {
+    let ok = std::process::Command::new("kill")
+        .args([sig, &pid.to_string()])
+        .status()
+        .unwrap()
+        .success();
+    assert!(ok, "kill {sig} {pid}");
 }
 
 pub fn assert_no_validation_errors(device: &Device) {
