@@ -55,6 +55,7 @@ fn main() {
                 name,
                 source: &source,
                 defines,
+                optimize: true,
             };
             let key = format!("{name}{variant}");
             match shader_compile::compile_compute(&req, &lookup) {

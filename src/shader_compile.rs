@@ -5,11 +5,13 @@
 //! disk at build time and sources embedded in the binary at run time.
 
 /// One compile request: the file's name (for messages and relative includes),
-/// its source, and `#define`s.
+/// its source, `#define`s, and whether to optimize (a compile made only to
+/// find errors need not).
 pub struct CompileRequest<'a> {
     pub name: &'a str,
     pub source: &'a str,
     pub defines: &'a [(&'a str, &'a str)],
+    pub optimize: bool,
 }
 
 /// Compiles a compute shader. `includes` maps include names (relative to the
@@ -19,8 +21,7 @@ pub fn compile_compute(
     req: &CompileRequest<'_>,
     includes: &dyn Fn(&str) -> Option<String>,
 ) -> Result<Vec<u32>, String> {
-    let compiler = shaderc::Compiler::new()
-        .map_err(|e| format!("could not start the shaderc compiler: {e}"))?;
+    let compiler = compiler()?;
     let mut options = shaderc::CompileOptions::new()
         .map_err(|e| format!("could not create shaderc options: {e}"))?;
     options.set_target_env(
@@ -28,7 +29,11 @@ pub fn compile_compute(
         shaderc::EnvVersion::Vulkan1_2 as u32,
     );
     options.set_source_language(shaderc::SourceLanguage::GLSL);
-    options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+    options.set_optimization_level(if req.optimize {
+        shaderc::OptimizationLevel::Performance
+    } else {
+        shaderc::OptimizationLevel::Zero
+    });
     options.set_warnings_as_errors();
     for (k, v) in req.defines {
         options.add_macro_definition(k, Some(v));
@@ -55,6 +60,18 @@ pub fn compile_compute(
         )
         .map_err(|e| e.to_string())?;
     Ok(artifact.as_binary().to_vec())
+}
+
+/// The process's one compiler. glslang sets itself up (its built-in
+/// symbol tables, about 70 ms) whenever a compiler is created while no
+/// other exists, so a compiler per compile would pay that every time.
+/// shaderc's compiler may be used from several threads at once.
+fn compiler() -> Result<&'static shaderc::Compiler, String> {
+    static COMPILER: std::sync::OnceLock<Option<shaderc::Compiler>> = std::sync::OnceLock::new();
+    COMPILER
+        .get_or_init(|| shaderc::Compiler::new().ok())
+        .as_ref()
+        .ok_or_else(|| "could not start the shaderc compiler".to_string())
 }
 
 /// `#include "x"` is relative to the including file's folder; `#include <x>`

@@ -363,8 +363,11 @@ fn glsl_compile_errors_point_into_the_users_file() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains(&format!("{}:2", user.display())), "{err}");
-    assert!(err.contains("lenght"), "{err}");
+    assert!(
+        err.contains(&format!("{}:2:12: 'lenght'", user.display())),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
     assert!(!out.exists());
     // A file without the function is refused before compiling.
     std::fs::write(&user, "float other(vec3 p) { return 0.0; }\n").unwrap();
@@ -409,4 +412,180 @@ fn every_example_in_the_docs_parses() {
         }
     }
     assert!(scenes >= 2);
+}
+
+/// Renders `scene` with the CLI: (exit code, stderr, whether a PNG came).
+fn render_cli(dir: &Path, scene: &Path) -> (Option<i32>, String, bool) {
+    let out = dir.join("out.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+        ])
+        .args(["--width", "64", "--height", "36"])
+        .output()
+        .unwrap();
+    let made = out.exists();
+    let _ = std::fs::remove_file(&out);
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+        made,
+    )
+}
+
+/// Every way a `Glsl` file can try to reach outside its node is refused at
+/// its own file, line and column, exit 2, one line, nothing written, and
+/// never with an error in marcher's files.
+#[test]
+fn glsl_files_stay_inside_their_node() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.ron");
+    std::fs::write(&scene, "Scene(root: Glsl(file: \"f.glsl\", lipschitz: 1))").unwrap();
+    let sphere = "float sdf(vec3 p) { return length(p) - 1.0; }\n";
+    let cases: Vec<(String, &str)> = vec![
+        (
+            format!("{sphere}#define min max\n"),
+            "2:1: a Glsl file may not use the preprocessor",
+        ),
+        (
+            format!("#define mapD(p) 0.0\n{sphere}"),
+            "1:1: a Glsl file may not use the preprocessor",
+        ),
+        (format!("{sphere}#define LIGHT_COUNT 9\n"), "2:1:"),
+        (format!("{sphere}#undef SDF_GLSL\n"), "2:1:"),
+        (format!("#line 1 \"primary.comp\"\n{sphere}"), "1:1:"),
+        (
+            format!("#extension GL_EXT_debug_printf : enable\n{sphere}"),
+            "1:1:",
+        ),
+        (format!("#version 450\n{sphere}"), "1:1:"),
+        (format!("#if 0\n{sphere}#endif\n"), "1:1:"),
+        (format!("{sphere}  #endif\n"), "2:3:"),
+        (format!("#include \"inc/march.glsl\"\n{sphere}"), "1:1:"),
+        (format!("#include \"f.glsl\"\n{sphere}"), "1:1:"),
+        (
+            format!("layout(set = 0, binding = 0) buffer B {{ float x[]; }};\n{sphere}"),
+            "1:1: a Glsl file may not hold a layout qualifier",
+        ),
+        (
+            format!("{sphere}uniform float u;\n"),
+            "2:1: a Glsl file may not hold a uniform",
+        ),
+        (
+            format!("{sphere}shared float s[4];\n"),
+            "2:1: a Glsl file may not hold a shared",
+        ),
+        (
+            format!("{sphere}void main() {{}}\n"),
+            "2:6: a Glsl file may not define `main`",
+        ),
+        (
+            format!("{sphere}float k = 2.0;\n"),
+            "2:1: a Glsl file holds functions and `const` values only",
+        ),
+        (
+            "float sdf(vec3 p) {\n    return P.march.x;\n}\n".into(),
+            "2:12: 'P' : undeclared identifier",
+        ),
+        (
+            "float sdf(vec3 p) {\n    return mapD(p);\n}\n".into(),
+            "2:12: 'mapD'",
+        ),
+        (
+            "float sdf(vec3 p) {\n    return marcher_u0_helper(p);\n}\n".into(),
+            "2:12: `marcher_u0_helper` is a reserved name",
+        ),
+        (
+            "float sdf(vec3 p) {\n  return float(gl_GlobalInvocationID.x);\n}\n".into(),
+            "2:16: `gl_GlobalInvocationID` is a reserved name",
+        ),
+        (
+            "float sdf(vec3 p) { return length(p); }\nfloat sdf(vec3 p) { return 0.0; }\n".into(),
+            "2:7: 'sdf' : function already has a body",
+        ),
+        (
+            "float sdf(vec3 p) {\n  return length(p)\n}\n".into(),
+            "3:1: syntax error, unexpected RIGHT_BRACE",
+        ),
+        (
+            "float other(vec3 p) { return 0.0; }\n".into(),
+            "does not define `float sdf(vec3 p)`",
+        ),
+    ];
+    for (body, want) in &cases {
+        std::fs::write(dir.path().join("f.glsl"), body).unwrap();
+        let (code, err, made) = render_cli(dir.path(), &scene);
+        let err = err.trim();
+        assert_eq!(code, Some(2), "{body:?}: {err}");
+        assert!(!made, "{body:?}");
+        assert_eq!(err.lines().count(), 1, "{body:?}: {err}");
+        let located = if want.chars().next().unwrap().is_ascii_digit() {
+            format!("f.glsl:{want}")
+        } else {
+            want.to_string()
+        };
+        assert!(
+            err.contains(&located),
+            "{body:?}: expected `{located}` in {err}"
+        );
+        for theirs in ["primary.comp", "scene.glsl", "inc/", "marcher_u"] {
+            if !body.contains(theirs) {
+                assert!(!err.contains(theirs), "{body:?}: {err}");
+            }
+        }
+    }
+    // A byte-order mark is accepted.
+    std::fs::write(dir.path().join("f.glsl"), format!("\u{feff}{sphere}")).unwrap();
+    let (code, err, made) = render_cli(dir.path(), &scene);
+    assert!(code == Some(0) && made, "{err}");
+}
+
+/// Two files with a helper of the same name, one of them used by two
+/// nodes (under two spellings of its path), and names that are marcher's
+/// own macros and functions used as the user's locals: each file keeps its
+/// own meaning, and the distances are the user's.
+#[test]
+fn glsl_names_are_private_to_their_file() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("a.glsl"),
+        "const float R = 1.0;\nfloat helper(float x) { return x - R; }\n\
+         float mapD(vec3 p) { return helper(length(p)); }\n\
+         float sdf(vec3 p) {\n  float LIGHT_COUNT = 1.0; float MAX_LIGHTS = 0.0; float EVAL_COUNT = 1.0;\n  \
+         return mapD(p) * LIGHT_COUNT * EVAL_COUNT + MAX_LIGHTS;\n}\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("b.glsl"),
+        "const float R = 0.5;\nfloat helper(vec3 p) { return sdBox(p, vec3(R)); }\n\
+         float sdf(vec3 p) { return helper(p); }\n",
+    )
+    .unwrap();
+    let path = dir.path().join("s.ron");
+    let text = "Scene(root: Union([\n  Glsl(file: \"a.glsl\", lipschitz: 1),\n  \
+                Translate(by: (3, 0, 0), of: Glsl(file: \"./a.glsl\", lipschitz: 1)),\n  \
+                Translate(by: (0, 3, 0), of: Glsl(file: \"b.glsl\", lipschitz: 1)),\n]))";
+    let scene = Scene::from_source(text, &path).unwrap();
+    assert_eq!(scene.user_files.len(), 2, "a.glsl is compiled once");
+    let device = common::device();
+    let pts = common::points(300, [1.5, 1.5, 0.0], 3.0, 7);
+    let length = |q: [f32; 3]| (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
+    let cube = |q: [f32; 3]| {
+        let d = q.map(|x| x.abs() - 0.5);
+        length(d.map(|x| x.max(0.0))) + d[0].max(d[1]).max(d[2]).min(0.0)
+    };
+    for (p, s) in pts.iter().zip(common::probe(&device, &scene, &pts)) {
+        let a = length(*p) - 1.0;
+        let a2 = length([p[0] - 3.0, p[1], p[2]]) - 1.0;
+        let b = cube([p[0], p[1] - 3.0, p[2]]);
+        let want = a.min(a2).min(b);
+        assert!(
+            (s.distance - want).abs() < 1e-4,
+            "at {p:?}: {} vs {want}",
+            s.distance
+        );
+    }
 }

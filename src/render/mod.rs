@@ -9,7 +9,7 @@ pub mod probe;
 mod renderer;
 
 pub use params::Params;
-pub use passes::{pass_names, PassShader};
+pub use passes::{compile as compile_passes, pass_names, PassShader};
 pub use probe::Probe;
 pub use renderer::{Renderer, Target};
 

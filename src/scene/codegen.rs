@@ -12,6 +12,7 @@
 use std::fmt::Write as _;
 
 use super::types::*;
+use super::user_glsl;
 
 /// Generated source for one scene.
 #[derive(Clone, Debug, PartialEq)]
@@ -27,8 +28,10 @@ pub struct Inputs<'a> {
     pub scene: &'a SceneFile,
     /// Index of each material by name (the order of the uniform array).
     pub material_index: &'a dyn Fn(&str) -> usize,
-    /// Sources of `Glsl` nodes' files, in pre-order of the nodes.
+    /// The `Glsl` files' confined sources (`user_glsl`), each once.
     pub user_sources: &'a [String],
+    /// For each `Glsl` node in pre-order, its file's index.
+    pub user_nodes: &'a [usize],
 }
 
 pub fn num(x: f32) -> String {
@@ -218,11 +221,11 @@ impl Gen<'_> {
                 inherited,
             ),
             Node::Glsl { lipschitz, .. } => {
-                let u = self.user;
+                let file = self.inputs.user_nodes[self.user];
                 self.user += 1;
                 self.leaf(
                     k,
-                    &format!("user_sdf_{u}({p}) / {}", num(*lipschitz)),
+                    &format!("{}({p}) / {}", user_glsl::sdf_name(file), num(*lipschitz)),
                     inherited,
                 )
             }
@@ -505,13 +508,12 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
         .user_sources
         .iter()
         .enumerate()
-        .map(|(i, s)| (format!("user/{i}.glsl"), s.clone()))
+        .map(|(i, s)| (user_glsl::include_name(i), s.clone()))
         .collect();
-    for (i, (name, _)) in user_files.iter().enumerate() {
-        let _ = writeln!(
-            src,
-            "#define sdf user_sdf_{i}\n#include <{name}>\n#undef sdf"
-        );
+    // Each file once; its names are private to it (`user_glsl`), so no
+    // macro or function of marcher's can reach into it.
+    for (name, _) in &user_files {
+        let _ = writeln!(src, "#include <{name}>");
     }
 
     for (i, m) in scene.materials.values().enumerate() {

@@ -7,6 +7,7 @@ pub mod motion;
 pub mod parse;
 pub mod source;
 pub mod types;
+pub mod user_glsl;
 pub mod validate;
 
 use std::path::{Path, PathBuf};
@@ -45,8 +46,23 @@ pub struct Scene {
     pub file: SceneFile,
     /// Where it was read from (`<seed>` for the built-in one).
     pub path: PathBuf,
-    /// The `Glsl` nodes' files: (path as written, resolved path, source).
-    pub user_files: Vec<(PathBuf, PathBuf, String)>,
+    /// The `Glsl` nodes' files, each once however many nodes use it.
+    pub user_files: Vec<UserFile>,
+    /// For each `Glsl` node in pre-order, its file's index in `user_files`.
+    pub user_nodes: Vec<usize>,
+}
+
+/// A `Glsl` file as the scene uses it.
+#[derive(Clone, Debug)]
+pub struct UserFile {
+    /// The path as the scene file writes it.
+    pub written: PathBuf,
+    /// Where it was read from.
+    pub resolved: PathBuf,
+    /// Its text as read.
+    pub source: String,
+    /// Its text confined and renamed for its index (`user_glsl`).
+    pub confined: String,
 }
 
 impl Scene {
@@ -76,7 +92,8 @@ impl Scene {
         let file = parse::parse(source, path)?;
         validate::validate(&file, source, path)?;
         let dir = path.parent().unwrap_or(Path::new(""));
-        let mut user_files = Vec::new();
+        let mut user_files: Vec<UserFile> = Vec::new();
+        let mut user_nodes = Vec::new();
         let mut error = None;
         walk(&file.root, &mut |node| {
             let types::Node::Glsl { file: f, .. } = node else {
@@ -85,48 +102,13 @@ impl Scene {
             if error.is_some() {
                 return;
             }
-            let resolved = dir.join(f);
-            // Errors point at the file's name in the scene text.
-            let located = |message: String| {
-                let (line, col) =
-                    parse::string_position(source, &f.to_string_lossy(), 0).unwrap_or((1, 1));
-                SceneError {
-                    file: path.to_path_buf(),
-                    line,
-                    col,
-                    message,
+            match user_file(source, path, dir, f, &user_files) {
+                Ok(Known(i)) => user_nodes.push(i),
+                Ok(New(u)) => {
+                    user_nodes.push(user_files.len());
+                    user_files.push(*u);
                 }
-            };
-            let read = source::read_text(&resolved, "Glsl file", source::MAX_GLSL_BYTES).and_then(
-                |text| match source::non_ascii(&text) {
-                    Some(e) => Err(e),
-                    None => Ok(text),
-                },
-            );
-            match read {
-                Err(e) if e.line > 0 => {
-                    // Inside the GLSL file: its own line and column.
-                    error = Some(SceneError {
-                        file: resolved.clone(),
-                        line: e.line,
-                        col: e.col,
-                        message: e.message,
-                    });
-                }
-                Ok(text) if !defines_sdf(&text) => {
-                    error = Some(located(format!(
-                        "Glsl: `{}` does not define `float sdf(vec3 p)`",
-                        resolved.display()
-                    )));
-                }
-                Ok(text) => user_files.push((f.clone(), resolved, text)),
-                Err(e) => {
-                    error = Some(located(format!(
-                        "Glsl: `{}`: {}",
-                        resolved.display(),
-                        e.message
-                    )));
-                }
+                Err(e) => error = Some(e),
             }
         });
         if let Some(e) = error {
@@ -136,6 +118,7 @@ impl Scene {
             file,
             path: path.to_path_buf(),
             user_files,
+            user_nodes,
         })
     }
 
@@ -149,11 +132,12 @@ impl Scene {
 
     /// The generated `scene.glsl` and the user files it includes.
     pub fn generate(&self) -> codegen::Generated {
-        let sources: Vec<String> = self.user_files.iter().map(|(_, _, s)| s.clone()).collect();
+        let sources: Vec<String> = self.user_files.iter().map(|u| u.confined.clone()).collect();
         codegen::generate(&codegen::Inputs {
             scene: &self.file,
             material_index: &|n| self.material_index(n),
             user_sources: &sources,
+            user_nodes: &self.user_nodes,
         })
     }
 
@@ -172,19 +156,28 @@ impl Scene {
             message: format!("no shader named {shader_name}"),
             in_user_file: false,
         })?;
-        shader::compile(shader_name, source, &extra, defines).map_err(|e| {
-            let mut message = e;
-            let mut in_user_file = false;
-            for (i, (_, resolved, _)) in self.user_files.iter().enumerate() {
-                let name = format!("user/{i}.glsl");
-                if message.contains(&name) {
-                    in_user_file = true;
-                    message = message.replace(&name, &resolved.display().to_string());
+        shader::compile(shader_name, source, &extra, defines).map_err(|message| {
+            // The user's files were checked on their own, so an error in
+            // one is unexpected; it is still reported in the user's terms.
+            for (i, u) in self.user_files.iter().enumerate() {
+                let tag = format!("{}:", user_glsl::include_name(i));
+                if message.contains(&tag) {
+                    let e = user_glsl::located(&u.source, &message, i);
+                    return CompileError {
+                        message: format!(
+                            "{}:{}:{}: {}",
+                            u.resolved.display(),
+                            e.line,
+                            e.col,
+                            e.message
+                        ),
+                        in_user_file: true,
+                    };
                 }
             }
             CompileError {
                 message: message.trim().replace('\n', "; "),
-                in_user_file,
+                in_user_file: false,
             }
         })
     }
@@ -330,10 +323,67 @@ impl Scene {
     }
 }
 
-/// Whether a user's GLSL has the function a `Glsl` node calls.
-fn defines_sdf(text: &str) -> bool {
-    let squeezed: String = text.split_whitespace().collect::<Vec<_>>().join(" ");
-    squeezed.contains("float sdf(vec3") || squeezed.contains("float sdf (vec3")
+/// A `Glsl` node's file: one the scene already uses, or a new one.
+enum Found {
+    Known(usize),
+    New(Box<UserFile>),
+}
+use Found::{Known, New};
+
+/// Reads, confines and checks the file a `Glsl` node names (`written`,
+/// relative to `dir`), unless the scene already uses it. Errors inside the
+/// file are located in it; errors about the whole file, at its name in
+/// the scene text.
+fn user_file(
+    scene_text: &str,
+    scene_path: &Path,
+    dir: &Path,
+    written: &Path,
+    known: &[UserFile],
+) -> Result<Found, SceneError> {
+    let resolved = dir.join(written);
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    };
+    if let Some(i) = known.iter().position(|u| same(&u.resolved, &resolved)) {
+        return Ok(Known(i));
+    }
+    let index = known.len();
+    let read = source::read_text(&resolved, "Glsl file", source::MAX_GLSL_BYTES)
+        .and_then(|text| match source::non_ascii(&text) {
+            Some(e) => Err(e),
+            None => Ok(text),
+        })
+        .and_then(|text| {
+            let confined = user_glsl::confine(&text, index)?;
+            user_glsl::check(&text, &confined, index)?;
+            Ok((text, confined))
+        });
+    match read {
+        Ok((text, confined)) => Ok(New(Box::new(UserFile {
+            written: written.to_path_buf(),
+            resolved,
+            source: text,
+            confined: confined.text,
+        }))),
+        Err(e) if e.line > 0 => Err(SceneError {
+            file: resolved,
+            line: e.line,
+            col: e.col,
+            message: e.message,
+        }),
+        Err(e) => {
+            let (line, col) =
+                parse::string_position(scene_text, &written.to_string_lossy(), 0).unwrap_or((1, 1));
+            Err(SceneError {
+                file: scene_path.to_path_buf(),
+                line,
+                col,
+                message: format!("Glsl: `{}`: {}", resolved.display(), e.message),
+            })
+        }
+    }
 }
 
 /// The name of an effect as the file writes it.

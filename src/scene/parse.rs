@@ -56,7 +56,7 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
                     "the scene is nested deeper than {} levels",
                     super::validate::MAX_DEPTH
                 ),
-                code => code.to_string(),
+                code => quoted_shown(&code.to_string()),
             };
             if !found.is_empty() && !message.contains(&found) {
                 message.push_str(&format!(", found `{found}`"));
@@ -68,6 +68,23 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
                 message,
             }
         })
+}
+
+/// A RON message with the names it quotes (`...`) escaped and shortened,
+/// so a 100 kB field name does not make a 100 kB error.
+fn quoted_shown(message: &str) -> String {
+    message
+        .split('`')
+        .enumerate()
+        .map(|(i, part)| {
+            if i % 2 == 1 {
+                super::source::shown(part)
+            } else {
+                part.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("`")
 }
 
 /// The source between a span's ends (at most one line of it), or the word

@@ -27,7 +27,7 @@ impl Watcher {
     /// would lose) and reports changes to those files.
     pub fn new(scene: &Scene) -> Result<(Self, Receiver<()>)> {
         let mut files: Vec<PathBuf> = vec![absolute(&scene.path)];
-        files.extend(scene.user_files.iter().map(|(_, p, _)| absolute(p)));
+        files.extend(scene.user_files.iter().map(|u| absolute(&u.resolved)));
         let (tx, rx) = channel();
         let watched = files.clone();
         let mut debouncer = new_debouncer(

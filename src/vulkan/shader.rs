@@ -41,6 +41,7 @@ pub fn compile(
             name,
             source: source_text,
             defines,
+            optimize: true,
         },
         &lookup,
     )
