@@ -367,3 +367,49 @@ fn close_to_the_seed_programs_own_frame() {
         d.p99
     );
 }
+
+/// Wrapping a scene's root in a transform that does nothing leaves its
+/// picture as it was, glow included: a transform passes on its child's
+/// glowing part, not the whole child (which made the seed's floor glow).
+#[test]
+fn an_identity_wrapper_changes_no_picture() {
+    use marcher::scene::types::Node;
+    let device = common::device();
+    type Wrap = fn(Node) -> Node;
+    let wrappers: [(&str, Wrap); 5] = [
+        ("Translate by 0", |n| Node::Translate {
+            by: [0.0; 3],
+            of: Box::new(n),
+        }),
+        ("Rotate by 0 degrees", |n| Node::Rotate {
+            axis: [0.0, 1.0, 0.0],
+            degrees: 0.0,
+            of: Box::new(n),
+        }),
+        ("Scale by 1", |n| Node::Scale {
+            factor: 1.0,
+            of: Box::new(n),
+        }),
+        ("Round by 0", |n| Node::Round {
+            radius: 0.0,
+            of: Box::new(n),
+        }),
+        ("a Union of one", |n| Node::Union(vec![n])),
+    ];
+    for path in scene_files() {
+        let scene = load(&path);
+        let plain = render_with(&device, &scene, 96, 54, |_| {});
+        for (what, wrap) in &wrappers {
+            let mut wrapped = scene.clone();
+            wrapped.file.root = wrap(scene.file.root.clone());
+            let frame = render_with(&device, &wrapped, 96, 54, |_| {});
+            let off = common::pixels_differing(&plain.rgba, &frame.rgba, 2);
+            assert!(
+                off == 0,
+                "{}: {what} around the root changes {off} of {} pixels",
+                path.display(),
+                plain.rgba.len() / 4
+            );
+        }
+    }
+}

@@ -8,7 +8,7 @@ mod common;
 use std::path::Path;
 use std::process::Command;
 
-use marcher::scene::Scene;
+use marcher::scene::{user_glsl, Scene};
 
 fn error_of(text: &str) -> String {
     match Scene::from_source(text, Path::new("scene.ron")) {
@@ -412,6 +412,15 @@ fn every_example_in_the_docs_parses() {
         }
     }
     assert!(scenes >= 2);
+    // Every ```glsl block is a valid `Glsl` file.
+    let mut files = 0;
+    for block in doc.split("```glsl").skip(1) {
+        let code = block.split("```").next().unwrap();
+        let confined = user_glsl::confine(code, 0).unwrap_or_else(|e| panic!("{code}: {e:?}"));
+        user_glsl::check(code, &confined, 0).unwrap_or_else(|e| panic!("{code}: {e:?}"));
+        files += 1;
+    }
+    assert!(files >= 2);
 }
 
 /// Renders `scene` with the CLI: (exit code, stderr, whether a PNG came).

@@ -338,15 +338,28 @@ fn a_frame_past_the_timeout_ends_the_viewer_with_one_line() {
     );
 }
 
-/// The viewer's window once it shows, focused for the keys to come.
-fn focused_window(display: &str) -> String {
+/// The viewer's window once it shows, focused for the keys to come. With
+/// the whole suite running on two cores a start can take a while; a viewer
+/// that ended instead fails at once, with what it said.
+fn focused_window(display: &str, viewer: &mut Child) -> String {
     let start = Instant::now();
     let window = loop {
         let found = xdotool(display, &["search", "--name", "marcher"]);
         if let Some(id) = found.split_whitespace().next() {
             break id.to_string();
         }
-        assert!(start.elapsed() < Duration::from_secs(30), "no window");
+        if let Ok(Some(status)) = viewer.try_wait() {
+            let mut err = String::new();
+            if let Some(mut e) = viewer.stderr.take() {
+                let _ = std::io::Read::read_to_string(&mut e, &mut err);
+            }
+            panic!("the viewer ended ({status}) before its window showed: {err}");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no window after {:?}",
+            start.elapsed()
+        );
         std::thread::sleep(Duration::from_millis(100));
     };
     xdotool(display, &["windowfocus", "--sync", &window]);
@@ -436,9 +449,9 @@ fn keys_and_the_mouse_drive_the_viewer() {
         .env("MARCHER_VALIDATION", "0")
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
-    let child = cmd.spawn().unwrap();
+    let mut child = cmd.spawn().unwrap();
     let d = x.display.as_str();
-    let window = focused_window(d);
+    let window = focused_window(d, &mut child);
 
     let before = f12(d, dir.path());
     // The ambient slider (0.2 of 0..1) sits at y = 302 in the panel; drag
@@ -530,7 +543,7 @@ fn keys_and_the_mouse_drive_the_viewer() {
 #[test]
 fn w_flies_the_eye_forward_along_the_view() {
     let x = Xvfb::start();
-    let child = x.view(
+    let mut child = x.view(
         &[
             "--windowed",
             "320x180",
@@ -545,7 +558,7 @@ fn w_flies_the_eye_forward_along_the_view() {
         &[("MARCHER_VALIDATION", "0")],
     );
     let d = x.display.as_str();
-    focused_window(d);
+    focused_window(d, &mut child);
     xdotool(d, &["keydown", "w"]);
     std::thread::sleep(Duration::from_millis(800));
     xdotool(d, &["keyup", "w"]);

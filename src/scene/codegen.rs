@@ -244,12 +244,15 @@ impl Gen<'_> {
             Node::Round { radius, of } => {
                 let (c, g) = self.node(of, p, inherited);
                 self.pass(k, c, &format!("d{c} - {}", num(*radius)));
-                (k, g.map(|_| format!("d{k}")))
+                // The glowing part grows with the rest.
+                let g = g.map(|g| self.glow_value(k, &format!("{g} - {}", num(*radius))));
+                (k, g)
             }
             Node::Onion { thickness, of } => {
                 let (c, g) = self.node(of, p, inherited);
                 self.pass(k, c, &format!("abs(d{c}) - {}", num(*thickness)));
-                (k, g.map(|_| format!("d{k}")))
+                let g = g.map(|g| self.glow_value(k, &format!("abs({g}) - {}", num(*thickness))));
+                (k, g)
             }
             Node::Blend { amount, a, b } => {
                 let (ca, ga) = self.node(a, p, inherited);
@@ -369,7 +372,23 @@ impl Gen<'_> {
     ) -> (usize, Option<String>) {
         let (c, g) = self.node(of, &format!("p{k}"), inherited);
         self.pass(k, c, &format!("d{c}{scale}"));
-        (k, g.map(|_| format!("d{k}")))
+        // The child's glowing part, moved the same way (not the whole
+        // child: a transform above a union with one glowing member must not
+        // make the others glow).
+        let g = g.map(|g| {
+            if scale.is_empty() {
+                g
+            } else {
+                self.glow_value(k, &format!("{g}{scale}"))
+            }
+        });
+        (k, g)
+    }
+
+    /// Names a node's glow distance `g{k}`.
+    fn glow_value(&mut self, k: usize, expr: &str) -> String {
+        self.line(&format!("float g{k} = {expr};"));
+        format!("g{k}")
     }
 
     fn fold(
@@ -450,8 +469,20 @@ impl Gen<'_> {
                 self.line(&format!("s{k} = mixSurface(s{c}, s{k}, h{k}_{c}.y);"));
             }
         }
-        let any = kids.iter().any(|(_, g)| g.is_some());
-        (k, any.then(|| format!("d{k}")))
+        let glows: Vec<&String> = kids.iter().filter_map(|(_, g)| g.as_ref()).collect();
+        let g = if glows.is_empty() {
+            None
+        } else if glows.len() < kids.len() && op == "opSmoothUnion" {
+            // Only some members glow: the glow is theirs, as in a union.
+            let mut e = glows[0].clone();
+            for g in &glows[1..] {
+                e = format!("min({e}, {g})");
+            }
+            Some(self.glow_value(k, &e))
+        } else {
+            Some(format!("d{k}"))
+        };
+        (k, g)
     }
 }
 
