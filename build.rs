@@ -9,11 +9,17 @@ use glslang_link as _;
 
 #[path = "src/shader_compile.rs"]
 mod shader_compile;
+// The limits the shaders size arrays by (`shader_compile` defines them).
+#[allow(dead_code)]
+#[path = "src/limits.rs"]
+mod limits;
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap()).join("shaders");
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
     println!("cargo:rerun-if-changed=shaders");
+    println!("cargo:rerun-if-changed=src/limits.rs");
+    println!("cargo:rerun-if-changed=src/shader_compile.rs");
 
     let mut files = Vec::new();
     collect(&root, &root, &mut files);

@@ -35,8 +35,9 @@
 
 Surface material0(vec3 pw, vec3 po, float trap) {
     MaterialParams m = P.materials[0];
-    int level = clamp(int(trap + 0.5), 0, int(m.extra.z) - 1);
-    return Surface(m.levels[level].rgb, m.color.a, m.coeffs, m.other.a, m.extra.y, 0.0);
+    int level = clamp(int(trap + 0.5), 0, int(m.level_count) - 1);
+    return Surface(m.levels[level].rgb, m.emission, vec4(m.ambient, m.diffuse, m.specular, m.shininess),
+                   m.reflectivity, m.glows, 0.0);
 }
 
 float mapD(vec3 p) {

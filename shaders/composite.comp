@@ -24,7 +24,7 @@ void main() {
     }
     GPixel g = readGPixel(pixel, i);
     bool hit = g.hit;
-    vec3 c = P.background.rgb;
+    vec3 c = P.background;
     Surface s = noSurface();
     if (hit) {
         s = mapM(g.pos).s;
@@ -55,7 +55,7 @@ void main() {
     // The halo shows around glowing surfaces, not on them: a ray that ends
     // on one keeps its shaded colour (the seed's look).
     if (!(hit && s.glow > 0.5)) {
-        c += P.glow.rgb * P.glow.a * g.glow;
+        c += P.glow_color * P.glow_intensity * g.glow;
     }
 #endif
     // A sample that came out NaN or infinite marks the pixel with alpha 0,

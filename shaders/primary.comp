@@ -14,11 +14,11 @@ void main() {
     if (!pixelOf(pixel, i)) {
         return;
     }
-    vec3 ro = P.cam_pos.xyz;
+    vec3 ro = P.eye;
     vec3 rd = cameraRay(pixel, PC.sample_index);
     March m = march(ro, rd);
     vec3 p = ro + rd * m.t;
-    vec3 n = m.hit ? estimateNormal(p, P.march.z) : vec3(0.0);
+    vec3 n = m.hit ? estimateNormal(p, P.normal_epsilon) : vec3(0.0);
     writeGPixel(i, m.hit, m.t, n, m.glow);
 #ifdef WRITE_DEPTH
     if (PC.sample_index == 0u) {

@@ -17,10 +17,10 @@ vec3 traceOnce(vec3 ro, vec3 rd, out bool hit, out vec3 p, out vec3 n, out Surfa
     p = ro + rd * m.t;
     n = vec3(0.0);
     s = noSurface();
-    vec3 c = P.background.rgb;
+    vec3 c = P.background;
     if (m.hit) {
         s = mapM(p).s;
-        n = estimateNormal(p, P.march.z);
+        n = estimateNormal(p, P.normal_epsilon);
         float visible[MAX_LIGHTS] = allVisible();
 #if SHADOW_MODE > 0
         lightVisibility(p, n, visible);
@@ -33,7 +33,7 @@ vec3 traceOnce(vec3 ro, vec3 rd, out bool hit, out vec3 p, out vec3 n, out Surfa
     }
 #if GLOW
     if (!(m.hit && s.glow > 0.5)) {
-        c += P.glow.rgb * P.glow.a * m.glow;
+        c += P.glow_color * P.glow_intensity * m.glow;
     }
 #endif
     return c;

@@ -1,5 +1,6 @@
 //! The commands, run on a parsed and validated configuration.
 
+use crate::render::Params;
 use anyhow::{Context as _, Result};
 
 use crate::cli::{Command, GalleryConfig, Opts, ProfileOpts, RenderConfig, SweepOpts};
@@ -91,7 +92,12 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
         }
         let (time, path) = config.frame(done);
         let frame = renderer
-            .frame(&scene.params(time, config.width, config.height))
+            .frame(&Params::from_scene(
+                &scene,
+                time,
+                config.width,
+                config.height,
+            ))
             .with_context(|| format!("rendering t = {time}"))?;
         output::write_png(&path, frame.width, frame.height, &frame.rgba, config.force)?;
         match frame.gpu_ms {
@@ -132,7 +138,12 @@ fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<
         let desc = RenderDesc::for_scene(scene, config.width, config.height)?;
         let mut renderer = Renderer::new(&device, &desc)?;
         let frame = renderer
-            .frame(&scene.params(config.time, config.width, config.height))
+            .frame(&Params::from_scene(
+                scene,
+                config.time,
+                config.width,
+                config.height,
+            ))
             .with_context(|| format!("rendering {}", path.display()))?;
         if frame.invalid_pixels() > 0 {
             log::warn!(

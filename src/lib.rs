@@ -12,6 +12,7 @@ pub mod app;
 pub mod cli;
 pub mod error;
 pub mod interrupt;
+pub mod limits;
 pub mod output;
 pub mod profile;
 pub mod render;

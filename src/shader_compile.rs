@@ -35,6 +35,9 @@ pub fn compile_compute(
         shaderc::OptimizationLevel::Zero
     });
     options.set_warnings_as_errors();
+    for (k, v) in crate::limits::shader_defines() {
+        options.add_macro_definition(k, Some(&v));
+    }
     for (k, v) in req.defines {
         options.add_macro_definition(k, Some(v));
     }

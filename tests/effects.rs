@@ -5,6 +5,7 @@
 
 mod common;
 
+use marcher::render::Params;
 use marcher::render::{RenderDesc, Renderer};
 use marcher::scene::Scene;
 
@@ -96,7 +97,7 @@ fn an_unlisted_effect_costs_no_evaluations() {
     let evals = |scene: &Scene| -> u64 {
         let desc = RenderDesc::for_scene_with(scene, w, h, true).unwrap();
         let mut r = Renderer::new(&device, &desc).unwrap();
-        let f = r.frame(&scene.params(1.0, w, h)).unwrap();
+        let f = r.frame(&Params::from_scene(scene, 1.0, w, h)).unwrap();
         f.evals.unwrap().iter().map(|&e| u64::from(e)).sum()
     };
     let with = evals(&Scene::seed());
@@ -131,8 +132,10 @@ fn uniform_settings_change_the_picture_without_new_code() {
     let device = common::device();
     let desc = RenderDesc::for_scene(&base, 64, 36).unwrap();
     let mut r = Renderer::new(&device, &desc).unwrap();
-    let a = r.frame(&base.params(1.0, 64, 36)).unwrap();
-    let b = r.frame(&brighter.params(1.0, 64, 36)).unwrap();
+    let a = r.frame(&Params::from_scene(&base, 1.0, 64, 36)).unwrap();
+    let b = r
+        .frame(&Params::from_scene(&brighter, 1.0, 64, 36))
+        .unwrap();
     let changed = common::pixels_differing(&a.rgba, &b.rgba, 0);
     assert!(changed > 64 * 36 / 2, "only {changed} pixels changed");
     common::assert_no_validation_errors(&device);

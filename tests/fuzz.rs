@@ -11,6 +11,7 @@
 //! Deterministic: the mutants come from a fixed seed, so a failure names a
 //! mutant that reproduces.
 
+use marcher::render::Params;
 use std::collections::HashSet;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
@@ -374,7 +375,7 @@ fn mutated_scenes_are_refused_with_a_location_or_compile() {
             Ok(scene) => {
                 // The uniform block and the view at awkward times.
                 for t in [0.0, 1.0, -1e30, 3.0e38] {
-                    let _ = scene.params(t, 97, 31);
+                    let _ = Params::from_scene(&scene, t, 97, 31);
                     let _ = scene.view(t);
                 }
                 Outcome::Accepted(hash(&scene.generate().source), Box::new(scene))

@@ -3,6 +3,7 @@
 
 mod common;
 
+use marcher::render::Params;
 use std::path::{Path, PathBuf};
 
 use marcher::render::{RenderDesc, Renderer};
@@ -39,7 +40,7 @@ fn every_scene_renders_without_invalid_pixels() {
     for path in scene_files() {
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let mut r = Renderer::new(&device, &RenderDesc::for_scene(&scene, w, h).unwrap()).unwrap();
-        let f = r.frame(&scene.params(1.0, w, h)).unwrap();
+        let f = r.frame(&Params::from_scene(&scene, 1.0, w, h)).unwrap();
         assert_eq!(
             f.invalid_pixels(),
             0,
@@ -76,7 +77,7 @@ fn an_infinite_pixel_is_caught() {
     );
     let device = common::device();
     let mut r = Renderer::new(&device, &RenderDesc::for_scene(&scene, 32, 18).unwrap()).unwrap();
-    let f = r.frame(&scene.params(0.0, 32, 18)).unwrap();
+    let f = r.frame(&Params::from_scene(&scene, 0.0, 32, 18)).unwrap();
     assert!(
         f.invalid_pixels() > 0,
         "the infinite colours went unnoticed"

@@ -231,28 +231,29 @@ fn small_changes(scene: &Scene) -> Vec<Change> {
                 // A pixel spans 2 tan(fov/2) / width at unit distance; a
                 // quarter of that at the eye's distance from the origin,
                 // which the gallery's cameras look at or near.
-                let e = p.cam_pos;
+                let e = p.eye;
                 let dist = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt().max(1.0);
-                let step = 0.25 * 2.0 * e[3] / p.counts[2] as f32 * dist;
+                let step = 0.25 * 2.0 * p.tan_half_fov / p.width as f32 * dist;
                 for k in 0..3 {
-                    p.cam_pos[k] += p.cam_right[k] * step;
+                    p.eye[k] += p.right[k] * step;
                 }
             }),
         ),
         (
             "3% less diffuse light",
-            Box::new(|p: &mut Params| p.phong[1] *= 0.97),
+            Box::new(|p: &mut Params| p.diffuse *= 0.97),
         ),
         (
             "the first light moved by 1% of its distance",
             Box::new(|p: &mut Params| {
-                let l = &mut p.lights[0].pos;
-                if l[3] > 0.5 {
+                let directional = p.lights[0].directional > 0.5;
+                let eye = p.eye;
+                let l = &mut p.lights[0].position;
+                if directional {
                     // Directional: turned by about half a degree.
                     let n = (l[0] * l[0] + l[1] * l[1] + l[2] * l[2]).sqrt();
                     l[0] += 0.01 * n;
                 } else {
-                    let eye = p.cam_pos;
                     let d = ((l[0] - eye[0]).powi(2)
                         + (l[1] - eye[1]).powi(2)
                         + (l[2] - eye[2]).powi(2))
@@ -262,10 +263,10 @@ fn small_changes(scene: &Scene) -> Vec<Change> {
             }),
         ),
     ];
-    if scene.params(T, W, H).effects[2] > 0.0 {
+    if Params::from_scene(scene, T, W, H).shadow_k > 0.0 {
         v.push((
             "a penumbra a quarter narrower (soft shadow k times 4/3)",
-            Box::new(|p: &mut Params| p.effects[2] *= 4.0 / 3.0),
+            Box::new(|p: &mut Params| p.shadow_k *= 4.0 / 3.0),
         ));
     }
     v
@@ -316,7 +317,7 @@ fn the_portable_tolerance_catches_real_changes() {
     };
     let golden = read_golden(&case);
     let seed = Scene::seed();
-    let later = seed.params(T + 0.02, case.width, case.height);
+    let later = Params::from_scene(&seed, T + 0.02, case.width, case.height);
     let cases: [(&str, Scene, Change); 3] = [
         (
             "light moved (t = 1.02)",

@@ -4,6 +4,7 @@
 
 mod common;
 
+use marcher::render::Params;
 use std::process::Command;
 
 use glam::Vec3;
@@ -103,7 +104,7 @@ fn every_frame_s_passes_fit_in_its_total() {
         let scene = Scene::load(&path).unwrap();
         let mut r =
             Renderer::new(&device, &RenderDesc::for_scene(&scene, 48, 27).unwrap()).unwrap();
-        let f = r.frame(&scene.params(1.0, 48, 27)).unwrap();
+        let f = r.frame(&Params::from_scene(&scene, 1.0, 48, 27)).unwrap();
         let names: Vec<&str> = f.passes.iter().map(|p| p.name).collect();
         assert_eq!(names, marcher::render::pass_names(&scene));
         let sum: f64 = f.passes.iter().map(|p| p.ms).sum();
@@ -127,7 +128,7 @@ fn instrumented(
         &RenderDesc::for_scene_with(scene, w, h, true).unwrap(),
     )
     .unwrap();
-    r.frame(&scene.params(1.0, w, h)).unwrap()
+    r.frame(&Params::from_scene(scene, 1.0, w, h)).unwrap()
 }
 
 #[test]

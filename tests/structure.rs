@@ -6,6 +6,7 @@ mod common;
 
 use common::{luminance, mean_rgb, rgb};
 use glam::Vec3;
+use marcher::render::Params;
 use marcher::scene::Scene;
 
 const W: u32 = 320;
@@ -64,7 +65,7 @@ fn ground_is_lit_and_the_shadow_is_darker() {
     let scene = Scene::seed();
     let frame = common::render(&device, &scene, W, H, T);
     let view = scene.view(T);
-    let light = Vec3::from_slice(&scene.params(T, W, H).lights[0].pos[..3]);
+    let light = Vec3::from_slice(&Params::from_scene(&scene, T, W, H).lights[0].position);
     let shadow = shadow_on_ground(light, Vec3::ZERO);
     // Three units toward the camera from the shadow's centre, clear of
     // every sponge's shadow.
@@ -136,5 +137,114 @@ fn glow_makes_pixels_beside_a_sponge_pinker_and_leaves_the_rest() {
     assert!(
         far_change <= 1.0,
         "glow changed a pixel far from any sponge by {far_change}"
+    );
+}
+
+/// The uniform block, member by member: every name and offset in the
+/// compiled SPIR-V (read with spirq) equals the Rust struct's, nested
+/// structs and array strides included. A member added, moved or renamed on
+/// one side only fails here.
+#[test]
+fn the_uniform_block_is_the_same_in_rust_and_glsl() {
+    use marcher::render::params::{LightParams, MaterialParams};
+    use spirq::ty::{StructType, Type};
+    use std::mem::{offset_of, size_of};
+
+    macro_rules! members {
+        ($t:ty: $($f:ident),* $(,)?) => {
+            vec![$((stringify!($f).to_string(), offset_of!($t, $f))),*]
+        };
+    }
+    let rust_params = members!(Params: eye, tan_half_fov, right, time, up, hit_epsilon, forward,
+        max_distance, ambient, diffuse, specular, shininess, glow_color, glow_intensity,
+        background, glow_radius, normal_epsilon, attenuation, shadow_k, ao_distance, ao_strength,
+        footprint_epsilon, shadow_epsilon, max_steps, shadow_steps, width, height, unused, lights,
+        materials);
+    let rust_light = members!(LightParams: position, directional, color, unused);
+    let rust_material = members!(MaterialParams: color, emission, second_color, reflectivity,
+        ambient, diffuse, specular, shininess, texture_scale, glows, level_count, unused, levels);
+
+    // The composite pass reads the whole block, lights and materials too;
+    // compiled without optimization, which would strip the names.
+    let generated = Scene::seed().generate();
+    let spirv = marcher::shader_compile::compile_compute(
+        &marcher::shader_compile::CompileRequest {
+            name: "composite.comp",
+            source: marcher::vulkan::shader::source("composite.comp").unwrap(),
+            defines: &[],
+            optimize: false,
+        },
+        &|name| match name {
+            "scene.glsl" => Some(generated.source.clone()),
+            n => marcher::vulkan::shader::source(n).map(str::to_string),
+        },
+    )
+    .expect("composite compiles");
+    let entries = spirq::ReflectConfig::new()
+        .spv(spirv.as_slice())
+        .ref_all_rscs(true)
+        .reflect()
+        .expect("spirq reads the SPIR-V");
+    let block = entries[0]
+        .vars
+        .iter()
+        .find_map(|v| match v {
+            spirq::var::Variable::Descriptor { desc_bind, ty, .. }
+                if desc_bind.set() == 0 && desc_bind.bind() == 1 =>
+            {
+                Some(ty.clone())
+            }
+            _ => None,
+        })
+        .expect("the uniform block at set 0, binding 1");
+    let Type::Struct(block) = block else {
+        panic!("the block is not a struct: {block:?}")
+    };
+    let layout = |s: &StructType| -> Vec<(String, usize)> {
+        s.members
+            .iter()
+            .map(|m| (m.name.clone().unwrap_or_default(), m.offset.unwrap()))
+            .collect()
+    };
+    assert_eq!(layout(&block), rust_params, "Params");
+    let array = |name: &str| match &block
+        .members
+        .iter()
+        .find(|m| m.name.as_deref() == Some(name))
+    {
+        Some(m) => match &m.ty {
+            Type::Array(a) => (a.nelement, a.stride, (*a.element_ty).clone()),
+            t => panic!("{name} is not an array: {t:?}"),
+        },
+        None => panic!("no member {name}"),
+    };
+    for (name, count, stride, rust) in [
+        (
+            "lights",
+            marcher::limits::MAX_LIGHTS,
+            size_of::<LightParams>(),
+            &rust_light,
+        ),
+        (
+            "materials",
+            marcher::limits::MAX_MATERIALS,
+            size_of::<MaterialParams>(),
+            &rust_material,
+        ),
+    ] {
+        let (n, s, element) = array(name);
+        assert_eq!(n, Some(count as u32), "{name}: length");
+        assert_eq!(s, Some(stride), "{name}: stride");
+        let Type::Struct(element) = element else {
+            panic!("{name}: not structs")
+        };
+        assert_eq!(&layout(&element), rust, "{name}");
+    }
+    // The block ends where Rust's struct does.
+    let last = block.members.last().unwrap();
+    let (_, stride, _) = array("materials");
+    assert_eq!(
+        last.offset.unwrap() + marcher::limits::MAX_MATERIALS * stride.unwrap(),
+        size_of::<Params>()
     );
 }

@@ -4,6 +4,7 @@
 mod common;
 
 use ash::vk;
+use marcher::render::Params;
 use marcher::render::{RenderDesc, Renderer};
 use marcher::scene::Scene;
 use marcher::vulkan::{shader, Device};
@@ -98,7 +99,9 @@ fn gpu_time_is_measured_and_workgroups_do_not_change_the_image() {
         let mut desc = RenderDesc::for_scene(&scene, 97, 61).unwrap(); // not a multiple of any workgroup
         desc.workgroup = workgroup;
         let mut renderer = Renderer::new(&device, &desc).unwrap();
-        let frame = renderer.frame(&scene.params(1.0, 97, 61)).unwrap();
+        let frame = renderer
+            .frame(&Params::from_scene(&scene, 1.0, 97, 61))
+            .unwrap();
         let ms = frame.gpu_ms.unwrap();
         assert!(ms > 0.0 && ms < 10_000.0, "GPU time {ms} ms");
         images.push(frame.rgba);
@@ -126,7 +129,8 @@ fn devices_open_and_close_without_leaks() {
             &RenderDesc::for_scene(&Scene::seed(), 8, 8).unwrap(),
         )
         .unwrap();
-        r.frame(&Scene::seed().params(0.0, 8, 8)).unwrap();
+        r.frame(&Params::from_scene(&Scene::seed(), 0.0, 8, 8))
+            .unwrap();
         drop(r);
         drop(device);
         assert_eq!(

@@ -43,7 +43,7 @@ layout(push_constant) uniform Push {
 
 bool pixelOf(out uvec2 pixel, out uint index) {
     pixel = gl_GlobalInvocationID.xy;
-    uvec2 extent = P.counts.zw;
+    uvec2 extent = uvec2(P.width, P.height);
     index = pixel.y * extent.x + pixel.x;
     return pixel.x < extent.x && pixel.y < extent.y;
 }
@@ -52,14 +52,14 @@ bool pixelOf(out uvec2 pixel, out uint index) {
 // pixel centre, the rest on the R2 sequence (Roberts 2018), which covers
 // the pixel evenly for any count.
 vec3 cameraRay(uvec2 pixel, uint sample_index) {
-    uvec2 extent = P.counts.zw;
+    uvec2 extent = uvec2(P.width, P.height);
     vec2 jitter = sample_index == 0u
         ? vec2(0.5)
         : fract(vec2(0.5) + float(sample_index) * vec2(0.7548776662, 0.5698402910));
     // [-1, 1] across the width, y up, square pixels.
     vec2 uv = (2.0 * (vec2(pixel) + jitter) - vec2(extent)) / float(extent.x);
     uv.y = -uv.y;
-    return normalize(P.cam_fwd.xyz + P.cam_pos.w * (uv.x * P.cam_right.xyz + uv.y * P.cam_up.xyz));
+    return normalize(P.forward + P.tan_half_fov * (uv.x * P.right + uv.y * P.up));
 }
 
 // Octahedral unit vectors (Cigolle et al. 2014, "A Survey of Efficient
@@ -101,7 +101,7 @@ GPixel readGPixel(uvec2 pixel, uint index) {
     g.hit = v.w >= 0.0;
     g.t = max(v.w, 0.0);
     g.dir = cameraRay(pixel, PC.sample_index);
-    g.pos = P.cam_pos.xyz + g.dir * g.t;
+    g.pos = P.eye + g.dir * g.t;
     g.normal = g.hit ? octDecode(v.xy) : vec3(0.0);
     g.glow = v.z;
     return g;
@@ -117,11 +117,11 @@ void countEvals(uint index, bool first) {
 // The direction to light i from p, and how far it is.
 vec3 toLight(uint i, vec3 p, out float dist) {
     LightParams light = P.lights[i];
-    if (light.pos.w > 0.5) {
-        dist = P.march.y;
-        return -normalize(light.pos.xyz);
+    if (light.directional > 0.5) {
+        dist = P.max_distance;
+        return -normalize(light.position);
     }
-    vec3 d = light.pos.xyz - p;
+    vec3 d = light.position - p;
     dist = length(d);
     return d / dist;
 }

@@ -21,18 +21,18 @@ const float GLOW_GAIN = 0.3;
 // at that distance, whichever is larger; running out of steps or ray length
 // is a miss.
 March march(vec3 ro, vec3 rd) {
-    float max_t = P.march.y;
-    float footprint = P.effects2.y * 2.0 * P.cam_pos.w / float(P.counts.z);
+    float max_t = P.max_distance;
+    float footprint = P.footprint_epsilon * 2.0 * P.tan_half_fov / float(P.width);
     March m = March(0.0, 0.0, false);
     // The ray length is tested in the loop's condition, not by a break
     // after the step: a loop bound made of uniforms alone makes lavapipe
     // (Mesa 22.3) compile a new copy of the shader with the value inlined
     // on every dispatch, which costs milliseconds and leaks memory.
-    for (uint i = 0u; i < P.counts.x && m.t <= max_t; i++) {
+    for (uint i = 0u; i < P.max_steps && m.t <= max_t; i++) {
         vec3 p = ro + rd * m.t;
 #if GLOW
         vec2 s = mapDG(p);
-        float radius = P.effects.x;
+        float radius = P.glow_radius;
         if (s.y < radius) {
             float w = 1.0 - s.y / radius;
             m.glow += GLOW_GAIN * w * w * s.x / radius;
@@ -41,7 +41,7 @@ March march(vec3 ro, vec3 rd) {
 #else
         float d = mapD(p);
 #endif
-        if (d < max(P.march.x, footprint * m.t)) {
+        if (d < max(P.hit_epsilon, footprint * m.t)) {
             m.hit = true;
             break;
         }
@@ -73,12 +73,12 @@ vec3 estimateNormal(vec3 p, float h) {
 // soft shadows a penumbra estimate in between.
 // https://iquilezles.org/articles/rmshadows/
 float shadow(vec3 ro, vec3 rd, float max_t) {
-    float eps = P.effects2.z > 0.0 ? P.effects2.z : P.march.x;
-    float k = P.effects.z;
+    float eps = P.shadow_epsilon;
+    float k = P.shadow_k;
     float res = 1.0;
     float t = 0.0;
     float ph = 1e20;
-    for (uint i = 0u; i < P.counts.y && t < max_t; i++) {
+    for (uint i = 0u; i < P.shadow_steps && t < max_t; i++) {
         float d = mapD(ro + rd * t);
         if (d < eps) {
             return 0.0;
@@ -108,7 +108,7 @@ float shadow(vec3 ro, vec3 rd, float max_t) {
 // scene is than the sample's distance from the surface.
 // https://iquilezles.org/articles/nvscene2008/rwwtt.pdf
 float ambientOcclusion(vec3 p, vec3 n) {
-    float reach = P.effects.w;
+    float reach = P.ao_distance;
     float occlusion = 0.0;
     float weight = 1.0;
     float total = 0.0;
@@ -119,7 +119,7 @@ float ambientOcclusion(vec3 p, vec3 n) {
         total += weight;
         weight *= 0.75;
     }
-    return clamp(1.0 - P.effects2.x * occlusion / total, 0.0, 1.0);
+    return clamp(1.0 - P.ao_strength * occlusion / total, 0.0, 1.0);
 }
 #endif
 

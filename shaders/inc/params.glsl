@@ -1,38 +1,66 @@
 // Frame parameters, one uniform block shared by every pass. Everything here
 // changes without a recompile; what changes code is a #define from the
-// scene's generated code. Mirrors `render::params::Params` (std140).
+// scene's generated code. Mirrors `render::params::Params` (std140); a test
+// compares the two member by member.
 #ifndef PARAMS_GLSL
 #define PARAMS_GLSL
 
-#define MAX_LIGHTS 8
-#define MAX_MATERIALS 16
-#define MAX_LEVEL_COLORS 6
+// MAX_LIGHTS, MAX_MATERIALS and MAX_LEVEL_COLORS come from src/limits.rs,
+// defined for every compile.
 
 struct LightParams {
-    vec4 pos;   // xyz: position, or direction of travel; w: 0 point, 1 directional
-    vec4 color; // rgb: colour times intensity
+    vec3 position;     // a point light's position, or a directional light's direction of travel
+    float directional; // 1: directional, 0: point
+    vec3 color;        // colour times intensity
+    float unused;
 };
 
 struct MaterialParams {
-    vec4 color;  // rgb: colour; a: emission
-    vec4 other;  // rgb: a texture's second colour; a: reflectivity
-    vec4 coeffs; // ambient, diffuse, specular multipliers; shininess (0: the scene's)
-    vec4 extra;  // texture scale, glows (0/1), fractal level colour count, -
+    vec3 color;
+    float emission;
+    vec3 second_color; // a texture's
+    float reflectivity;
+    float ambient;     // multipliers of the scene's lighting terms
+    float diffuse;
+    float specular;
+    float shininess;   // the material's, or the scene's
+    float texture_scale;
+    float glows;       // 1 where the Glow effect gathers around it
+    float level_count; // fractal-level colours used
+    float unused;
     vec4 levels[MAX_LEVEL_COLORS];
 };
 
+// Rows of 16 bytes: a vec3 and a scalar, or four scalars.
 layout(std140, set = 0, binding = 1) uniform Params {
-    vec4 cam_pos;     // xyz: eye; w: tan(horizontal fov / 2)
-    vec4 cam_right;   // xyz: unit right vector
-    vec4 cam_up;      // xyz: unit up vector
-    vec4 cam_fwd;     // xyz: unit view direction
-    vec4 phong;       // ambient, diffuse, specular, shininess
-    vec4 march;       // hit epsilon, max ray length, normal epsilon, time
-    vec4 glow;        // rgb: glow colour; a: intensity
-    vec4 effects;     // glow radius, attenuation coefficient, shadow k, AO distance
-    vec4 effects2;    // AO strength, hit epsilon per unit of pixel footprint, shadow epsilon (0: the hit epsilon), -
-    vec4 background;  // rgb
-    uvec4 counts;     // max steps, shadow max steps, width, height
+    vec3 eye;
+    float tan_half_fov;    // tan(horizontal field of view / 2)
+    vec3 right;            // unit vectors of the view
+    float time;            // seconds
+    vec3 up;
+    float hit_epsilon;
+    vec3 forward;
+    float max_distance;    // the longest ray marched
+    float ambient;         // the scene's lighting terms
+    float diffuse;
+    float specular;
+    float shininess;       // for shapes without a material
+    vec3 glow_color;
+    float glow_intensity;
+    vec3 background;
+    float glow_radius;
+    float normal_epsilon;  // resolved on the CPU: the hit epsilon where not given
+    float attenuation;     // per unit of distance
+    float shadow_k;        // soft shadows' penumbra factor
+    float ao_distance;
+    float ao_strength;
+    float footprint_epsilon; // hit epsilon per unit of pixel footprint
+    float shadow_epsilon;  // resolved on the CPU: the hit epsilon where not given
+    uint max_steps;
+    uint shadow_steps;
+    uint width;
+    uint height;
+    uint unused;
     LightParams lights[MAX_LIGHTS];
     MaterialParams materials[MAX_MATERIALS];
 } P;

@@ -15,12 +15,12 @@ float[MAX_LIGHTS] allVisible() {
 // visible[i]: visibility of light i (1 where the scene has no shadows).
 vec3 shade(vec3 p, vec3 n, vec3 rd, float t, Surface s, float visible[MAX_LIGHTS], float occlusion) {
 #if ATTENUATION
-    float a = P.effects.y;
+    float a = P.attenuation;
 #else
     float a = 0.0;
 #endif
-    float ambient = P.phong.x * s.coeffs.x * occlusion;
-    float shininess = s.coeffs.w > 0.0 ? s.coeffs.w : P.phong.w;
+    float ambient = P.ambient * s.coeffs.x * occlusion;
+    float shininess = s.coeffs.w;
 
     // Ambient (and emission) fade with distance to the eye, direct light
     // with distance to the light (seed report, 2.8).
@@ -33,16 +33,16 @@ vec3 shade(vec3 p, vec3 n, vec3 rd, float t, Surface s, float visible[MAX_LIGHTS
             continue;
         }
         float specular = pow(max(dot(reflect(-l, n), -rd), 0.0), shininess);
-        float fall = P.lights[i].pos.w > 0.5 ? 1.0 : exp(-a * light_dist);
-        color += (s.color * P.phong.y * s.coeffs.y * diffuse + P.phong.z * s.coeffs.z * specular) *
-                 P.lights[i].color.rgb * visible[i] * fall;
+        float fall = P.lights[i].directional > 0.5 ? 1.0 : exp(-a * light_dist);
+        color += (s.color * P.diffuse * s.coeffs.y * diffuse + P.specular * s.coeffs.z * specular) *
+                 P.lights[i].color * visible[i] * fall;
     }
     return color;
 }
 
 // Where a ray leaves a surface without starting inside the hit tolerance.
 vec3 offsetFrom(vec3 p, vec3 n) {
-    return p + n * (4.0 * P.march.x);
+    return p + n * (4.0 * P.hit_epsilon);
 }
 
 #if SHADOW_MODE > 0
@@ -55,7 +55,7 @@ void lightVisibility(vec3 p, vec3 n, out float visible[MAX_LIGHTS]) {
         if (dot(n, l) > 0.0) {
             // Leave by a few shadow epsilons too, or a coarse one would
             // find the surface itself at the ray's start.
-            float eps = max(P.march.x, P.effects2.z);
+            float eps = max(P.hit_epsilon, P.shadow_epsilon);
             visible[i] = shadow(p + n * (4.0 * eps), l, dist);
         }
     }

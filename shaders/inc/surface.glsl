@@ -6,7 +6,7 @@
 struct Surface {
     vec3 color;
     float emission;
-    vec4 coeffs;        // ambient, diffuse, specular multipliers; shininess (0: the scene's)
+    vec4 coeffs;        // ambient, diffuse, specular multipliers; shininess
     float reflectivity;
     float glow;         // 1 where the Glow effect gathers around this surface
     float id;           // material index; -1 where no material was given
@@ -19,7 +19,7 @@ struct SceneHit {
 };
 
 Surface noSurface() {
-    return Surface(vec3(1.0), 0.0, vec4(1.0, 1.0, 1.0, 0.0), 0.0, 0.0, -1.0);
+    return Surface(vec3(1.0), 0.0, vec4(1.0, 1.0, 1.0, P.shininess), 0.0, 0.0, -1.0);
 }
 
 // The look of shapes without a material: white, the scene's lighting.

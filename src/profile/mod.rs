@@ -5,6 +5,7 @@ pub mod metrics;
 pub mod plot;
 pub mod sweep;
 
+use crate::render::Params;
 use std::sync::Arc;
 
 use anyhow::Result;
@@ -81,7 +82,7 @@ pub struct ProfileConfig {
 /// Renders `warmup` frames, then `frames` timed ones, then one counted.
 pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Result<Profile> {
     let (w, h) = (cfg.width, cfg.height);
-    let params = scene.params(cfg.time, w, h);
+    let params = Params::from_scene(scene, cfg.time, w, h);
     let mut desc = RenderDesc::for_scene(scene, w, h)?;
     desc.workgroup = cfg.workgroup;
     let mut renderer = Renderer::new(device, &desc)?;

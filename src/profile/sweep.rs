@@ -3,6 +3,7 @@
 //! the scene's own values, each setting timed per pass and compared with
 //! the reference.
 
+use crate::render::Params;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -76,7 +77,7 @@ pub fn applies(knob: &str, scene: &Scene) -> bool {
 /// The largest fractal iteration count in the tree, if it has a fractal.
 fn fractal_iterations(node: &Node) -> Option<u32> {
     let mut best = None;
-    crate::scene::walk(node, &mut |n| {
+    node.walk(&mut |n| {
         if let Node::Menger { iterations, .. } | Node::Mandelbulb { iterations, .. } = n {
             best = Some(best.map_or(*iterations, |b: u32| b.max(*iterations)));
         }
@@ -120,36 +121,11 @@ fn set_effect(file: &mut SceneFile, effect: Effect) {
 }
 
 fn set_iterations(node: &mut Node, value: u32) {
-    match node {
-        Node::Menger { iterations, .. } | Node::Mandelbulb { iterations, .. } => {
-            *iterations = value
+    node.walk_mut(&mut |n| {
+        if let Node::Menger { iterations, .. } | Node::Mandelbulb { iterations, .. } = n {
+            *iterations = value;
         }
-        _ => {}
-    }
-    for child in children_mut(node) {
-        set_iterations(child, value);
-    }
-}
-
-fn children_mut(node: &mut Node) -> Vec<&mut Node> {
-    match node {
-        Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) => v.iter_mut().collect(),
-        Node::SmoothUnion { of, .. }
-        | Node::SmoothIntersection { of, .. }
-        | Node::SmoothSubtraction { of, .. } => of.iter_mut().collect(),
-        Node::Round { of, .. }
-        | Node::Onion { of, .. }
-        | Node::Translate { of, .. }
-        | Node::Rotate { of, .. }
-        | Node::Scale { of, .. }
-        | Node::Repeat { of, .. }
-        | Node::RepeatBounded { of, .. }
-        | Node::Mirror { of, .. }
-        | Node::Polar { of, .. }
-        | Node::Material { of, .. } => vec![of.as_mut()],
-        Node::Blend { a, b, .. } => vec![a.as_mut(), b.as_mut()],
-        _ => vec![],
-    }
+    });
 }
 
 fn shadow_k(file: &SceneFile) -> f32 {
@@ -318,7 +294,7 @@ struct Measured {
 /// Renders a setting: one warm-up, `frames` timed frames, and one
 /// instrumented frame (depth and evaluation counts).
 fn measure(renderers: &mut Renderers<'_>, scene: &Scene, cfg: &SweepConfig) -> Result<Measured> {
-    let params = scene.params(cfg.time, cfg.width, cfg.height);
+    let params = Params::from_scene(scene, cfg.time, cfg.width, cfg.height);
     let r = renderers.get(scene, false)?;
     r.frame(&params)?;
     let mut totals = Vec::new();

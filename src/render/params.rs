@@ -1,57 +1,100 @@
-//! The uniform block every pass reads, laid out as std140 (vec4s only, so
-//! Rust and GLSL agree without padding rules). Mirrors `shaders/inc/params.glsl`.
+//! The uniform block every pass reads, `shaders/inc/params.glsl`, with
+//! named members on both sides. The layout is std140 without padding
+//! rules to remember: members are grouped four 4-byte values to a 16-byte
+//! row (a vec3 and a scalar, or four scalars), and structs are whole rows.
+//! `tests/structure.rs` reads the member offsets out of the compiled
+//! SPIR-V and compares them, name by name, with these.
+//!
+//! Built from a scene by `Params::from_scene`: the scene layer knows
+//! nothing of this layout. Every optional value of the scene file is
+//! resolved here, so the shaders read plain numbers.
 
 use bytemuck::{Pod, Zeroable};
+use glam::Vec3;
 
-pub const MAX_LIGHTS: usize = 8;
-pub const MAX_MATERIALS: usize = 16;
-pub const MAX_LEVEL_COLORS: usize = 6;
+pub use crate::limits::{MAX_LEVEL_COLORS, MAX_LIGHTS, MAX_MATERIALS};
+use crate::scene::types::{Effect, Light, Shadows, Texture};
+use crate::scene::{motion, Scene};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct LightParams {
-    /// xyz: position, or direction of travel; w: 0 point, 1 directional.
-    pub pos: [f32; 4],
-    /// rgb: colour times intensity.
-    pub color: [f32; 4],
+    /// A point light's position, or a directional light's direction of travel.
+    pub position: [f32; 3],
+    /// 1 for a directional light, 0 for a point light.
+    pub directional: f32,
+    /// Colour times intensity.
+    pub color: [f32; 3],
+    pub unused: f32,
 }
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct MaterialParams {
-    /// rgb: colour; a: emission.
-    pub color: [f32; 4],
-    /// rgb: a texture's second colour; a: reflectivity.
-    pub other: [f32; 4],
-    /// ambient, diffuse, specular multipliers; shininess (0: the scene's).
-    pub coeffs: [f32; 4],
-    /// texture scale, glows (0/1), fractal level colour count, -.
-    pub extra: [f32; 4],
+    pub color: [f32; 3],
+    pub emission: f32,
+    /// A texture's second colour.
+    pub second_color: [f32; 3],
+    pub reflectivity: f32,
+    /// Multipliers of the scene's lighting terms.
+    pub ambient: f32,
+    pub diffuse: f32,
+    pub specular: f32,
+    /// The material's, or the scene's where it gives none.
+    pub shininess: f32,
+    /// A texture's cell width.
+    pub texture_scale: f32,
+    /// 1 where the Glow effect gathers around it.
+    pub glows: f32,
+    /// How many of `levels` a fractal-level texture uses.
+    pub level_count: f32,
+    pub unused: f32,
+    /// rgb: the colour of each fractal level.
     pub levels: [[f32; 4]; MAX_LEVEL_COLORS],
 }
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct Params {
-    /// xyz: eye; w: tan(horizontal fov / 2).
-    pub cam_pos: [f32; 4],
-    pub cam_right: [f32; 4],
-    pub cam_up: [f32; 4],
-    pub cam_fwd: [f32; 4],
-    /// ambient, diffuse, specular, shininess.
-    pub phong: [f32; 4],
-    /// hit epsilon, max ray length, normal epsilon, time.
-    pub march: [f32; 4],
-    /// rgb: glow colour; a: intensity.
-    pub glow: [f32; 4],
-    /// glow radius, attenuation coefficient, shadow k, AO distance.
-    pub effects: [f32; 4],
-    /// AO strength, hit epsilon per unit of pixel footprint, shadow epsilon
-    /// (0: the hit epsilon), -.
-    pub effects2: [f32; 4],
-    pub background: [f32; 4],
-    /// max steps, shadow max steps, width, height.
-    pub counts: [u32; 4],
+    pub eye: [f32; 3],
+    /// tan(horizontal field of view / 2).
+    pub tan_half_fov: f32,
+    /// Unit vectors of the view.
+    pub right: [f32; 3],
+    /// Scene time in seconds.
+    pub time: f32,
+    pub up: [f32; 3],
+    pub hit_epsilon: f32,
+    pub forward: [f32; 3],
+    /// The longest ray marched.
+    pub max_distance: f32,
+    /// The scene's lighting terms.
+    pub ambient: f32,
+    pub diffuse: f32,
+    pub specular: f32,
+    /// For shapes without a material.
+    pub shininess: f32,
+    pub glow_color: [f32; 3],
+    pub glow_intensity: f32,
+    pub background: [f32; 3],
+    pub glow_radius: f32,
+    /// The normal estimator's offset (the hit epsilon where not given).
+    pub normal_epsilon: f32,
+    /// Attenuation per unit of distance.
+    pub attenuation: f32,
+    /// Soft shadows' penumbra factor.
+    pub shadow_k: f32,
+    pub ao_distance: f32,
+    pub ao_strength: f32,
+    /// Hit epsilon per unit of pixel footprint (the relative epsilon).
+    pub footprint_epsilon: f32,
+    /// The shadow march's hit epsilon (the hit epsilon where not given).
+    pub shadow_epsilon: f32,
+    pub max_steps: u32,
+    pub shadow_steps: u32,
+    pub width: u32,
+    pub height: u32,
+    pub unused: u32,
     pub lights: [LightParams; MAX_LIGHTS],
     pub materials: [MaterialParams; MAX_MATERIALS],
 }
@@ -60,8 +103,107 @@ impl Params {
     pub fn as_bytes(&self) -> &[u8] {
         bytemuck::bytes_of(self)
     }
-}
 
-// The GLSL block's size: 11 vec4s, 2 per light, 10 per material.
-const _: () =
-    assert!(std::mem::size_of::<Params>() == 16 * (11 + 2 * MAX_LIGHTS + 10 * MAX_MATERIALS));
+    /// The block for `scene` at time `t` (seconds) and the given image size.
+    pub fn from_scene(scene: &Scene, t: f32, width: u32, height: u32) -> Self {
+        let f = &scene.file;
+        let view = motion::view(&f.camera, t);
+        let mut p = Params {
+            eye: view.eye.to_array(),
+            tan_half_fov: view.tan_half_fov,
+            right: view.right.to_array(),
+            time: t,
+            up: view.up.to_array(),
+            hit_epsilon: f.march.hit_epsilon,
+            forward: view.forward.to_array(),
+            max_distance: f.march.max_distance,
+            ambient: f.lighting.ambient,
+            diffuse: f.lighting.diffuse,
+            specular: f.lighting.specular,
+            shininess: f.lighting.shininess,
+            background: f.background,
+            normal_epsilon: f.march.normal_epsilon.unwrap_or(f.march.hit_epsilon),
+            footprint_epsilon: f.march.relative_epsilon,
+            shadow_epsilon: f.march.shadow_epsilon.unwrap_or(f.march.hit_epsilon),
+            max_steps: f.march.max_steps,
+            shadow_steps: f.march.shadow_steps,
+            width,
+            height,
+            ..Default::default()
+        };
+        for e in &f.effects {
+            match e {
+                Effect::Glow {
+                    color,
+                    intensity,
+                    radius,
+                } => {
+                    p.glow_color = *color;
+                    p.glow_intensity = *intensity;
+                    p.glow_radius = *radius;
+                }
+                Effect::Attenuation { coefficient } => p.attenuation = *coefficient,
+                Effect::Shadows(Shadows::Soft { k } | Shadows::Improved { k }) => p.shadow_k = *k,
+                Effect::Shadows(Shadows::Hard) => {}
+                Effect::AmbientOcclusion {
+                    distance, strength, ..
+                } => {
+                    p.ao_distance = *distance;
+                    p.ao_strength = *strength;
+                }
+                Effect::Reflections { .. } | Effect::AntiAliasing { .. } => {}
+            }
+        }
+        for (slot, light) in p.lights.iter_mut().zip(&f.lights) {
+            let (at, directional, color, intensity) = match light {
+                Light::Point {
+                    position,
+                    color,
+                    intensity,
+                } => (position, 0.0, color, intensity),
+                Light::Directional {
+                    direction,
+                    color,
+                    intensity,
+                } => (direction, 1.0, color, intensity),
+            };
+            *slot = LightParams {
+                position: motion::position(at, t).to_array(),
+                directional,
+                color: (Vec3::from(*color) * *intensity).to_array(),
+                unused: 0.0,
+            };
+        }
+        for (slot, m) in p.materials.iter_mut().zip(f.materials.values()) {
+            let mut mp = MaterialParams {
+                color: m.color,
+                emission: m.emission,
+                reflectivity: m.reflectivity,
+                ambient: m.ambient,
+                diffuse: m.diffuse,
+                specular: m.specular,
+                shininess: m.shininess.unwrap_or(f.lighting.shininess),
+                texture_scale: 1.0,
+                glows: if m.glow { 1.0 } else { 0.0 },
+                level_count: 1.0,
+                ..Default::default()
+            };
+            match &m.texture {
+                Some(Texture::Checker { other, scale, .. })
+                | Some(Texture::Stripes { other, scale, .. }) => {
+                    mp.second_color = *other;
+                    mp.texture_scale = *scale;
+                }
+                Some(Texture::FractalLevel { colors }) => {
+                    for (l, c) in mp.levels.iter_mut().zip(colors) {
+                        *l = Vec3::from(*c).extend(1.0).to_array();
+                    }
+                    mp.level_count = colors.len().min(MAX_LEVEL_COLORS) as f32;
+                }
+                None => {}
+            }
+            *slot = mp;
+        }
+        p
+    }
+}

@@ -1,6 +1,7 @@
 //! Evaluates a scene's distance functions at given points on the GPU (the
 //! `probe.comp` kernel), so tests can check them against the CPU.
 
+use crate::render::Params;
 use std::sync::Arc;
 
 use anyhow::{Context as _, Result};
@@ -65,7 +66,7 @@ impl Probe {
                 std::mem::size_of::<crate::render::Params>() as u64,
             ),
         )?;
-        params.write(scene.params(0.0, 1, 1).as_bytes());
+        params.write(Params::from_scene(scene, 0.0, 1, 1).as_bytes());
         set.bind_buffer(1, vk::DescriptorType::UNIFORM_BUFFER, params.raw);
         Ok(Self {
             commands: Commands::new(device, "probe commands")?,
@@ -106,7 +107,8 @@ impl Probe {
             .flat_map(|p| [p[0], p[1], p[2], 0.0])
             .collect();
         input.write(bytemuck::cast_slice(&flat));
-        self.params.write(self.scene.params(0.0, 1, 1).as_bytes());
+        self.params
+            .write(Params::from_scene(&self.scene, 0.0, 1, 1).as_bytes());
         self.set
             .bind_buffer(0, vk::DescriptorType::STORAGE_BUFFER, output.raw);
         self.set

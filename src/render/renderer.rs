@@ -255,8 +255,8 @@ impl Renderer {
     fn write_params(&mut self, params: &Params) {
         let vk::Extent2D { width, height } = self.image.extent;
         let mut params = *params;
-        params.counts[2] = width;
-        params.counts[3] = height;
+        params.width = width;
+        params.height = height;
         self.params.write(params.as_bytes());
     }
 

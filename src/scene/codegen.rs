@@ -496,29 +496,29 @@ fn material_fn(index: usize, m: &Material) -> String {
     );
     let _ = writeln!(f, "    MaterialParams m = P.materials[{index}];");
     let color = match &m.texture {
-        None => "m.color.rgb".to_string(),
+        None => "m.color".to_string(),
         Some(Texture::Checker { space, .. }) => {
             let q = if *space == Space::World { "pw" } else { "po" };
-            let _ = writeln!(f, "    vec3 q = floor({q} / m.extra.x);");
-            "(mod(q.x + q.y + q.z, 2.0) < 1.0 ? m.color.rgb : m.other.rgb)".to_string()
+            let _ = writeln!(f, "    vec3 q = floor({q} / m.texture_scale);");
+            "(mod(q.x + q.y + q.z, 2.0) < 1.0 ? m.color : m.second_color)".to_string()
         }
         Some(Texture::Stripes { space, axis, .. }) => {
             let q = if *space == Space::World { "pw" } else { "po" };
             let c = ["x", "y", "z"][axis.index()];
-            let _ = writeln!(f, "    float q = floor({q}.{c} / m.extra.x);");
-            "(mod(q, 2.0) < 1.0 ? m.color.rgb : m.other.rgb)".to_string()
+            let _ = writeln!(f, "    float q = floor({q}.{c} / m.texture_scale);");
+            "(mod(q, 2.0) < 1.0 ? m.color : m.second_color)".to_string()
         }
         Some(Texture::FractalLevel { .. }) => {
             let _ = writeln!(
                 f,
-                "    int level = clamp(int(trap + 0.5), 0, int(m.extra.z) - 1);"
+                "    int level = clamp(int(trap + 0.5), 0, int(m.level_count) - 1);"
             );
             "m.levels[level].rgb".to_string()
         }
     };
     let _ = writeln!(
         f,
-        "    return Surface({color}, m.color.a, m.coeffs, m.other.a, m.extra.y, {index}.0);\n}}"
+        "    return Surface({color}, m.emission, vec4(m.ambient, m.diffuse, m.specular, m.shininess), m.reflectivity, m.glows, {index}.0);\n}}"
     );
     f
 }

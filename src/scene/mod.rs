@@ -12,14 +12,11 @@ pub mod validate;
 
 use std::path::{Path, PathBuf};
 
-use glam::Vec3;
-
 pub use parse::SceneError;
 pub use types::SceneFile;
 
-use crate::render::params::{LightParams, MaterialParams, Params, MAX_LEVEL_COLORS};
 use crate::vulkan::shader;
-use types::{Effect, Light, Shadows, Texture};
+use types::Effect;
 
 /// The seed scene, also the default of every command.
 pub const SEED_SOURCE: &str = include_str!("../../scenes/seed.ron");
@@ -95,7 +92,7 @@ impl Scene {
         let mut user_files: Vec<UserFile> = Vec::new();
         let mut user_nodes = Vec::new();
         let mut error = None;
-        walk(&file.root, &mut |node| {
+        file.root.walk(&mut |node| {
             let types::Node::Glsl { file: f, .. } = node else {
                 return;
             };
@@ -217,106 +214,6 @@ impl Scene {
         s
     }
 
-    /// The uniform block for time `t` (seconds) at the given image size.
-    pub fn params(&self, t: f32, width: u32, height: u32) -> Params {
-        let f = &self.file;
-        let view = motion::view(&f.camera, t);
-        let mut p = Params {
-            cam_pos: view.eye.extend(view.tan_half_fov).to_array(),
-            cam_right: view.right.extend(0.0).to_array(),
-            cam_up: view.up.extend(0.0).to_array(),
-            cam_fwd: view.forward.extend(0.0).to_array(),
-            phong: [
-                f.lighting.ambient,
-                f.lighting.diffuse,
-                f.lighting.specular,
-                f.lighting.shininess,
-            ],
-            march: [
-                f.march.hit_epsilon,
-                f.march.max_distance,
-                f.march.normal_epsilon.unwrap_or(f.march.hit_epsilon),
-                t,
-            ],
-            background: Vec3::from(f.background).extend(1.0).to_array(),
-            counts: [f.march.max_steps, f.march.shadow_steps, width, height],
-            effects2: [
-                0.0,
-                f.march.relative_epsilon,
-                f.march.shadow_epsilon.unwrap_or(0.0),
-                0.0,
-            ],
-            ..Default::default()
-        };
-        for e in &f.effects {
-            match e {
-                Effect::Glow {
-                    color,
-                    intensity,
-                    radius,
-                } => {
-                    p.glow = Vec3::from(*color).extend(*intensity).to_array();
-                    p.effects[0] = *radius;
-                }
-                Effect::Attenuation { coefficient } => p.effects[1] = *coefficient,
-                Effect::Shadows(Shadows::Soft { k } | Shadows::Improved { k }) => p.effects[2] = *k,
-                Effect::AmbientOcclusion {
-                    distance, strength, ..
-                } => {
-                    p.effects[3] = *distance;
-                    p.effects2[0] = *strength;
-                }
-                _ => {}
-            }
-        }
-        for (slot, light) in p.lights.iter_mut().zip(&f.lights) {
-            *slot = match light {
-                Light::Point {
-                    position,
-                    color,
-                    intensity,
-                } => LightParams {
-                    pos: motion::position(position, t).extend(0.0).to_array(),
-                    color: (Vec3::from(*color) * *intensity).extend(1.0).to_array(),
-                },
-                Light::Directional {
-                    direction,
-                    color,
-                    intensity,
-                } => LightParams {
-                    pos: motion::position(direction, t).extend(1.0).to_array(),
-                    color: (Vec3::from(*color) * *intensity).extend(1.0).to_array(),
-                },
-            };
-        }
-        for (slot, m) in p.materials.iter_mut().zip(f.materials.values()) {
-            let mut mp = MaterialParams {
-                color: Vec3::from(m.color).extend(m.emission).to_array(),
-                other: [0.0, 0.0, 0.0, m.reflectivity],
-                coeffs: [m.ambient, m.diffuse, m.specular, m.shininess.unwrap_or(0.0)],
-                extra: [1.0, if m.glow { 1.0 } else { 0.0 }, 1.0, 0.0],
-                ..Default::default()
-            };
-            match &m.texture {
-                Some(Texture::Checker { other, scale, .. })
-                | Some(Texture::Stripes { other, scale, .. }) => {
-                    mp.other = Vec3::from(*other).extend(m.reflectivity).to_array();
-                    mp.extra[0] = *scale;
-                }
-                Some(Texture::FractalLevel { colors }) => {
-                    let n = colors.len().min(MAX_LEVEL_COLORS);
-                    for (l, c) in mp.levels.iter_mut().zip(colors) {
-                        *l = Vec3::from(*c).extend(1.0).to_array();
-                    }
-                    mp.extra[2] = n as f32;
-                }
-                None => {}
-            }
-            *slot = mp;
-        }
-        p
-    }
-
     /// The camera's view at time `t`.
     pub fn view(&self, t: f32) -> motion::View {
         motion::view(&self.file.camera, t)
@@ -395,13 +292,5 @@ pub fn effect_name(e: &Effect) -> &'static str {
         Effect::Attenuation { .. } => "Attenuation",
         Effect::AmbientOcclusion { .. } => "AmbientOcclusion",
         Effect::AntiAliasing { .. } => "AntiAliasing",
-    }
-}
-
-/// Visits every node in pre-order.
-pub fn walk(node: &types::Node, f: &mut dyn FnMut(&types::Node)) {
-    f(node);
-    for c in validate::children(node) {
-        walk(c, f);
     }
 }

@@ -37,7 +37,7 @@ impl std::error::Error for SceneError {}
 /// (`Union([...])`, `SmoothUnion(radius: .., of: [...])`), so this leaves
 /// room for the deepest tree of every kind of node, and the validator's
 /// count of tree levels is the one limit a user meets.
-const RON_RECURSION_LIMIT: usize = 6 * super::validate::MAX_DEPTH + 16;
+const RON_RECURSION_LIMIT: usize = 6 * crate::limits::MAX_DEPTH + 16;
 
 /// Parses scene text; `file` names it in errors.
 pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
@@ -54,7 +54,7 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
             let mut message = match e.code {
                 ron::Error::ExceededRecursionLimit => format!(
                     "the scene is nested deeper than {} levels",
-                    super::validate::MAX_DEPTH
+                    crate::limits::MAX_DEPTH
                 ),
                 code => quoted_shown(&code.to_string()),
             };

@@ -551,6 +551,142 @@ pub enum Node {
     },
 }
 
+impl Node {
+    /// The variant's name, as the file writes it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Node::Sphere { .. } => "Sphere",
+            Node::Box { .. } => "Box",
+            Node::RoundBox { .. } => "RoundBox",
+            Node::BoxFrame { .. } => "BoxFrame",
+            Node::Plane { .. } => "Plane",
+            Node::Torus { .. } => "Torus",
+            Node::CappedTorus { .. } => "CappedTorus",
+            Node::Cylinder { .. } => "Cylinder",
+            Node::CappedCylinder { .. } => "CappedCylinder",
+            Node::Capsule { .. } => "Capsule",
+            Node::Cone { .. } => "Cone",
+            Node::Octahedron { .. } => "Octahedron",
+            Node::HexPrism { .. } => "HexPrism",
+            Node::Ellipsoid { .. } => "Ellipsoid",
+            Node::Menger { .. } => "Menger",
+            Node::Mandelbulb { .. } => "Mandelbulb",
+            Node::Glsl { .. } => "Glsl",
+            Node::Union(_) => "Union",
+            Node::Intersection(_) => "Intersection",
+            Node::Subtraction(_) => "Subtraction",
+            Node::SmoothUnion { .. } => "SmoothUnion",
+            Node::SmoothIntersection { .. } => "SmoothIntersection",
+            Node::SmoothSubtraction { .. } => "SmoothSubtraction",
+            Node::Round { .. } => "Round",
+            Node::Onion { .. } => "Onion",
+            Node::Blend { .. } => "Blend",
+            Node::Translate { .. } => "Translate",
+            Node::Rotate { .. } => "Rotate",
+            Node::Scale { .. } => "Scale",
+            Node::Repeat { .. } => "Repeat",
+            Node::RepeatBounded { .. } => "RepeatBounded",
+            Node::Mirror { .. } => "Mirror",
+            Node::Polar { .. } => "Polar",
+            Node::Material { .. } => "Material",
+        }
+    }
+
+    /// The children, in the order the file writes them. Every variant is
+    /// listed, so a new one cannot be skipped by the walks silently.
+    pub fn children(&self) -> Vec<&Node> {
+        match self {
+            Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) => v.iter().collect(),
+            Node::SmoothUnion { of, .. }
+            | Node::SmoothIntersection { of, .. }
+            | Node::SmoothSubtraction { of, .. } => of.iter().collect(),
+            Node::Round { of, .. }
+            | Node::Onion { of, .. }
+            | Node::Translate { of, .. }
+            | Node::Rotate { of, .. }
+            | Node::Scale { of, .. }
+            | Node::Repeat { of, .. }
+            | Node::RepeatBounded { of, .. }
+            | Node::Mirror { of, .. }
+            | Node::Polar { of, .. }
+            | Node::Material { of, .. } => vec![of],
+            Node::Blend { a, b, .. } => vec![a, b],
+            Node::Sphere { .. }
+            | Node::Box { .. }
+            | Node::RoundBox { .. }
+            | Node::BoxFrame { .. }
+            | Node::Plane { .. }
+            | Node::Torus { .. }
+            | Node::CappedTorus { .. }
+            | Node::Cylinder { .. }
+            | Node::CappedCylinder { .. }
+            | Node::Capsule { .. }
+            | Node::Cone { .. }
+            | Node::Octahedron { .. }
+            | Node::HexPrism { .. }
+            | Node::Ellipsoid { .. }
+            | Node::Menger { .. }
+            | Node::Mandelbulb { .. }
+            | Node::Glsl { .. } => vec![],
+        }
+    }
+
+    /// `children`, mutable.
+    pub fn children_mut(&mut self) -> Vec<&mut Node> {
+        match self {
+            Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) => v.iter_mut().collect(),
+            Node::SmoothUnion { of, .. }
+            | Node::SmoothIntersection { of, .. }
+            | Node::SmoothSubtraction { of, .. } => of.iter_mut().collect(),
+            Node::Round { of, .. }
+            | Node::Onion { of, .. }
+            | Node::Translate { of, .. }
+            | Node::Rotate { of, .. }
+            | Node::Scale { of, .. }
+            | Node::Repeat { of, .. }
+            | Node::RepeatBounded { of, .. }
+            | Node::Mirror { of, .. }
+            | Node::Polar { of, .. }
+            | Node::Material { of, .. } => vec![of.as_mut()],
+            Node::Blend { a, b, .. } => vec![a.as_mut(), b.as_mut()],
+            Node::Sphere { .. }
+            | Node::Box { .. }
+            | Node::RoundBox { .. }
+            | Node::BoxFrame { .. }
+            | Node::Plane { .. }
+            | Node::Torus { .. }
+            | Node::CappedTorus { .. }
+            | Node::Cylinder { .. }
+            | Node::CappedCylinder { .. }
+            | Node::Capsule { .. }
+            | Node::Cone { .. }
+            | Node::Octahedron { .. }
+            | Node::HexPrism { .. }
+            | Node::Ellipsoid { .. }
+            | Node::Menger { .. }
+            | Node::Mandelbulb { .. }
+            | Node::Glsl { .. } => vec![],
+        }
+    }
+
+    /// Visits this node and every node below it, in pre-order (the order
+    /// the file writes them).
+    pub fn walk(&self, f: &mut dyn FnMut(&Node)) {
+        f(self);
+        for c in self.children() {
+            c.walk(f);
+        }
+    }
+
+    /// `walk`, mutable.
+    pub fn walk_mut(&mut self, f: &mut dyn FnMut(&mut Node)) {
+        f(self);
+        for c in self.children_mut() {
+            c.walk_mut(f);
+        }
+    }
+}
+
 fn one() -> f32 {
     1.0
 }

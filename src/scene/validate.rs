@@ -9,20 +9,7 @@ use super::parse::{node_positions, string_position, SceneError};
 use super::source::shown;
 use super::types::*;
 
-/// More nodes than this would make a `map()` too slow to be useful and
-/// too long to compile quickly.
-pub const MAX_NODES: usize = 2048;
-pub const MAX_DEPTH: usize = 64;
-pub const MAX_LIGHTS: usize = 8;
-pub const MAX_MATERIALS: usize = 16;
-pub const MAX_LEVEL_COLORS: usize = 6;
-pub const MAX_MENGER_ITERATIONS: u32 = 8;
-pub const MAX_MANDELBULB_ITERATIONS: u32 = 64;
-pub const MAX_BOUNCES: u32 = 8;
-pub const MAX_AA_SAMPLES: u32 = 64;
-pub const MAX_AO_SAMPLES: u32 = 32;
-pub const MAX_REPEAT_LIMIT: u32 = 1000;
-pub const MAX_POLAR_COUNT: u32 = 1024;
+use crate::limits::*;
 
 struct Checker<'a> {
     file: &'a Path,
@@ -30,68 +17,6 @@ struct Checker<'a> {
     next: usize,
     nodes: usize,
     materials: &'a BTreeSet<String>,
-}
-
-/// The name of a node's variant, as written in the file.
-pub fn node_name(node: &Node) -> &'static str {
-    match node {
-        Node::Sphere { .. } => "Sphere",
-        Node::Box { .. } => "Box",
-        Node::RoundBox { .. } => "RoundBox",
-        Node::BoxFrame { .. } => "BoxFrame",
-        Node::Plane { .. } => "Plane",
-        Node::Torus { .. } => "Torus",
-        Node::CappedTorus { .. } => "CappedTorus",
-        Node::Cylinder { .. } => "Cylinder",
-        Node::CappedCylinder { .. } => "CappedCylinder",
-        Node::Capsule { .. } => "Capsule",
-        Node::Cone { .. } => "Cone",
-        Node::Octahedron { .. } => "Octahedron",
-        Node::HexPrism { .. } => "HexPrism",
-        Node::Ellipsoid { .. } => "Ellipsoid",
-        Node::Menger { .. } => "Menger",
-        Node::Mandelbulb { .. } => "Mandelbulb",
-        Node::Glsl { .. } => "Glsl",
-        Node::Union(_) => "Union",
-        Node::Intersection(_) => "Intersection",
-        Node::Subtraction(_) => "Subtraction",
-        Node::SmoothUnion { .. } => "SmoothUnion",
-        Node::SmoothIntersection { .. } => "SmoothIntersection",
-        Node::SmoothSubtraction { .. } => "SmoothSubtraction",
-        Node::Round { .. } => "Round",
-        Node::Onion { .. } => "Onion",
-        Node::Blend { .. } => "Blend",
-        Node::Translate { .. } => "Translate",
-        Node::Rotate { .. } => "Rotate",
-        Node::Scale { .. } => "Scale",
-        Node::Repeat { .. } => "Repeat",
-        Node::RepeatBounded { .. } => "RepeatBounded",
-        Node::Mirror { .. } => "Mirror",
-        Node::Polar { .. } => "Polar",
-        Node::Material { .. } => "Material",
-    }
-}
-
-/// The children of a node, in the order the file writes them.
-pub fn children(node: &Node) -> Vec<&Node> {
-    match node {
-        Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) => v.iter().collect(),
-        Node::SmoothUnion { of, .. }
-        | Node::SmoothIntersection { of, .. }
-        | Node::SmoothSubtraction { of, .. } => of.iter().collect(),
-        Node::Round { of, .. }
-        | Node::Onion { of, .. }
-        | Node::Translate { of, .. }
-        | Node::Rotate { of, .. }
-        | Node::Scale { of, .. }
-        | Node::Repeat { of, .. }
-        | Node::RepeatBounded { of, .. }
-        | Node::Mirror { of, .. }
-        | Node::Polar { of, .. }
-        | Node::Material { of, .. } => vec![of],
-        Node::Blend { a, b, .. } => vec![a, b],
-        _ => vec![],
-    }
 }
 
 type Check = Result<(), String>;
@@ -168,7 +93,7 @@ impl Checker<'_> {
     }
 
     fn node(&mut self, node: &Node, depth: usize) -> Result<(), SceneError> {
-        let name = node_name(node);
+        let name = node.name();
         // The next written node of this name is this one (pre-order).
         let (line, col) = match self.positions[self.next.min(self.positions.len())..]
             .iter()
@@ -199,7 +124,7 @@ impl Checker<'_> {
         if let Err(message) = self.fields(node) {
             return Err(self.error_at(line, col, format!("{name}: {message}")));
         }
-        for child in children(node) {
+        for child in node.children() {
             self.node(child, depth + 1)?;
         }
         Ok(())

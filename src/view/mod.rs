@@ -9,6 +9,7 @@ mod panel;
 mod present;
 mod reload;
 
+use crate::render::Params;
 use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::Arc;
@@ -556,13 +557,14 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
 
     // Draw.
     let (rw, rh) = (r.desc.width, r.desc.height);
-    let mut params = r.controls.scene.params(r.controls.time, rw, rh);
+    let mut params = Params::from_scene(&r.controls.scene, r.controls.time, rw, rh);
     let view = r.camera.view(scene_view);
     r.last_view = Some(view);
-    params.cam_pos = view.eye.extend(view.tan_half_fov).to_array();
-    params.cam_right = view.right.extend(0.0).to_array();
-    params.cam_up = view.up.extend(0.0).to_array();
-    params.cam_fwd = view.forward.extend(0.0).to_array();
+    params.eye = view.eye.to_array();
+    params.tan_half_fov = view.tan_half_fov;
+    params.right = view.right.to_array();
+    params.up = view.up.to_array();
+    params.forward = view.forward.to_array();
 
     let last = cfg.frames.is_some_and(|n| r.frame + 1 >= n)
         || cfg

@@ -65,7 +65,7 @@ pub fn render_with(
         &RenderDesc::for_scene(scene, width, height).unwrap(),
     )
     .unwrap();
-    let mut params = scene.params(t, width, height);
+    let mut params = Params::from_scene(scene, t, width, height);
     change(&mut params);
     let frame = renderer.frame(&params).unwrap();
     drop(renderer);
