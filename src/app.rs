@@ -170,15 +170,11 @@ fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> 
     opts.check()?;
     let mut scene = load_scene(opts.scene.as_deref())?;
     for effect in &opts.without {
-        if !scene.has_effect(effect) {
-            let listed: Vec<&str> = scene
-                .file
-                .effects
-                .iter()
-                .map(crate::scene::effect_name)
-                .collect();
+        if !scene.has_effect(*effect) {
+            let listed: Vec<&str> = scene.file.effects.iter().map(|e| e.kind().name()).collect();
             return Err(bad_input(format!(
-                "--without {effect}: {} lists no such effect; it lists {}",
+                "--without {}: {} lists no such effect; it lists {}",
+                effect.name(),
                 scene.path.display(),
                 if listed.is_empty() {
                     "none".to_string()
@@ -187,7 +183,7 @@ fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> 
                 }
             )));
         }
-        scene = scene.without_effect(effect);
+        scene = scene.without_effect(*effect);
     }
     let device = Device::open(selector)?;
     check_extent(&device, opts.width, opts.height).map_err(bad_input)?;

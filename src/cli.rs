@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 
 use crate::error::bad_input;
 use crate::output;
+use crate::profile::sweep::{Kind, Knob, Value};
 use crate::view::PresentPath;
 use crate::vulkan::DeviceSelector;
 
@@ -50,8 +51,8 @@ pub struct ViewOpts {
     #[arg(long, value_parser = parse_size)]
     pub windowed: Option<[u32; 2]>,
     /// `off` presents without waiting for the display (mailbox or immediate where offered).
-    #[arg(long, default_value = "on", value_parser = ["on", "off"])]
-    pub vsync: String,
+    #[arg(long, default_value = "on", value_enum)]
+    pub vsync: Switch,
     /// Render at this fraction of the window and scale up (0.1 to 1).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub scale: f32,
@@ -86,8 +87,15 @@ pub struct ViewOpts {
     /// How frames reach the window: `direct` has the compute pass write the swapchain image (needs
     /// storage-capable swapchain images and --scale 1), `blit` copies (and scales) the renderer's
     /// image; `auto` is direct where it can be.
-    #[arg(long, default_value = "auto", value_parser = ["auto", "blit", "direct"])]
-    pub present: String,
+    #[arg(long, default_value = "auto", value_enum)]
+    pub present: PresentPath,
+}
+
+/// A flag that is on or off.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    On,
+    Off,
 }
 
 fn parse_size(s: &str) -> Result<[u32; 2], String> {
@@ -125,11 +133,7 @@ impl ViewOpts {
         if self.frames == Some(0) {
             return Err(bad_input("--frames must be at least 1"));
         }
-        let present = match self.present.as_str() {
-            "blit" => PresentPath::Blit,
-            "direct" => PresentPath::Direct,
-            _ => PresentPath::Auto,
-        };
+        let present = self.present;
         if present == PresentPath::Direct && self.scale != 1.0 {
             return Err(bad_input(format!(
                 "--present direct writes the window's own image, at its size; it cannot render at \
@@ -140,7 +144,7 @@ impl ViewOpts {
         Ok(crate::view::ViewConfig {
             scene: self.scene,
             windowed: self.windowed.map(|[w, h]| (w, h)),
-            vsync: self.vsync == "on",
+            vsync: self.vsync == Switch::On,
             scale: self.scale,
             frames: self.frames,
             screenshot: self.screenshot,
@@ -180,9 +184,9 @@ pub struct ProfileOpts {
     /// Print JSON instead of a table.
     #[arg(long)]
     pub json: bool,
-    /// Leave out an effect the scene lists (Shadows, Glow, ...), to see what it costs (repeatable).
-    #[arg(long, value_name = "EFFECT")]
-    pub without: Vec<String>,
+    /// Leave out an effect the scene lists, to see what it costs (repeatable).
+    #[arg(long, value_name = "EFFECT", value_enum)]
+    pub without: Vec<crate::scene::types::EffectKind>,
 }
 
 #[derive(clap::Args, Debug)]
@@ -202,8 +206,8 @@ pub struct SweepOpts {
     #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub frames: u32,
     /// Knobs to sweep, comma separated; every one the scene uses when absent.
-    #[arg(long, value_delimiter = ',')]
-    pub knobs: Vec<String>,
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub knobs: Vec<crate::profile::sweep::Knob>,
     /// Values for a knob: KNOB=V1,V2,... (repeatable).
     #[arg(long)]
     pub values: Vec<String>,
@@ -448,20 +452,19 @@ impl ProfileOpts {
 }
 
 /// The knob named, or a list of the valid names.
-fn knob_name(name: &str) -> Result<&'static str> {
-    crate::profile::sweep::KNOBS
-        .iter()
-        .find(|k| **k == name)
-        .copied()
-        .ok_or_else(|| {
-            bad_input(format!(
-                "there is no knob `{name}`; the knobs are {}",
-                crate::profile::sweep::KNOBS.join(", ")
-            ))
-        })
+fn knob_named(name: &str) -> Result<Knob> {
+    Knob::named(name).ok_or_else(|| {
+        let names: Vec<&str> = Knob::ALL.iter().map(|k| k.name()).collect();
+        bad_input(format!(
+            "there is no knob `{}`; the knobs are {}",
+            crate::scene::source::shown(name),
+            names.join(", ")
+        ))
+    })
 }
 
-fn parse_number(knob: &str, s: &str) -> Result<f64> {
+fn parse_number(knob: Knob, s: &str) -> Result<f64> {
+    let knob = knob.name();
     let v: f64 = s
         .trim()
         .parse()
@@ -473,44 +476,45 @@ fn parse_number(knob: &str, s: &str) -> Result<f64> {
 }
 
 /// `KNOB=...` split, with the knob checked.
-fn knob_arg<'a>(arg: &'a str, flag: &str) -> Result<(&'static str, &'a str)> {
+fn knob_arg<'a>(arg: &'a str, flag: &str) -> Result<(Knob, &'a str)> {
     let (k, v) = arg
         .split_once('=')
         .ok_or_else(|| bad_input(format!("{flag} `{arg}`: write KNOB=...")))?;
-    Ok((knob_name(k.trim())?, v))
+    Ok((knob_named(k.trim())?, v))
+}
+
+/// One of a named value's names (`Forward`, `Hard`, ...), or the list.
+fn named_value<T: clap::ValueEnum + std::fmt::Debug>(
+    knob: Knob,
+    item: &str,
+    what: &str,
+) -> Result<T> {
+    T::from_str(item, false).map_err(|_| {
+        let names: Vec<String> = T::value_variants()
+            .iter()
+            .map(|v| format!("{v:?}"))
+            .collect();
+        bad_input(format!(
+            "{}: `{}` is not {what}; they are {}",
+            knob.name(),
+            crate::scene::source::shown(item),
+            names.join(", ")
+        ))
+    })
 }
 
 /// The values a `--values` argument names (numbers, or the names of a
 /// normal estimator or shadow method).
-pub fn parse_values(arg: &str) -> Result<(&'static str, Vec<crate::profile::sweep::Value>)> {
-    use crate::profile::sweep::Value;
-    use crate::scene::types::NormalEstimator as N;
+pub fn parse_values(arg: &str) -> Result<(Knob, Vec<Value>)> {
     let (knob, list) = knob_arg(arg, "--values")?;
     let mut out = Vec::new();
     for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let v = match (knob, item) {
-            ("normal", "Forward") => Value::Normal(N::Forward),
-            ("normal", "Central") => Value::Normal(N::Central),
-            ("normal", "Tetrahedral") => Value::Normal(N::Tetrahedral),
-            ("normal", other) => {
-                return Err(bad_input(format!(
-                    "normal: `{other}` is not an estimator; they are Forward, Central, Tetrahedral"
-                )))
-            }
-            ("shadow-method", "Hard") => Value::Shadow(0),
-            ("shadow-method", "Soft") => Value::Shadow(1),
-            ("shadow-method", "Improved") => Value::Shadow(2),
-            ("shadow-method", other) => {
-                return Err(bad_input(format!(
-                    "shadow-method: `{other}` is not a method; they are Hard, Soft, Improved"
-                )))
-            }
-            (k, s) => {
-                // Checked (whole numbers for counts) with the scene.
-                Value::Number(parse_number(k, s)?)
-            }
-        };
-        out.push(v);
+        out.push(match knob.kind() {
+            Kind::NormalEstimator => Value::Normal(named_value(knob, item, "an estimator")?),
+            Kind::ShadowMethod => Value::Shadow(named_value(knob, item, "a method")?),
+            // Checked (whole numbers for counts) with the scene.
+            Kind::Number | Kind::Count => Value::Number(parse_number(knob, item)?),
+        });
     }
     if out.is_empty() {
         return Err(bad_input(format!("--values {arg}: the list is empty")));
@@ -519,14 +523,18 @@ pub fn parse_values(arg: &str) -> Result<(&'static str, Vec<crate::profile::swee
 }
 
 /// A `--range KNOB=LOW..HIGH`: six values spaced evenly on a log scale.
-pub fn parse_range(arg: &str) -> Result<(&'static str, Vec<crate::profile::sweep::Value>)> {
-    use crate::profile::sweep::Value;
+pub fn parse_range(arg: &str) -> Result<(Knob, Vec<Value>)> {
     let (knob, range) = knob_arg(arg, "--range")?;
-    if matches!(knob, "normal" | "shadow-method") {
-        return Err(bad_input(format!(
-            "{knob} has no range; name its values with --values"
-        )));
-    }
+    let count = match knob.kind() {
+        Kind::NormalEstimator | Kind::ShadowMethod => {
+            return Err(bad_input(format!(
+                "{} has no range; name its values with --values",
+                knob.name()
+            )))
+        }
+        Kind::Number => false,
+        Kind::Count => true,
+    };
     let (lo, hi) = range
         .split_once("..")
         .ok_or_else(|| bad_input(format!("--range {arg}: write KNOB=LOW..HIGH")))?;
@@ -540,7 +548,7 @@ pub fn parse_range(arg: &str) -> Result<(&'static str, Vec<crate::profile::sweep
     let mut v: Vec<f64> = (0..6)
         .map(|i| lo * (hi / lo).powf(f64::from(i) / 5.0))
         .collect();
-    if crate::profile::sweep::is_integer(knob) {
+    if count {
         v = v.iter().map(|x| x.round()).collect();
         v.dedup();
     }
@@ -549,21 +557,14 @@ pub fn parse_range(arg: &str) -> Result<(&'static str, Vec<crate::profile::sweep
 
 impl SweepOpts {
     /// The knobs and their values, checked against the scene.
-    pub fn knobs(
-        &self,
-        scene: &crate::scene::Scene,
-    ) -> Result<Vec<(String, Vec<crate::profile::sweep::Value>)>> {
-        use crate::profile::sweep::{applies, default_values, KNOBS};
+    pub fn knobs(&self, scene: &crate::scene::Scene) -> Result<Vec<(Knob, Vec<Value>)>> {
         size_and_time(self.width, self.height, self.time)?;
         if self.frames == 0 {
             return Err(bad_input("--frames must be at least 1"));
         }
         at_most_timed("--frames", u64::from(self.frames))?;
-        let mut chosen: Vec<(&'static str, Vec<crate::profile::sweep::Value>)> = Vec::new();
-        let mut explicit = Vec::new();
-        for k in &self.knobs {
-            explicit.push(knob_name(k.trim())?);
-        }
+        let mut chosen: Vec<(Knob, Vec<Value>)> = Vec::new();
+        let mut explicit: Vec<Knob> = self.knobs.clone();
         for a in &self.values {
             let (k, v) = parse_values(a)?;
             explicit.push(k);
@@ -575,21 +576,18 @@ impl SweepOpts {
             chosen.push((k, v));
         }
         for k in &explicit {
-            if !applies(k, scene) {
+            if !k.applies(scene) {
                 return Err(bad_input(format!(
-                    "{k} changes nothing in {} (it lists no effect or node that uses it)",
+                    "{} changes nothing in {} (it lists no effect or node that uses it)",
+                    k.name(),
                     scene.path.display()
                 )));
             }
         }
-        let names: Vec<&'static str> = if explicit.is_empty() {
-            KNOBS
-                .iter()
-                .copied()
-                .filter(|k| applies(k, scene))
-                .collect()
+        let names: Vec<Knob> = if explicit.is_empty() {
+            Knob::ALL.into_iter().filter(|k| k.applies(scene)).collect()
         } else {
-            let mut v: Vec<&'static str> = Vec::new();
+            let mut v: Vec<Knob> = Vec::new();
             for k in explicit {
                 if !v.contains(&k) {
                     v.push(k);
@@ -597,7 +595,7 @@ impl SweepOpts {
             }
             v
         };
-        let knobs: Vec<(String, Vec<crate::profile::sweep::Value>)> = names
+        let knobs: Vec<(Knob, Vec<Value>)> = names
             .into_iter()
             .map(|k| {
                 let values = chosen
@@ -605,14 +603,14 @@ impl SweepOpts {
                     .rev()
                     .find(|(n, _)| *n == k)
                     .map(|(_, v)| v.clone())
-                    .unwrap_or_else(|| default_values(k, scene));
-                (k.to_string(), values)
+                    .unwrap_or_else(|| k.default_values(scene));
+                (k, values)
             })
             .collect();
         // Every value passes the checks a scene file's value passes.
         for (k, values) in &knobs {
             for v in values {
-                check_knob_value(scene, k, v)?;
+                check_knob_value(scene, *k, v)?;
             }
         }
         Ok(knobs)
@@ -621,22 +619,18 @@ impl SweepOpts {
 
 /// A sweep value is refused as the same value in a scene file would be
 /// (and a count must be a whole number).
-fn check_knob_value(
-    scene: &crate::scene::Scene,
-    knob: &str,
-    value: &crate::profile::sweep::Value,
-) -> Result<()> {
-    use crate::profile::sweep::{apply, is_integer, Value};
-    if let Value::Number(n) = value {
-        if is_integer(knob) && (n.fract() != 0.0 || !n.is_finite()) {
+fn check_knob_value(scene: &crate::scene::Scene, knob: Knob, value: &Value) -> Result<()> {
+    if let (Kind::Count, Value::Number(n)) = (knob.kind(), value) {
+        if n.fract() != 0.0 || !n.is_finite() {
+            let k = knob.name();
             return Err(bad_input(format!(
-                "{knob}={n}: {knob} is a count; give a whole number"
+                "{k}={n}: {k} is a count; give a whole number"
             )));
         }
     }
-    let applied = apply(scene, knob, *value);
+    let applied = knob.apply(scene, *value);
     crate::scene::validate::validate(&applied.file, "", &scene.path)
-        .map_err(|e| bad_input(format!("{knob}={value}: {}", e.message)))
+        .map_err(|e| bad_input(format!("{}={value}: {}", knob.name(), e.message)))
 }
 
 #[cfg(test)]

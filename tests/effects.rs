@@ -7,6 +7,7 @@ mod common;
 
 use marcher::render::Params;
 use marcher::render::{RenderDesc, Renderer};
+use marcher::scene::types::EffectKind;
 use marcher::scene::Scene;
 
 /// The SPIR-V opcode of OpLoopMerge: one per loop the shader kept.
@@ -51,8 +52,8 @@ fn gallery(name: &str) -> Scene {
 #[test]
 fn a_scene_without_shadows_has_no_shadow_march() {
     let with = Scene::seed();
-    assert!(with.has_effect("Shadows"));
-    let without = with.without_effect("Shadows");
+    assert!(with.has_effect(EffectKind::Shadows));
+    let without = with.without_effect(EffectKind::Shadows);
     let (a, b) = (passes(&with), passes(&without));
     let names = |p: &[(&'static str, Vec<u32>)]| p.iter().map(|(n, _)| *n).collect::<Vec<&str>>();
     assert_eq!(names(&a), ["primary", "shadow", "composite"]);
@@ -71,20 +72,20 @@ fn a_scene_without_shadows_has_no_shadow_march() {
 #[test]
 fn every_listed_effect_is_code_and_every_unlisted_one_is_not() {
     for (scene, effect) in [
-        ("seed", "Glow"),
-        ("seed", "Attenuation"),
-        ("mirrors", "Reflections"),
-        ("csg", "AmbientOcclusion"),
-        ("csg", "AntiAliasing"),
-        ("csg", "Shadows"),
+        ("seed", EffectKind::Glow),
+        ("seed", EffectKind::Attenuation),
+        ("mirrors", EffectKind::Reflections),
+        ("csg", EffectKind::AmbientOcclusion),
+        ("csg", EffectKind::AntiAliasing),
+        ("csg", EffectKind::Shadows),
     ] {
         let with = gallery(scene);
-        assert!(with.has_effect(effect), "{scene} lists no {effect}");
+        assert!(with.has_effect(effect), "{scene} lists no {effect:?}");
         let without = with.without_effect(effect);
         let (a, b) = (passes(&with), passes(&without));
         assert!(
             total_words(&a) > total_words(&b),
-            "{scene}: removing {effect} left the SPIR-V as large"
+            "{scene}: removing {effect:?} left the SPIR-V as large"
         );
         assert_ne!(with.generate().source, without.generate().source);
     }
@@ -101,7 +102,7 @@ fn an_unlisted_effect_costs_no_evaluations() {
         f.evals.unwrap().iter().map(|&e| u64::from(e)).sum()
     };
     let with = evals(&Scene::seed());
-    let without = evals(&Scene::seed().without_effect("Shadows"));
+    let without = evals(&Scene::seed().without_effect(EffectKind::Shadows));
     // Shadow rays march toward the light from every lit pixel: a large
     // share of the frame's work, and all of it gone without the effect.
     assert!(
@@ -155,11 +156,8 @@ fn every_panel_control_changes_the_seed_picture() {
     fn add(scene: &mut Scene, e: Effect) {
         scene.file.effects.push(e);
     }
-    fn drop(scene: &mut Scene, name: &str) {
-        scene
-            .file
-            .effects
-            .retain(|e| marcher::scene::effect_name(e) != name);
+    fn drop(scene: &mut Scene, kind: EffectKind) {
+        scene.file.effects.retain(|e| e.kind() != kind);
     }
     let ao = Effect::AmbientOcclusion {
         samples: 5,
@@ -172,7 +170,7 @@ fn every_panel_control_changes_the_seed_picture() {
         ("diffuse", |s| s.file.lighting.diffuse = 0.2),
         ("specular", |s| s.file.lighting.specular = 2.0),
         ("shininess", |s| s.file.lighting.shininess = 2.0),
-        ("Shadows off", |s| drop(s, "Shadows")),
+        ("Shadows off", |s| drop(s, EffectKind::Shadows)),
         ("hard shadows", |s| {
             effect(s, |e| {
                 if let Effect::Shadows(k) = e {
@@ -194,7 +192,7 @@ fn every_panel_control_changes_the_seed_picture() {
                 }
             })
         }),
-        ("Glow off", |s| drop(s, "Glow")),
+        ("Glow off", |s| drop(s, EffectKind::Glow)),
         ("glow intensity", |s| {
             effect(s, |e| {
                 if let Effect::Glow { intensity, .. } = e {
@@ -209,7 +207,7 @@ fn every_panel_control_changes_the_seed_picture() {
                 }
             })
         }),
-        ("Attenuation off", |s| drop(s, "Attenuation")),
+        ("Attenuation off", |s| drop(s, EffectKind::Attenuation)),
         ("attenuation", |s| {
             effect(s, |e| {
                 if let Effect::Attenuation { coefficient } = e {
@@ -339,7 +337,7 @@ fn a_fifth_light_casts_its_shadows() {
     let differ = common::pixels_differing(&a, &b, 1);
     assert!(differ < 20, "{differ} pixels differ");
     // And the shadows are there: without them the same five lights differ.
-    let unshadowed = render(&five.without_effect("Shadows"));
+    let unshadowed = render(&five.without_effect(EffectKind::Shadows));
     let differ = common::pixels_differing(&b, &unshadowed, 0);
     assert!(
         differ > 200,

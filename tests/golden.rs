@@ -29,6 +29,7 @@ use std::sync::Arc;
 
 use marcher::render::params::Params;
 use marcher::render::Frame;
+use marcher::scene::types::EffectKind;
 use marcher::scene::Scene;
 use marcher::vulkan::Device;
 
@@ -326,12 +327,12 @@ fn the_portable_tolerance_catches_real_changes() {
         ),
         (
             "no shadows",
-            seed.without_effect("Shadows"),
+            seed.without_effect(EffectKind::Shadows),
             ("", Box::new(|_| {})),
         ),
         (
             "no glow",
-            seed.without_effect("Glow"),
+            seed.without_effect(EffectKind::Glow),
             ("", Box::new(|_| {})),
         ),
     ];

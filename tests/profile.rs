@@ -148,9 +148,8 @@ fn the_reference_has_no_error_and_coarse_settings_do() {
     );
 
     let baseline = compare(&instrumented(&device, &seed, w, h), &r1);
-    let coarse_scene = sweep::apply(
-        &sweep::apply(&seed, "epsilon", sweep::Value::Number(0.1)),
-        "steps",
+    let coarse_scene = sweep::Knob::Steps.apply(
+        &sweep::Knob::Epsilon.apply(&seed, sweep::Value::Number(0.1)),
         sweep::Value::Number(16.0),
     );
     let coarse = compare(&instrumented(&device, &coarse_scene, w, h), &r1);
@@ -279,10 +278,18 @@ fn the_sweep_writes_a_csv_a_table_and_a_plot_that_parse() {
 
 #[test]
 fn bad_knobs_ranges_and_workgroups_are_named() {
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 9] = [
         (
             &["sweep", "--knobs", "epsilonn"],
+            "invalid value 'epsilonn' for '--knobs <KNOBS>'",
+        ),
+        (
+            &["sweep", "--values", "epsilonn=1"],
             "there is no knob `epsilonn`; the knobs are epsilon,",
+        ),
+        (
+            &["sweep", "--values", "shadow-method=Soft,Fuzzy"],
+            "shadow-method: `Fuzzy` is not a method; they are Hard, Soft, Improved",
         ),
         (&["sweep", "--range", "steps=64..16"], "inverted"),
         (&["sweep", "--range", "steps=16..16"], "empty"),
@@ -310,7 +317,11 @@ fn bad_knobs_ranges_and_workgroups_are_named() {
             err.contains(needle),
             "{args:?}: expected `{needle}` in {err}"
         );
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        // Ours are one line; clap's (a name not among the possible values)
+        // add the list and a hint.
+        if !err.starts_with("error: invalid value") {
+            assert_eq!(err.trim().lines().count(), 1, "{err}");
+        }
     }
     // A refused sweep makes no folder and writes nothing.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);

@@ -7,6 +7,7 @@ mod common;
 use common::{luminance, mean_rgb, rgb};
 use glam::Vec3;
 use marcher::render::Params;
+use marcher::scene::types::EffectKind;
 use marcher::scene::Scene;
 
 const W: u32 = 320;
@@ -84,7 +85,7 @@ fn ground_is_lit_and_the_shadow_is_darker() {
     );
 
     // The same place without shadows is lit: the darkness is the shadow's.
-    let unshadowed = Scene::seed().without_effect("Shadows");
+    let unshadowed = Scene::seed().without_effect(EffectKind::Shadows);
     let frame = common::render(&device, &unshadowed, W, H, T);
     let without = luminance(mean_rgb(&frame, sx, sy, 1));
     assert!(
@@ -97,7 +98,7 @@ fn ground_is_lit_and_the_shadow_is_darker() {
 fn glow_makes_pixels_beside_a_sponge_pinker_and_leaves_the_rest() {
     let device = common::device();
     let with = common::render(&device, &Scene::seed(), W, H, T);
-    let scene = Scene::seed().without_effect("Glow");
+    let scene = Scene::seed().without_effect(EffectKind::Glow);
     let without = common::render(&device, &scene, W, H, T);
 
     let red = |x: u32, y: u32| {

@@ -14,7 +14,7 @@ use serde::Serialize;
 use super::metrics::{compare, ErrorMetrics};
 use super::Stats;
 use crate::render::{Frame, RenderDesc, Renderer};
-use crate::scene::types::{Effect, Node, NormalEstimator, SceneFile, Shadows};
+use crate::scene::types::{Effect, EffectKind, Node, NormalEstimator, SceneFile, ShadowMethod};
 use crate::scene::Scene;
 use crate::vulkan::Device;
 
@@ -23,7 +23,7 @@ use crate::vulkan::Device;
 pub enum Value {
     Number(f64),
     Normal(NormalEstimator),
-    Shadow(u8), // 0 hard, 1 soft, 2 improved
+    Shadow(ShadowMethod),
 }
 
 impl std::fmt::Display for Value {
@@ -31,46 +31,221 @@ impl std::fmt::Display for Value {
         match self {
             Value::Number(v) => write!(f, "{v}"),
             Value::Normal(n) => write!(f, "{n:?}"),
-            Value::Shadow(0) => f.write_str("Hard"),
-            Value::Shadow(1) => f.write_str("Soft"),
-            Value::Shadow(_) => f.write_str("Improved"),
+            Value::Shadow(m) => write!(f, "{m:?}"),
         }
     }
 }
 
-/// The knobs, by the names `--knobs`, `--values` and `--range` take.
-pub const KNOBS: &[&str] = &[
-    "epsilon",
-    "relative-epsilon",
-    "steps",
-    "distance",
-    "normal",
-    "normal-epsilon",
-    "shadow-steps",
-    "shadow-epsilon",
-    "shadow-method",
-    "bounces",
-    "ao-samples",
-    "aa-samples",
-    "iterations",
-];
-
-/// Whether the knob is a whole number (ranges round to integers).
-pub fn is_integer(knob: &str) -> bool {
-    matches!(
-        knob,
-        "steps" | "shadow-steps" | "bounces" | "ao-samples" | "aa-samples" | "iterations"
-    )
+impl Value {
+    fn number(self) -> f64 {
+        match self {
+            Value::Number(v) => v,
+            Value::Normal(_) | Value::Shadow(_) => 0.0,
+        }
+    }
 }
 
-/// Whether a knob changes anything in this scene.
-pub fn applies(knob: &str, scene: &Scene) -> bool {
-    match knob {
-        "shadow-steps" | "shadow-epsilon" | "shadow-method" => scene.has_effect("Shadows"),
-        "bounces" => scene.has_effect("Reflections"),
-        "ao-samples" => scene.has_effect("AmbientOcclusion"),
-        "iterations" => fractal_iterations(&scene.file.root).is_some(),
-        _ => true,
+/// The accuracy knobs, by the names `--knobs`, `--values` and `--range`
+/// take: each knows its name, whether it is a count, where it applies,
+/// the values swept by default, and how it is set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[value(rename_all = "kebab-case")]
+pub enum Knob {
+    Epsilon,
+    RelativeEpsilon,
+    Steps,
+    Distance,
+    Normal,
+    NormalEpsilon,
+    ShadowSteps,
+    ShadowEpsilon,
+    ShadowMethod,
+    Bounces,
+    AoSamples,
+    AaSamples,
+    Iterations,
+}
+
+/// What a knob's values are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// A positive number.
+    Number,
+    /// A whole, positive number (ranges round to integers).
+    Count,
+    /// A normal estimator's name.
+    NormalEstimator,
+    /// A shadow method's name.
+    ShadowMethod,
+}
+
+impl Knob {
+    pub const ALL: [Knob; 13] = [
+        Knob::Epsilon,
+        Knob::RelativeEpsilon,
+        Knob::Steps,
+        Knob::Distance,
+        Knob::Normal,
+        Knob::NormalEpsilon,
+        Knob::ShadowSteps,
+        Knob::ShadowEpsilon,
+        Knob::ShadowMethod,
+        Knob::Bounces,
+        Knob::AoSamples,
+        Knob::AaSamples,
+        Knob::Iterations,
+    ];
+
+    /// The name the command line takes.
+    pub fn name(self) -> &'static str {
+        match self {
+            Knob::Epsilon => "epsilon",
+            Knob::RelativeEpsilon => "relative-epsilon",
+            Knob::Steps => "steps",
+            Knob::Distance => "distance",
+            Knob::Normal => "normal",
+            Knob::NormalEpsilon => "normal-epsilon",
+            Knob::ShadowSteps => "shadow-steps",
+            Knob::ShadowEpsilon => "shadow-epsilon",
+            Knob::ShadowMethod => "shadow-method",
+            Knob::Bounces => "bounces",
+            Knob::AoSamples => "ao-samples",
+            Knob::AaSamples => "aa-samples",
+            Knob::Iterations => "iterations",
+        }
+    }
+
+    /// The knob of a name, or `None`.
+    pub fn named(name: &str) -> Option<Knob> {
+        Knob::ALL.into_iter().find(|k| k.name() == name)
+    }
+
+    pub fn kind(self) -> Kind {
+        match self {
+            Knob::Epsilon
+            | Knob::RelativeEpsilon
+            | Knob::Distance
+            | Knob::NormalEpsilon
+            | Knob::ShadowEpsilon => Kind::Number,
+            Knob::Steps
+            | Knob::ShadowSteps
+            | Knob::Bounces
+            | Knob::AoSamples
+            | Knob::AaSamples
+            | Knob::Iterations => Kind::Count,
+            Knob::Normal => Kind::NormalEstimator,
+            Knob::ShadowMethod => Kind::ShadowMethod,
+        }
+    }
+
+    /// Whether the knob changes anything in this scene.
+    pub fn applies(self, scene: &Scene) -> bool {
+        match self {
+            Knob::ShadowSteps | Knob::ShadowEpsilon | Knob::ShadowMethod => {
+                scene.has_effect(EffectKind::Shadows)
+            }
+            Knob::Bounces => scene.has_effect(EffectKind::Reflections),
+            Knob::AoSamples => scene.has_effect(EffectKind::AmbientOcclusion),
+            Knob::Iterations => fractal_iterations(&scene.file.root).is_some(),
+            Knob::Epsilon
+            | Knob::RelativeEpsilon
+            | Knob::Steps
+            | Knob::Distance
+            | Knob::Normal
+            | Knob::NormalEpsilon
+            | Knob::AaSamples => true,
+        }
+    }
+
+    /// The values swept when the user names none.
+    pub fn default_values(self, scene: &Scene) -> Vec<Value> {
+        let n = |v: &[f64]| v.iter().map(|x| Value::Number(*x)).collect();
+        match self {
+            Knob::Epsilon => n(&[0.1, 0.03, 0.01, 0.003, 0.001, 0.0003, 0.0001]),
+            Knob::RelativeEpsilon => n(&[8.0, 4.0, 2.0, 1.0, 0.5, 0.25]),
+            Knob::Steps => n(&[16.0, 32.0, 64.0, 100.0, 200.0, 400.0]),
+            Knob::Distance => n(&[10.0, 20.0, 40.0, 80.0]),
+            Knob::Normal => vec![
+                Value::Normal(NormalEstimator::Forward),
+                Value::Normal(NormalEstimator::Central),
+                Value::Normal(NormalEstimator::Tetrahedral),
+            ],
+            Knob::NormalEpsilon => n(&[0.03, 0.01, 0.003, 0.001, 0.0003, 0.0001]),
+            Knob::ShadowSteps => n(&[8.0, 16.0, 32.0, 64.0, 128.0]),
+            Knob::ShadowEpsilon => n(&[0.03, 0.01, 0.003, 0.001, 0.0003]),
+            Knob::ShadowMethod => ShadowMethod::ALL.into_iter().map(Value::Shadow).collect(),
+            Knob::Bounces => n(&[1.0, 2.0, 3.0, 4.0]),
+            Knob::AoSamples | Knob::AaSamples => n(&[1.0, 2.0, 4.0, 8.0, 16.0]),
+            Knob::Iterations => {
+                let own = fractal_iterations(&scene.file.root).unwrap_or(1);
+                (1..=own).map(|i| Value::Number(f64::from(i))).collect()
+            }
+        }
+    }
+
+    /// The scene with this knob set to `value`.
+    pub fn apply(self, scene: &Scene, value: Value) -> Scene {
+        let mut s = scene.clone();
+        let f = &mut s.file;
+        let num = value.number();
+        match self {
+            Knob::Epsilon => f.march.hit_epsilon = num as f32,
+            Knob::RelativeEpsilon => {
+                // Relative alone: the absolute floor well below it.
+                f.march.relative_epsilon = num as f32;
+                f.march.hit_epsilon = 1e-6;
+            }
+            Knob::Steps => f.march.max_steps = num as u32,
+            Knob::Distance => f.march.max_distance = num as f32,
+            Knob::Normal => {
+                if let Value::Normal(n) = value {
+                    f.march.normal = n;
+                }
+            }
+            Knob::NormalEpsilon => f.march.normal_epsilon = Some(num as f32),
+            Knob::ShadowSteps => f.march.shadow_steps = num as u32,
+            Knob::ShadowEpsilon => f.march.shadow_epsilon = Some(num as f32),
+            Knob::ShadowMethod => {
+                if let Value::Shadow(m) = value {
+                    let k = shadow_k(f);
+                    set_effect(f, Effect::Shadows(m.with_k(k)));
+                }
+            }
+            Knob::Bounces => set_effect(
+                f,
+                Effect::Reflections {
+                    bounces: num as u32,
+                },
+            ),
+            Knob::AoSamples => {
+                let (distance, strength) = f
+                    .effects
+                    .iter()
+                    .find_map(|e| match e {
+                        Effect::AmbientOcclusion {
+                            distance, strength, ..
+                        } => Some((*distance, *strength)),
+                        _ => None,
+                    })
+                    .unwrap_or((0.5, 1.0));
+                set_effect(
+                    f,
+                    Effect::AmbientOcclusion {
+                        samples: num as u32,
+                        distance,
+                        strength,
+                    },
+                );
+            }
+            Knob::AaSamples => set_effect(
+                f,
+                Effect::AntiAliasing {
+                    samples: num as u32,
+                },
+            ),
+            Knob::Iterations => set_iterations(&mut f.root, num as u32),
+        }
+        s
     }
 }
 
@@ -85,38 +260,9 @@ fn fractal_iterations(node: &Node) -> Option<u32> {
     best
 }
 
-/// The values swept when the user names none.
-pub fn default_values(knob: &str, scene: &Scene) -> Vec<Value> {
-    let n = |v: &[f64]| v.iter().map(|x| Value::Number(*x)).collect();
-    match knob {
-        "epsilon" => n(&[0.1, 0.03, 0.01, 0.003, 0.001, 0.0003, 0.0001]),
-        "relative-epsilon" => n(&[8.0, 4.0, 2.0, 1.0, 0.5, 0.25]),
-        "steps" => n(&[16.0, 32.0, 64.0, 100.0, 200.0, 400.0]),
-        "distance" => n(&[10.0, 20.0, 40.0, 80.0]),
-        "normal" => vec![
-            Value::Normal(NormalEstimator::Forward),
-            Value::Normal(NormalEstimator::Central),
-            Value::Normal(NormalEstimator::Tetrahedral),
-        ],
-        "normal-epsilon" => n(&[0.03, 0.01, 0.003, 0.001, 0.0003, 0.0001]),
-        "shadow-steps" => n(&[8.0, 16.0, 32.0, 64.0, 128.0]),
-        "shadow-epsilon" => n(&[0.03, 0.01, 0.003, 0.001, 0.0003]),
-        "shadow-method" => vec![Value::Shadow(0), Value::Shadow(1), Value::Shadow(2)],
-        "bounces" => n(&[1.0, 2.0, 3.0, 4.0]),
-        "ao-samples" => n(&[1.0, 2.0, 4.0, 8.0, 16.0]),
-        "aa-samples" => n(&[1.0, 2.0, 4.0, 8.0, 16.0]),
-        "iterations" => {
-            let own = fractal_iterations(&scene.file.root).unwrap_or(1);
-            (1..=own).map(|i| Value::Number(f64::from(i))).collect()
-        }
-        _ => vec![],
-    }
-}
-
 fn set_effect(file: &mut SceneFile, effect: Effect) {
-    let name = crate::scene::effect_name(&effect);
-    file.effects
-        .retain(|e| crate::scene::effect_name(e) != name);
+    let kind = effect.kind();
+    file.effects.retain(|e| e.kind() != kind);
     file.effects.push(effect);
 }
 
@@ -132,78 +278,10 @@ fn shadow_k(file: &SceneFile) -> f32 {
     file.effects
         .iter()
         .find_map(|e| match e {
-            Effect::Shadows(Shadows::Soft { k } | Shadows::Improved { k }) => Some(*k),
+            Effect::Shadows(s) => s.k(),
             _ => None,
         })
         .unwrap_or(16.0)
-}
-
-/// The scene with one knob set.
-pub fn apply(scene: &Scene, knob: &str, value: Value) -> Scene {
-    let mut s = scene.clone();
-    let f = &mut s.file;
-    let num = match value {
-        Value::Number(v) => v,
-        _ => 0.0,
-    };
-    match (knob, value) {
-        ("epsilon", _) => f.march.hit_epsilon = num as f32,
-        ("relative-epsilon", _) => {
-            // Relative alone: the absolute floor well below it.
-            f.march.relative_epsilon = num as f32;
-            f.march.hit_epsilon = 1e-6;
-        }
-        ("steps", _) => f.march.max_steps = num as u32,
-        ("distance", _) => f.march.max_distance = num as f32,
-        ("normal", Value::Normal(n)) => f.march.normal = n,
-        ("normal-epsilon", _) => f.march.normal_epsilon = Some(num as f32),
-        ("shadow-steps", _) => f.march.shadow_steps = num as u32,
-        ("shadow-epsilon", _) => f.march.shadow_epsilon = Some(num as f32),
-        ("shadow-method", Value::Shadow(m)) => {
-            let k = shadow_k(f);
-            let method = match m {
-                0 => Shadows::Hard,
-                1 => Shadows::Soft { k },
-                _ => Shadows::Improved { k },
-            };
-            set_effect(f, Effect::Shadows(method));
-        }
-        ("bounces", _) => set_effect(
-            f,
-            Effect::Reflections {
-                bounces: num as u32,
-            },
-        ),
-        ("ao-samples", _) => {
-            let (distance, strength) = f
-                .effects
-                .iter()
-                .find_map(|e| match e {
-                    Effect::AmbientOcclusion {
-                        distance, strength, ..
-                    } => Some((*distance, *strength)),
-                    _ => None,
-                })
-                .unwrap_or((0.5, 1.0));
-            set_effect(
-                f,
-                Effect::AmbientOcclusion {
-                    samples: num as u32,
-                    distance,
-                    strength,
-                },
-            );
-        }
-        ("aa-samples", _) => set_effect(
-            f,
-            Effect::AntiAliasing {
-                samples: num as u32,
-            },
-        ),
-        ("iterations", _) => set_iterations(&mut f.root, num as u32),
-        _ => {}
-    }
-    s
 }
 
 /// Every knob at its most accurate: a tiny epsilon, many steps, a long
@@ -228,15 +306,15 @@ pub fn reference(scene: &Scene) -> Scene {
         set_effect(
             f,
             Effect::Reflections {
-                bounces: (b + 2).min(8),
+                bounces: (b + 2).min(crate::limits::MAX_BOUNCES),
             },
         );
     }
-    if scene.has_effect("AmbientOcclusion") {
-        s = apply(&s, "ao-samples", Value::Number(32.0));
+    if scene.has_effect(EffectKind::AmbientOcclusion) {
+        s = Knob::AoSamples.apply(&s, Value::Number(32.0));
     }
     let samples = scene.samples().max(16);
-    apply(&s, "aa-samples", Value::Number(f64::from(samples)))
+    Knob::AaSamples.apply(&s, Value::Number(f64::from(samples)))
 }
 
 /// One row of the study.
@@ -257,7 +335,7 @@ pub struct SweepConfig {
     pub time: f32,
     pub frames: u32,
     /// (knob, values), in order.
-    pub knobs: Vec<(String, Vec<Value>)>,
+    pub knobs: Vec<(Knob, Vec<Value>)>,
 }
 
 /// Renderers by the code they run, so that settings that only change
@@ -365,7 +443,11 @@ pub fn sweep(
         vec![("baseline".into(), "the scene's own".into(), scene.clone())];
     for (knob, values) in &cfg.knobs {
         for v in values {
-            settings.push((knob.clone(), v.to_string(), apply(scene, knob, *v)));
+            settings.push((
+                knob.name().to_string(),
+                v.to_string(),
+                knob.apply(scene, *v),
+            ));
         }
     }
     for (knob, value, s) in settings {

@@ -2,6 +2,7 @@
 
 use anyhow::Result;
 
+use crate::scene::types::EffectKind;
 use crate::scene::Scene;
 
 /// One pass's SPIR-V.
@@ -15,13 +16,13 @@ pub struct PassShader {
 /// composite always, the others only for the effects the scene lists.
 pub fn pass_names(scene: &Scene) -> Vec<&'static str> {
     let mut v = vec!["primary"];
-    if scene.has_effect("Shadows") {
+    if scene.has_effect(EffectKind::Shadows) {
         v.push("shadow");
     }
-    if scene.has_effect("AmbientOcclusion") {
+    if scene.has_effect(EffectKind::AmbientOcclusion) {
         v.push("ao");
     }
-    if scene.has_effect("Reflections") {
+    if scene.has_effect(EffectKind::Reflections) {
         v.push("reflect");
     }
     v.push("composite");

@@ -54,9 +54,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
     let mut aa = 1;
     for e in &scene.effects {
         match e {
-            Effect::Shadows(Shadows::Hard) => shadow_mode = 1,
-            Effect::Shadows(Shadows::Soft { .. }) => shadow_mode = 2,
-            Effect::Shadows(Shadows::Improved { .. }) => shadow_mode = 3,
+            Effect::Shadows(s) => shadow_mode = s.method().shader_mode(),
             Effect::Reflections { bounces: b } => bounces = *b,
             Effect::Glow { .. } => glow = 1,
             Effect::Attenuation { .. } => attenuation = 1,

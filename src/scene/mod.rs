@@ -16,7 +16,7 @@ pub use parse::SceneError;
 pub use types::SceneFile;
 
 use crate::vulkan::shader;
-use types::Effect;
+use types::{Effect, EffectKind};
 
 /// The seed scene, also the default of every command.
 pub const SEED_SOURCE: &str = include_str!("../../scenes/seed.ron");
@@ -202,15 +202,15 @@ impl Scene {
         }
     }
 
-    /// Whether the scene lists an effect (by its name in the file).
-    pub fn has_effect(&self, name: &str) -> bool {
-        self.file.effects.iter().any(|e| effect_name(e) == name)
+    /// Whether the scene lists an effect.
+    pub fn has_effect(&self, kind: EffectKind) -> bool {
+        self.file.effects.iter().any(|e| e.kind() == kind)
     }
 
     /// The same scene without an effect.
-    pub fn without_effect(&self, name: &str) -> Self {
+    pub fn without_effect(&self, kind: EffectKind) -> Self {
         let mut s = self.clone();
-        s.file.effects.retain(|e| effect_name(e) != name);
+        s.file.effects.retain(|e| e.kind() != kind);
         s
     }
 
@@ -280,17 +280,5 @@ fn user_file(
                 message: format!("Glsl: `{}`: {}", resolved.display(), e.message),
             })
         }
-    }
-}
-
-/// The name of an effect as the file writes it.
-pub fn effect_name(e: &Effect) -> &'static str {
-    match e {
-        Effect::Shadows(_) => "Shadows",
-        Effect::Reflections { .. } => "Reflections",
-        Effect::Glow { .. } => "Glow",
-        Effect::Attenuation { .. } => "Attenuation",
-        Effect::AmbientOcclusion { .. } => "AmbientOcclusion",
-        Effect::AntiAliasing { .. } => "AntiAliasing",
     }
 }

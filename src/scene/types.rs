@@ -319,6 +319,99 @@ pub enum Shadows {
     },
 }
 
+/// The kinds of effect, as the file names them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[value(rename_all = "PascalCase")]
+pub enum EffectKind {
+    Shadows,
+    Reflections,
+    Glow,
+    Attenuation,
+    AmbientOcclusion,
+    AntiAliasing,
+}
+
+impl EffectKind {
+    /// The name the file writes.
+    pub fn name(self) -> &'static str {
+        match self {
+            EffectKind::Shadows => "Shadows",
+            EffectKind::Reflections => "Reflections",
+            EffectKind::Glow => "Glow",
+            EffectKind::Attenuation => "Attenuation",
+            EffectKind::AmbientOcclusion => "AmbientOcclusion",
+            EffectKind::AntiAliasing => "AntiAliasing",
+        }
+    }
+}
+
+impl Effect {
+    pub fn kind(&self) -> EffectKind {
+        match self {
+            Effect::Shadows(_) => EffectKind::Shadows,
+            Effect::Reflections { .. } => EffectKind::Reflections,
+            Effect::Glow { .. } => EffectKind::Glow,
+            Effect::Attenuation { .. } => EffectKind::Attenuation,
+            Effect::AmbientOcclusion { .. } => EffectKind::AmbientOcclusion,
+            Effect::AntiAliasing { .. } => EffectKind::AntiAliasing,
+        }
+    }
+}
+
+/// How shadows are marched, without their parameter: one numbering from
+/// the scene file to the shaders' `SHADOW_MODE`, the sweep and the panel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[value(rename_all = "PascalCase")]
+pub enum ShadowMethod {
+    Hard,
+    Soft,
+    Improved,
+}
+
+impl ShadowMethod {
+    pub const ALL: [ShadowMethod; 3] = [
+        ShadowMethod::Hard,
+        ShadowMethod::Soft,
+        ShadowMethod::Improved,
+    ];
+
+    /// The effect with this method and penumbra factor `k` (unused by Hard).
+    pub fn with_k(self, k: f32) -> Shadows {
+        match self {
+            ShadowMethod::Hard => Shadows::Hard,
+            ShadowMethod::Soft => Shadows::Soft { k },
+            ShadowMethod::Improved => Shadows::Improved { k },
+        }
+    }
+
+    /// `SHADOW_MODE` in the shaders (0 is no shadows).
+    pub fn shader_mode(self) -> u32 {
+        match self {
+            ShadowMethod::Hard => 1,
+            ShadowMethod::Soft => 2,
+            ShadowMethod::Improved => 3,
+        }
+    }
+}
+
+impl Shadows {
+    pub fn method(&self) -> ShadowMethod {
+        match self {
+            Shadows::Hard => ShadowMethod::Hard,
+            Shadows::Soft { .. } => ShadowMethod::Soft,
+            Shadows::Improved { .. } => ShadowMethod::Improved,
+        }
+    }
+
+    /// The penumbra factor (None for hard shadows).
+    pub fn k(&self) -> Option<f32> {
+        match self {
+            Shadows::Hard => None,
+            Shadows::Soft { k } | Shadows::Improved { k } => Some(*k),
+        }
+    }
+}
+
 // ---------------------------------------------------------------- knobs
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -341,7 +434,8 @@ impl Default for Lighting {
     }
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, clap::ValueEnum)]
+#[value(rename_all = "PascalCase")]
 pub enum NormalEstimator {
     /// Three extra evaluations, one-sided.
     Forward,

@@ -379,7 +379,7 @@ fn material(m: &Material) -> Check {
 fn effects(list: &[Effect]) -> Check {
     let mut seen = BTreeSet::new();
     for e in list {
-        let name = super::effect_name(e);
+        let name = e.kind().name();
         if !seen.insert(name) {
             return Err(format!("effect {name} is listed twice"));
         }

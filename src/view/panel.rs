@@ -7,8 +7,8 @@ use std::time::{Duration, Instant};
 use egui::{Color32, RichText};
 
 use super::camera::Mode;
-use crate::scene::types::{Effect, NormalEstimator, Shadows};
-use crate::scene::{effect_name, Scene};
+use crate::scene::types::{Effect, EffectKind, NormalEstimator, ShadowMethod, Shadows};
+use crate::scene::Scene;
 
 /// What the panel edits.
 pub struct Controls {
@@ -59,18 +59,18 @@ impl Controls {
         ];
         self.stash.clear();
         for d in defaults {
-            if !self.scene.has_effect(effect_name(&d)) {
+            if !self.scene.has_effect(d.kind()) {
                 self.stash.push(d);
             }
         }
     }
 
-    fn toggle(&mut self, name: &str, on: bool) {
+    fn toggle(&mut self, kind: EffectKind, on: bool) {
         if on {
-            if let Some(i) = self.stash.iter().position(|e| effect_name(e) == name) {
+            if let Some(i) = self.stash.iter().position(|e| e.kind() == kind) {
                 let e = self.stash.remove(i);
                 self.scene.file.effects.push(e);
-                if name == "Reflections" {
+                if kind == EffectKind::Reflections {
                     // Or there is nothing to see.
                     self.scene.make_reflective();
                 }
@@ -80,7 +80,7 @@ impl Controls {
             .file
             .effects
             .iter()
-            .position(|e| effect_name(e) == name)
+            .position(|e| e.kind() == kind)
         {
             let e = self.scene.file.effects.remove(i);
             self.stash.push(e);
@@ -277,17 +277,17 @@ fn lighting(ui: &mut egui::Ui, c: &mut Controls) -> bool {
 fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
     let mut changed = false;
     ui.label("effects (switching one recompiles in the background)");
-    for name in [
-        "Shadows",
-        "Glow",
-        "Attenuation",
-        "Reflections",
-        "AmbientOcclusion",
-        "AntiAliasing",
+    for kind in [
+        EffectKind::Shadows,
+        EffectKind::Glow,
+        EffectKind::Attenuation,
+        EffectKind::Reflections,
+        EffectKind::AmbientOcclusion,
+        EffectKind::AntiAliasing,
     ] {
-        let mut on = c.scene.has_effect(name);
-        if ui.checkbox(&mut on, name).changed() {
-            c.toggle(name, on);
+        let mut on = c.scene.has_effect(kind);
+        if ui.checkbox(&mut on, kind.name()).changed() {
+            c.toggle(kind, on);
             changed = true;
         }
     }
@@ -295,23 +295,17 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
     for e in &mut file.effects {
         changed |= match e {
             Effect::Shadows(s) => {
-                let mut kind = match s {
-                    Shadows::Hard => 0,
-                    Shadows::Soft { .. } => 1,
-                    Shadows::Improved { .. } => 2,
-                };
-                let mut k = match s {
-                    Shadows::Soft { k } | Shadows::Improved { k } => *k,
-                    Shadows::Hard => 32.0,
-                };
+                let mut method = s.method();
+                let mut k = s.k().unwrap_or(32.0);
                 let mut ch = false;
                 ui.horizontal(|ui| {
                     ui.label("shadows");
-                    ch |= ui.radio_value(&mut kind, 0, "hard").changed();
-                    ch |= ui.radio_value(&mut kind, 1, "soft").changed();
-                    ch |= ui.radio_value(&mut kind, 2, "improved").changed();
+                    for m in ShadowMethod::ALL {
+                        let label = format!("{m:?}").to_lowercase();
+                        ch |= ui.radio_value(&mut method, m, label).changed();
+                    }
                 });
-                if kind > 0 {
+                if method != ShadowMethod::Hard {
                     ch |= ui
                         .add(
                             egui::Slider::new(&mut k, 1.0..=128.0)
@@ -320,11 +314,7 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
                         )
                         .changed();
                 }
-                *s = match kind {
-                    0 => Shadows::Hard,
-                    1 => Shadows::Soft { k },
-                    _ => Shadows::Improved { k },
-                };
+                *s = method.with_k(k);
                 ch
             }
             Effect::Glow {

@@ -15,7 +15,7 @@ use crate::vulkan::{
 };
 
 /// How a frame gets into the window.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum PresentPath {
     /// The renderer writes its own image, which is blitted (and scaled) to
     /// the swapchain image.
