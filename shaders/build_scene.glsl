@@ -56,7 +56,7 @@ SceneHit mapM(vec3 p) {
     float plane = sdPlane(p, vec3(0, 1, 0), -3.0);
     vec2 m = sdMenger(p, 1.0, 3);
     if (plane < m.x) {
-        return SceneHit(plane, 0.0, defaultSurface());
+        return SceneHit(plane, 0.0, noSurface());
     }
     return SceneHit(m.x, m.y, material0(p, p, m.y));
 }

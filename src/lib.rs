@@ -1,9 +1,12 @@
 //! marcher: sphere tracing of signed distance function scenes in a Vulkan
 //! compute shader.
 //!
-//! Data flows one way: a `scene::Scene` gives `render::Params` for a time and
-//! size; the `render::Renderer` dispatches the compute shader over the
-//! `vulkan` layer and reads the image back; `output` writes it.
+//! Data flows one way: a `scene::Scene` is read and checked, the renderer
+//! makes `render::Params` of it for a time and size, and the
+//! `render::Renderer` dispatches the compute passes over the `vulkan` layer
+//! and reads the image back; `output` writes it. See docs/architecture.md.
+
+#![warn(clippy::undocumented_unsafe_blocks)]
 
 // Links the glslang archives that Debian's shaderc needs (see the crate).
 use glslang_link as _;

@@ -18,13 +18,9 @@ struct SceneHit {
     Surface s;
 };
 
+// The look of shapes without a material: white, the scene's lighting.
 Surface noSurface() {
     return Surface(vec3(1.0), 0.0, vec4(1.0, 1.0, 1.0, P.shininess), 0.0, 0.0, -1.0);
-}
-
-// The look of shapes without a material: white, the scene's lighting.
-Surface defaultSurface() {
-    return noSurface();
 }
 
 // Blends two surfaces; t is the weight of b. A side without a material

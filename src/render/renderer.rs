@@ -197,10 +197,6 @@ impl Renderer {
         })
     }
 
-    pub fn device(&self) -> &Arc<Device> {
-        &self.device
-    }
-
     /// The passes this renderer dispatches, in order.
     pub fn pass_names(&self) -> Vec<&'static str> {
         self.passes.iter().map(|p| p.name).collect()

@@ -580,7 +580,7 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
     let (code, k, _) = body(true, false);
     let _ = write!(
         src,
-        "SceneHit mapM(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? defaultSurface() : s{k});\n}}\n\n#endif\n"
+        "SceneHit mapM(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? noSurface() : s{k});\n}}\n\n#endif\n"
     );
     Generated {
         source: src,

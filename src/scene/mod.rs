@@ -138,7 +138,7 @@ impl Scene {
         })
     }
 
-    /// Compiles one of the scene-dependent shaders (`frame.comp`,
+    /// Compiles one of the scene-dependent shaders (a pass's `.comp`, or
     /// `probe.comp`) for this scene. A compile error inside a user's file
     /// is reported against that file and line.
     pub fn compile(

@@ -1,9 +1,6 @@
 //! The scene file's types, read with serde from RON. Every field a user
-//! writes is here; `docs/scenes.md` shows an example of each node.
-//!
-//! Nodes whose fields have a valid range are read through a raw twin and
-//! checked in `TryFrom`, so an out-of-range value is reported by the parser
-//! with the line and column where the node ends.
+//! writes is here; `docs/scenes.md` shows an example of each node. Ranges
+//! are checked after parsing (`validate`), each error located at its node.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;

@@ -654,8 +654,6 @@ fn report(r: &Running) {
     }
 }
 
-impl Running {}
-
 /// A new renderer at the window's render size, from the compiled passes.
 fn remake_renderer(r: &mut Running) -> Result<()> {
     let ((rw, rh), limited) = render_size(&r.device, r.window.inner_size(), r.controls.scale);

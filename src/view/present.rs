@@ -151,6 +151,7 @@ impl Presenter {
                 unsafe { d.create_framebuffer(&info, None) }.context("creating a framebuffer")?,
             );
             self.render_finished.push(
+                // SAFETY: a plain create on the live device; the info is a default.
                 unsafe { d.create_semaphore(&vk::SemaphoreCreateInfo::default(), None) }
                     .context("creating a semaphore")?,
             );

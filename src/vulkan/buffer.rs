@@ -41,7 +41,6 @@ impl<'a> BufferDesc<'a> {
 pub struct Buffer {
     device: Arc<Device>,
     pub raw: vk::Buffer,
-    pub size: u64,
     allocation: Option<Allocation>,
 }
 
@@ -54,6 +53,7 @@ impl Buffer {
         // SAFETY: valid create info on a live device.
         let raw = unsafe { device.raw.create_buffer(&info, None) }
             .check(format!("creating buffer `{}`", desc.name))?;
+        // SAFETY: a plain query on the buffer just created.
         let requirements = unsafe { device.raw.get_buffer_memory_requirements(raw) };
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
             name: desc.name,
@@ -65,6 +65,7 @@ impl Buffer {
         let allocation = match allocation {
             Ok(a) => a,
             Err(source) => {
+                // SAFETY: the buffer was just created here, bound to nothing.
                 unsafe { device.raw.destroy_buffer(raw, None) };
                 return Err(VkError::Alloc {
                     name: desc.name.into(),
@@ -79,6 +80,7 @@ impl Buffer {
                 .bind_buffer_memory(raw, allocation.memory(), allocation.offset())
         } {
             let _ = device.allocator().free(allocation);
+            // SAFETY: the buffer was just created here; its memory is freed first.
             unsafe { device.raw.destroy_buffer(raw, None) };
             return Err(e).check(format!("binding memory to buffer `{}`", desc.name));
         }
@@ -86,7 +88,6 @@ impl Buffer {
         Ok(Self {
             device: device.clone(),
             raw,
-            size: desc.size,
             allocation: Some(allocation),
         })
     }

@@ -53,6 +53,7 @@ impl Commands {
         // made so far is released by Drop (null handles are ignored).
         let mut this = Self {
             device: device.clone(),
+            // SAFETY: valid create info on a live device.
             pool: unsafe { device.raw.create_command_pool(&pool_info, None) }
                 .check(format!("creating command pool `{name}`"))?,
             cmd: vk::CommandBuffer::null(),
@@ -62,8 +63,10 @@ impl Commands {
             .command_pool(this.pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
+        // SAFETY: the pool was just created on this device.
         this.cmd = unsafe { device.raw.allocate_command_buffers(&alloc) }
             .check(format!("allocating command buffer `{name}`"))?[0];
+        // SAFETY: valid create info on a live device.
         this.fence = unsafe {
             device
                 .raw

@@ -87,7 +87,9 @@ pub fn adapters(instance: &Instance) -> VkResult<Vec<Adapter>> {
         unsafe { instance.raw.enumerate_physical_devices() }.check("listing physical devices")?;
     let mut out = Vec::with_capacity(devices.len());
     for (index, raw) in devices.into_iter().enumerate() {
+        // SAFETY: a plain query on a physical device the instance listed.
         let props = unsafe { instance.raw.get_physical_device_properties(raw) };
+        // SAFETY: a plain query on a physical device the instance listed.
         let families = unsafe {
             instance
                 .raw
@@ -167,10 +169,6 @@ pub struct Device {
 }
 
 impl Device {
-    pub fn new(instance: Instance, adapter: Adapter) -> VkResult<Arc<Self>> {
-        Self::with_extensions(instance, adapter, &[])
-    }
-
     /// A device with extra device extensions (the swapchain, for a window).
     pub fn with_extensions(
         instance: Instance,
@@ -217,6 +215,7 @@ impl Device {
         // SAFETY: the adapter came from this instance; info outlives the call.
         let raw = unsafe { instance.raw.create_device(adapter.raw, &info, None) }
             .check(format!("creating a logical device on {}", adapter.name))?;
+        // SAFETY: the queue family was requested in the create info above.
         let queue = unsafe { raw.get_device_queue(queue_family, 0) };
 
         let mut debug_settings = gpu_allocator::AllocatorDebugSettings::default();
@@ -232,6 +231,7 @@ impl Device {
         let allocator = match allocator {
             Ok(a) => a,
             Err(source) => {
+                // SAFETY: the device was just made here and nothing else holds it.
                 unsafe { raw.destroy_device(None) };
                 return Err(VkError::Alloc {
                     name: "allocator".into(),

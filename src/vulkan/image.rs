@@ -33,7 +33,6 @@ pub struct Image {
     pub raw: vk::Image,
     pub view: vk::ImageView,
     pub extent: vk::Extent2D,
-    pub format: vk::Format,
     allocation: Option<Allocation>,
 }
 
@@ -57,6 +56,7 @@ impl Image {
         // SAFETY: valid create info on a live device.
         let raw = unsafe { device.raw.create_image(&info, None) }
             .check(format!("creating image `{}`", desc.name))?;
+        // SAFETY: a plain query on the image just created.
         let requirements = unsafe { device.raw.get_image_memory_requirements(raw) };
         let allocation = device.allocator().allocate(&AllocationCreateDesc {
             name: desc.name,
@@ -68,6 +68,7 @@ impl Image {
         let allocation = match allocation {
             Ok(a) => a,
             Err(source) => {
+                // SAFETY: the image was just created here, bound to nothing.
                 unsafe { device.raw.destroy_image(raw, None) };
                 return Err(VkError::Alloc {
                     name: desc.name.into(),
@@ -80,7 +81,6 @@ impl Image {
             raw,
             view: vk::ImageView::null(),
             extent: desc.extent,
-            format: desc.format,
             allocation: None,
         };
         // SAFETY: the allocation was made for this image's requirements.
@@ -97,6 +97,7 @@ impl Image {
             .view_type(vk::ImageViewType::TYPE_2D)
             .format(desc.format)
             .subresource_range(Self::color_range());
+        // SAFETY: valid create info for the image just created and bound.
         image.view = unsafe { device.raw.create_image_view(&view_info, None) }
             .check(format!("creating a view of image `{}`", desc.name))?;
         device.set_name(raw, desc.name);

@@ -88,6 +88,7 @@ impl Instance {
         let has_validation = layers
             .iter()
             .any(|l| l.layer_name_as_c_str() == Ok(VALIDATION_LAYER));
+        // SAFETY: a plain query on the loaded entry.
         let extensions = unsafe { entry.enumerate_instance_extension_properties(None) }
             .check("listing instance extensions")?;
         let has_debug_utils = extensions
@@ -185,6 +186,7 @@ impl Instance {
             match unsafe { loader.create_debug_utils_messenger(&messenger_info, None) } {
                 Ok(m) => Some((loader, m)),
                 Err(e) => {
+                    // SAFETY: the instance was just made here and nothing else holds it.
                     unsafe { raw.destroy_instance(None) };
                     return Err(e).check("creating the debug messenger");
                 }
@@ -254,6 +256,8 @@ unsafe extern "system" fn on_message(
             .map(|m| m.to_string_lossy().into_owned())
             .unwrap_or_default()
     };
+    // SAFETY: user_data is the Counters the instance registered with the
+    // messenger, kept alive (an Arc) until the messenger is destroyed.
     let counters = unsafe { (user_data as *const Counters).as_ref() };
     if !kind.intersects(
         vk::DebugUtilsMessageTypeFlagsEXT::VALIDATION

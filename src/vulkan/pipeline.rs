@@ -25,7 +25,6 @@ pub struct ComputePipeline {
     pub layout: vk::PipelineLayout,
     pub workgroup: [u32; 2],
     push_constants: u32,
-    name: String,
 }
 
 impl ComputePipeline {
@@ -38,7 +37,6 @@ impl ComputePipeline {
             layout: vk::PipelineLayout::null(),
             workgroup: desc.workgroup,
             push_constants: desc.push_constants,
-            name: name.to_string(),
         };
         let set_layouts = [desc.set.layout];
         let ranges = [vk::PushConstantRange {
@@ -138,10 +136,6 @@ impl ComputePipeline {
             }
             d.cmd_dispatch(cmd, width.div_ceil(wx), height.div_ceil(wy), 1);
         }
-    }
-
-    pub fn name(&self) -> &str {
-        &self.name
     }
 }
 

@@ -32,6 +32,7 @@ impl TimestampPool {
         let info = vk::QueryPoolCreateInfo::default()
             .query_type(vk::QueryType::TIMESTAMP)
             .query_count(count);
+        // SAFETY: valid create info on a live device.
         let pool = unsafe { device.raw.create_query_pool(&info, None) }
             .check(format!("creating query pool `{name}`"))?;
         device.set_name(pool, name);

@@ -15,7 +15,7 @@ pub fn source(name: &str) -> Option<&'static str> {
         .map(|(_, s)| *s)
 }
 
-/// The build-time SPIR-V of a shipped shader, e.g. `seed.comp`.
+/// The build-time SPIR-V of a shipped shader, e.g. `primary.comp`.
 pub fn precompiled(name: &str) -> Option<Vec<u32>> {
     let bytes = table::PRECOMPILED.iter().find(|(n, _)| *n == name)?.1;
     ash::util::read_spv(&mut std::io::Cursor::new(bytes)).ok()

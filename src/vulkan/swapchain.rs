@@ -67,7 +67,6 @@ pub struct Swapchain {
     pub views: Vec<vk::ImageView>,
     pub format: vk::Format,
     pub extent: vk::Extent2D,
-    pub present_mode: vk::PresentModeKHR,
     /// The images allow storage writes, so a compute pass can write them
     /// directly instead of through a blit.
     pub storage: bool,
@@ -92,12 +91,14 @@ impl Swapchain {
                 .get_physical_device_surface_capabilities(pd, surface.raw)
         }
         .check("reading the surface's capabilities")?;
+        // SAFETY: a plain query on a live physical device and surface.
         let formats = unsafe {
             surface
                 .loader
                 .get_physical_device_surface_formats(pd, surface.raw)
         }
         .check("listing the surface's formats")?;
+        // SAFETY: a plain query on a live physical device and surface.
         let modes = unsafe {
             surface
                 .loader
@@ -176,6 +177,7 @@ impl Swapchain {
         let raw =
             unsafe { loader.create_swapchain(&info, None) }.check("creating the swapchain")?;
         let images =
+            // SAFETY: the swapchain was just created by this loader.
             unsafe { loader.get_swapchain_images(raw) }.check("getting swapchain images")?;
         let mut this = Self {
             device: device.clone(),
@@ -185,7 +187,6 @@ impl Swapchain {
             views: Vec::new(),
             format: format.format,
             extent,
-            present_mode,
             storage,
         };
         for (i, image) in this.images.iter().enumerate() {
@@ -194,6 +195,7 @@ impl Swapchain {
                 .view_type(vk::ImageViewType::TYPE_2D)
                 .format(format.format)
                 .subresource_range(super::Image::color_range());
+            // SAFETY: valid create info for an image of the live swapchain.
             let view = unsafe { device.raw.create_image_view(&view_info, None) }
                 .check("creating a swapchain image view")?;
             device.set_name(*image, &format!("swapchain image {i}"));
