@@ -13,12 +13,19 @@ mod shader_compile;
 #[allow(dead_code)]
 #[path = "src/limits.rs"]
 mod limits;
+// And the frame's binding numbers.
+#[path = "src/render"]
+mod render {
+    #[allow(dead_code)]
+    pub mod bindings;
+}
 
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap()).join("shaders");
     let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
     println!("cargo:rerun-if-changed=shaders");
     println!("cargo:rerun-if-changed=src/limits.rs");
+    println!("cargo:rerun-if-changed=src/render/bindings.rs");
     println!("cargo:rerun-if-changed=src/shader_compile.rs");
 
     let mut files = Vec::new();

@@ -268,6 +268,15 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
         &mut |row| {
             bar.set_message(format!("{}={}", row.knob, row.value));
             bar.inc(1);
+            // For logs, where the bar does not show (RUST_LOG=info).
+            log::info!(
+                "sweep row {}/{}: {}={} ({:.2} ms)",
+                bar.position(),
+                bar.length().unwrap_or(0),
+                row.knob,
+                row.value,
+                row.total_ms.median
+            );
         },
     )?;
     bar.finish_and_clear();

@@ -35,7 +35,10 @@ pub fn compile_compute(
         shaderc::OptimizationLevel::Zero
     });
     options.set_warnings_as_errors();
-    for (k, v) in crate::limits::shader_defines() {
+    let shared = crate::limits::shader_defines()
+        .into_iter()
+        .chain(crate::render::bindings::shader_defines());
+    for (k, v) in shared {
         options.add_macro_definition(k, Some(&v));
     }
     for (k, v) in req.defines {

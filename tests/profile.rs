@@ -329,9 +329,10 @@ fn bad_knobs_ranges_and_workgroups_are_named() {
 
 #[test]
 fn ctrl_c_keeps_the_rows_done() {
+    use std::io::BufRead as _;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sw");
-    let child = Command::new(env!("CARGO_BIN_EXE_marcher"))
+    let mut child = Command::new(env!("CARGO_BIN_EXE_marcher"))
         .args([
             "sweep",
             "--out",
@@ -343,22 +344,42 @@ fn ctrl_c_keeps_the_rows_done() {
             "--frames",
             "3",
         ])
+        .env("RUST_LOG", "info")
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_secs(4));
-    Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success(), "it finished before the interrupt");
+    // Interrupted once two rows are done (the log says so), however fast
+    // or loaded the machine is.
+    let mut err = String::new();
+    let mut total = 0;
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        err.push_str(&line);
+        err.push('\n');
+        if let Some(rest) = line.split("sweep row ").nth(1) {
+            let (done, of) = rest.split_once(':').unwrap().0.split_once('/').unwrap();
+            total = of.parse().unwrap();
+            if done == "2" {
+                break;
+            }
+        }
+    }
+    common::signal(child.id(), "-INT");
+    for line in lines {
+        err.push_str(&line.unwrap());
+        err.push('\n');
+    }
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "{err}");
     assert!(err.contains("interrupted"), "{err}");
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let rows = csv.lines().count() - 1;
-    assert!((2..50).contains(&rows), "{rows} rows kept");
+    assert!(
+        total > 10 && (2..total).contains(&rows),
+        "{rows} of {total} rows kept"
+    );
     assert!(out.join("sweep.png").exists() && out.join("sweep.md").exists());
 }
 

@@ -7,34 +7,35 @@
 // No format qualifier (shaderStorageImageWriteWithoutFormat): the image is
 // the renderer's RGBA8 one, or in the viewer a BGRA8 swapchain image that
 // the composite pass writes directly.
-layout(set = 0, binding = 0) uniform writeonly image2D out_image;
-// binding 1: the Params uniform block (params.glsl)
+layout(set = 0, binding = BINDING_OUTPUT) uniform writeonly image2D out_image;
+// BINDING_PARAMS: the Params uniform block (params.glsl). The binding
+// numbers come from src/render/bindings.rs, defined for every compile.
 
 // Distance evaluations per pixel, summed over passes; written only when
 // the host compiles the counter in.
-layout(std430, set = 0, binding = 2) buffer Counts { uint counts[]; };
+layout(std430, set = 0, binding = BINDING_COUNTS) buffer Counts { uint counts[]; };
 
 // One vec4 a pixel: xy the surface normal, octahedrally encoded; z the glow
 // gathered along the ray; w the distance along it, -1 for a miss. The ray
 // and the hit point are recomputed from the camera, by the same expression
 // as in the primary pass, rather than stored (a third of the bytes to move).
-layout(std430, set = 0, binding = 3) buffer GBuffer { vec4 gbuf[]; };
+layout(std430, set = 0, binding = BINDING_GBUFFER) buffer GBuffer { vec4 gbuf[]; };
 // Visibility of each light from the primary hit: lights 0 to 3, and 4 to
 // 7 (written only for scenes with more than four). Two buffers of 16 bytes
 // a pixel rather than one of 32, so that no per-pixel buffer is larger than
 // the G-buffer.
-layout(std430, set = 0, binding = 4) buffer Visibility { vec4 visibility[]; };
-layout(std430, set = 0, binding = 9) buffer Visibility2 { vec4 visibility2[]; };
-layout(std430, set = 0, binding = 5) buffer Occlusion { float occlusion[]; };
+layout(std430, set = 0, binding = BINDING_VISIBILITY) buffer Visibility { vec4 visibility[]; };
+layout(std430, set = 0, binding = BINDING_VISIBILITY2) buffer Visibility2 { vec4 visibility2[]; };
+layout(std430, set = 0, binding = BINDING_OCCLUSION) buffer Occlusion { float occlusion[]; };
 // rgb: the colour seen in the mirror direction; a: how much of it shows.
-layout(std430, set = 0, binding = 6) buffer Reflected { vec4 reflected[]; };
+layout(std430, set = 0, binding = BINDING_REFLECTED) buffer Reflected { vec4 reflected[]; };
 // rgb: the sum of the samples so far; a: 1 once a sample was NaN or infinite.
-layout(std430, set = 0, binding = 7) buffer Accum { vec4 accum[]; };
+layout(std430, set = 0, binding = BINDING_ACCUM) buffer Accum { vec4 accum[]; };
 
 #ifdef WRITE_DEPTH
 // Distance along the centre ray of each pixel, -1 for a miss, for error
 // metrics; written only when the host asks for it.
-layout(std430, set = 0, binding = 8) writeonly buffer Depth { float depth[]; };
+layout(std430, set = 0, binding = BINDING_DEPTH) writeonly buffer Depth { float depth[]; };
 #endif
 
 layout(push_constant) uniform Push {

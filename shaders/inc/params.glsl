@@ -32,7 +32,7 @@ struct MaterialParams {
 };
 
 // Rows of 16 bytes: a vec3 and a scalar, or four scalars.
-layout(std140, set = 0, binding = 1) uniform Params {
+layout(std140, set = 0, binding = BINDING_PARAMS) uniform Params {
     vec3 eye;
     float tan_half_fov;    // tan(horizontal field of view / 2)
     vec3 right;            // unit vectors of the view

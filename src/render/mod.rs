@@ -3,6 +3,7 @@
 //! scene needs, each dispatched and timed on its own; the image is read
 //! back with the GPU time of every pass.
 
+pub mod bindings;
 pub mod params;
 mod passes;
 pub mod probe;
@@ -98,7 +99,7 @@ impl Frame {
 /// buffer must hold each per-pixel buffer (16 bytes a pixel at most; on
 /// lavapipe, 128 MiB: 8.4 million pixels, a little more than 3840x2160).
 pub fn max_pixels(device: &Device) -> u64 {
-    u64::from(device.adapter.limits.max_storage_buffer_range) / renderer::MOST_BYTES_PER_PIXEL
+    u64::from(device.adapter.limits.max_storage_buffer_range) / bindings::most_bytes_per_pixel()
 }
 
 /// Checks an image size against the device before anything is allocated.
@@ -115,7 +116,7 @@ pub fn check_extent(device: &Device, width: u32, height: u32) -> Result<(), Stri
         ));
     }
     // Each per-pixel buffer is bound whole (see `max_pixels`).
-    let bytes = u64::from(width) * u64::from(height) * renderer::MOST_BYTES_PER_PIXEL;
+    let bytes = u64::from(width) * u64::from(height) * bindings::most_bytes_per_pixel();
     let range = u64::from(device.adapter.limits.max_storage_buffer_range);
     if bytes > range {
         return Err(format!(

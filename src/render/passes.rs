@@ -1,9 +1,78 @@
-//! Which passes a scene needs, and their shaders compiled for it.
+//! The passes of a frame, declared once in `PASSES` (name, shader, the
+//! effect that enables it, the bindings it reads and writes), which passes
+//! a scene needs, and their shaders compiled for it. The renderer sizes the
+//! per-pixel buffers from the table, dispatches and times the passes in its
+//! order; the profiler and the sweep report them by its names.
 
 use anyhow::Result;
 
+use super::bindings::Binding;
 use crate::scene::types::EffectKind;
 use crate::scene::Scene;
+
+/// One pass of a frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Pass {
+    /// Its name in timings, labels and tables.
+    pub name: &'static str,
+    /// Its compute shader under `shaders/`.
+    pub shader: &'static str,
+    /// The effect that calls for it; `None` for the passes every frame has.
+    pub effect: Option<EffectKind>,
+    pub reads: &'static [Binding],
+    pub writes: &'static [Binding],
+}
+
+/// Every pass, in dispatch order. Every pass also reads the uniform block
+/// and adds to the evaluation counts where a renderer is instrumented.
+pub const PASSES: &[Pass] = &[
+    Pass {
+        name: "primary",
+        shader: "primary.comp",
+        effect: None,
+        reads: &[],
+        writes: &[Binding::GBuffer, Binding::Depth],
+    },
+    Pass {
+        name: "shadow",
+        shader: "shadow.comp",
+        effect: Some(EffectKind::Shadows),
+        reads: &[Binding::GBuffer],
+        writes: &[Binding::Visibility, Binding::Visibility2],
+    },
+    Pass {
+        name: "ao",
+        shader: "ao.comp",
+        effect: Some(EffectKind::AmbientOcclusion),
+        reads: &[Binding::GBuffer],
+        writes: &[Binding::Occlusion],
+    },
+    Pass {
+        name: "reflect",
+        shader: "reflect.comp",
+        effect: Some(EffectKind::Reflections),
+        reads: &[Binding::GBuffer],
+        writes: &[Binding::Reflected],
+    },
+    Pass {
+        name: "composite",
+        shader: "composite.comp",
+        effect: None,
+        reads: &[
+            Binding::GBuffer,
+            Binding::Visibility,
+            Binding::Visibility2,
+            Binding::Occlusion,
+            Binding::Reflected,
+        ],
+        writes: &[Binding::Accum, Binding::Output],
+    },
+];
+
+/// The pass of a name.
+pub fn pass(name: &str) -> Option<&'static Pass> {
+    PASSES.iter().find(|p| p.name == name)
+}
 
 /// One pass's SPIR-V.
 #[derive(Clone, Debug)]
@@ -15,18 +84,11 @@ pub struct PassShader {
 /// The passes a scene needs, in dispatch order: the primary march and the
 /// composite always, the others only for the effects the scene lists.
 pub fn pass_names(scene: &Scene) -> Vec<&'static str> {
-    let mut v = vec!["primary"];
-    if scene.has_effect(EffectKind::Shadows) {
-        v.push("shadow");
-    }
-    if scene.has_effect(EffectKind::AmbientOcclusion) {
-        v.push("ao");
-    }
-    if scene.has_effect(EffectKind::Reflections) {
-        v.push("reflect");
-    }
-    v.push("composite");
-    v
+    PASSES
+        .iter()
+        .filter(|p| p.effect.is_none_or(|e| scene.has_effect(e)))
+        .map(|p| p.name)
+        .collect()
 }
 
 /// Compiles every pass the scene needs, in parallel (shaderc takes a tenth
@@ -44,7 +106,7 @@ pub fn compile(scene: &Scene, instrumented: bool) -> Result<Vec<PassShader>> {
             .map(|name| {
                 s.spawn(move || {
                     scene
-                        .compile(&format!("{name}.comp"), defines)
+                        .compile(pass(name).expect("a pass of the table").shader, defines)
                         .map(|spirv| PassShader { name, spirv })
                 })
             })

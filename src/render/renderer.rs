@@ -9,36 +9,11 @@ use anyhow::{Context as _, Result};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
+use super::bindings::{Binding, Kind};
 use super::{check_extent, check_workgroup, Frame, Params, PassTime, RenderDesc};
 use crate::vulkan::{
     Buffer, BufferDesc, Commands, ComputePipeline, DescriptorSet, Device, Image, ImageDesc,
     PipelineDesc, TimestampPool,
-};
-
-/// Bytes per pixel of each per-pixel buffer, by binding (see frame.glsl).
-const COUNTS: u64 = 4;
-const GBUFFER: u64 = 16;
-/// Each of the two visibility buffers (lights 0-3 and 4-7).
-const VISIBILITY: u64 = 16;
-const OCCLUSION: u64 = 4;
-const REFLECTED: u64 = 16;
-const ACCUM: u64 = 16;
-const DEPTH: u64 = 4;
-/// The most bytes a pixel has in any one per-pixel buffer (each is bound
-/// whole, so this is what the device's largest storage buffer must hold).
-pub(super) const MOST_BYTES_PER_PIXEL: u64 = {
-    let all = [
-        COUNTS, GBUFFER, VISIBILITY, OCCLUSION, REFLECTED, ACCUM, DEPTH,
-    ];
-    let mut most = 0;
-    let mut i = 0;
-    while i < all.len() {
-        if all[i] > most {
-            most = all[i];
-        }
-        i += 1;
-    }
-    most
 };
 
 struct Pass {
@@ -63,9 +38,8 @@ pub struct Renderer {
     image: Image,
     params: Buffer,
     readback: Buffer,
-    counts: Buffer,
-    depth: Buffer,
-    _per_pixel: Vec<Buffer>,
+    /// The per-pixel buffers, by binding.
+    per_pixel: Vec<(Binding, Buffer)>,
     samples: u32,
     instrumented: bool,
     /// The view bound as the output image (binding 0).
@@ -79,25 +53,28 @@ impl Renderer {
         check_extent(device, desc.width, desc.height).map_err(anyhow::Error::msg)?;
         check_workgroup(device, desc.workgroup).map_err(anyhow::Error::msg)?;
         let pixels = u64::from(desc.width) * u64::from(desc.height);
-        let has = |name: &str| desc.passes.iter().any(|p| p.name == name);
+        // A binding is used where a pass of this frame reads or writes it
+        // (the instrumentation's only where the renderer is instrumented).
+        let used = |b: Binding| {
+            if b.instrumentation() {
+                return desc.instrumented;
+            }
+            desc.passes.iter().any(|p| {
+                super::passes::pass(p.name)
+                    .is_some_and(|def| def.reads.contains(&b) || def.writes.contains(&b))
+            })
+        };
 
         use vk::DescriptorType as T;
-        let set = DescriptorSet::new(
-            device,
-            "frame set",
-            &[
-                T::STORAGE_IMAGE,
-                T::UNIFORM_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-                T::STORAGE_BUFFER,
-            ],
-        )?;
+        let types: Vec<vk::DescriptorType> = Binding::ALL
+            .iter()
+            .map(|b| match b.kind() {
+                Kind::StorageImage => T::STORAGE_IMAGE,
+                Kind::Uniform => T::UNIFORM_BUFFER,
+                Kind::PerPixel { .. } => T::STORAGE_BUFFER,
+            })
+            .collect();
+        let set = DescriptorSet::new(device, "frame set", &types)?;
         let mut passes = Vec::new();
         for p in &desc.passes {
             let pipeline = ComputePipeline::new(
@@ -125,58 +102,33 @@ impl Renderer {
             &BufferDesc::uniform("params", std::mem::size_of::<Params>() as u64),
         )?;
         let readback = Buffer::new(device, &BufferDesc::readback("readback", pixels * 4))?;
-        // A buffer the frame's passes do not use still has to be bound: it
-        // gets one word.
-        let storage = |name: &str, bytes: u64, used: bool, location| {
-            Buffer::new(
-                device,
-                &BufferDesc {
-                    name,
-                    size: if used { pixels * bytes } else { 16 },
-                    usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-                    location,
-                },
-            )
-        };
-        let counts = storage(
-            "evaluation counts",
-            COUNTS,
-            desc.instrumented,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let depth = storage("depth", DEPTH, desc.instrumented, MemoryLocation::GpuToCpu)?;
-        let visibility2 = storage(
-            "visibility, lights 4-7",
-            VISIBILITY,
-            has("shadow"),
-            MemoryLocation::GpuOnly,
-        )?;
-        let mut per_pixel = vec![
-            storage("g-buffer", GBUFFER, true, MemoryLocation::GpuOnly)?,
-            storage(
-                "visibility, lights 0-3",
-                VISIBILITY,
-                has("shadow"),
-                MemoryLocation::GpuOnly,
-            )?,
-            storage("occlusion", OCCLUSION, has("ao"), MemoryLocation::GpuOnly)?,
-            storage(
-                "reflected",
-                REFLECTED,
-                has("reflect"),
-                MemoryLocation::GpuOnly,
-            )?,
-            storage("accumulation", ACCUM, true, MemoryLocation::GpuOnly)?,
-        ];
-        set.bind_storage_image(0, image.view);
-        set.bind_buffer(1, T::UNIFORM_BUFFER, params.raw);
-        set.bind_buffer(2, T::STORAGE_BUFFER, counts.raw);
-        for (i, b) in per_pixel.iter().enumerate() {
-            set.bind_buffer(3 + i as u32, T::STORAGE_BUFFER, b.raw);
+        let mut per_pixel = Vec::new();
+        for b in Binding::ALL {
+            match b.kind() {
+                Kind::StorageImage => set.bind_storage_image(b.index(), image.view),
+                Kind::Uniform => set.bind_buffer(b.index(), T::UNIFORM_BUFFER, params.raw),
+                Kind::PerPixel { bytes } => {
+                    // A buffer the frame's passes do not use still has to
+                    // be bound: it gets one word. The instrumentation's are
+                    // read back.
+                    let buffer = Buffer::new(
+                        device,
+                        &BufferDesc {
+                            name: b.label(),
+                            size: if used(b) { pixels * bytes } else { 16 },
+                            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                            location: if b.instrumentation() {
+                                MemoryLocation::GpuToCpu
+                            } else {
+                                MemoryLocation::GpuOnly
+                            },
+                        },
+                    )?;
+                    set.bind_buffer(b.index(), T::STORAGE_BUFFER, buffer.raw);
+                    per_pixel.push((b, buffer));
+                }
+            }
         }
-        set.bind_buffer(8, T::STORAGE_BUFFER, depth.raw);
-        set.bind_buffer(9, T::STORAGE_BUFFER, visibility2.raw);
-        per_pixel.push(visibility2);
         let stamps = 2 * passes.len() as u32 * desc.samples;
         let bound = image.view;
         Ok(Self {
@@ -188,13 +140,20 @@ impl Renderer {
             image,
             params,
             readback,
-            counts,
-            depth,
-            _per_pixel: per_pixel,
+            per_pixel,
             samples: desc.samples,
             instrumented: desc.instrumented,
             bound,
         })
+    }
+
+    fn buffer(&self, binding: Binding) -> &Buffer {
+        &self
+            .per_pixel
+            .iter()
+            .find(|(b, _)| *b == binding)
+            .expect("every per-pixel binding has a buffer")
+            .1
     }
 
     /// The passes this renderer dispatches, in order.
@@ -233,7 +192,7 @@ impl Renderer {
         };
         if view != self.bound {
             // No submission of this renderer is pending (each is waited for).
-            self.set.bind_storage_image(0, view);
+            self.set.bind_storage_image(Binding::Output.index(), view);
             self.bound = view;
         }
         self.write_params(params);
@@ -260,7 +219,8 @@ impl Renderer {
     pub fn frame(&mut self, params: &Params) -> Result<Frame> {
         let vk::Extent2D { width, height } = self.image.extent;
         if self.bound != self.image.view {
-            self.set.bind_storage_image(0, self.image.view);
+            self.set
+                .bind_storage_image(Binding::Output.index(), self.image.view);
             self.bound = self.image.view;
         }
         self.write_params(params);
@@ -278,12 +238,14 @@ impl Renderer {
             rgba: self.readback.mapped()[..size].to_vec(),
             gpu_ms,
             passes,
-            evals: self
-                .instrumented
-                .then(|| bytemuck::cast_slice::<u8, u32>(&self.counts.mapped()[..size]).to_vec()),
-            depth: self
-                .instrumented
-                .then(|| bytemuck::cast_slice::<u8, f32>(&self.depth.mapped()[..size]).to_vec()),
+            evals: self.instrumented.then(|| {
+                bytemuck::cast_slice::<u8, u32>(&self.buffer(Binding::Counts).mapped()[..size])
+                    .to_vec()
+            }),
+            depth: self.instrumented.then(|| {
+                bytemuck::cast_slice::<u8, f32>(&self.buffer(Binding::Depth).mapped()[..size])
+                    .to_vec()
+            }),
         })
     }
 

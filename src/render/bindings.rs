@@ -1,0 +1,140 @@
+//! The frame's descriptor set, binding by binding: one table that the
+//! renderer builds the set from and the shaders address through
+//! `#define BINDING_GBUFFER 3` and the like (`shader_compile` defines them
+//! for every compile, at build time and at run time), so no binding number
+//! is written twice. Shared with `build.rs`, so it depends on nothing.
+
+/// What a binding holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// The output image the composite pass writes.
+    StorageImage,
+    /// The uniform block (`render::params`).
+    Uniform,
+    /// A buffer of `bytes` per pixel.
+    PerPixel { bytes: u64 },
+}
+
+/// The bindings of set 0, in binding order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Binding {
+    Output,
+    Params,
+    /// Distance evaluations per pixel, summed over passes (instrumented
+    /// renderers only).
+    Counts,
+    /// One vec4 a pixel: the octahedral normal, the glow, the distance.
+    GBuffer,
+    /// Each light's visibility from the primary hit, lights 0 to 3.
+    Visibility,
+    Occlusion,
+    /// The colour seen in the mirror direction, and how much shows.
+    Reflected,
+    /// The sum of the anti-aliasing samples so far.
+    Accum,
+    /// Distance along each pixel's centre ray (instrumented renderers only).
+    Depth,
+    /// Visibility of lights 4 to 7.
+    Visibility2,
+}
+
+impl Binding {
+    pub const ALL: [Binding; 10] = [
+        Binding::Output,
+        Binding::Params,
+        Binding::Counts,
+        Binding::GBuffer,
+        Binding::Visibility,
+        Binding::Occlusion,
+        Binding::Reflected,
+        Binding::Accum,
+        Binding::Depth,
+        Binding::Visibility2,
+    ];
+
+    /// The binding number.
+    pub fn index(self) -> u32 {
+        Binding::ALL
+            .iter()
+            .position(|b| *b == self)
+            .expect("every binding is in ALL") as u32
+    }
+
+    pub fn kind(self) -> Kind {
+        kind_of(self)
+    }
+
+    /// The name the shaders know its number by.
+    pub fn define(self) -> &'static str {
+        match self {
+            Binding::Output => "BINDING_OUTPUT",
+            Binding::Params => "BINDING_PARAMS",
+            Binding::Counts => "BINDING_COUNTS",
+            Binding::GBuffer => "BINDING_GBUFFER",
+            Binding::Visibility => "BINDING_VISIBILITY",
+            Binding::Occlusion => "BINDING_OCCLUSION",
+            Binding::Reflected => "BINDING_REFLECTED",
+            Binding::Accum => "BINDING_ACCUM",
+            Binding::Depth => "BINDING_DEPTH",
+            Binding::Visibility2 => "BINDING_VISIBILITY2",
+        }
+    }
+
+    /// Its name in debug labels and messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            Binding::Output => "frame image",
+            Binding::Params => "params",
+            Binding::Counts => "evaluation counts",
+            Binding::GBuffer => "g-buffer",
+            Binding::Visibility => "visibility, lights 0-3",
+            Binding::Occlusion => "occlusion",
+            Binding::Reflected => "reflected",
+            Binding::Accum => "accumulation",
+            Binding::Depth => "depth",
+            Binding::Visibility2 => "visibility, lights 4-7",
+        }
+    }
+
+    /// Whether only an instrumented renderer fills it (counts, depth).
+    pub fn instrumentation(self) -> bool {
+        matches!(self, Binding::Counts | Binding::Depth)
+    }
+}
+
+/// The binding numbers, as `#define`s for the shaders.
+pub fn shader_defines() -> Vec<(&'static str, String)> {
+    Binding::ALL
+        .iter()
+        .map(|b| (b.define(), b.index().to_string()))
+        .collect()
+}
+
+/// The most bytes a pixel has in any one per-pixel buffer (each is bound
+/// whole, so this is what the device's largest storage buffer must hold).
+pub const fn most_bytes_per_pixel() -> u64 {
+    let mut most = 0;
+    let mut i = 0;
+    while i < Binding::ALL.len() {
+        if let Kind::PerPixel { bytes } = kind_of(Binding::ALL[i]) {
+            if bytes > most {
+                most = bytes;
+            }
+        }
+        i += 1;
+    }
+    most
+}
+
+const fn kind_of(b: Binding) -> Kind {
+    match b {
+        Binding::Output => Kind::StorageImage,
+        Binding::Params => Kind::Uniform,
+        Binding::Counts | Binding::Occlusion | Binding::Depth => Kind::PerPixel { bytes: 4 },
+        Binding::GBuffer
+        | Binding::Visibility
+        | Binding::Reflected
+        | Binding::Accum
+        | Binding::Visibility2 => Kind::PerPixel { bytes: 16 },
+    }
+}
