@@ -5,7 +5,7 @@ use anyhow::{Context as _, Result};
 
 use crate::cli::{Command, GalleryConfig, Opts, ProfileOpts, RenderConfig, SweepOpts};
 use crate::error::bad_input;
-use crate::render::{check_extent, check_workgroup, RenderDesc, Renderer};
+use crate::render::{check_extent, check_workgroup, CompiledScene, Renderer};
 use crate::scene::Scene;
 use crate::vulkan::{adapters, choose, Device, DeviceSelector, Instance, InstanceDesc};
 use crate::{output, vulkan};
@@ -77,9 +77,13 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
     let device = Device::open(selector)?;
     check_extent(&device, config.width, config.height).map_err(bad_input)?;
     check_workgroup(&device, config.workgroup).map_err(bad_input)?;
-    let mut desc = RenderDesc::for_scene(&scene, config.width, config.height)?;
-    desc.workgroup = config.workgroup;
-    let mut renderer = Renderer::new(&device, &desc)?;
+    let compiled = CompiledScene::new(&scene)?;
+    let mut renderer = Renderer::new(
+        &device,
+        &compiled,
+        [config.width, config.height],
+        config.workgroup,
+    )?;
     output::remove_stale_temporaries(output::folder_of(&config.output));
     // Ctrl-C stops between frames: the frame at hand is written whole.
     crate::interrupt::install();
@@ -135,8 +139,12 @@ fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<
     let device = Device::open(selector)?;
     check_extent(&device, config.width, config.height).map_err(bad_input)?;
     for (scene, (path, out)) in scenes.iter().zip(&config.jobs) {
-        let desc = RenderDesc::for_scene(scene, config.width, config.height)?;
-        let mut renderer = Renderer::new(&device, &desc)?;
+        let mut renderer = Renderer::new(
+            &device,
+            &CompiledScene::new(scene)?,
+            [config.width, config.height],
+            crate::render::DEFAULT_WORKGROUP,
+        )?;
         let frame = renderer
             .frame(&Params::from_scene(
                 scene,

@@ -6,7 +6,7 @@
 mod common;
 
 use marcher::render::Params;
-use marcher::render::{RenderDesc, Renderer};
+use marcher::render::{CompiledScene, Renderer, DEFAULT_WORKGROUP};
 use marcher::scene::types::EffectKind;
 use marcher::scene::Scene;
 
@@ -30,7 +30,7 @@ fn loops(spirv: &[u32]) -> usize {
 
 /// Each pass the scene dispatches, with its SPIR-V.
 fn passes(scene: &Scene) -> Vec<(&'static str, Vec<u32>)> {
-    RenderDesc::for_scene(scene, 8, 8)
+    CompiledScene::new(scene)
         .unwrap()
         .passes
         .into_iter()
@@ -96,8 +96,8 @@ fn an_unlisted_effect_costs_no_evaluations() {
     let device = common::device();
     let (w, h) = (96, 54);
     let evals = |scene: &Scene| -> u64 {
-        let desc = RenderDesc::for_scene_with(scene, w, h, true).unwrap();
-        let mut r = Renderer::new(&device, &desc).unwrap();
+        let compiled = CompiledScene::with(scene, true).unwrap();
+        let mut r = Renderer::new(&device, &compiled, [w, h], DEFAULT_WORKGROUP).unwrap();
         let f = r.frame(&Params::from_scene(scene, 1.0, w, h)).unwrap();
         f.evals.unwrap().iter().map(|&e| u64::from(e)).sum()
     };
@@ -131,8 +131,8 @@ fn uniform_settings_change_the_picture_without_new_code() {
     assert_eq!(base.generate().source, brighter.generate().source);
     // ...drawn by the same pipeline, with only the uniforms changed.
     let device = common::device();
-    let desc = RenderDesc::for_scene(&base, 64, 36).unwrap();
-    let mut r = Renderer::new(&device, &desc).unwrap();
+    let compiled = CompiledScene::new(&base).unwrap();
+    let mut r = Renderer::new(&device, &compiled, [64, 36], DEFAULT_WORKGROUP).unwrap();
     let a = r.frame(&Params::from_scene(&base, 1.0, 64, 36)).unwrap();
     let b = r
         .frame(&Params::from_scene(&brighter, 1.0, 64, 36))

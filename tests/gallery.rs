@@ -6,7 +6,7 @@ mod common;
 use marcher::render::Params;
 use std::path::{Path, PathBuf};
 
-use marcher::render::{RenderDesc, Renderer};
+use marcher::render::{CompiledScene, Renderer, DEFAULT_WORKGROUP};
 use marcher::scene::Scene;
 
 fn scene_files() -> Vec<PathBuf> {
@@ -39,7 +39,13 @@ fn every_scene_renders_without_invalid_pixels() {
     let (w, h) = (96, 54);
     for path in scene_files() {
         let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        let mut r = Renderer::new(&device, &RenderDesc::for_scene(&scene, w, h).unwrap()).unwrap();
+        let mut r = Renderer::new(
+            &device,
+            &CompiledScene::new(&scene).unwrap(),
+            [w, h],
+            DEFAULT_WORKGROUP,
+        )
+        .unwrap();
         let f = r.frame(&Params::from_scene(&scene, 1.0, w, h)).unwrap();
         assert_eq!(
             f.invalid_pixels(),
@@ -76,7 +82,13 @@ fn an_infinite_pixel_is_caught() {
          Point(position: Static((0, 5, 5)), intensity: 3e38)], root: Sphere(radius: 2))",
     );
     let device = common::device();
-    let mut r = Renderer::new(&device, &RenderDesc::for_scene(&scene, 32, 18).unwrap()).unwrap();
+    let mut r = Renderer::new(
+        &device,
+        &CompiledScene::new(&scene).unwrap(),
+        [32, 18],
+        DEFAULT_WORKGROUP,
+    )
+    .unwrap();
     let f = r.frame(&Params::from_scene(&scene, 0.0, 32, 18)).unwrap();
     assert!(
         f.invalid_pixels() > 0,

@@ -10,7 +10,7 @@ use std::process::Command;
 use glam::Vec3;
 use marcher::profile::metrics::compare;
 use marcher::profile::sweep;
-use marcher::render::{RenderDesc, Renderer};
+use marcher::render::{CompiledScene, Renderer, DEFAULT_WORKGROUP};
 use marcher::scene::Scene;
 
 fn marcher(args: &[&str]) -> std::process::Output {
@@ -102,8 +102,13 @@ fn every_frame_s_passes_fit_in_its_total() {
         let path =
             std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"));
         let scene = Scene::load(&path).unwrap();
-        let mut r =
-            Renderer::new(&device, &RenderDesc::for_scene(&scene, 48, 27).unwrap()).unwrap();
+        let mut r = Renderer::new(
+            &device,
+            &CompiledScene::new(&scene).unwrap(),
+            [48, 27],
+            DEFAULT_WORKGROUP,
+        )
+        .unwrap();
         let f = r.frame(&Params::from_scene(&scene, 1.0, 48, 27)).unwrap();
         let names: Vec<&str> = f.passes.iter().map(|p| p.name).collect();
         assert_eq!(names, marcher::render::pass_names(&scene));
@@ -125,7 +130,9 @@ fn instrumented(
 ) -> marcher::render::Frame {
     let mut r = Renderer::new(
         device,
-        &RenderDesc::for_scene_with(scene, w, h, true).unwrap(),
+        &CompiledScene::with(scene, true).unwrap(),
+        [w, h],
+        DEFAULT_WORKGROUP,
     )
     .unwrap();
     r.frame(&Params::from_scene(scene, 1.0, w, h)).unwrap()

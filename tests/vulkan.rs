@@ -5,7 +5,7 @@ mod common;
 
 use ash::vk;
 use marcher::render::Params;
-use marcher::render::{RenderDesc, Renderer};
+use marcher::render::{CompiledScene, Renderer, DEFAULT_WORKGROUP};
 use marcher::scene::Scene;
 use marcher::vulkan::{shader, Device};
 
@@ -96,9 +96,9 @@ fn gpu_time_is_measured_and_workgroups_do_not_change_the_image() {
     let scene = Scene::seed();
     let mut images = Vec::new();
     for workgroup in [[8, 8], [16, 8], [32, 4], [1, 1]] {
-        let mut desc = RenderDesc::for_scene(&scene, 97, 61).unwrap(); // not a multiple of any workgroup
-        desc.workgroup = workgroup;
-        let mut renderer = Renderer::new(&device, &desc).unwrap();
+        // 97x61: not a multiple of any workgroup.
+        let compiled = CompiledScene::new(&scene).unwrap();
+        let mut renderer = Renderer::new(&device, &compiled, [97, 61], workgroup).unwrap();
         let frame = renderer
             .frame(&Params::from_scene(&scene, 1.0, 97, 61))
             .unwrap();
@@ -126,7 +126,9 @@ fn devices_open_and_close_without_leaks() {
         let counts = device.instance.validation_counts();
         let mut r = Renderer::new(
             &device,
-            &RenderDesc::for_scene(&Scene::seed(), 8, 8).unwrap(),
+            &CompiledScene::new(&Scene::seed()).unwrap(),
+            [8, 8],
+            DEFAULT_WORKGROUP,
         )
         .unwrap();
         r.frame(&Params::from_scene(&Scene::seed(), 0.0, 8, 8))

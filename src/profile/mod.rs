@@ -11,7 +11,7 @@ use std::sync::Arc;
 use anyhow::Result;
 use serde::Serialize;
 
-use crate::render::{RenderDesc, Renderer};
+use crate::render::{CompiledScene, Renderer};
 use crate::scene::Scene;
 use crate::vulkan::Device;
 
@@ -83,9 +83,7 @@ pub struct ProfileConfig {
 pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Result<Profile> {
     let (w, h) = (cfg.width, cfg.height);
     let params = Params::from_scene(scene, cfg.time, w, h);
-    let mut desc = RenderDesc::for_scene(scene, w, h)?;
-    desc.workgroup = cfg.workgroup;
-    let mut renderer = Renderer::new(device, &desc)?;
+    let mut renderer = Renderer::new(device, &CompiledScene::new(scene)?, [w, h], cfg.workgroup)?;
     for _ in 0..cfg.warmup {
         renderer.frame(&params)?;
     }
@@ -107,9 +105,13 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Resu
     }
     drop(renderer);
 
-    let mut desc = RenderDesc::for_scene_with(scene, w, h, true)?;
-    desc.workgroup = cfg.workgroup;
-    let counted = Renderer::new(device, &desc)?.frame(&params)?;
+    let counted = Renderer::new(
+        device,
+        &CompiledScene::with(scene, true)?,
+        [w, h],
+        cfg.workgroup,
+    )?
+    .frame(&params)?;
     let mut evals: Vec<u32> = counted.evals.unwrap_or_default();
     evals.sort_unstable();
     let mean = evals.iter().map(|&e| f64::from(e)).sum::<f64>() / evals.len().max(1) as f64;
@@ -119,7 +121,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Resu
         .unwrap_or(0);
 
     let total_ms = Stats::of(&totals);
-    let rays = f64::from(w) * f64::from(h) * f64::from(desc.samples);
+    let rays = f64::from(w) * f64::from(h) * f64::from(scene.samples());
     Ok(Profile {
         scene: scene.path.display().to_string(),
         device: device.adapter.name.clone(),
@@ -127,7 +129,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Resu
         height: h,
         workgroup: cfg.workgroup,
         frames: cfg.frames,
-        samples_per_pixel: desc.samples,
+        samples_per_pixel: scene.samples(),
         passes: names
             .iter()
             .zip(&per_pass)

@@ -13,7 +13,7 @@ use serde::Serialize;
 
 use super::metrics::{compare, ErrorMetrics};
 use super::Stats;
-use crate::render::{Frame, RenderDesc, Renderer};
+use crate::render::{CodeKey, CompiledScene, Frame, Renderer};
 use crate::scene::types::{Effect, EffectKind, Node, NormalEstimator, SceneFile, ShadowMethod};
 use crate::scene::Scene;
 use crate::vulkan::Device;
@@ -344,15 +344,20 @@ struct Renderers<'a> {
     device: &'a Arc<Device>,
     width: u32,
     height: u32,
-    cache: HashMap<(String, u32, bool), Renderer>,
+    cache: HashMap<CodeKey, Renderer>,
 }
 
 impl Renderers<'_> {
     fn get(&mut self, scene: &Scene, instrumented: bool) -> Result<&mut Renderer> {
-        let key = (scene.generate().source, scene.samples(), instrumented);
+        let key = CodeKey::of(scene, instrumented);
         if !self.cache.contains_key(&key) {
-            let desc = RenderDesc::for_scene_with(scene, self.width, self.height, instrumented)?;
-            let r = Renderer::new(self.device, &desc)?;
+            let compiled = CompiledScene::with(scene, instrumented)?;
+            let r = Renderer::new(
+                self.device,
+                &compiled,
+                [self.width, self.height],
+                crate::render::DEFAULT_WORKGROUP,
+            )?;
             self.cache.insert(key.clone(), r);
         }
         Ok(self.cache.get_mut(&key).expect("inserted above"))

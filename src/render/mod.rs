@@ -23,12 +23,10 @@ use crate::vulkan::Device;
 /// subgroup size (lavapipe's is 8).
 pub const DEFAULT_WORKGROUP: [u32; 2] = [8, 8];
 
-/// What a renderer is made for.
+/// A scene compiled: everything a renderer needs of it, at no image size.
+/// A renderer is made from one, an extent and a workgroup.
 #[derive(Clone, Debug)]
-pub struct RenderDesc {
-    pub width: u32,
-    pub height: u32,
-    pub workgroup: [u32; 2],
+pub struct CompiledScene {
     /// The passes, in dispatch order, compiled for the scene.
     pub passes: Vec<PassShader>,
     /// Anti-aliasing samples per pixel: each runs every pass once.
@@ -37,28 +35,44 @@ pub struct RenderDesc {
     /// each pixel's depth (compiled in only then, so that measuring costs
     /// nothing otherwise).
     pub instrumented: bool,
+    /// Says "same code": equal for two compiles exactly when their SPIR-V
+    /// is, so a scene whose change only moves uniforms keeps its pipelines.
+    pub key: CodeKey,
 }
 
-impl RenderDesc {
+/// What decides a scene's code: the generated source, the samples per
+/// pixel and the instrumentation.
+#[derive(Clone, Debug, PartialEq, Eq, Hash)]
+pub struct CodeKey {
+    source: String,
+    samples: u32,
+    instrumented: bool,
+}
+
+impl CodeKey {
+    /// The key of a scene's code, without compiling it.
+    pub fn of(scene: &Scene, instrumented: bool) -> Self {
+        Self {
+            source: scene.generate().source,
+            samples: scene.samples(),
+            instrumented,
+        }
+    }
+}
+
+impl CompiledScene {
     /// Compiles the passes a scene needs.
-    pub fn for_scene(scene: &Scene, width: u32, height: u32) -> Result<Self> {
-        Self::for_scene_with(scene, width, height, false)
+    pub fn new(scene: &Scene) -> Result<Self> {
+        Self::with(scene, false)
     }
 
-    /// As `for_scene`, instrumented (evaluation counts and depth) or not.
-    pub fn for_scene_with(
-        scene: &Scene,
-        width: u32,
-        height: u32,
-        instrumented: bool,
-    ) -> Result<Self> {
+    /// As `new`, instrumented (evaluation counts and depth) or not.
+    pub fn with(scene: &Scene, instrumented: bool) -> Result<Self> {
         Ok(Self {
-            width,
-            height,
-            workgroup: DEFAULT_WORKGROUP,
             passes: passes::compile(scene, instrumented)?,
             samples: scene.samples(),
             instrumented,
+            key: CodeKey::of(scene, instrumented),
         })
     }
 }

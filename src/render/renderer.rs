@@ -10,7 +10,7 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::bindings::{Binding, Kind};
-use super::{check_extent, check_workgroup, Frame, Params, PassTime, RenderDesc};
+use super::{check_extent, check_workgroup, CompiledScene, Frame, Params, PassTime};
 use crate::vulkan::{
     Buffer, BufferDesc, Commands, ComputePipeline, DescriptorSet, Device, Image, ImageDesc,
     PipelineDesc, TimestampPool,
@@ -49,17 +49,24 @@ pub struct Renderer {
 }
 
 impl Renderer {
-    pub fn new(device: &Arc<Device>, desc: &RenderDesc) -> Result<Self> {
-        check_extent(device, desc.width, desc.height).map_err(anyhow::Error::msg)?;
-        check_workgroup(device, desc.workgroup).map_err(anyhow::Error::msg)?;
-        let pixels = u64::from(desc.width) * u64::from(desc.height);
+    /// A renderer for a compiled scene at `width` x `height`, dispatched in
+    /// workgroups of `workgroup`.
+    pub fn new(
+        device: &Arc<Device>,
+        scene: &CompiledScene,
+        [width, height]: [u32; 2],
+        workgroup: [u32; 2],
+    ) -> Result<Self> {
+        check_extent(device, width, height).map_err(anyhow::Error::msg)?;
+        check_workgroup(device, workgroup).map_err(anyhow::Error::msg)?;
+        let pixels = u64::from(width) * u64::from(height);
         // A binding is used where a pass of this frame reads or writes it
         // (the instrumentation's only where the renderer is instrumented).
         let used = |b: Binding| {
             if b.instrumentation() {
-                return desc.instrumented;
+                return scene.instrumented;
             }
-            desc.passes.iter().any(|p| {
+            scene.passes.iter().any(|p| {
                 super::passes::pass(p.name)
                     .is_some_and(|def| def.reads.contains(&b) || def.writes.contains(&b))
             })
@@ -76,7 +83,7 @@ impl Renderer {
             .collect();
         let set = DescriptorSet::new(device, "frame set", &types)?;
         let mut passes = Vec::new();
-        for p in &desc.passes {
+        for p in &scene.passes {
             let pipeline = ComputePipeline::new(
                 device,
                 &PipelineDesc {
@@ -84,7 +91,7 @@ impl Renderer {
                     spirv: &p.spirv,
                     set: &set,
                     push_constants: 4,
-                    workgroup: desc.workgroup,
+                    workgroup,
                 },
             )?;
             passes.push(Pass {
@@ -93,10 +100,7 @@ impl Renderer {
             });
         }
 
-        let image = Image::new(
-            device,
-            &ImageDesc::storage_2d("frame image", desc.width, desc.height),
-        )?;
+        let image = Image::new(device, &ImageDesc::storage_2d("frame image", width, height))?;
         let params = Buffer::new(
             device,
             &BufferDesc::uniform("params", std::mem::size_of::<Params>() as u64),
@@ -129,7 +133,7 @@ impl Renderer {
                 }
             }
         }
-        let stamps = 2 * passes.len() as u32 * desc.samples;
+        let stamps = 2 * passes.len() as u32 * scene.samples;
         let bound = image.view;
         Ok(Self {
             commands: Commands::new(device, "frame commands")?,
@@ -141,8 +145,8 @@ impl Renderer {
             params,
             readback,
             per_pixel,
-            samples: desc.samples,
-            instrumented: desc.instrumented,
+            samples: scene.samples,
+            instrumented: scene.instrumented,
             bound,
         })
     }

@@ -25,7 +25,7 @@ use winit::raw_window_handle::HasDisplayHandle;
 use winit::window::{Fullscreen, Window, WindowId};
 
 use crate::error::bad_input;
-use crate::render::{RenderDesc, Renderer};
+use crate::render::{CodeKey, CompiledScene, Renderer};
 use crate::scene::Scene;
 use crate::vulkan::{Device, DeviceSelector, Instance, InstanceDesc, Surface};
 pub use camera::Mode as CameraMode;
@@ -96,47 +96,71 @@ struct App {
 
 /// What a background compile (or reload) hands back.
 enum Built {
-    Code(String, std::result::Result<RenderDesc, String>),
-    Reloaded(Box<Scene>, String, RenderDesc),
+    Code(std::result::Result<CompiledScene, String>),
+    Reloaded(Box<Scene>, CompiledScene),
     ReloadFailed(String),
 }
 
 struct Running {
     // Drop order matters: everything on the device before the device, the
     // surface (inside the presenter) before the window.
-    renderer: Renderer,
-    presenter: Presenter,
+    screen: Screen,
     egui_state: egui_winit::State,
     egui: egui::Context,
     device: Arc<Device>,
     window: Arc<Window>,
-    _watcher: Option<reload::Watcher>,
-
-    desc: RenderDesc,
-    code_key: String,
-    compiling: bool,
-    built_tx: Sender<Built>,
-    built_rx: Receiver<Built>,
-    file_changes: Option<Receiver<()>>,
+    builds: Builds,
     controls: Controls,
-    stats: Stats,
-    camera: Camera,
-    held: std::collections::HashSet<KeyCode>,
-    dragging: bool,
-    last_cursor: Option<(f64, f64)>,
-    resize_pending: bool,
-    /// The window was destroyed from outside.
-    window_gone: bool,
+    steering: Steering,
+    record: Record,
+}
+
+/// The drawing: the renderer at its size and the presenter.
+struct Screen {
+    renderer: Renderer,
+    presenter: Presenter,
+    /// The size the renderer was made for.
+    extent: [u32; 2],
     /// The render scale the renderer was made for, and whether the
     /// device's limit made its size smaller than that.
     made_scale: f32,
     limited: bool,
+    resize_pending: bool,
+    /// The window was destroyed from outside.
+    window_gone: bool,
     screenshot_requested: bool,
-    last_instant: Instant,
-    frame: u64,
+}
+
+/// The code on screen and what is being built in the background: the
+/// panel's recompiles and the file watcher's reloads.
+struct Builds {
+    compiled: CompiledScene,
+    /// A compile or reload is running in the background.
+    compiling: bool,
+    tx: Sender<Built>,
+    rx: Receiver<Built>,
+    file_changes: Option<Receiver<()>>,
+    _watcher: Option<reload::Watcher>,
+    /// The last compile's or reload's error, shown in the panel.
+    error: Option<String>,
     reloads: u32,
     frames_since_reload: u32,
-    error: Option<String>,
+}
+
+/// The camera and what drives it: keys held, the mouse dragged.
+struct Steering {
+    camera: Camera,
+    held: std::collections::HashSet<KeyCode>,
+    dragging: bool,
+    last_cursor: Option<(f64, f64)>,
+}
+
+/// What the frames took: the panel's statistics, `--report`'s timings and
+/// memory, the last view.
+struct Record {
+    stats: Stats,
+    last_instant: Instant,
+    frame: u64,
     rss_after_warmup: Option<u64>,
     /// With `--report`: what each frame after the first few took.
     timings: Vec<FrameTiming>,
@@ -151,11 +175,6 @@ struct FrameTiming {
     render: f64,
     blit: Option<f64>,
     direct: bool,
-}
-
-/// The key that says whether two scenes run the same shader code.
-fn code_key(scene: &Scene) -> String {
-    format!("{}\n{}", scene.samples(), scene.generate().source)
 }
 
 /// The size to render a window at: `scale` of it, but no more pixels than
@@ -238,11 +257,14 @@ impl App {
         if limited {
             log::info!("rendering at {rw}x{rh}: the most pixels this device has buffers for");
         }
-        let mut rdesc = RenderDesc::for_scene(&scene, rw, rh)?;
+        let compiled = CompiledScene::new(&scene)?;
         crate::render::check_extent(&device, rw, rh).map_err(bad_input)?;
-        let renderer = Renderer::new(&device, &rdesc)?;
-        rdesc.width = rw;
-        rdesc.height = rh;
+        let renderer = Renderer::new(
+            &device,
+            &compiled,
+            [rw, rh],
+            crate::render::DEFAULT_WORKGROUP,
+        )?;
 
         let egui = egui::Context::default();
         let egui_state = egui_winit::State::new(
@@ -267,42 +289,49 @@ impl App {
                 (None, None)
             }
         };
-        let key = code_key(&scene);
         let mut controls = Controls::new(scene, self.cfg.time, self.cfg.paused, self.cfg.scale);
         controls.camera = self.cfg.camera;
         Ok(Running {
-            renderer,
-            presenter,
+            screen: Screen {
+                renderer,
+                presenter,
+                extent: [rw, rh],
+                made_scale: self.cfg.scale,
+                limited,
+                resize_pending: false,
+                window_gone: false,
+                screenshot_requested: false,
+            },
             egui_state,
             egui,
             device,
             window,
-            _watcher: watcher,
-            desc: rdesc,
-            code_key: key,
-            compiling: false,
-            built_tx,
-            built_rx,
-            file_changes,
+            builds: Builds {
+                compiled,
+                compiling: false,
+                tx: built_tx,
+                rx: built_rx,
+                file_changes,
+                _watcher: watcher,
+                error: None,
+                reloads: 0,
+                frames_since_reload: 0,
+            },
             controls,
-            stats: Stats::new(),
-            camera: Camera::new(),
-            held: Default::default(),
-            dragging: false,
-            last_cursor: None,
-            resize_pending: false,
-            window_gone: false,
-            made_scale: self.cfg.scale,
-            limited,
-            screenshot_requested: false,
-            last_instant: Instant::now(),
-            frame: 0,
-            reloads: 0,
-            frames_since_reload: 0,
-            error: None,
-            rss_after_warmup: None,
-            timings: Vec::new(),
-            last_view: None,
+            steering: Steering {
+                camera: Camera::new(),
+                held: Default::default(),
+                dragging: false,
+                last_cursor: None,
+            },
+            record: Record {
+                stats: Stats::new(),
+                last_instant: Instant::now(),
+                frame: 0,
+                rss_after_warmup: None,
+                timings: Vec::new(),
+                last_view: None,
+            },
         })
     }
 
@@ -329,11 +358,11 @@ impl ApplicationHandler for App {
         };
         // Destroyed from outside (not closed): nothing may ask the window
         // anything any more (winit panics on an X error then).
-        if r.window_gone {
+        if r.screen.window_gone {
             return;
         }
         if event == WindowEvent::Destroyed {
-            r.window_gone = true;
+            r.screen.window_gone = true;
             event_loop.exit();
             return;
         }
@@ -341,7 +370,7 @@ impl ApplicationHandler for App {
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(_) | WindowEvent::ScaleFactorChanged { .. } => {
-                r.resize_pending = true
+                r.screen.resize_pending = true
             }
             WindowEvent::KeyboardInput { event, .. } => {
                 let PhysicalKey::Code(code) = event.physical_key else {
@@ -349,7 +378,7 @@ impl ApplicationHandler for App {
                 };
                 let pressed = event.state == ElementState::Pressed;
                 if !pressed {
-                    r.held.remove(&code);
+                    r.steering.held.remove(&code);
                     return;
                 }
                 if event.repeat {
@@ -359,7 +388,7 @@ impl ApplicationHandler for App {
                     // Movement keys are held; a text field of the panel
                     // keeps them while it has the keyboard.
                     if !r.egui.text_edit_focused() {
-                        r.held.insert(code);
+                        r.steering.held.insert(code);
                     }
                     return;
                 };
@@ -376,12 +405,12 @@ impl ApplicationHandler for App {
                         r.window
                             .set_fullscreen((!full).then_some(Fullscreen::Borderless(None)));
                     }
-                    Action::Screenshot => r.screenshot_requested = true,
+                    Action::Screenshot => r.screen.screenshot_requested = true,
                     Action::Quit => event_loop.exit(),
                     Action::TogglePause => r.controls.paused = !r.controls.paused,
                     Action::ResetCamera => {
                         r.controls.camera = Mode::Scene;
-                        r.camera.mode = Mode::Scene;
+                        r.steering.camera.mode = Mode::Scene;
                     }
                 }
             }
@@ -390,22 +419,23 @@ impl ApplicationHandler for App {
                 button: MouseButton::Left,
                 ..
             } => {
-                r.dragging = state == ElementState::Pressed && !consumed;
-                r.last_cursor = None;
+                r.steering.dragging = state == ElementState::Pressed && !consumed;
+                r.steering.last_cursor = None;
             }
-            WindowEvent::CursorMoved { position, .. } if r.dragging => {
-                if let Some((x, y)) = r.last_cursor {
-                    r.camera
+            WindowEvent::CursorMoved { position, .. } if r.steering.dragging => {
+                if let Some((x, y)) = r.steering.last_cursor {
+                    r.steering
+                        .camera
                         .look((position.x - x) as f32, (position.y - y) as f32);
                 }
-                r.last_cursor = Some((position.x, position.y));
+                r.steering.last_cursor = Some((position.x, position.y));
             }
             WindowEvent::MouseWheel { delta, .. } if !consumed => {
                 let lines = match delta {
                     MouseScrollDelta::LineDelta(_, y) => y,
                     MouseScrollDelta::PixelDelta(p) => (p.y / 40.0) as f32,
                 };
-                r.camera.scroll(lines);
+                r.steering.camera.scroll(lines);
             }
             WindowEvent::RedrawRequested => {
                 let panel = self.cfg.panel;
@@ -414,7 +444,7 @@ impl ApplicationHandler for App {
                     Ok(false) => event_loop.exit(),
                     // Destroyed from outside before winit said so: as closed.
                     Err(e) if surface_lost(&e) => {
-                        r.window_gone = true;
+                        r.screen.window_gone = true;
                         event_loop.exit();
                     }
                     Err(e) => self.fail(event_loop, e),
@@ -425,7 +455,7 @@ impl ApplicationHandler for App {
     }
 
     fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
-        if let Some(r) = self.running.as_ref().filter(|r| !r.window_gone) {
+        if let Some(r) = self.running.as_ref().filter(|r| !r.screen.window_gone) {
             r.window.request_redraw();
         }
     }
@@ -468,40 +498,65 @@ const TIMING_SKIP: u64 = 30;
 
 /// One frame; `false` when the viewer is done.
 fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
-    let now = Instant::now();
-    let interval = (now - r.last_instant).as_secs_f64();
-    let dt = (interval as f32).min(0.25);
-    r.last_instant = now;
-    if let Some(last) = r.timings.last_mut() {
-        last.interval = interval * 1e3;
+    let dt = r.record.tick();
+    if !fit_to_window(r, cfg)? {
+        return Ok(true); // minimised: nothing to draw into
     }
+    take_builds(r)?;
+    watch_files(r);
+    let scene_view = advance(r, dt);
+    let ui = run_panel(r, panel)?;
+    draw(r, cfg, &scene_view, ui)
+}
 
+impl Record {
+    /// Starts a frame: the time since the last one (for `--report`), and
+    /// the time step, at most a quarter second.
+    fn tick(&mut self) -> f32 {
+        let now = Instant::now();
+        let interval = (now - self.last_instant).as_secs_f64();
+        self.last_instant = now;
+        if let Some(last) = self.timings.last_mut() {
+            last.interval = interval * 1e3;
+        }
+        (interval as f32).min(0.25)
+    }
+}
+
+/// Follows the window's size (and `--resize-at`); `false` while the window
+/// is minimised.
+fn fit_to_window(r: &mut Running, cfg: &ViewConfig) -> Result<bool> {
     for (at, w, h) in &cfg.resize_at {
-        if *at == r.frame {
+        if *at == r.record.frame {
             let _ = r.window.request_inner_size(PhysicalSize::new(*w, *h));
         }
     }
     let size = r.window.inner_size();
     if size.width == 0 || size.height == 0 {
-        return Ok(true); // minimised: nothing to draw into
+        return Ok(false);
     }
-    if r.resize_pending
-        || size.width != r.presenter.extent().width
-        || size.height != r.presenter.extent().height
-    {
-        r.resize_pending = false;
-        r.presenter.resize(size.width, size.height)?;
+    let extent = r.screen.presenter.extent();
+    if r.screen.resize_pending || size.width != extent.width || size.height != extent.height {
+        r.screen.resize_pending = false;
+        r.screen.presenter.resize(size.width, size.height)?;
         remake_renderer(r)?;
     }
-    take_builds(r)?;
-    if let Some(rx) = &r.file_changes {
+    Ok(true)
+}
+
+/// Starts a reload when the scene's files changed.
+fn watch_files(r: &mut Running) {
+    if let Some(rx) = &r.builds.file_changes {
         if rx.try_iter().count() > 0 {
-            reload::rebuild(r.controls.scene.path.clone(), r.built_tx.clone());
-            r.compiling = true;
+            reload::rebuild(r.controls.scene.path.clone(), r.builds.tx.clone());
+            r.builds.compiling = true;
         }
     }
+}
 
-    // Time and camera.
+/// Moves the scene's time and the camera on by `dt`; the scene's own view
+/// at the new time.
+fn advance(r: &mut Running, dt: f32) -> crate::scene::motion::View {
     if !r.controls.paused {
         r.controls.time += dt * r.controls.speed;
     }
@@ -510,28 +565,40 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
         r.controls.camera = Mode::Scene;
     }
     let scene_view = r.controls.scene.view(r.controls.time);
-    if r.controls.camera != r.camera.mode {
-        r.camera.take_over(r.controls.camera, &scene_view);
+    if r.controls.camera != r.steering.camera.mode {
+        r.steering.camera.take_over(r.controls.camera, &scene_view);
     }
-    r.camera.fly(input::fly_axes(&r.held), dt);
+    r.steering.camera.fly(input::fly_axes(&r.steering.held), dt);
+    scene_view
+}
 
-    // The panel.
+/// The panel's shapes for this frame, and its texture changes (applied
+/// before the draw, freed after it).
+struct PanelFrame {
+    primitives: Vec<egui::ClippedPrimitive>,
+    pixels_per_point: f32,
+    textures: Deltas,
+}
+
+/// Runs the panel; what it changed recompiles in the background or
+/// remakes the renderer (a new render scale).
+fn run_panel(r: &mut Running, panel: bool) -> Result<PanelFrame> {
     let input = r.egui_state.take_egui_input(&r.window);
     let mut status: Vec<String> = Vec::new();
-    if r.compiling {
+    if r.builds.compiling {
         status.push("compiling...".into());
     }
-    if r.limited {
+    if r.screen.limited {
         status.push(format!(
             "rendering at {}x{}: the most pixels this device has buffers for",
-            r.desc.width, r.desc.height
+            r.screen.extent[0], r.screen.extent[1]
         ));
     }
-    let error = r.error.clone();
+    let error = r.builds.error.clone();
     let mut changed = false;
     let output = {
         let controls = &mut r.controls;
-        let stats = &r.stats;
+        let stats = &r.record.stats;
         r.egui.run_ui(input, |ui| {
             if panel {
                 changed |= panel::show(ui, controls, stats, &status, error.as_deref());
@@ -541,11 +608,8 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     r.egui_state
         .handle_platform_output(&r.window, output.platform_output);
     if changed {
-        let key = code_key(&r.controls.scene);
-        if key != r.code_key && !r.compiling {
-            compile(r, key);
-        }
-        if r.controls.scale != r.made_scale {
+        compile_if_changed(r);
+        if r.controls.scale != r.screen.made_scale {
             remake_renderer(r)?;
         }
     }
@@ -553,38 +617,57 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     // Applied (set before the frame, freed after it) or, on an error,
     // cleared: egui insists that no delta is dropped unhandled.
     let mut textures = Deltas(output.textures_delta);
-    r.presenter.update_textures(&mut textures.0)?;
+    r.screen.presenter.update_textures(&mut textures.0)?;
+    Ok(PanelFrame {
+        primitives,
+        pixels_per_point: output.pixels_per_point,
+        textures,
+    })
+}
 
-    // Draw.
-    let (rw, rh) = (r.desc.width, r.desc.height);
+/// Draws the frame with the panel over it, takes a screenshot where one
+/// is due, and counts the frame; `false` when the viewer is done.
+fn draw(
+    r: &mut Running,
+    cfg: &ViewConfig,
+    scene_view: &crate::scene::motion::View,
+    mut ui: PanelFrame,
+) -> Result<bool> {
+    let [rw, rh] = r.screen.extent;
     let mut params = Params::from_scene(&r.controls.scene, r.controls.time, rw, rh);
-    let view = r.camera.view(scene_view);
-    r.last_view = Some(view);
+    let view = r.steering.camera.view(*scene_view);
+    r.record.last_view = Some(view);
     params.eye = view.eye.to_array();
     params.tan_half_fov = view.tan_half_fov;
     params.right = view.right.to_array();
     params.up = view.up.to_array();
     params.forward = view.forward.to_array();
 
-    let last = cfg.frames.is_some_and(|n| r.frame + 1 >= n)
+    let frame = r.record.frame;
+    let last = cfg.frames.is_some_and(|n| frame + 1 >= n)
         || cfg
             .exit_after_reloads
-            .is_some_and(|n| r.reloads >= n && r.frames_since_reload >= 5);
-    let want_shot = r.screenshot_requested || (last && cfg.screenshot.is_some());
-    let ui = (!primitives.is_empty()).then_some((primitives.as_slice(), output.pixels_per_point));
-    let drawn = r.presenter.draw(&mut r.renderer, &params, ui, want_shot)?;
-    r.presenter.free_textures(&mut textures.0)?;
+            .is_some_and(|n| r.builds.reloads >= n && r.builds.frames_since_reload >= 5);
+    let want_shot = r.screen.screenshot_requested || (last && cfg.screenshot.is_some());
+    let shapes =
+        (!ui.primitives.is_empty()).then_some((ui.primitives.as_slice(), ui.pixels_per_point));
+    let drawn = r
+        .screen
+        .presenter
+        .draw(&mut r.screen.renderer, &params, shapes, want_shot)?;
+    r.screen.presenter.free_textures(&mut ui.textures.0)?;
     match drawn {
         Drawn::Stale => {
-            r.resize_pending = true;
+            r.screen.resize_pending = true;
             return Ok(true);
         }
         Drawn::Shown(shown) => {
-            r.stats.add_wall(shown.render_ms);
-            r.stats.add_blit(shown.blit_ms);
-            r.stats.direct = shown.direct;
-            if cfg.report && r.frame >= TIMING_SKIP {
-                r.timings.push(FrameTiming {
+            let stats = &mut r.record.stats;
+            stats.add_wall(shown.render_ms);
+            stats.add_blit(shown.blit_ms);
+            stats.direct = shown.direct;
+            if cfg.report && frame >= TIMING_SKIP {
+                r.record.timings.push(FrameTiming {
                     interval: f64::NAN,
                     render: shown.render_ms,
                     blit: shown.blit_ms,
@@ -599,21 +682,18 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
                 };
                 crate::output::write_png(&path, w, h, &rgba, false)?;
                 println!("wrote {} ({w}x{h})", path.display());
-                r.screenshot_requested = false;
+                r.screen.screenshot_requested = false;
             }
         }
     }
-    let (gpu, passes) = r.renderer.times()?;
-    r.stats.add(gpu, &passes);
-    r.frame += 1;
-    r.frames_since_reload += 1;
-    if r.frame == WARMUP_FRAMES {
-        r.rss_after_warmup = rss_kib();
+    let (gpu, passes) = r.screen.renderer.times()?;
+    r.record.stats.add(gpu, &passes);
+    r.record.frame += 1;
+    r.builds.frames_since_reload += 1;
+    if r.record.frame == WARMUP_FRAMES {
+        r.record.rss_after_warmup = rss_kib();
     }
-    if last {
-        return Ok(false);
-    }
-    Ok(true)
+    Ok(!last)
 }
 
 /// `--report`: medians of the frame times after the first few, and
@@ -625,7 +705,7 @@ fn report(r: &Running) {
         (!v.is_empty()).then(|| v[v.len() / 2])
     }
     let show = |v: Option<f64>| v.map_or("-".into(), |ms| format!("{ms:.3} ms"));
-    let t = &r.timings;
+    let t = &r.record.timings;
     let direct = t.iter().filter(|f| f.direct).count();
     let path = match direct {
         _ if t.is_empty() => "-",
@@ -636,18 +716,20 @@ fn report(r: &Running) {
     println!(
         "frames: {} timed of {}, presented by {path}: median frame {}, render {} (wall), blit {} (GPU)",
         t.len(),
-        r.frame,
+        r.record.frame,
         show(median(t.iter().map(|f| f.interval).collect())),
         show(median(t.iter().map(|f| f.render).collect())),
         show(median(t.iter().filter_map(|f| f.blit).collect())),
     );
     println!(
         "resident memory: {} KiB after {WARMUP_FRAMES} frames, {} KiB after {} frames",
-        r.rss_after_warmup.map_or("-".into(), |v| v.to_string()),
+        r.record
+            .rss_after_warmup
+            .map_or("-".into(), |v| v.to_string()),
         rss_kib().map_or("-".into(), |v| v.to_string()),
-        r.frame
+        r.record.frame
     );
-    if let Some(v) = r.last_view {
+    if let Some(v) = r.record.last_view {
         let [ex, ey, ez] = v.eye.to_array();
         let [fx, fy, fz] = v.forward.to_array();
         println!("camera: eye ({ex}, {ey}, {ez}), looking along ({fx}, {fy}, {fz})");
@@ -658,63 +740,63 @@ fn report(r: &Running) {
 fn remake_renderer(r: &mut Running) -> Result<()> {
     let ((rw, rh), limited) = render_size(&r.device, r.window.inner_size(), r.controls.scale);
     crate::render::check_extent(&r.device, rw, rh).map_err(anyhow::Error::msg)?;
-    r.desc.width = rw;
-    r.desc.height = rh;
-    r.made_scale = r.controls.scale;
-    r.limited = limited;
+    r.screen.extent = [rw, rh];
+    r.screen.made_scale = r.controls.scale;
+    r.screen.limited = limited;
     r.device.wait_idle()?;
-    r.renderer = Renderer::new(&r.device, &r.desc)?;
+    r.screen.renderer = Renderer::new(
+        &r.device,
+        &r.builds.compiled,
+        r.screen.extent,
+        crate::render::DEFAULT_WORKGROUP,
+    )?;
     Ok(())
 }
 
-/// Compiles the panel's scene in the background; the old pipelines keep
-/// drawing until it is done.
-fn compile(r: &mut Running, key: String) {
-    r.compiling = true;
+/// Compiles the panel's scene in the background where its code changed;
+/// the old pipelines keep drawing until it is done.
+fn compile_if_changed(r: &mut Running) {
+    if r.builds.compiling || CodeKey::of(&r.controls.scene, false) == r.builds.compiled.key {
+        return;
+    }
+    r.builds.compiling = true;
     let scene = r.controls.scene.clone();
-    let tx = r.built_tx.clone();
+    let tx = r.builds.tx.clone();
     std::thread::spawn(move || {
-        let result = RenderDesc::for_scene(&scene, 1, 1).map_err(|e| format!("{e:#}"));
-        let _ = tx.send(Built::Code(key, result));
+        let result = CompiledScene::new(&scene).map_err(|e| format!("{e:#}"));
+        let _ = tx.send(Built::Code(result));
     });
 }
 
 /// Swaps in what background compiles and reloads finished.
 fn take_builds(r: &mut Running) -> Result<()> {
-    while let Ok(built) = r.built_rx.try_recv() {
-        r.compiling = false;
+    while let Ok(built) = r.builds.rx.try_recv() {
+        r.builds.compiling = false;
         match built {
-            Built::Code(key, Ok(desc)) => {
-                r.desc.passes = desc.passes;
-                r.desc.samples = desc.samples;
-                r.code_key = key;
-                r.error = None;
+            Built::Code(Ok(compiled)) => {
+                r.builds.compiled = compiled;
+                r.builds.error = None;
                 remake_renderer(r)?;
             }
-            Built::Code(_, Err(e)) => r.error = Some(e),
-            Built::Reloaded(scene, key, desc) => {
+            Built::Code(Err(e)) => r.builds.error = Some(e),
+            Built::Reloaded(scene, compiled) => {
                 log::info!("reloaded {}", scene.path.display());
                 r.controls.scene = *scene;
                 r.controls.restock();
-                r.desc.passes = desc.passes;
-                r.desc.samples = desc.samples;
-                r.code_key = key;
-                r.error = None;
-                r.reloads += 1;
-                r.frames_since_reload = 0;
+                r.builds.compiled = compiled;
+                r.builds.error = None;
+                r.builds.reloads += 1;
+                r.builds.frames_since_reload = 0;
                 remake_renderer(r)?;
             }
             Built::ReloadFailed(e) => {
                 // The last good scene stays on screen.
                 eprintln!("marcher: reload failed: {e}");
-                r.error = Some(e);
+                r.builds.error = Some(e);
             }
         }
         // An edit made while compiling may need another compile.
-        let key = code_key(&r.controls.scene);
-        if key != r.code_key && !r.compiling {
-            compile(r, key);
-        }
+        compile_if_changed(r);
     }
     Ok(())
 }

@@ -11,7 +11,7 @@ use notify::RecursiveMode;
 use notify_debouncer_full::{new_debouncer, DebounceEventResult};
 
 use super::Built;
-use crate::render::RenderDesc;
+use crate::render::CompiledScene;
 use crate::scene::Scene;
 
 pub struct Watcher {
@@ -83,11 +83,8 @@ pub fn rebuild(path: PathBuf, tx: Sender<Built>) {
     std::thread::spawn(move || {
         let built = match Scene::load(&path) {
             Err(e) => Built::ReloadFailed(e.to_string()),
-            Ok(scene) => match RenderDesc::for_scene(&scene, 1, 1) {
-                Ok(desc) => {
-                    let key = super::code_key(&scene);
-                    Built::Reloaded(Box::new(scene), key, desc)
-                }
+            Ok(scene) => match CompiledScene::new(&scene) {
+                Ok(compiled) => Built::Reloaded(Box::new(scene), compiled),
                 Err(e) => Built::ReloadFailed(format!("{e:#}")),
             },
         };

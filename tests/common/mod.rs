@@ -5,7 +5,7 @@
 use std::sync::Arc;
 
 use marcher::render::params::Params;
-use marcher::render::{Frame, RenderDesc, Renderer};
+use marcher::render::{CompiledScene, Frame, Renderer, DEFAULT_WORKGROUP};
 use marcher::scene::Scene;
 use marcher::vulkan::Device;
 
@@ -62,7 +62,9 @@ pub fn render_with(
 ) -> Frame {
     let mut renderer = Renderer::new(
         device,
-        &RenderDesc::for_scene(scene, width, height).unwrap(),
+        &CompiledScene::new(scene).unwrap(),
+        [width, height],
+        DEFAULT_WORKGROUP,
     )
     .unwrap();
     let mut params = Params::from_scene(scene, t, width, height);
