@@ -12,9 +12,10 @@
 //! mutant that reproduces.
 
 use marcher::render::Params;
+mod common;
+
 use std::collections::HashSet;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Duration;
 
@@ -48,27 +49,6 @@ impl Rng {
     fn pick<'a, T>(&mut self, v: &'a [T]) -> &'a T {
         &v[self.below(v.len())]
     }
-}
-
-fn manifest() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn gallery() -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|e| e == "ron") {
-                out.push(p);
-            }
-        }
-    }
-    let mut v = Vec::new();
-    walk(&manifest().join("scenes"), &mut v);
-    v.sort();
-    v
 }
 
 /// Splits text into tokens (words, numbers, strings, single characters)
@@ -359,7 +339,7 @@ fn mutated_scenes_are_refused_with_a_location_or_compile() {
     let path = dir.path().join("mutant.ron");
     let mut inputs = Vec::new();
     let mut rng = Rng(0x5eed);
-    let files = gallery();
+    let files = common::scene_files();
     for (k, file) in files.iter().enumerate() {
         let text = std::fs::read_to_string(file).unwrap();
         for _ in 0..SCENE_MUTANTS {

@@ -41,24 +41,6 @@ fn manifest() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Every scene file under `scenes/`, sorted.
-fn scene_files() -> Vec<PathBuf> {
-    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(dir).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                walk(&p, out);
-            } else if p.extension().is_some_and(|e| e == "ron") {
-                out.push(p);
-            }
-        }
-    }
-    let mut v = Vec::new();
-    walk(&manifest().join("scenes"), &mut v);
-    v.sort();
-    v
-}
-
 /// One golden: a scene file rendered at a size at time `T`.
 struct Case {
     scene: PathBuf,
@@ -83,7 +65,7 @@ impl Case {
 }
 
 fn cases() -> Vec<Case> {
-    let mut v: Vec<Case> = scene_files()
+    let mut v: Vec<Case> = common::scene_files()
         .into_iter()
         .map(|scene| Case {
             scene,
@@ -398,7 +380,7 @@ fn an_identity_wrapper_changes_no_picture() {
         }),
         ("a Union of one", |n| Node::Union(vec![n])),
     ];
-    for path in scene_files() {
+    for path in common::scene_files() {
         let scene = load(&path);
         let plain = render_with(&device, &scene, 96, 54, |_| {});
         for (what, wrap) in &wrappers {

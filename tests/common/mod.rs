@@ -203,3 +203,24 @@ pub fn mean_and_p99(
     d.sort_by(f32::total_cmp);
     (mean, d[d.len() * 99 / 100])
 }
+
+/// Every scene file under `scenes/`, subfolders included, sorted.
+pub fn scene_files() -> Vec<std::path::PathBuf> {
+    fn walk(dir: &std::path::Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|e| e == "ron") {
+                out.push(p);
+            }
+        }
+    }
+    let mut v = Vec::new();
+    walk(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes"),
+        &mut v,
+    );
+    v.sort();
+    v
+}
