@@ -69,6 +69,9 @@ void main() {
     accum[i] = sum;
     if (PC.sample_index + 1u == uint(AA_SAMPLES)) {
         imageStore(out_image, ivec2(pixel), vec4(sum.rgb / float(AA_SAMPLES), sum.a > 0.5 ? 0.0 : 1.0));
+        if (sum.a > 0.5) {
+            atomicAdd(tally[TALLY_NONFINITE], 1u);
+        }
     }
     countEvals(i, false);
 }

@@ -20,6 +20,9 @@ void main() {
     vec3 p = ro + rd * m.t;
     vec3 n = m.hit ? estimateNormal(p, P.normal_epsilon) : vec3(0.0);
     writeGPixel(i, m.hit, m.t, n, m.glow);
+    if (m.exhausted && PC.sample_index == 0u) {
+        atomicAdd(tally[m.hit ? TALLY_EXHAUSTED_HITS : TALLY_EXHAUSTED_MISSES], 1u);
+    }
 #ifdef WRITE_DEPTH
     if (PC.sample_index == 0u) {
         depth[i] = m.hit ? m.t : -1.0;

@@ -63,12 +63,10 @@ fn devices(selector: Option<&DeviceSelector>) -> Result<()> {
     Ok(())
 }
 
-/// The scene a command names, or the seed scene.
-pub fn load_scene(path: Option<&std::path::Path>) -> Result<Scene> {
-    match path {
-        None => Ok(Scene::seed()),
-        Some(p) => Scene::load(p).map_err(|e| crate::error::BadInput(e.to_string()).into()),
-    }
+/// The scene a command names, or the seed scene; a mistake in it is the
+/// user's (exit 2).
+fn load_scene(path: Option<&std::path::Path>) -> Result<Scene> {
+    Scene::load_or_seed(path).map_err(|e| crate::error::BadInput(e.to_string()).into())
 }
 
 fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()> {
@@ -88,8 +86,23 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
     // Ctrl-C stops between frames: the frame at hand is written whole.
     crate::interrupt::install();
     let total = config.frame_count();
+    // What the frames counted that makes them less than trustworthy, said
+    // once at the end (for a sequence, summed over its frames).
+    let mut tally = crate::render::Tally::default();
+    let mut pixels = 0u64;
+    let warn = |tally: &crate::render::Tally, pixels: u64, frames: u64| {
+        for w in tally.warnings(pixels) {
+            let over = if frames > 1 {
+                format!(" (over {frames} frames)")
+            } else {
+                String::new()
+            };
+            eprintln!("marcher: warning: {w}{over}");
+        }
+    };
     for done in 0..total {
         if crate::interrupt::requested() {
+            warn(&tally, pixels, u64::from(done));
             return Err(
                 crate::interrupt::Interrupted(format!("wrote {done} of {total} frames")).into(),
             );
@@ -104,6 +117,8 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
             ))
             .with_context(|| format!("rendering t = {time}"))?;
         output::write_png(&path, frame.width, frame.height, &frame.rgba, config.force)?;
+        tally.add(&frame.tally);
+        pixels += u64::from(frame.width) * u64::from(frame.height);
         match frame.gpu_ms {
             Some(ms) => println!(
                 "wrote {} ({}x{}, t = {time:.3} s, GPU {ms:.2} ms on {}: {})",
@@ -126,6 +141,7 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
             ),
         }
     }
+    warn(&tally, pixels, u64::from(total));
     Ok(())
 }
 
@@ -153,12 +169,9 @@ fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<
                 config.height,
             ))
             .with_context(|| format!("rendering {}", path.display()))?;
-        if frame.invalid_pixels() > 0 {
-            log::warn!(
-                "{}: {} pixels came out NaN or infinite (transparent in the PNG)",
-                path.display(),
-                frame.invalid_pixels()
-            );
+        let pixels = u64::from(frame.width) * u64::from(frame.height);
+        for w in frame.tally.warnings(pixels) {
+            eprintln!("marcher: warning: {}: {w}", path.display());
         }
         output::write_png(out, frame.width, frame.height, &frame.rgba, config.force)?;
         println!(

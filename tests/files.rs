@@ -142,7 +142,9 @@ fn interrupted_sequences_leave_no_temporary_files() {
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(130), "round {round}: {err}");
         assert!(err.contains("interrupted: wrote"), "{err}");
-        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        // One error line (after warnings about the frames done, if any).
+        let errors = err.lines().filter(|l| !l.starts_with("marcher: warning:"));
+        assert_eq!(errors.count(), 1, "{err}");
         assert!(
             temporaries(dir.path()).is_empty(),
             "round {round}: {:?}",

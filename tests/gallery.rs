@@ -94,6 +94,11 @@ fn an_infinite_pixel_is_caught() {
         f.invalid_pixels() > 0,
         "the infinite colours went unnoticed"
     );
+    assert_eq!(
+        f.tally.nonfinite_pixels as usize,
+        f.invalid_pixels(),
+        "the GPU count of non-finite pixels"
+    );
     assert!(
         f.invalid_pixels() < 32 * 18,
         "the background is not invalid"

@@ -32,6 +32,14 @@ layout(std430, set = 0, binding = BINDING_REFLECTED) buffer Reflected { vec4 ref
 // rgb: the sum of the samples so far; a: 1 once a sample was NaN or infinite.
 layout(std430, set = 0, binding = BINDING_ACCUM) buffer Accum { vec4 accum[]; };
 
+// Counters every frame starts at zero and the host reads back: rays of a
+// pixel's first sample that ran out of steps (shown as misses, or, next to
+// a surface, shaded as hits), and pixels whose colour is NaN or infinite.
+layout(std430, set = 0, binding = BINDING_TALLY) buffer Tally { uint tally[4]; };
+#define TALLY_EXHAUSTED_MISSES 0
+#define TALLY_EXHAUSTED_HITS 1
+#define TALLY_NONFINITE 2
+
 #ifdef WRITE_DEPTH
 // Distance along the centre ray of each pixel, -1 for a miss, for error
 // metrics; written only when the host asks for it.

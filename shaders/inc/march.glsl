@@ -4,9 +4,10 @@
 #define MARCH_GLSL
 
 struct March {
-    float t;      // distance along the ray
-    float glow;   // glow gathered along the ray
+    float t;        // distance along the ray
+    float glow;     // glow gathered along the ray
     bool hit;
+    bool exhausted; // it ran out of steps before its length
 };
 
 // Glow integrates a density (1 - d/R)^2 over path length while the ray is
@@ -18,12 +19,17 @@ const float GLOW_GAIN = 0.3;
 
 // Marches from ro along unit rd. A hit is a step whose distance falls below
 // the hit epsilon, or below the relative epsilon times the width of a pixel
-// at that distance, whichever is larger; running out of steps or ray length
-// is a miss.
+// at that distance, whichever is larger. Running out of ray length is a
+// miss; running out of steps is `exhausted`: a hit where the last distance
+// was within two pixel widths of a surface (a grazing ray creeping along
+// it: at this pixel, the surface), a miss otherwise.
 March march(vec3 ro, vec3 rd) {
     float max_t = P.max_distance;
-    float footprint = P.footprint_epsilon * 2.0 * P.tan_half_fov / float(P.width);
-    March m = March(0.0, 0.0, false);
+    // A pixel's width at unit distance.
+    float pixel = 2.0 * P.tan_half_fov / float(P.width);
+    float footprint = P.footprint_epsilon * pixel;
+    March m = March(0.0, 0.0, false, false);
+    float last = 1e30;
     // The ray length is tested in the loop's condition, not by a break
     // after the step: a loop bound made of uniforms alone makes lavapipe
     // (Mesa 22.3) compile a new copy of the shader with the value inlined
@@ -45,7 +51,12 @@ March march(vec3 ro, vec3 rd) {
             m.hit = true;
             break;
         }
+        last = d;
         m.t += d;
+    }
+    if (!m.hit && m.t <= max_t) {
+        m.exhausted = true;
+        m.hit = last < 2.0 * pixel * m.t;
     }
     return m;
 }

@@ -83,6 +83,7 @@ mod tests {
             rgba: rgb.iter().flat_map(|c| [c[0], c[1], c[2], 255]).collect(),
             gpu_ms: None,
             passes: vec![],
+            tally: Default::default(),
             evals: None,
             depth: Some(depth.to_vec()),
         }

@@ -67,6 +67,11 @@ pub struct Profile {
     /// frame rendered with the counter compiled in.
     pub evals_per_pixel_mean: f64,
     pub evals_per_pixel_p99: f64,
+    /// Shares of pixels whose ray ran out of steps: shown as background,
+    /// and (next to a surface) shaded as hits; and of non-finite pixels.
+    pub exhausted_miss_share: f64,
+    pub exhausted_hit_share: f64,
+    pub nonfinite_share: f64,
 }
 
 #[derive(Clone, Debug)]
@@ -122,6 +127,8 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Resu
 
     let total_ms = Stats::of(&totals);
     let rays = f64::from(w) * f64::from(h) * f64::from(scene.samples());
+    let pixels = f64::from(w) * f64::from(h);
+    let share = |n: u32| f64::from(n) / pixels;
     Ok(Profile {
         scene: scene.path.display().to_string(),
         device: device.adapter.name.clone(),
@@ -142,6 +149,9 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Resu
         primary_rays_per_second: rays / (total_ms.median / 1e3).max(1e-12),
         evals_per_pixel_mean: mean,
         evals_per_pixel_p99: f64::from(p99),
+        exhausted_miss_share: share(counted.tally.exhausted_misses),
+        exhausted_hit_share: share(counted.tally.exhausted_hits),
+        nonfinite_share: share(counted.tally.nonfinite_pixels),
     })
 }
 
@@ -178,6 +188,12 @@ pub fn table(p: &Profile) -> String {
         p.primary_rays_per_second / 1e6,
         p.evals_per_pixel_mean,
         p.evals_per_pixel_p99
+    ));
+    s.push_str(&format!(
+        "rays out of steps: {:.2}% of pixels shown as background, {:.2}% next to a surface shaded as hits; NaN or infinite: {:.2}%\n",
+        100.0 * p.exhausted_miss_share,
+        100.0 * p.exhausted_hit_share,
+        100.0 * p.nonfinite_share
     ));
     s
 }

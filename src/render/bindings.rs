@@ -13,6 +13,9 @@ pub enum Kind {
     Uniform,
     /// A buffer of `bytes` per pixel.
     PerPixel { bytes: u64 },
+    /// A few counters the shaders add to and the host reads back after
+    /// every frame (`TALLY_*` in frame.glsl).
+    Tally,
 }
 
 /// The bindings of set 0, in binding order.
@@ -36,10 +39,13 @@ pub enum Binding {
     Depth,
     /// Visibility of lights 4 to 7.
     Visibility2,
+    /// What a frame counts that makes its picture less than trustworthy:
+    /// exhausted rays, non-finite pixels.
+    Tally,
 }
 
 impl Binding {
-    pub const ALL: [Binding; 10] = [
+    pub const ALL: [Binding; 11] = [
         Binding::Output,
         Binding::Params,
         Binding::Counts,
@@ -50,6 +56,7 @@ impl Binding {
         Binding::Accum,
         Binding::Depth,
         Binding::Visibility2,
+        Binding::Tally,
     ];
 
     /// The binding number.
@@ -77,6 +84,7 @@ impl Binding {
             Binding::Accum => "BINDING_ACCUM",
             Binding::Depth => "BINDING_DEPTH",
             Binding::Visibility2 => "BINDING_VISIBILITY2",
+            Binding::Tally => "BINDING_TALLY",
         }
     }
 
@@ -93,6 +101,7 @@ impl Binding {
             Binding::Accum => "accumulation",
             Binding::Depth => "depth",
             Binding::Visibility2 => "visibility, lights 4-7",
+            Binding::Tally => "tally",
         }
     }
 
@@ -136,5 +145,6 @@ const fn kind_of(b: Binding) -> Kind {
         | Binding::Reflected
         | Binding::Accum
         | Binding::Visibility2 => Kind::PerPixel { bytes: 16 },
+        Binding::Tally => Kind::Tally,
     }
 }

@@ -84,6 +84,60 @@ pub struct PassTime {
     pub ms: f64,
 }
 
+/// What a frame counts as it renders (the pixels' first sample): rays
+/// that ran out of steps, and pixels whose colour came out NaN or
+/// infinite. A ray that runs out of steps next to a surface (within two
+/// pixel widths) is shaded as a hit; the others are shown as misses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Tally {
+    /// Rays out of steps far from any surface: shown as background.
+    pub exhausted_misses: u32,
+    /// Rays out of steps next to a surface: shaded as hits.
+    pub exhausted_hits: u32,
+    pub nonfinite_pixels: u32,
+}
+
+impl Tally {
+    /// The frame's warnings, one line each, for `pixels` pixels (empty when
+    /// the frame can be trusted on these counts).
+    pub fn warnings(&self, pixels: u64) -> Vec<String> {
+        let share = |n: u32| 100.0 * f64::from(n) / pixels.max(1) as f64;
+        let mut v = Vec::new();
+        let out = self.exhausted_misses + self.exhausted_hits;
+        if out > 0 {
+            v.push(format!(
+                "{out} {} ({:.2}% of pixels) ran out of steps before reaching a surface or their \
+                 length: {} next to a surface were shaded as hits, {} shown as background; more \
+                 `march.max_steps` (or a larger hit epsilon) would settle them",
+                if out == 1 { "ray" } else { "rays" },
+                share(out),
+                self.exhausted_hits,
+                self.exhausted_misses
+            ));
+        }
+        if self.nonfinite_pixels > 0 {
+            v.push(format!(
+                "{} {} ({:.2}%) came out NaN or infinite (transparent in the PNG)",
+                self.nonfinite_pixels,
+                if self.nonfinite_pixels == 1 {
+                    "pixel"
+                } else {
+                    "pixels"
+                },
+                share(self.nonfinite_pixels)
+            ));
+        }
+        v
+    }
+
+    /// The sum of two frames' counts.
+    pub fn add(&mut self, other: &Tally) {
+        self.exhausted_misses += other.exhausted_misses;
+        self.exhausted_hits += other.exhausted_hits;
+        self.nonfinite_pixels += other.nonfinite_pixels;
+    }
+}
+
 /// One rendered frame, read back to the host.
 #[derive(Clone, Debug)]
 pub struct Frame {
@@ -96,6 +150,8 @@ pub struct Frame {
     pub gpu_ms: Option<f64>,
     /// Each pass's GPU time, in dispatch order (empty without timestamps).
     pub passes: Vec<PassTime>,
+    /// What the frame counted that makes it less than trustworthy.
+    pub tally: Tally,
     /// Distance evaluations per pixel, where the renderer is instrumented.
     pub evals: Option<Vec<u32>>,
     /// Distance along each pixel's centre ray (-1 for a miss), likewise.

@@ -10,11 +10,14 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::bindings::{Binding, Kind};
-use super::{check_extent, check_workgroup, CompiledScene, Frame, Params, PassTime};
+use super::{check_extent, check_workgroup, CompiledScene, Frame, Params, PassTime, Tally};
 use crate::vulkan::{
     Buffer, BufferDesc, Commands, ComputePipeline, DescriptorSet, Device, Image, ImageDesc,
     PipelineDesc, TimestampPool,
 };
+
+/// The tally's size: four counters (frame.glsl's `TALLY_*`).
+const TALLY_BYTES: u64 = 16;
 
 struct Pass {
     name: &'static str,
@@ -40,6 +43,8 @@ pub struct Renderer {
     readback: Buffer,
     /// The per-pixel buffers, by binding.
     per_pixel: Vec<(Binding, Buffer)>,
+    /// The frame's counters (`Tally`), zeroed before each frame.
+    tally: Buffer,
     samples: u32,
     instrumented: bool,
     /// The view bound as the output image (binding 0).
@@ -78,7 +83,7 @@ impl Renderer {
             .map(|b| match b.kind() {
                 Kind::StorageImage => T::STORAGE_IMAGE,
                 Kind::Uniform => T::UNIFORM_BUFFER,
-                Kind::PerPixel { .. } => T::STORAGE_BUFFER,
+                Kind::PerPixel { .. } | Kind::Tally => T::STORAGE_BUFFER,
             })
             .collect();
         let set = DescriptorSet::new(device, "frame set", &types)?;
@@ -107,8 +112,22 @@ impl Renderer {
         )?;
         let readback = Buffer::new(device, &BufferDesc::readback("readback", pixels * 4))?;
         let mut per_pixel = Vec::new();
+        let mut tally = None;
         for b in Binding::ALL {
             match b.kind() {
+                Kind::Tally => {
+                    let buffer = Buffer::new(
+                        device,
+                        &BufferDesc {
+                            name: b.label(),
+                            size: TALLY_BYTES,
+                            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                            location: MemoryLocation::GpuToCpu,
+                        },
+                    )?;
+                    set.bind_buffer(b.index(), T::STORAGE_BUFFER, buffer.raw);
+                    tally = Some(buffer);
+                }
                 Kind::StorageImage => set.bind_storage_image(b.index(), image.view),
                 Kind::Uniform => set.bind_buffer(b.index(), T::UNIFORM_BUFFER, params.raw),
                 Kind::PerPixel { bytes } => {
@@ -145,6 +164,7 @@ impl Renderer {
             params,
             readback,
             per_pixel,
+            tally: tally.expect("the table has a tally"),
             samples: scene.samples,
             instrumented: scene.instrumented,
             bound,
@@ -217,6 +237,18 @@ impl Renderer {
         params.width = width;
         params.height = height;
         self.params.write(params.as_bytes());
+        // Host writes before the submission are visible to the frame.
+        self.tally.write(&[0; TALLY_BYTES as usize]);
+    }
+
+    /// What the last finished frame counted.
+    pub fn tally(&self) -> Tally {
+        let words: &[u32] = bytemuck::cast_slice(&self.tally.mapped()[..TALLY_BYTES as usize]);
+        Tally {
+            exhausted_misses: words[0],
+            exhausted_hits: words[1],
+            nonfinite_pixels: words[2],
+        }
     }
 
     /// Renders one frame and reads it back.
@@ -242,6 +274,7 @@ impl Renderer {
             rgba: self.readback.mapped()[..size].to_vec(),
             gpu_ms,
             passes,
+            tally: self.tally(),
             evals: self.instrumented.then(|| {
                 bytemuck::cast_slice::<u8, u32>(&self.buffer(Binding::Counts).mapped()[..size])
                     .to_vec()

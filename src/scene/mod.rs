@@ -3,6 +3,7 @@
 //! (`params`, with `motion` for what moves).
 
 pub mod codegen;
+pub mod error;
 pub mod motion;
 pub mod parse;
 pub mod source;
@@ -12,7 +13,7 @@ pub mod validate;
 
 use std::path::{Path, PathBuf};
 
-pub use parse::SceneError;
+pub use error::SceneError;
 pub use types::SceneFile;
 
 use crate::vulkan::shader;
@@ -67,6 +68,14 @@ impl Scene {
     pub fn seed() -> Self {
         Self::from_source(SEED_SOURCE, Path::new("scenes/seed.ron"))
             .expect("the built-in seed scene is valid")
+    }
+
+    /// The scene a command names, or the seed scene.
+    pub fn load_or_seed(path: Option<&Path>) -> Result<Self, SceneError> {
+        match path {
+            None => Ok(Self::seed()),
+            Some(p) => Self::load(p),
+        }
     }
 
     /// Reads and checks a scene file.

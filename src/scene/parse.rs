@@ -1,37 +1,11 @@
 //! Reading a scene file: RON syntax and type errors come back with the
 //! file, line and column, what was expected and the offending text.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+use super::error::SceneError;
 
 use super::types::SceneFile;
-
-/// A mistake in a scene file, located.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SceneError {
-    pub file: PathBuf,
-    pub line: usize,
-    pub col: usize,
-    pub message: String,
-}
-
-impl std::fmt::Display for SceneError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        // Line 0: about the whole file, which has no place to point at.
-        if self.line == 0 {
-            return write!(f, "{}: {}", self.file.display(), self.message);
-        }
-        write!(
-            f,
-            "{}:{}:{}: {}",
-            self.file.display(),
-            self.line,
-            self.col,
-            self.message
-        )
-    }
-}
-
-impl std::error::Error for SceneError {}
 
 /// How deep RON may nest. A tree level takes two to four RON levels
 /// (`Union([...])`, `SmoothUnion(radius: .., of: [...])`), so this leaves

@@ -5,7 +5,8 @@
 use std::collections::BTreeSet;
 use std::path::Path;
 
-use super::parse::{node_positions, string_position, SceneError};
+use super::error::SceneError;
+use super::parse::{node_positions, string_position};
 use super::source::shown;
 use super::types::*;
 

@@ -61,7 +61,8 @@ pub struct ViewConfig {
 
 /// Opens the window and runs until it closes (or `--frames` is reached).
 pub fn run(cfg: ViewConfig) -> Result<()> {
-    let scene = crate::app::load_scene(cfg.scene.as_deref())?;
+    let scene = Scene::load_or_seed(cfg.scene.as_deref())
+        .map_err(|e| crate::error::BadInput(e.to_string()))?;
     if let Some(p) = &cfg.screenshot {
         crate::output::check_writable(p, false)?;
     }
