@@ -109,12 +109,7 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
         }
         let (time, path) = config.frame(done);
         let frame = renderer
-            .frame(&Params::from_scene(
-                &scene,
-                time,
-                config.width,
-                config.height,
-            ))
+            .frame(&Params::from_scene(&scene, time))
             .with_context(|| format!("rendering t = {time}"))?;
         output::write_png(&path, frame.width, frame.height, &frame.rgba, config.force)?;
         tally.add(&frame.tally);
@@ -162,12 +157,7 @@ fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<
             crate::render::DEFAULT_WORKGROUP,
         )?;
         let frame = renderer
-            .frame(&Params::from_scene(
-                scene,
-                config.time,
-                config.width,
-                config.height,
-            ))
+            .frame(&Params::from_scene(scene, config.time))
             .with_context(|| format!("rendering {}", path.display()))?;
         let pixels = u64::from(frame.width) * u64::from(frame.height);
         for w in frame.tally.warnings(pixels) {

@@ -98,7 +98,7 @@ fn an_unlisted_effect_costs_no_evaluations() {
     let evals = |scene: &Scene| -> u64 {
         let compiled = CompiledScene::with(scene, true).unwrap();
         let mut r = Renderer::new(&device, &compiled, [w, h], DEFAULT_WORKGROUP).unwrap();
-        let f = r.frame(&Params::from_scene(scene, 1.0, w, h)).unwrap();
+        let f = r.frame(&Params::from_scene(scene, 1.0)).unwrap();
         f.evals.unwrap().iter().map(|&e| u64::from(e)).sum()
     };
     let with = evals(&Scene::seed());
@@ -133,10 +133,8 @@ fn uniform_settings_change_the_picture_without_new_code() {
     let device = common::device();
     let compiled = CompiledScene::new(&base).unwrap();
     let mut r = Renderer::new(&device, &compiled, [64, 36], DEFAULT_WORKGROUP).unwrap();
-    let a = r.frame(&Params::from_scene(&base, 1.0, 64, 36)).unwrap();
-    let b = r
-        .frame(&Params::from_scene(&brighter, 1.0, 64, 36))
-        .unwrap();
+    let a = r.frame(&Params::from_scene(&base, 1.0)).unwrap();
+    let b = r.frame(&Params::from_scene(&brighter, 1.0)).unwrap();
     let changed = common::pixels_differing(&a.rgba, &b.rgba, 0);
     assert!(changed > 64 * 36 / 2, "only {changed} pixels changed");
     common::assert_no_validation_errors(&device);

@@ -355,7 +355,7 @@ fn mutated_scenes_are_refused_with_a_location_or_compile() {
             Ok(scene) => {
                 // The uniform block and the view at awkward times.
                 for t in [0.0, 1.0, -1e30, 3.0e38] {
-                    let _ = Params::from_scene(&scene, t, 97, 31);
+                    let _ = Params::from_scene(&scene, t);
                     let _ = scene.view(t);
                 }
                 Outcome::Accepted(hash(&scene.generate().source), Box::new(scene))

@@ -46,7 +46,7 @@ fn every_scene_renders_without_invalid_pixels() {
             DEFAULT_WORKGROUP,
         )
         .unwrap();
-        let f = r.frame(&Params::from_scene(&scene, 1.0, w, h)).unwrap();
+        let f = r.frame(&Params::from_scene(&scene, 1.0)).unwrap();
         assert_eq!(
             f.invalid_pixels(),
             0,
@@ -89,7 +89,7 @@ fn an_infinite_pixel_is_caught() {
         DEFAULT_WORKGROUP,
     )
     .unwrap();
-    let f = r.frame(&Params::from_scene(&scene, 0.0, 32, 18)).unwrap();
+    let f = r.frame(&Params::from_scene(&scene, 0.0)).unwrap();
     assert!(
         f.invalid_pixels() > 0,
         "the infinite colours went unnoticed"

@@ -216,7 +216,7 @@ fn small_changes(scene: &Scene) -> Vec<Change> {
                 // which the gallery's cameras look at or near.
                 let e = p.eye;
                 let dist = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt().max(1.0);
-                let step = 0.25 * 2.0 * p.tan_half_fov / p.width as f32 * dist;
+                let step = 0.25 * 2.0 * p.tan_half_fov / W as f32 * dist;
                 for k in 0..3 {
                     p.eye[k] += p.right[k] * step;
                 }
@@ -246,7 +246,7 @@ fn small_changes(scene: &Scene) -> Vec<Change> {
             }),
         ),
     ];
-    if Params::from_scene(scene, T, W, H).shadow_k > 0.0 {
+    if Params::from_scene(scene, T).shadow_k > 0.0 {
         v.push((
             "a penumbra a quarter narrower (soft shadow k times 4/3)",
             Box::new(|p: &mut Params| p.shadow_k *= 4.0 / 3.0),
@@ -300,7 +300,7 @@ fn the_portable_tolerance_catches_real_changes() {
     };
     let golden = read_golden(&case);
     let seed = Scene::seed();
-    let later = Params::from_scene(&seed, T + 0.02, case.width, case.height);
+    let later = Params::from_scene(&seed, T + 0.02);
     let cases: [(&str, Scene, Change); 3] = [
         (
             "light moved (t = 1.02)",

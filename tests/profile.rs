@@ -109,7 +109,7 @@ fn every_frame_s_passes_fit_in_its_total() {
             DEFAULT_WORKGROUP,
         )
         .unwrap();
-        let f = r.frame(&Params::from_scene(&scene, 1.0, 48, 27)).unwrap();
+        let f = r.frame(&Params::from_scene(&scene, 1.0)).unwrap();
         let names: Vec<&str> = f.passes.iter().map(|p| p.name).collect();
         assert_eq!(names, marcher::render::pass_names(&scene));
         let sum: f64 = f.passes.iter().map(|p| p.ms).sum();
@@ -135,7 +135,7 @@ fn instrumented(
         DEFAULT_WORKGROUP,
     )
     .unwrap();
-    r.frame(&Params::from_scene(scene, 1.0, w, h)).unwrap()
+    r.frame(&Params::from_scene(scene, 1.0)).unwrap()
 }
 
 #[test]

@@ -66,7 +66,7 @@ fn ground_is_lit_and_the_shadow_is_darker() {
     let scene = Scene::seed();
     let frame = common::render(&device, &scene, W, H, T);
     let view = scene.view(T);
-    let light = Vec3::from_slice(&Params::from_scene(&scene, T, W, H).lights[0].position);
+    let light = Vec3::from_slice(&Params::from_scene(&scene, T).lights[0].position);
     let shadow = shadow_on_ground(light, Vec3::ZERO);
     // Three units toward the camera from the shadow's centre, clear of
     // every sponge's shadow.

@@ -19,7 +19,7 @@ fn tally(scene: &Scene, w: u32, h: u32) -> (Tally, Vec<u8>) {
         DEFAULT_WORKGROUP,
     )
     .unwrap();
-    let f = r.frame(&Params::from_scene(scene, 1.0, w, h)).unwrap();
+    let f = r.frame(&Params::from_scene(scene, 1.0)).unwrap();
     common::assert_no_validation_errors(&device);
     (f.tally, f.rgba)
 }

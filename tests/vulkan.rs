@@ -99,9 +99,7 @@ fn gpu_time_is_measured_and_workgroups_do_not_change_the_image() {
         // 97x61: not a multiple of any workgroup.
         let compiled = CompiledScene::new(&scene).unwrap();
         let mut renderer = Renderer::new(&device, &compiled, [97, 61], workgroup).unwrap();
-        let frame = renderer
-            .frame(&Params::from_scene(&scene, 1.0, 97, 61))
-            .unwrap();
+        let frame = renderer.frame(&Params::from_scene(&scene, 1.0)).unwrap();
         let ms = frame.gpu_ms.unwrap();
         assert!(ms > 0.0 && ms < 10_000.0, "GPU time {ms} ms");
         images.push(frame.rgba);
@@ -131,8 +129,7 @@ fn devices_open_and_close_without_leaks() {
             DEFAULT_WORKGROUP,
         )
         .unwrap();
-        r.frame(&Params::from_scene(&Scene::seed(), 0.0, 8, 8))
-            .unwrap();
+        r.frame(&Params::from_scene(&Scene::seed(), 0.0)).unwrap();
         drop(r);
         drop(device);
         assert_eq!(

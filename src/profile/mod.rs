@@ -87,7 +87,7 @@ pub struct ProfileConfig {
 /// Renders `warmup` frames, then `frames` timed ones, then one counted.
 pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Result<Profile> {
     let (w, h) = (cfg.width, cfg.height);
-    let params = Params::from_scene(scene, cfg.time, w, h);
+    let params = Params::from_scene(scene, cfg.time);
     let mut renderer = Renderer::new(device, &CompiledScene::new(scene)?, [w, h], cfg.workgroup)?;
     for _ in 0..cfg.warmup {
         renderer.frame(&params)?;

@@ -377,7 +377,7 @@ struct Measured {
 /// Renders a setting: one warm-up, `frames` timed frames, and one
 /// instrumented frame (depth and evaluation counts).
 fn measure(renderers: &mut Renderers<'_>, scene: &Scene, cfg: &SweepConfig) -> Result<Measured> {
-    let params = Params::from_scene(scene, cfg.time, cfg.width, cfg.height);
+    let params = Params::from_scene(scene, cfg.time);
     let r = renderers.get(scene, false)?;
     r.frame(&params)?;
     let mut totals = Vec::new();

@@ -92,6 +92,7 @@ pub struct Params {
     pub shadow_epsilon: f32,
     pub max_steps: u32,
     pub shadow_steps: u32,
+    /// The image's size: set by the renderer, which knows it.
     pub width: u32,
     pub height: u32,
     pub unused: u32,
@@ -104,8 +105,9 @@ impl Params {
         bytemuck::bytes_of(self)
     }
 
-    /// The block for `scene` at time `t` (seconds) and the given image size.
-    pub fn from_scene(scene: &Scene, t: f32, width: u32, height: u32) -> Self {
+    /// The block for `scene` at time `t` (seconds). The image size is the
+    /// renderer's, which it writes in (`width`, `height`) itself.
+    pub fn from_scene(scene: &Scene, t: f32) -> Self {
         let f = &scene.file;
         let view = motion::view(&f.camera, t);
         let mut p = Params {
@@ -127,8 +129,6 @@ impl Params {
             shadow_epsilon: f.march.shadow_epsilon.unwrap_or(f.march.hit_epsilon),
             max_steps: f.march.max_steps,
             shadow_steps: f.march.shadow_steps,
-            width,
-            height,
             ..Default::default()
         };
         for e in &f.effects {

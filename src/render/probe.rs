@@ -66,7 +66,7 @@ impl Probe {
                 std::mem::size_of::<crate::render::Params>() as u64,
             ),
         )?;
-        params.write(Params::from_scene(scene, 0.0, 1, 1).as_bytes());
+        params.write(Params::from_scene(scene, 0.0).as_bytes());
         set.bind_buffer(1, vk::DescriptorType::UNIFORM_BUFFER, params.raw);
         Ok(Self {
             commands: Commands::new(device, "probe commands")?,
@@ -108,7 +108,7 @@ impl Probe {
             .collect();
         input.write(bytemuck::cast_slice(&flat));
         self.params
-            .write(Params::from_scene(&self.scene, 0.0, 1, 1).as_bytes());
+            .write(Params::from_scene(&self.scene, 0.0).as_bytes());
         self.set
             .bind_buffer(0, vk::DescriptorType::STORAGE_BUFFER, output.raw);
         self.set

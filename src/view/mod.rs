@@ -634,8 +634,7 @@ fn draw(
     scene_view: &crate::scene::motion::View,
     mut ui: PanelFrame,
 ) -> Result<bool> {
-    let [rw, rh] = r.screen.extent;
-    let mut params = Params::from_scene(&r.controls.scene, r.controls.time, rw, rh);
+    let mut params = Params::from_scene(&r.controls.scene, r.controls.time);
     let view = r.steering.camera.view(*scene_view);
     r.record.last_view = Some(view);
     params.eye = view.eye.to_array();

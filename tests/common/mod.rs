@@ -67,7 +67,7 @@ pub fn render_with(
         DEFAULT_WORKGROUP,
     )
     .unwrap();
-    let mut params = Params::from_scene(scene, t, width, height);
+    let mut params = Params::from_scene(scene, t);
     change(&mut params);
     let frame = renderer.frame(&params).unwrap();
     drop(renderer);
