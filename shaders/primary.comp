@@ -18,7 +18,7 @@ void main() {
     vec3 rd = cameraRay(pixel, PC.sample_index);
     March m = march(ro, rd);
     vec3 p = ro + rd * m.t;
-    vec3 n = m.hit ? estimateNormal(p, P.normal_epsilon) : vec3(0.0);
+    vec3 n = m.hit ? estimateNormal(p, P.normal_epsilon, rd) : vec3(0.0);
     writeGPixel(i, m.hit, m.t, n, m.glow);
     if (m.exhausted && PC.sample_index == 0u) {
         atomicAdd(tally[m.hit ? TALLY_EXHAUSTED_HITS : TALLY_EXHAUSTED_MISSES], 1u);

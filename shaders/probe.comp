@@ -8,6 +8,8 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 layout(std430, set = 0, binding = 0) writeonly buffer Results { vec4 results[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Points { vec4 points[]; };
 
+// No tally here (params.glsl).
+#define PROBE
 #include <scene.glsl>
 
 void main() {

@@ -37,8 +37,7 @@ fn every_exhausted_ray_is_counted() {
         t,
         Tally {
             exhausted_misses: 40 * 30,
-            exhausted_hits: 0,
-            nonfinite_pixels: 0
+            ..Tally::default()
         }
     );
     // With the steps it needs, none.
@@ -129,5 +128,106 @@ fn profile_reports_the_shares() {
     assert!(
         out.contains("rays out of steps: ") && out.contains("NaN or infinite: 0.00%"),
         "{out}"
+    );
+}
+
+fn mean_difference(a: &[u8], b: &[u8]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| f64::from(x.abs_diff(*y)))
+        .sum::<f64>()
+        / a.len() as f64
+}
+
+/// A point light 1e20 away (whose squared distance overflows float32)
+/// lights as the directional light it approximates; it used to light
+/// nothing.
+#[test]
+fn a_far_point_light_lights_as_the_directional_light_it_approximates() {
+    let text = |light: &str| {
+        format!(
+            "Scene(camera: LookAt(eye: (0, 3, 6), target: (0, 0, 0), fov: 60), \
+             lights: [{light}], effects: [Shadows(Soft(k: 16))], \
+             root: Union([Sphere(radius: 1), Plane(normal: (0, 1, 0), offset: -1)]))"
+        )
+    };
+    let (w, h) = (64, 36);
+    let (far, far_rgba) = tally(
+        &common::scene(&text("Point(position: Static((1e20, 2e20, 1e20)))")),
+        w,
+        h,
+    );
+    let (_, sun_rgba) = tally(
+        &common::scene(&text("Directional(direction: Static((-1, -2, -1)))")),
+        w,
+        h,
+    );
+    assert_eq!(far.nonfinite_pixels, 0);
+    let d = mean_difference(&far_rgba, &sun_rgba);
+    assert!(d < 0.5, "mean difference {d} levels");
+    // And it is lit at all: brighter than ambient alone.
+    let (_, dark) = tally(
+        &common::scene(&text("Point(position: Static((0, -50, 0)), intensity: 0)")),
+        w,
+        h,
+    );
+    assert!(mean_difference(&far_rgba, &dark) > 10.0);
+}
+
+/// A distance flat around the surface (a zero gradient) gives the normal
+/// facing the ray, not NaN.
+#[test]
+fn a_zero_gradient_gives_a_defined_normal() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("flat.glsl"),
+        "float sdf(vec3 p) {\n    float d = length(p) - 1.0;\n    return d > 0.01 ? d : 0.0;\n}\n",
+    )
+    .unwrap();
+    let scene = Scene::from_source(
+        "Scene(camera: LookAt(eye: (0, 0, 4), target: (0, 0, 0), fov: 60), \
+         root: Glsl(file: \"flat.glsl\", lipschitz: 1))",
+        &dir.path().join("s.ron"),
+    )
+    .unwrap();
+    let (t, rgba) = tally(&scene, 32, 32);
+    assert_eq!(t.nonfinite_pixels, 0, "{t:?}");
+    // The middle of the ball faces the eye: lit, not background.
+    let mid = (16 * 32 + 16) * 4;
+    assert!(rgba[mid] > 60, "{:?}", &rgba[mid..mid + 4]);
+}
+
+/// A `Glsl` node that is NaN in a slab: no surface there, whichever side
+/// of a union it is on (its material paints nothing else), and counted.
+#[test]
+fn a_nan_distance_is_no_surface_and_is_counted() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("slab.glsl"),
+        "float sdf(vec3 p) {\n    if (abs(p.y - 0.5) < 0.2) {\n        return log(-1.0 - abs(p.x));\n    }\n    \
+         return length(p - vec3(0.0, 0.5, 0.0)) - 0.8;\n}\n",
+    )
+    .unwrap();
+    let scene = |first: &str, second: &str| {
+        Scene::from_source(
+            &format!(
+                "Scene(camera: LookAt(eye: (0, 1.5, 4), target: (0, 0.3, 0), fov: 60), \
+                 materials: {{ \"red\": (color: (1, 0, 0)), \"blue\": (color: (0, 0, 1)) }}, \
+                 root: Union([{first}, {second}]))"
+            ),
+            &dir.path().join("s.ron"),
+        )
+        .unwrap()
+    };
+    let ball = "Material(name: \"red\", of: Glsl(file: \"slab.glsl\", lipschitz: 1))";
+    let floor = "Material(name: \"blue\", of: Plane(normal: (0, 1, 0), offset: -0.5))";
+    let (a, a_rgba) = tally(&scene(ball, floor), 64, 36);
+    let (b, b_rgba) = tally(&scene(floor, ball), 64, 36);
+    assert!(a.nonfinite_distances > 0, "{a:?}");
+    assert_eq!(a.nonfinite_pixels + b.nonfinite_pixels, 0);
+    assert_eq!(
+        common::pixels_differing(&a_rgba, &b_rgba, 2),
+        0,
+        "the union's order changed the picture"
     );
 }

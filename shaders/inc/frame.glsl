@@ -35,10 +35,11 @@ layout(std430, set = 0, binding = BINDING_ACCUM) buffer Accum { vec4 accum[]; };
 // Counters every frame starts at zero and the host reads back: rays of a
 // pixel's first sample that ran out of steps (shown as misses, or, next to
 // a surface, shaded as hits), and pixels whose colour is NaN or infinite.
-layout(std430, set = 0, binding = BINDING_TALLY) buffer Tally { uint tally[4]; };
+// (Declared in params.glsl, which the map functions see first.)
 #define TALLY_EXHAUSTED_MISSES 0
 #define TALLY_EXHAUSTED_HITS 1
 #define TALLY_NONFINITE 2
+#define TALLY_NONFINITE_DISTANCES 3
 
 #ifdef WRITE_DEPTH
 // Distance along the centre ray of each pixel, -1 for a miss, for error
@@ -123,16 +124,30 @@ void countEvals(uint index, bool first) {
 #endif
 }
 
+// The unit vector along v and v's length, without squaring v: the squares
+// of a vector longer than about 1.8e19 overflow float32 (a light that far
+// would have no direction and nothing would be lit).
+vec3 unitOf(vec3 v, out float len) {
+    float m = max(abs(v.x), max(abs(v.y), abs(v.z)));
+    if (m == 0.0) {
+        len = 0.0;
+        return vec3(0.0, 1.0, 0.0);
+    }
+    vec3 u = v / m;
+    float l = length(u);
+    len = m * l;
+    return u / l;
+}
+
 // The direction to light i from p, and how far it is.
 vec3 toLight(uint i, vec3 p, out float dist) {
     LightParams light = P.lights[i];
     if (light.directional > 0.5) {
+        float unused;
         dist = P.max_distance;
-        return -normalize(light.position);
+        return -unitOf(light.position, unused);
     }
-    vec3 d = light.position - p;
-    dist = length(d);
-    return d / dist;
+    return unitOf(light.position - p, dist);
 }
 
 #endif

@@ -62,21 +62,27 @@ March march(vec3 ro, vec3 rd) {
 }
 
 // Gradient estimates. https://iquilezles.org/articles/normalsSDF/
-vec3 estimateNormal(vec3 p, float h) {
+// A gradient that is zero or not finite (a distance flat or NaN around the
+// hit) has no direction: the normal then faces the ray (-rd), so the pixel
+// is lit as a surface seen head-on instead of coming out NaN.
+vec3 estimateNormal(vec3 p, float h, vec3 rd) {
 #if NORMAL_METHOD == 0
     float d = mapD(p);
-    return normalize(vec3(mapD(p + vec3(h, 0, 0)) - d,
-                          mapD(p + vec3(0, h, 0)) - d,
-                          mapD(p + vec3(0, 0, h)) - d));
+    vec3 g = vec3(mapD(p + vec3(h, 0, 0)) - d,
+                  mapD(p + vec3(0, h, 0)) - d,
+                  mapD(p + vec3(0, 0, h)) - d);
 #elif NORMAL_METHOD == 1
-    return normalize(vec3(mapD(p + vec3(h, 0, 0)) - mapD(p - vec3(h, 0, 0)),
-                          mapD(p + vec3(0, h, 0)) - mapD(p - vec3(0, h, 0)),
-                          mapD(p + vec3(0, 0, h)) - mapD(p - vec3(0, 0, h))));
+    vec3 g = vec3(mapD(p + vec3(h, 0, 0)) - mapD(p - vec3(h, 0, 0)),
+                  mapD(p + vec3(0, h, 0)) - mapD(p - vec3(0, h, 0)),
+                  mapD(p + vec3(0, 0, h)) - mapD(p - vec3(0, 0, h)));
 #else
     const vec2 k = vec2(1.0, -1.0);
-    return normalize(k.xyy * mapD(p + k.xyy * h) + k.yyx * mapD(p + k.yyx * h) +
-                     k.yxy * mapD(p + k.yxy * h) + k.xxx * mapD(p + k.xxx * h));
+    vec3 g = k.xyy * mapD(p + k.xyy * h) + k.yyx * mapD(p + k.yyx * h) +
+             k.yxy * mapD(p + k.yxy * h) + k.xxx * mapD(p + k.xxx * h);
 #endif
+    float len;
+    vec3 n = unitOf(g, len);
+    return finiteValue(len) && len > 0.0 ? n : -rd;
 }
 
 #if SHADOW_MODE > 0

@@ -65,6 +65,30 @@ layout(std140, set = 0, binding = BINDING_PARAMS) uniform Params {
     MaterialParams materials[MAX_MATERIALS];
 } P;
 
+// NaN or infinity, tested on the bits: drivers may fold isnan() and
+// isinf() away under their fast-math assumptions, but not integer logic.
+bool finiteValue(float x) {
+    return (floatBitsToUint(x) & 0x7f800000u) != 0x7f800000u;
+}
+
+// A distance from a user's `Glsl` node that is NaN or infinite means no
+// surface here: it becomes a large distance (so it never wins a union, nor
+// gives its material), and the frame counts it (TALLY_NONFINITE_DISTANCES;
+// the probe, which has no tally, does not).
+#ifndef PROBE
+layout(std430, set = 0, binding = BINDING_TALLY) buffer Tally { uint tally[4]; };
+#define NOTE_NONFINITE_DISTANCE() atomicAdd(tally[3], 1u)
+#else
+#define NOTE_NONFINITE_DISTANCE()
+#endif
+float userDistance(float d) {
+    if (finiteValue(d)) {
+        return d;
+    }
+    NOTE_NONFINITE_DISTANCE();
+    return 1e30;
+}
+
 // Counting distance evaluations, compiled in only when asked for, so that
 // counting costs nothing otherwise. Every map function calls EVAL_COUNT().
 #ifdef COUNT_EVALS

@@ -95,6 +95,9 @@ pub struct Tally {
     /// Rays out of steps next to a surface: shaded as hits.
     pub exhausted_hits: u32,
     pub nonfinite_pixels: u32,
+    /// Evaluations of a `Glsl` node that returned NaN or infinity (taken
+    /// as no surface there).
+    pub nonfinite_distances: u32,
 }
 
 impl Tally {
@@ -113,6 +116,13 @@ impl Tally {
                 share(out),
                 self.exhausted_hits,
                 self.exhausted_misses
+            ));
+        }
+        if self.nonfinite_distances > 0 {
+            v.push(format!(
+                "a Glsl node returned NaN or infinity at {} evaluations (taken as no surface \
+                 there); its distance function is not defined everywhere",
+                self.nonfinite_distances
             ));
         }
         if self.nonfinite_pixels > 0 {
@@ -135,6 +145,7 @@ impl Tally {
         self.exhausted_misses += other.exhausted_misses;
         self.exhausted_hits += other.exhausted_hits;
         self.nonfinite_pixels += other.nonfinite_pixels;
+        self.nonfinite_distances += other.nonfinite_distances;
     }
 }
 

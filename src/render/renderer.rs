@@ -248,6 +248,7 @@ impl Renderer {
             exhausted_misses: words[0],
             exhausted_hits: words[1],
             nonfinite_pixels: words[2],
+            nonfinite_distances: words[3],
         }
     }
 

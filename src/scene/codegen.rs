@@ -223,7 +223,11 @@ impl Gen<'_> {
                 self.user += 1;
                 self.leaf(
                     k,
-                    &format!("{}({p}) / {}", user_glsl::sdf_name(file), num(*lipschitz)),
+                    &format!(
+                        "userDistance({}({p}) / {})",
+                        user_glsl::sdf_name(file),
+                        num(*lipschitz)
+                    ),
                     inherited,
                 )
             }

@@ -173,15 +173,9 @@ pub fn position(motion: &Motion, t: f32) -> Vec3 {
 mod tests {
     use super::*;
 
+    /// The seed's camera, which is the default one.
     fn seed_camera() -> Camera {
-        Camera::Orbit {
-            target: [0.0; 3],
-            distance: 9.0,
-            pitch: 0.5,
-            speed: 0.5,
-            phase: 0.0,
-            fov: 90.0,
-        }
+        Camera::default()
     }
 
     #[test]
