@@ -89,6 +89,15 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
     .collect()
 }
 
+/// The hard combinations of distances.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Fold {
+    Union,
+    Intersection,
+    /// The first minus the others.
+    Subtraction,
+}
+
 /// Whether the shapes below a node glow (the nearest material above says).
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Glow {
@@ -231,9 +240,9 @@ impl Gen<'_> {
                     inherited,
                 )
             }
-            Node::Union(v) => self.fold(k, v, p, inherited, "min"),
-            Node::Intersection(v) => self.fold(k, v, p, inherited, "max"),
-            Node::Subtraction(v) => self.fold(k, v, p, inherited, "sub"),
+            Node::Union(v) => self.fold(k, v, p, inherited, Fold::Union),
+            Node::Intersection(v) => self.fold(k, v, p, inherited, Fold::Intersection),
+            Node::Subtraction(v) => self.fold(k, v, p, inherited, Fold::Subtraction),
             Node::SmoothUnion { radius, of } => {
                 self.smooth(k, of, p, inherited, "opSmoothUnion", *radius)
             }
@@ -399,7 +408,7 @@ impl Gen<'_> {
         v: &[Node],
         p: &str,
         inherited: Glow,
-        op: &str,
+        op: Fold,
     ) -> (usize, Option<String>) {
         let kids: Vec<(usize, Option<String>)> =
             v.iter().map(|n| self.node(n, p, inherited)).collect();
@@ -411,9 +420,9 @@ impl Gen<'_> {
         }
         for (c, _) in &kids[1..] {
             let (cond, value) = match op {
-                "min" => (format!("d{c} < d{k}"), format!("d{c}")),
-                "max" => (format!("d{c} > d{k}"), format!("d{c}")),
-                _ => (format!("-d{c} > d{k}"), format!("-d{c}")),
+                Fold::Union => (format!("d{c} < d{k}"), format!("d{c}")),
+                Fold::Intersection => (format!("d{c} > d{k}"), format!("d{c}")),
+                Fold::Subtraction => (format!("-d{c} > d{k}"), format!("-d{c}")),
             };
             if self.surfaces {
                 self.line(&format!(
@@ -422,14 +431,14 @@ impl Gen<'_> {
             } else {
                 self.line(&format!(
                     "d{k} = {}(d{k}, {value});",
-                    if op == "min" { "min" } else { "max" }
+                    if op == Fold::Union { "min" } else { "max" }
                 ));
             }
         }
         let glows: Vec<&String> = kids.iter().filter_map(|(_, g)| g.as_ref()).collect();
         let g = if glows.is_empty() {
             None
-        } else if op == "min" {
+        } else if op == Fold::Union {
             // A union glows where its glowing members are.
             let mut e = glows[0].clone();
             for g in &glows[1..] {
