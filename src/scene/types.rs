@@ -642,6 +642,48 @@ pub enum Node {
     },
 }
 
+/// A node's children as a `Vec` of references, shared or mutable (`iter`
+/// and `as_ref`, or `iter_mut` and `as_mut`): one list of the variants for
+/// both.
+macro_rules! children_of {
+    ($node:expr, $iter:ident, $as:ident) => {
+        match $node {
+            Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) => v.$iter().collect(),
+            Node::SmoothUnion { of, .. }
+            | Node::SmoothIntersection { of, .. }
+            | Node::SmoothSubtraction { of, .. } => of.$iter().collect(),
+            Node::Round { of, .. }
+            | Node::Onion { of, .. }
+            | Node::Translate { of, .. }
+            | Node::Rotate { of, .. }
+            | Node::Scale { of, .. }
+            | Node::Repeat { of, .. }
+            | Node::RepeatBounded { of, .. }
+            | Node::Mirror { of, .. }
+            | Node::Polar { of, .. }
+            | Node::Material { of, .. } => vec![of.$as()],
+            Node::Blend { a, b, .. } => vec![a.$as(), b.$as()],
+            Node::Sphere { .. }
+            | Node::Box { .. }
+            | Node::RoundBox { .. }
+            | Node::BoxFrame { .. }
+            | Node::Plane { .. }
+            | Node::Torus { .. }
+            | Node::CappedTorus { .. }
+            | Node::Cylinder { .. }
+            | Node::CappedCylinder { .. }
+            | Node::Capsule { .. }
+            | Node::Cone { .. }
+            | Node::Octahedron { .. }
+            | Node::HexPrism { .. }
+            | Node::Ellipsoid { .. }
+            | Node::Menger { .. }
+            | Node::Mandelbulb { .. }
+            | Node::Glsl { .. } => vec![],
+        }
+    };
+}
+
 impl Node {
     /// The variant's name, as the file writes it.
     pub fn name(&self) -> &'static str {
@@ -684,80 +726,15 @@ impl Node {
     }
 
     /// The children, in the order the file writes them. Every variant is
-    /// listed, so a new one cannot be skipped by the walks silently.
+    /// listed (in `children_of!`), so a new one cannot be skipped by the
+    /// walks silently.
     pub fn children(&self) -> Vec<&Node> {
-        match self {
-            Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) => v.iter().collect(),
-            Node::SmoothUnion { of, .. }
-            | Node::SmoothIntersection { of, .. }
-            | Node::SmoothSubtraction { of, .. } => of.iter().collect(),
-            Node::Round { of, .. }
-            | Node::Onion { of, .. }
-            | Node::Translate { of, .. }
-            | Node::Rotate { of, .. }
-            | Node::Scale { of, .. }
-            | Node::Repeat { of, .. }
-            | Node::RepeatBounded { of, .. }
-            | Node::Mirror { of, .. }
-            | Node::Polar { of, .. }
-            | Node::Material { of, .. } => vec![of],
-            Node::Blend { a, b, .. } => vec![a, b],
-            Node::Sphere { .. }
-            | Node::Box { .. }
-            | Node::RoundBox { .. }
-            | Node::BoxFrame { .. }
-            | Node::Plane { .. }
-            | Node::Torus { .. }
-            | Node::CappedTorus { .. }
-            | Node::Cylinder { .. }
-            | Node::CappedCylinder { .. }
-            | Node::Capsule { .. }
-            | Node::Cone { .. }
-            | Node::Octahedron { .. }
-            | Node::HexPrism { .. }
-            | Node::Ellipsoid { .. }
-            | Node::Menger { .. }
-            | Node::Mandelbulb { .. }
-            | Node::Glsl { .. } => vec![],
-        }
+        children_of!(self, iter, as_ref)
     }
 
     /// `children`, mutable.
     pub fn children_mut(&mut self) -> Vec<&mut Node> {
-        match self {
-            Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) => v.iter_mut().collect(),
-            Node::SmoothUnion { of, .. }
-            | Node::SmoothIntersection { of, .. }
-            | Node::SmoothSubtraction { of, .. } => of.iter_mut().collect(),
-            Node::Round { of, .. }
-            | Node::Onion { of, .. }
-            | Node::Translate { of, .. }
-            | Node::Rotate { of, .. }
-            | Node::Scale { of, .. }
-            | Node::Repeat { of, .. }
-            | Node::RepeatBounded { of, .. }
-            | Node::Mirror { of, .. }
-            | Node::Polar { of, .. }
-            | Node::Material { of, .. } => vec![of.as_mut()],
-            Node::Blend { a, b, .. } => vec![a.as_mut(), b.as_mut()],
-            Node::Sphere { .. }
-            | Node::Box { .. }
-            | Node::RoundBox { .. }
-            | Node::BoxFrame { .. }
-            | Node::Plane { .. }
-            | Node::Torus { .. }
-            | Node::CappedTorus { .. }
-            | Node::Cylinder { .. }
-            | Node::CappedCylinder { .. }
-            | Node::Capsule { .. }
-            | Node::Cone { .. }
-            | Node::Octahedron { .. }
-            | Node::HexPrism { .. }
-            | Node::Ellipsoid { .. }
-            | Node::Menger { .. }
-            | Node::Mandelbulb { .. }
-            | Node::Glsl { .. } => vec![],
-        }
+        children_of!(self, iter_mut, as_mut)
     }
 
     /// Visits this node and every node below it, in pre-order (the order
