@@ -231,3 +231,40 @@ fn a_nan_distance_is_no_surface_and_is_counted() {
         "the union's order changed the picture"
     );
 }
+
+/// The seed moved far from the origin (geometry, camera and light by D on
+/// every axis) renders as the seed at the origin: no tolerance, normal
+/// offset or shadow start below the float spacing there (which at 1e5 is
+/// 0.008, eight times the seed's hit epsilon). Before, at 1e5 shadow rays
+/// started inside the surfaces they left: 52% of pixels off by more than
+/// 32 levels, ambient light only.
+#[test]
+fn the_seed_far_from_the_origin_renders_as_at_the_origin() {
+    let moved = |d: f32| {
+        let text = marcher::scene::SEED_SOURCE
+            .replace(
+                "camera: Orbit(target: (0, 0, 0)",
+                &format!("camera: Orbit(target: ({d}, {d}, {d})"),
+            )
+            .replace(
+                "centre: (0, 10, 0)",
+                &format!("centre: ({d}, {}, {d})", d + 10.0),
+            )
+            .replace(
+                "    root: Union([",
+                &format!("    root: Translate(by: ({d}, {d}, {d}), of: Union(["),
+            )
+            .replace("\n    ]),\n)", "\n    ])),\n)");
+        assert!(text.contains("Translate"), "the seed's text changed");
+        common::scene(&text)
+    };
+    let device = common::device();
+    let (w, h) = (160, 90);
+    let origin = common::render(&device, &Scene::seed(), w, h, 1.0);
+    for (d, most) in [(1e4, 0.5), (1e5, 2.0)] {
+        let far = common::render(&device, &moved(d), w, h, 1.0);
+        let mean = mean_difference(&origin.rgba, &far.rgba);
+        assert!(mean < most, "at {d}: mean difference {mean:.2} levels");
+        assert_eq!(far.tally.nonfinite_pixels, 0);
+    }
+}

@@ -10,6 +10,15 @@ struct March {
     bool exhausted; // it ran out of steps before its length
 };
 
+// The spacing of float32 values around p (2^-23 of its largest
+// coordinate): no tolerance or offset below a few of these means anything
+// there. Near the origin it is far below any epsilon; at 1e5 it is 0.008,
+// where a hit epsilon of 0.001 or a normal's offset of 0.001 would be lost
+// in rounding (a shadow ray would start inside the surface it leaves).
+float spacingAt(vec3 p) {
+    return max(abs(p.x), max(abs(p.y), abs(p.z))) * 1.1920929e-7;
+}
+
 // Glow integrates a density (1 - d/R)^2 over path length while the ray is
 // within R of a glowing surface, divided by R so that the radius sets the
 // halo's width and the intensity its brightness. Integrating over length
@@ -47,7 +56,7 @@ March march(vec3 ro, vec3 rd) {
 #else
         float d = mapD(p);
 #endif
-        if (d < max(P.hit_epsilon, footprint * m.t)) {
+        if (d < max(max(P.hit_epsilon, footprint * m.t), spacingAt(p))) {
             m.hit = true;
             break;
         }
@@ -66,6 +75,7 @@ March march(vec3 ro, vec3 rd) {
 // hit) has no direction: the normal then faces the ray (-rd), so the pixel
 // is lit as a surface seen head-on instead of coming out NaN.
 vec3 estimateNormal(vec3 p, float h, vec3 rd) {
+    h = max(h, 2.0 * spacingAt(p));
 #if NORMAL_METHOD == 0
     float d = mapD(p);
     vec3 g = vec3(mapD(p + vec3(h, 0, 0)) - d,
@@ -96,8 +106,9 @@ float shadow(vec3 ro, vec3 rd, float max_t) {
     float t = 0.0;
     float ph = 1e20;
     for (uint i = 0u; i < P.shadow_steps && t < max_t; i++) {
-        float d = mapD(ro + rd * t);
-        if (d < eps) {
+        vec3 q = ro + rd * t;
+        float d = mapD(q);
+        if (d < max(eps, spacingAt(q))) {
             return 0.0;
         }
 #if SHADOW_MODE == 2

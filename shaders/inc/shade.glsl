@@ -48,7 +48,7 @@ vec3 shade(vec3 p, vec3 n, vec3 rd, float t, Surface s, float visible[MAX_LIGHTS
 
 // Where a ray leaves a surface without starting inside the hit tolerance.
 vec3 offsetFrom(vec3 p, vec3 n) {
-    return p + n * (4.0 * P.hit_epsilon);
+    return p + n * (4.0 * max(P.hit_epsilon, 2.0 * spacingAt(p)));
 }
 
 #if SHADOW_MODE > 0
@@ -61,7 +61,7 @@ void lightVisibility(vec3 p, vec3 n, out float visible[MAX_LIGHTS]) {
         if (dot(n, l) > 0.0) {
             // Leave by a few shadow epsilons too, or a coarse one would
             // find the surface itself at the ray's start.
-            float eps = max(P.hit_epsilon, P.shadow_epsilon);
+            float eps = max(max(P.hit_epsilon, P.shadow_epsilon), 2.0 * spacingAt(p));
             visible[i] = shadow(p + n * (4.0 * eps), l, dist);
         }
     }
