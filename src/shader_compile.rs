@@ -46,6 +46,12 @@ pub fn compile_compute(
     }
     options.set_include_callback(|requested, kind, requester, _depth| {
         let name = resolve_include(requested, kind, requester);
+        if name == crate::render::bindings::GLSL_INCLUDE {
+            return Ok(shaderc::ResolvedInclude {
+                resolved_name: name,
+                content: crate::render::bindings::glsl_declarations(),
+            });
+        }
         match includes(&name) {
             Some(content) => Ok(shaderc::ResolvedInclude {
                 resolved_name: name,

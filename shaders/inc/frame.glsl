@@ -11,26 +11,13 @@ layout(set = 0, binding = BINDING_OUTPUT) uniform writeonly image2D out_image;
 // BINDING_PARAMS: the Params uniform block (params.glsl). The binding
 // numbers come from src/render/bindings.rs, defined for every compile.
 
-// Distance evaluations per pixel, summed over passes; written only when
-// the host compiles the counter in.
-layout(std430, set = 0, binding = BINDING_COUNTS) buffer Counts { uint counts[]; };
-
-// One vec4 a pixel: xy the surface normal, octahedrally encoded; z the glow
-// gathered along the ray; w the distance along it, -1 for a miss. The ray
-// and the hit point are recomputed from the camera, by the same expression
-// as in the primary pass, rather than stored (a third of the bytes to move).
-layout(std430, set = 0, binding = BINDING_GBUFFER) buffer GBuffer { vec4 gbuf[]; };
-// Visibility of each light from the primary hit: lights 0 to 3, and 4 to
-// 7 (written only for scenes with more than four). Two buffers of 16 bytes
-// a pixel rather than one of 32, so that no per-pixel buffer is larger than
-// the G-buffer.
-layout(std430, set = 0, binding = BINDING_VISIBILITY) buffer Visibility { vec4 visibility[]; };
-layout(std430, set = 0, binding = BINDING_VISIBILITY2) buffer Visibility2 { vec4 visibility2[]; };
-layout(std430, set = 0, binding = BINDING_OCCLUSION) buffer Occlusion { float occlusion[]; };
-// rgb: the colour seen in the mirror direction; a: how much of it shows.
-layout(std430, set = 0, binding = BINDING_REFLECTED) buffer Reflected { vec4 reflected[]; };
-// rgb: the sum of the samples so far; a: 1 once a sample was NaN or infinite.
-layout(std430, set = 0, binding = BINDING_ACCUM) buffer Accum { vec4 accum[]; };
+// The per-pixel buffers (counts, g-buffer, visibility of lights 0-3 and
+// 4-7, occlusion, reflected colour, accumulation, depth), declared from the
+// binding table in src/render/bindings.rs: a new buffer is one entry there.
+// The g-buffer holds one vec4 a pixel: the octahedral normal, the glow, the
+// distance (-1 for a miss); the ray and the hit point are recomputed from
+// the camera rather than stored.
+#include <generated/bindings.glsl>
 
 // Counters every frame starts at zero and the host reads back: rays of a
 // pixel's first sample that ran out of steps (shown as misses, or, next to
@@ -40,12 +27,6 @@ layout(std430, set = 0, binding = BINDING_ACCUM) buffer Accum { vec4 accum[]; };
 #define TALLY_EXHAUSTED_HITS 1
 #define TALLY_NONFINITE 2
 #define TALLY_NONFINITE_DISTANCES 3
-
-#ifdef WRITE_DEPTH
-// Distance along the centre ray of each pixel, -1 for a miss, for error
-// metrics; written only when the host asks for it.
-layout(std430, set = 0, binding = BINDING_DEPTH) writeonly buffer Depth { float depth[]; };
-#endif
 
 layout(push_constant) uniform Push {
     uint sample_index;

@@ -111,6 +111,45 @@ impl Binding {
     }
 }
 
+/// The GLSL block a per-pixel buffer is declared as (the output image,
+/// the uniform block and the tally are declared by hand, in frame.glsl and
+/// params.glsl, where their types are).
+const fn glsl_block(b: Binding) -> Option<&'static str> {
+    match b {
+        Binding::Output | Binding::Params | Binding::Tally => None,
+        Binding::Counts => Some("buffer Counts { uint counts[]; }"),
+        // xy: the surface normal, octahedrally encoded; z: the glow
+        // gathered along the ray; w: the distance along it, -1 for a miss.
+        Binding::GBuffer => Some("buffer GBuffer { vec4 gbuf[]; }"),
+        Binding::Visibility => Some("buffer Visibility { vec4 visibility[]; }"),
+        Binding::Occlusion => Some("buffer Occlusion { float occlusion[]; }"),
+        // rgb: the colour seen in the mirror direction; a: how much shows.
+        Binding::Reflected => Some("buffer Reflected { vec4 reflected[]; }"),
+        // rgb: the sum of the samples so far; a: 1 once one was not finite.
+        Binding::Accum => Some("buffer Accum { vec4 accum[]; }"),
+        Binding::Depth => Some("writeonly buffer Depth { float depth[]; }"),
+        Binding::Visibility2 => Some("buffer Visibility2 { vec4 visibility2[]; }"),
+    }
+}
+
+/// The include name of the generated declarations (`shader_compile`
+/// answers it with `glsl_declarations`).
+pub const GLSL_INCLUDE: &str = "generated/bindings.glsl";
+
+/// The per-pixel buffers' declarations, one line each, for frame.glsl.
+pub fn glsl_declarations() -> String {
+    let mut s = String::from("// Generated from src/render/bindings.rs.\n");
+    for b in Binding::ALL {
+        if let Some(block) = glsl_block(b) {
+            s.push_str(&format!(
+                "layout(std430, set = 0, binding = {}) {block};\n",
+                b.index()
+            ));
+        }
+    }
+    s
+}
+
 /// The binding numbers, as `#define`s for the shaders.
 pub fn shader_defines() -> Vec<(&'static str, String)> {
     Binding::ALL
