@@ -25,7 +25,39 @@ pub fn run(opts: Opts) -> Result<()> {
         Command::View(v) => crate::view::run(v.into_config(opts.device)?),
         Command::Profile(p) => profile(&p, opts.device.as_ref()),
         Command::Sweep(s) => sweep(&s, opts.device.as_ref()),
+        Command::Check(c) => check(&c, opts.device.as_ref()),
     }
+}
+
+fn check(opts: &crate::cli::CheckOpts, selector: Option<&DeviceSelector>) -> Result<()> {
+    use crate::check::Verdict;
+    let cfg = opts.config()?;
+    let scene = load_scene(opts.scene.as_deref())?;
+    let device = Device::open(selector)?;
+    check_extent(&device, cfg.width, cfg.height).map_err(bad_input)?;
+    let findings = crate::check::check(&device, &scene, &cfg)?;
+    if opts.json {
+        println!("{}", serde_json::to_string_pretty(&findings)?);
+    } else {
+        println!(
+            "{} at {}x{}, t = {}:",
+            scene.path.display(),
+            cfg.width,
+            cfg.height,
+            cfg.time
+        );
+        for f in &findings {
+            println!("{f}");
+        }
+    }
+    let failed = findings
+        .iter()
+        .filter(|f| f.verdict == Verdict::Fail)
+        .count();
+    if failed > 0 {
+        return Err(crate::check::Failed(failed).into());
+    }
+    Ok(())
 }
 
 fn devices(selector: Option<&DeviceSelector>) -> Result<()> {

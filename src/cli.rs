@@ -41,6 +41,36 @@ pub enum Command {
     Profile(ProfileOpts),
     /// What accuracy costs in time: sweep each accuracy knob against a reference render.
     Sweep(SweepOpts),
+    /// Check a scene's invariants (Lipschitz bounds, finite values, exhausted rays, precision,
+    /// stability): one line each, exit 1 when one fails.
+    Check(CheckOpts),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct CheckOpts {
+    /// Scene file (RON); the built-in seed scene when absent.
+    pub scene: Option<PathBuf>,
+    #[arg(long, default_value_t = 320, allow_negative_numbers = true)]
+    pub width: u32,
+    #[arg(long, default_value_t = 180, allow_negative_numbers = true)]
+    pub height: u32,
+    /// Scene time in seconds.
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub time: f32,
+    /// Print JSON instead of lines.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl CheckOpts {
+    pub fn config(&self) -> Result<crate::check::CheckConfig> {
+        size_and_time(self.width, self.height, self.time)?;
+        Ok(crate::check::CheckConfig {
+            width: self.width,
+            height: self.height,
+            time: self.time,
+        })
+    }
 }
 
 #[derive(clap::Args, Debug)]

@@ -12,6 +12,7 @@
 use glslang_link as _;
 
 pub mod app;
+pub mod check;
 pub mod cli;
 pub mod error;
 pub mod interrupt;
