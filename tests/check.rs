@@ -19,16 +19,55 @@ fn check(args: &[&str], dir: &std::path::Path) -> (Option<i32>, String) {
     )
 }
 
+/// Scenes that exist to show a warning (`scenes/hard/warn/`).
+fn is_warn_case(path: &std::path::Path) -> bool {
+    path.components().any(|c| c.as_os_str() == "warn")
+}
+
+/// Every scene, the hard cases included, passes, except those kept to
+/// show a warning, which are told apart below.
 #[test]
-fn every_gallery_scene_passes() {
+fn every_gallery_and_hard_scene_passes() {
     let dir = tempfile::tempdir().unwrap();
-    for path in common::scene_files() {
+    for path in common::scene_files()
+        .into_iter()
+        .filter(|p| !is_warn_case(p))
+    {
         let (code, out) = check(&[path.to_str().unwrap()], dir.path());
         assert_eq!(code, Some(0), "{}: {out}", path.display());
         assert!(!out.contains("FAIL"), "{out}");
         for name in ["lipschitz", "finite", "exhausted", "precision", "stability"] {
             assert!(out.contains(name), "{name} missing: {out}");
         }
+    }
+}
+
+/// Each `scenes/hard/warn/` case fails its check, on the invariant it
+/// names in its first line (`// Warns: exhausted`).
+#[test]
+fn every_warn_case_fails_on_what_it_shows() {
+    let dir = tempfile::tempdir().unwrap();
+    let warn: Vec<_> = common::scene_files()
+        .into_iter()
+        .filter(|p| is_warn_case(p))
+        .collect();
+    assert!(!warn.is_empty());
+    for path in warn {
+        let text = std::fs::read_to_string(&path).unwrap();
+        let shows = text
+            .lines()
+            .find_map(|l| l.strip_prefix("// Warns: "))
+            .unwrap_or_else(|| panic!("{}: no `// Warns: CHECK` line", path.display()))
+            .trim()
+            .to_string();
+        let (code, out) = check(&[path.to_str().unwrap()], dir.path());
+        assert_eq!(code, Some(1), "{}: {out}", path.display());
+        assert!(
+            out.lines()
+                .any(|l| l.starts_with("FAIL") && l.contains(&format!(" {shows} "))),
+            "{}: no FAIL of {shows}: {out}",
+            path.display()
+        );
     }
 }
 

@@ -144,19 +144,16 @@ fn mean_difference(a: &[u8], b: &[u8]) -> f64 {
 /// nothing.
 #[test]
 fn a_far_point_light_lights_as_the_directional_light_it_approximates() {
-    let text = |light: &str| {
-        format!(
-            "Scene(camera: LookAt(eye: (0, 3, 6), target: (0, 0, 0), fov: 60), \
-             lights: [{light}], effects: [Shadows(Soft(k: 16))], \
-             root: Union([Sphere(radius: 1), Plane(normal: (0, 1, 0), offset: -1)]))"
-        )
-    };
+    // The hard case in scenes/, and the same with its light replaced.
+    let far_text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard/far_light.ron"),
+    )
+    .unwrap();
+    let far_light = "Point(position: Static((1e20, 2e20, 1e20)))";
+    assert!(far_text.contains(far_light));
+    let text = |light: &str| far_text.replace(far_light, light);
     let (w, h) = (64, 36);
-    let (far, far_rgba) = tally(
-        &common::scene(&text("Point(position: Static((1e20, 2e20, 1e20)))")),
-        w,
-        h,
-    );
+    let (far, far_rgba) = tally(&common::scene(&far_text), w, h);
     let (_, sun_rgba) = tally(
         &common::scene(&text("Directional(direction: Static((-1, -2, -1)))")),
         w,
@@ -261,6 +258,15 @@ fn the_seed_far_from_the_origin_renders_as_at_the_origin() {
     let device = common::device();
     let (w, h) = (160, 90);
     let origin = common::render(&device, &Scene::seed(), w, h, 1.0);
+    // The hard case in scenes/ is the seed so moved.
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard/far_1e5.ron");
+    let case = Scene::load(&file).unwrap();
+    assert_eq!(
+        case.file,
+        moved(1e5).file,
+        "{} is not the seed moved by 1e5",
+        file.display()
+    );
     for (d, most) in [(1e4, 0.5), (1e5, 2.0)] {
         let far = common::render(&device, &moved(d), w, h, 1.0);
         let mean = mean_difference(&origin.rgba, &far.rgba);
