@@ -232,9 +232,12 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
             "{} NaN or infinite pixels, {} NaN or infinite distances from Glsl nodes",
             t.nonfinite_pixels, t.nonfinite_distances
         ),
-        hint: if bad > 0 {
-            "a distance function is not defined everywhere (render shows where: transparent pixels)"
+        hint: if t.nonfinite_distances > 0 {
+            "a Glsl node's distance is not defined everywhere (marcher takes its NaN as no \
+             surface there)"
                 .into()
+        } else if t.nonfinite_pixels > 0 {
+            "some colour overflows (render's PNG shows where: transparent pixels)".into()
         } else {
             String::new()
         },

@@ -342,6 +342,13 @@ fn mutated_scenes_are_refused_with_a_location_or_compile() {
     let files = common::scene_files();
     for (k, file) in files.iter().enumerate() {
         let text = std::fs::read_to_string(file).unwrap();
+        // The `Glsl` files a scene names, beside the mutants.
+        for e in std::fs::read_dir(file.parent().unwrap()).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|e| e == "glsl") {
+                std::fs::copy(&p, dir.path().join(p.file_name().unwrap())).unwrap();
+            }
+        }
         for _ in 0..SCENE_MUTANTS {
             inputs.push((k, path.clone(), mutate(&text, &mut rng)));
         }

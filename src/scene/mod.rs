@@ -286,7 +286,11 @@ fn user_file(
                 file: scene_path.to_path_buf(),
                 line,
                 col,
-                message: format!("Glsl: `{}`: {}", resolved.display(), e.message),
+                message: format!(
+                    "Glsl: `{}`: {}",
+                    source::shown(&resolved.display().to_string()),
+                    e.message
+                ),
             })
         }
     }
