@@ -9,11 +9,9 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 #include "inc/frame.glsl"
 #include "inc/shade.glsl"
 
-// NaN or infinity, tested on the bits: drivers may fold isnan() and
-// isinf() away under their fast-math assumptions, but not integer logic.
+// Every component finite (finiteValue, params.glsl, tests the bits).
 bool finite(vec3 c) {
-    uvec3 exponent = floatBitsToUint(c) & 0x7f800000u;
-    return all(notEqual(exponent, uvec3(0x7f800000u)));
+    return finiteValue(c.x) && finiteValue(c.y) && finiteValue(c.z);
 }
 
 void main() {

@@ -138,21 +138,12 @@ fn the_binary_exits_2_and_writes_nothing() {
         "Scene(\n  root: Menger(size: -1, iterations: 3),\n)\n",
     )
     .unwrap();
-    let out = dir.path().join("out.png");
-    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
-        .args([
-            "render",
-            scene.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (code, err, made) = render_cli(dir.path(), &scene);
+    assert_eq!(code, Some(2), "{err}");
     assert!(err.contains("bad.ron:2:9: Menger: size"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(!out.exists());
+    assert!(!made);
+    let out = dir.path().join("out.png");
     let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
         .args([
             "render",
@@ -351,24 +342,14 @@ fn glsl_compile_errors_point_into_the_users_file() {
         "Scene(root: Glsl(file: \"broken.glsl\", lipschitz: 1))",
     )
     .unwrap();
-    let out = dir.path().join("out.png");
-    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
-        .args([
-            "render",
-            scene_path.to_str().unwrap(),
-            "-o",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
+    let (code, err, made) = render_cli(dir.path(), &scene_path);
+    assert_eq!(code, Some(2), "{err}");
     assert!(
         err.contains(&format!("{}:2:12: 'lenght'", user.display())),
         "{err}"
     );
     assert_eq!(err.trim().lines().count(), 1, "{err}");
-    assert!(!out.exists());
+    assert!(!made);
     // A file without the function is refused before compiling.
     std::fs::write(&user, "float other(vec3 p) { return 0.0; }\n").unwrap();
     let e = Scene::load(&scene_path).unwrap_err().to_string();
