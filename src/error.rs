@@ -1,5 +1,5 @@
-//! The one distinction `main` needs: was it the user's input (exit 2) or
-//! the system (exit 1)?
+//! How an error ends the program: the one line it prints, and the exit
+//! code (2 for the user's input, 130 for an interruption, 1 for the system).
 
 /// A mistake in what the user asked for: a flag, a path, a size.
 #[derive(Debug, thiserror::Error)]
@@ -20,4 +20,44 @@ pub fn is_bad_input(error: &anyhow::Error) -> bool {
                 Some(crate::vulkan::VkError::NoSuchDevice(_))
             )
     })
+}
+
+/// Whether the error gave the GPU up (lost, or a frame that never
+/// finished): the driver may still be running that frame on its own
+/// threads, in memory the process would free on the way out.
+pub fn gave_up_the_device(error: &anyhow::Error) -> bool {
+    error.chain().any(|e| {
+        matches!(
+            e.downcast_ref::<crate::vulkan::VkError>(),
+            Some(crate::vulkan::VkError::DeviceLost(_) | crate::vulkan::VkError::Timeout(_))
+        )
+    })
+}
+
+/// The exit code for an error that ends the program.
+pub fn exit_code(error: &anyhow::Error) -> u8 {
+    if error.is::<crate::interrupt::Interrupted>() {
+        130
+    } else if is_bad_input(error) {
+        2
+    } else {
+        1
+    }
+}
+
+/// Says the error on one line (its causes outermost first) on stderr.
+pub fn report(error: &anyhow::Error) {
+    eprintln!("marcher: error: {error:#}");
+}
+
+/// Reports an error that gave the device up and ends the process at once,
+/// running no destructor and no exit handler: a CPU driver's threads may
+/// still be executing the abandoned frame, and tearing down the window, the
+/// driver or its compiler under them corrupts the heap (seen as glibc's
+/// "corrupted size vs. prev_size" abort after the error line).
+pub fn exit_abandoned(error: &anyhow::Error) -> ! {
+    report(error);
+    // SAFETY: _exit ends the process without touching its memory; stderr is
+    // unbuffered, so the line above is already written.
+    unsafe { libc::_exit(i32::from(exit_code(error))) }
 }

@@ -7,16 +7,10 @@ fn main() -> ExitCode {
     let opts = marcher::cli::Opts::parse();
     match marcher::app::run(opts) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if marcher::error::gave_up_the_device(&e) => marcher::error::exit_abandoned(&e),
         Err(e) => {
-            // One line: the error and its causes, outermost first.
-            eprintln!("marcher: error: {e:#}");
-            if e.is::<marcher::interrupt::Interrupted>() {
-                ExitCode::from(130)
-            } else if marcher::error::is_bad_input(&e) {
-                ExitCode::from(2)
-            } else {
-                ExitCode::from(1)
-            }
+            marcher::error::report(&e);
+            ExitCode::from(marcher::error::exit_code(&e))
         }
     }
 }

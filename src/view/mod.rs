@@ -337,6 +337,11 @@ impl App {
     }
 
     fn fail(&mut self, event_loop: &ActiveEventLoop, e: anyhow::Error) {
+        if crate::error::gave_up_the_device(&e) {
+            // Nothing may be torn down under a frame the driver still runs:
+            // not the window, not the event loop's display connection.
+            crate::error::exit_abandoned(&e);
+        }
         self.error = Some(e);
         event_loop.exit();
     }
