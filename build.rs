@@ -97,7 +97,8 @@ fn main() {
 }
 
 /// Effect switches the scene-dependent shaders are compiled with: the
-/// stand-in's defaults, everything off, and everything on.
+/// stand-in's defaults, everything off, and everything on; each debug view
+/// and the naive march in one of them.
 const VARIANTS: &[(&str, &[(&str, &str)])] = &[
     ("", &[]),
     (
@@ -108,6 +109,8 @@ const VARIANTS: &[(&str, &[(&str, &str)])] = &[
             ("ATTENUATION", "0"),
             ("NORMAL_METHOD", "0"),
             ("LIGHT_COUNT", "0"),
+            ("ROBUST", "0"),
+            ("DEBUG_VIEW", "3"),
         ],
     ),
     (
@@ -119,10 +122,18 @@ const VARIANTS: &[(&str, &[(&str, &str)])] = &[
             ("AA_SAMPLES", "4"),
             ("NORMAL_METHOD", "1"),
             ("LIGHT_COUNT", "8"),
+            ("DEBUG_VIEW", "1"),
         ],
     ),
-    ("[hard]", &[("SHADOW_MODE", "1")]),
-    ("[count]", &[("COUNT_EVALS", "1"), ("WRITE_DEPTH", "1")]),
+    ("[hard]", &[("SHADOW_MODE", "1"), ("DEBUG_VIEW", "2")]),
+    (
+        "[count]",
+        &[
+            ("COUNT_EVALS", "1"),
+            ("WRITE_DEPTH", "1"),
+            ("DEBUG_VIEW", "4"),
+        ],
+    ),
 ];
 
 fn collect(root: &Path, dir: &Path, out: &mut Vec<(String, PathBuf)>) {

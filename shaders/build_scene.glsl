@@ -25,6 +25,12 @@
 #ifndef LIGHT_COUNT
 #define LIGHT_COUNT 1
 #endif
+#ifndef ROBUST
+#define ROBUST 1
+#endif
+#ifndef DEBUG_VIEW
+#define DEBUG_VIEW 0
+#endif
 #ifndef NORMAL_METHOD
 #define NORMAL_METHOD 2
 #endif

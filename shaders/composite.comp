@@ -9,6 +9,38 @@ layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 #include "inc/frame.glsl"
 #include "inc/shade.glsl"
 
+#if DEBUG_VIEW > 0
+// A grey that keeps the picture's shapes under a debug view's colours.
+vec3 greyOf(vec3 c, bool nonfinite) {
+    return vec3(nonfinite ? 0.0 : 0.25 * clamp(dot(c, vec3(0.2126, 0.7152, 0.0722)), 0.0, 1.0));
+}
+
+// Black, blue, green, yellow, white as x goes from 0 to 1.
+vec3 heat(float x) {
+    const vec3 stops[5] = vec3[5](vec3(0.0), vec3(0.0, 0.2, 1.0), vec3(0.0, 0.9, 0.2),
+                                  vec3(1.0, 0.9, 0.0), vec3(1.0));
+    float f = clamp(x, 0.0, 1.0) * 4.0;
+    int k = min(int(f), 3);
+    return mix(stops[k], stops[k + 1], f - float(k));
+}
+
+// What the debug view shows for this pixel (g.glow holds what the primary
+// pass wrote for it).
+vec3 debugColour(GPixel g, vec3 shaded, bool nonfinite) {
+#if DEBUG_VIEW == DEBUG_STEPS
+    return heat(g.glow / float(max(P.max_steps, 1u)));
+#elif DEBUG_VIEW == DEBUG_EXHAUSTED
+    return g.glow > 1.5 ? vec3(1.0, 0.9, 0.0) : g.glow > 0.5 ? vec3(1.0, 0.0, 0.0)
+                                                            : greyOf(shaded, nonfinite);
+#elif DEBUG_VIEW == DEBUG_NORMALS
+    return g.hit ? 0.5 * g.normal + 0.5 : vec3(0.0);
+#else
+    return nonfinite ? vec3(1.0, 0.0, 1.0) : g.glow > 0.5 ? vec3(0.0, 1.0, 1.0)
+                                                          : greyOf(shaded, nonfinite);
+#endif
+}
+#endif
+
 // Every component finite (finiteValue, params.glsl, tests the bits).
 bool finite(vec3 c) {
     return finiteValue(c.x) && finiteValue(c.y) && finiteValue(c.z);
@@ -49,7 +81,7 @@ void main() {
         c = mix(c, r.rgb, r.a);
 #endif
     }
-#if GLOW
+#if GLOW && DEBUG_VIEW == 0
     // The halo shows around glowing surfaces, not on them: a ray that ends
     // on one keeps its shaded colour (the seed's look).
     if (!(hit && s.glow > 0.5)) {
@@ -59,6 +91,9 @@ void main() {
     // A sample that came out NaN or infinite marks the pixel with alpha 0,
     // so that tests (and a user looking at the PNG) can see it.
     float invalid = finite(c) ? 0.0 : 1.0;
+#if DEBUG_VIEW > 0
+    c = debugColour(g, c, invalid > 0.5);
+#endif
     vec4 sum = vec4(clamp(c, 0.0, 1.0), invalid);
     if (PC.sample_index > 0u) {
         vec4 before = accum[i];
@@ -66,7 +101,9 @@ void main() {
     }
     accum[i] = sum;
     if (PC.sample_index + 1u == uint(AA_SAMPLES)) {
-        imageStore(out_image, ivec2(pixel), vec4(sum.rgb / float(AA_SAMPLES), sum.a > 0.5 ? 0.0 : 1.0));
+        // (A debug view keeps its colours opaque: the nan view marks them.)
+        float alpha = sum.a > 0.5 && DEBUG_VIEW == 0 ? 0.0 : 1.0;
+        imageStore(out_image, ivec2(pixel), vec4(sum.rgb / float(AA_SAMPLES), alpha));
         if (sum.a > 0.5) {
             atomicAdd(tally[TALLY_NONFINITE], 1u);
         }

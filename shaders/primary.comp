@@ -18,7 +18,14 @@ void main() {
     vec3 rd = cameraRay(pixel, PC.sample_index);
     March m = march(ro, rd);
     vec3 p = ro + rd * m.t;
-    vec3 n = m.hit ? estimateNormal(p, P.normal_epsilon, rd) : vec3(0.0);
+    vec3 n = m.hit ? estimateNormal(p, P.normal_epsilon, rd, m.t) : vec3(0.0);
+#if DEBUG_VIEW == DEBUG_STEPS
+    m.glow = float(m.steps);
+#elif DEBUG_VIEW == DEBUG_EXHAUSTED
+    m.glow = m.exhausted ? (m.hit ? 2.0 : 1.0) : 0.0;
+#elif DEBUG_VIEW == DEBUG_NAN
+    m.glow = g_met_nonfinite ? 1.0 : 0.0;
+#endif
     writeGPixel(i, m.hit, m.t, n, m.glow);
     if (m.exhausted && PC.sample_index == 0u) {
         atomicAdd(tally[m.hit ? TALLY_EXHAUSTED_HITS : TALLY_EXHAUSTED_MISSES], 1u);

@@ -103,7 +103,8 @@ fn load_scene(path: Option<&std::path::Path>) -> Result<Scene> {
 
 fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()> {
     // Everything the user wrote is checked before the device starts.
-    let scene = load_scene(config.scene.as_deref())?;
+    let mut scene = load_scene(config.scene.as_deref())?;
+    scene.file.debug = config.debug;
     let device = Device::open(selector)?;
     check_extent(&device, config.width, config.height).map_err(bad_input)?;
     check_workgroup(&device, config.workgroup).map_err(bad_input)?;

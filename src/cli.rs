@@ -119,6 +119,11 @@ pub struct ViewOpts {
     /// image; `auto` is direct where it can be.
     #[arg(long, default_value = "auto", value_enum)]
     pub present: PresentPath,
+    /// Show a debug view instead of the picture: `steps` (the primary ray's steps as a heat ramp),
+    /// `exhausted` (rays out of steps: red shown as background, yellow shaded as hits), `normals`
+    /// (as RGB), `nan` (non-finite colours magenta, rays that met a non-finite distance cyan).
+    #[arg(long, value_enum)]
+    pub debug: Option<crate::scene::types::DebugView>,
 }
 
 /// A flag that is on or off.
@@ -187,6 +192,7 @@ impl ViewOpts {
             report: self.report,
             present,
             device,
+            debug: self.debug,
         })
     }
 }
@@ -348,6 +354,11 @@ pub struct RenderOpts {
     /// Compute workgroup size, WIDTHxHEIGHT.
     #[arg(long, default_value = "8x8", value_parser = parse_workgroup)]
     pub workgroup: [u32; 2],
+    /// Show a debug view instead of the picture: `steps` (the primary ray's steps as a heat ramp),
+    /// `exhausted` (rays out of steps: red shown as background, yellow shaded as hits), `normals`
+    /// (as RGB), `nan` (non-finite colours magenta, rays that met a non-finite distance cyan).
+    #[arg(long, value_enum)]
+    pub debug: Option<crate::scene::types::DebugView>,
 }
 
 fn parse_workgroup(s: &str) -> Result<[u32; 2], String> {
@@ -378,6 +389,7 @@ pub struct RenderConfig {
     pub fps: f32,
     /// A sequence of this many frames; one frame at `output` when `None`.
     pub sequence: Option<u32>,
+    pub debug: Option<crate::scene::types::DebugView>,
 }
 
 impl RenderConfig {
@@ -421,6 +433,7 @@ impl RenderOpts {
             time: self.time,
             fps: self.fps,
             sequence: self.frames,
+            debug: self.debug,
         };
         if let Some(n) = config.sequence {
             // Every frame's time must be a number the scene can be

@@ -28,6 +28,14 @@ layout(set = 0, binding = BINDING_OUTPUT) uniform writeonly image2D out_image;
 #define TALLY_NONFINITE 2
 #define TALLY_NONFINITE_DISTANCES 3
 
+// The debug views (DEBUG_VIEW, from `--debug`): the primary pass writes
+// what the view shows into the g-buffer's glow slot, the composite pass
+// draws it in place of the shaded colour.
+#define DEBUG_STEPS 1
+#define DEBUG_EXHAUSTED 2
+#define DEBUG_NORMALS 3
+#define DEBUG_NAN 4
+
 layout(push_constant) uniform Push {
     uint sample_index;
 } PC;

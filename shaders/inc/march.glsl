@@ -8,6 +8,7 @@ struct March {
     float glow;     // glow gathered along the ray
     bool hit;
     bool exhausted; // it ran out of steps before its length
+    uint steps;     // distance evaluations it took
 };
 
 // The spacing of float32 values around p (2^-23 of its largest
@@ -15,8 +16,13 @@ struct March {
 // there. Near the origin it is far below any epsilon; at 1e5 it is 0.008,
 // where a hit epsilon of 0.001 or a normal's offset of 0.001 would be lost
 // in rounding (a shadow ray would start inside the surface it leaves).
+// The naive march (`robust: false`) has no such floor.
 float spacingAt(vec3 p) {
+#if ROBUST
     return max(abs(p.x), max(abs(p.y), abs(p.z))) * 1.1920929e-7;
+#else
+    return 0.0;
+#endif
 }
 
 // Glow integrates a density (1 - d/R)^2 over path length while the ray is
@@ -31,13 +37,14 @@ const float GLOW_GAIN = 0.3;
 // at that distance, whichever is larger. Running out of ray length is a
 // miss; running out of steps is `exhausted`: a hit where the last distance
 // was within two pixel widths of a surface (a grazing ray creeping along
-// it: at this pixel, the surface), a miss otherwise.
+// it: at this pixel, the surface), a miss otherwise (always a miss in the
+// naive march).
 March march(vec3 ro, vec3 rd) {
     float max_t = P.max_distance;
     // A pixel's width at unit distance.
     float pixel = 2.0 * P.tan_half_fov / float(P.width);
     float footprint = P.footprint_epsilon * pixel;
-    March m = March(0.0, 0.0, false, false);
+    March m = March(0.0, 0.0, false, false, 0u);
     float last = 1e30;
     // The ray length is tested in the loop's condition, not by a break
     // after the step: a loop bound made of uniforms alone makes lavapipe
@@ -56,6 +63,7 @@ March march(vec3 ro, vec3 rd) {
 #else
         float d = mapD(p);
 #endif
+        m.steps++;
         if (d < max(max(P.hit_epsilon, footprint * m.t), spacingAt(p))) {
             m.hit = true;
             break;
@@ -65,7 +73,9 @@ March march(vec3 ro, vec3 rd) {
     }
     if (!m.hit && m.t <= max_t) {
         m.exhausted = true;
+#if ROBUST
         m.hit = last < 2.0 * pixel * m.t;
+#endif
     }
     return m;
 }
@@ -73,9 +83,13 @@ March march(vec3 ro, vec3 rd) {
 // Gradient estimates. https://iquilezles.org/articles/normalsSDF/
 // A gradient that is zero or not finite (a distance flat or NaN around the
 // hit) has no direction: the normal then faces the ray (-rd), so the pixel
-// is lit as a surface seen head-on instead of coming out NaN.
-vec3 estimateNormal(vec3 p, float h, vec3 rd) {
-    h = max(h, 2.0 * spacingAt(p));
+// is lit as a surface seen head-on instead of coming out NaN. The offset
+// is at least two float spacings at p, and with a relative epsilon at
+// least that many pixel widths at distance t, so that detail finer than a
+// pixel does not speckle the shading.
+vec3 estimateNormal(vec3 p, float h, vec3 rd, float t) {
+    float pixel = 2.0 * P.tan_half_fov / float(P.width);
+    h = max(max(h, P.footprint_epsilon * pixel * t), 2.0 * spacingAt(p));
 #if NORMAL_METHOD == 0
     float d = mapD(p);
     vec3 g = vec3(mapD(p + vec3(h, 0, 0)) - d,
@@ -99,12 +113,28 @@ vec3 estimateNormal(vec3 p, float h, vec3 rd) {
 // Visibility of a light `max_t` away along rd: 0 in shadow, 1 lit, and for
 // soft shadows a penumbra estimate in between.
 // https://iquilezles.org/articles/rmshadows/
+//
+// The budget reaches the light: a ray that creeps (a low sun along a
+// floor, steps shrinking with the distance to the floor) would run out of
+// steps a few units out and call everything beyond lit. So the ray keeps
+// to a schedule that grows geometrically from its first step to the light
+// in `shadow_steps` steps, and steps further than its distance only when
+// it falls behind: an occluder it then lands in still blocks (the distance
+// there is negative). The naive march (`robust: false`) has the plain
+// budget: a ray out of steps is lit.
 float shadow(vec3 ro, vec3 rd, float max_t) {
     float eps = P.shadow_epsilon;
     float k = P.shadow_k;
     float res = 1.0;
     float t = 0.0;
     float ph = 1e20;
+#if ROBUST
+    // (To the light, or the length of a ray if that is nearer: a point
+    // light at 1e20 needs no schedule that reaches it.)
+    float scheduled = max(eps, 2.0 * spacingAt(ro));
+    float reach = min(max_t, P.max_distance);
+    float growth = exp2(log2(max(reach / scheduled, 1.0)) / float(max(P.shadow_steps, 1u)));
+#endif
     for (uint i = 0u; i < P.shadow_steps && t < max_t; i++) {
         vec3 q = ro + rd * t;
         float d = mapD(q);
@@ -125,7 +155,12 @@ float shadow(vec3 ro, vec3 rd, float max_t) {
         }
         ph = d;
 #endif
+#if ROBUST
+        scheduled *= growth;
+        t = max(t + d, scheduled);
+#else
         t += d;
+#endif
     }
     return clamp(res, 0.0, 1.0);
 }

@@ -81,10 +81,13 @@ layout(std430, set = 0, binding = BINDING_TALLY) buffer Tally { uint tally[4]; }
 #else
 #define NOTE_NONFINITE_DISTANCE()
 #endif
+// Whether this invocation met one (for the `nan` debug view).
+bool g_met_nonfinite = false;
 float userDistance(float d) {
     if (finiteValue(d)) {
         return d;
     }
+    g_met_nonfinite = true;
     NOTE_NONFINITE_DISTANCE();
     return 1e30;
 }

@@ -83,6 +83,8 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
         // lavapipe then indexes nothing per lane (measured: the composite
         // and shadow passes some 15% faster on the seed).
         ("LIGHT_COUNT", scene.lights.len() as u32),
+        ("ROBUST", u32::from(scene.march.robust)),
+        ("DEBUG_VIEW", scene.debug.map_or(0, |d| d.shader_value())),
     ]
     .into_iter()
     .map(|(k, v)| (k.to_string(), v.to_string()))

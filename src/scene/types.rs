@@ -28,6 +28,38 @@ pub struct SceneFile {
     #[serde(default)]
     pub background: V3,
     pub root: Node,
+    /// A debug view in place of the shaded picture (set by `--debug`, not
+    /// by the file).
+    #[serde(skip)]
+    pub debug: Option<DebugView>,
+}
+
+/// What a debug view shows in each pixel instead of its colour.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum DebugView {
+    /// The primary ray's steps, as a heat ramp from none (black) through
+    /// blue, green and yellow to the whole budget (white).
+    Steps,
+    /// Rays that ran out of steps: shown as background (red) or, next to a
+    /// surface, shaded as hits (yellow); the rest in grey.
+    Exhausted,
+    /// The surface normal, its components mapped to RGB; black for a miss.
+    Normals,
+    /// Non-finite colours (magenta) and rays that met a non-finite
+    /// distance (cyan); the rest in grey.
+    Nan,
+}
+
+impl DebugView {
+    /// Its number in the shaders' `DEBUG_VIEW` (0 is none).
+    pub fn shader_value(self) -> u32 {
+        match self {
+            Self::Steps => 1,
+            Self::Exhausted => 2,
+            Self::Normals => 3,
+            Self::Nan => 4,
+        }
+    }
 }
 
 fn default_lights() -> Vec<Light> {
@@ -458,6 +490,13 @@ pub struct March {
     pub shadow_steps: u32,
     /// The shadow march's hit epsilon; the hit epsilon when absent.
     pub shadow_epsilon: Option<f32>,
+    /// The safeguards that keep hard cases right (on by default): tolerances
+    /// floored at the float spacing, rays out of steps next to a surface
+    /// shaded as hits, repeated shapes that cross their cell evaluated in
+    /// the neighbouring cells too, and a shadow march whose budget reaches
+    /// the light. `false` is the naive march of the seed, kept to show (and
+    /// test) what each safeguard is for.
+    pub robust: bool,
 }
 
 impl Default for March {
@@ -471,6 +510,7 @@ impl Default for March {
             relative_epsilon: 0.0,
             shadow_steps: 64,
             shadow_epsilon: None,
+            robust: true,
         }
     }
 }

@@ -53,6 +53,8 @@ pub struct ViewConfig {
     /// (frame, width, height): ask the window for a new size at that frame.
     pub resize_at: Vec<(u64, u32, u32)>,
     pub exit_after_reloads: Option<u32>,
+    /// A debug view in place of the picture (also in the panel).
+    pub debug: Option<crate::scene::types::DebugView>,
     /// Print frame times and resident memory at exit.
     pub report: bool,
     pub present: PresentPath,
@@ -61,8 +63,9 @@ pub struct ViewConfig {
 
 /// Opens the window and runs until it closes (or `--frames` is reached).
 pub fn run(cfg: ViewConfig) -> Result<()> {
-    let scene = Scene::load_or_seed(cfg.scene.as_deref())
+    let mut scene = Scene::load_or_seed(cfg.scene.as_deref())
         .map_err(|e| crate::error::BadInput(e.to_string()))?;
+    scene.file.debug = cfg.debug;
     if let Some(p) = &cfg.screenshot {
         crate::output::check_writable(p, false)?;
     }
@@ -554,7 +557,11 @@ fn fit_to_window(r: &mut Running, cfg: &ViewConfig) -> Result<bool> {
 fn watch_files(r: &mut Running) {
     if let Some(rx) = &r.builds.file_changes {
         if rx.try_iter().count() > 0 {
-            reload::rebuild(r.controls.scene.path.clone(), r.builds.tx.clone());
+            reload::rebuild(
+                r.controls.scene.path.clone(),
+                r.controls.scene.file.debug,
+                r.builds.tx.clone(),
+            );
             r.builds.compiling = true;
         }
     }

@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use egui::{Color32, RichText};
 
 use super::camera::Mode;
-use crate::scene::types::{Effect, EffectKind, NormalEstimator, ShadowMethod, Shadows};
+use crate::scene::types::{DebugView, Effect, EffectKind, NormalEstimator, ShadowMethod, Shadows};
 use crate::scene::Scene;
 
 /// What the panel edits.
@@ -405,6 +405,27 @@ fn accuracy(ui: &mut egui::Ui, c: &mut Controls) -> bool {
         changed |= ui
             .radio_value(&mut m.normal, NormalEstimator::Tetrahedral, "tetrahedral")
             .changed();
+    });
+    changed |= ui
+        .checkbox(&mut m.robust, "robust")
+        .on_hover_text(
+            "float-spacing floors, rays out of steps next to a surface shaded as hits, \
+             repetition across cell walls, shadows that reach the light; off: the naive march",
+        )
+        .changed();
+    let debug = &mut c.scene.file.debug;
+    ui.horizontal_wrapped(|ui| {
+        ui.label("debug view");
+        changed |= ui.radio_value(debug, None, "off").changed();
+        for v in [
+            DebugView::Steps,
+            DebugView::Exhausted,
+            DebugView::Normals,
+            DebugView::Nan,
+        ] {
+            let name = format!("{v:?}").to_lowercase();
+            changed |= ui.radio_value(debug, Some(v), name).changed();
+        }
     });
     changed
 }

@@ -12,6 +12,7 @@ use notify_debouncer_full::{new_debouncer, DebounceEventResult};
 
 use super::Built;
 use crate::render::CompiledScene;
+use crate::scene::types::DebugView;
 use crate::scene::Scene;
 
 pub struct Watcher {
@@ -78,15 +79,19 @@ fn same_file(a: &Path, b: &Path) -> bool {
     a == b || absolute(a) == *b
 }
 
-/// Reloads and compiles the scene in the background.
-pub fn rebuild(path: PathBuf, tx: Sender<Built>) {
+/// Reloads and compiles the scene in the background, with the viewer's
+/// debug view (which is the viewer's, not the file's).
+pub fn rebuild(path: PathBuf, debug: Option<DebugView>, tx: Sender<Built>) {
     std::thread::spawn(move || {
         let built = match Scene::load(&path) {
             Err(e) => Built::ReloadFailed(e.to_string()),
-            Ok(scene) => match CompiledScene::new(&scene) {
-                Ok(compiled) => Built::Reloaded(Box::new(scene), compiled),
-                Err(e) => Built::ReloadFailed(format!("{e:#}")),
-            },
+            Ok(mut scene) => {
+                scene.file.debug = debug;
+                match CompiledScene::new(&scene) {
+                    Ok(compiled) => Built::Reloaded(Box::new(scene), compiled),
+                    Err(e) => Built::ReloadFailed(format!("{e:#}")),
+                }
+            }
         };
         let _ = tx.send(built);
     });
