@@ -19,6 +19,9 @@ void main() {
 #if SHADOW_MODE > 0
     if (g.hit) {
         lightVisibility(g.pos, g.normal, visible);
+        if (g_shadow_exhausted && PC.sample_index == 0u) {
+            atomicAdd(tally[TALLY_EXHAUSTED_SHADOWS], 1u);
+        }
     }
 #endif
     visibility[i] = vec4(visible[0], visible[1], visible[2], visible[3]);

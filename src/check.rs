@@ -272,7 +272,34 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
     // As the shaders' spacingAt: 2^-23 of the largest coordinate.
     let spacing = extent * f32::EPSILON;
     let eps = scene.file.march.hit_epsilon;
-    out.push(if eps < spacing {
+    // And against the scene where the eye is: within the epsilon of a
+    // surface, every ray hits at t = 0.
+    let at_eye = Probe::new(device, scene)?.eval(&[view.eye.to_array()])?[0].distance;
+    out.push(if at_eye.abs() < eps {
+        Finding {
+            check: "precision",
+            verdict: Verdict::Fail,
+            what: format!(
+                "the hit epsilon {eps} is larger than the distance from the eye to the scene \
+                 ({:.3e}): every ray hits where it starts",
+                at_eye.abs()
+            ),
+            hint: "scale the epsilons with the scene".into(),
+        }
+    } else if eps < spacing * 1e-3 {
+        Finding {
+            check: "precision",
+            verdict: Verdict::Fail,
+            what: format!(
+                "the hit epsilon {eps} is far below the float spacing {spacing:.3e} at \
+                 {extent:.3e} from the origin: a number float32 cannot resolve there"
+            ),
+            hint: format!(
+                "marcher raises it to the spacing; write at least {spacing:.1e} to mean what it \
+                 says"
+            ),
+        }
+    } else if eps < spacing {
         Finding {
             check: "precision",
             verdict: Verdict::Warn,

@@ -265,6 +265,18 @@ fn every_golden_catches_a_small_change() {
     for case in cases().iter().filter(|c| c.width == W) {
         let scene = load(&case.scene);
         let golden = read_golden(case);
+        // A picture with no pixel lit by a light (an eye inside a solid, a
+        // light enclosed by one: hard cases) cannot show a change of the
+        // light; every other must.
+        let dark = render_with(&device, &scene, W, H, |p| {
+            for l in p.lights.iter_mut() {
+                l.color = [0.0; 3];
+            }
+        });
+        if tolerance.holds(&diff(&dark, &golden)) {
+            eprintln!("{}: no pixel is lit by a light", case.scene.display());
+            continue;
+        }
         for (what, change) in small_changes(&scene) {
             let frame = render_with(&device, &scene, W, H, change);
             let d = diff(&frame, &golden);

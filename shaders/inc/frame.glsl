@@ -21,12 +21,14 @@ layout(set = 0, binding = BINDING_OUTPUT) uniform writeonly image2D out_image;
 
 // Counters every frame starts at zero and the host reads back: rays of a
 // pixel's first sample that ran out of steps (shown as misses, or, next to
-// a surface, shaded as hits), and pixels whose colour is NaN or infinite.
+// a surface, shaded as hits), pixels whose colour is NaN or infinite,
+// distances that were, and pixels with a shadow ray out of steps.
 // (Declared in params.glsl, which the map functions see first.)
 #define TALLY_EXHAUSTED_MISSES 0
 #define TALLY_EXHAUSTED_HITS 1
 #define TALLY_NONFINITE 2
 #define TALLY_NONFINITE_DISTANCES 3
+#define TALLY_EXHAUSTED_SHADOWS 4
 
 // The debug views (DEBUG_VIEW, from `--debug`): the primary pass writes
 // what the view shows into the g-buffer's glow slot, the composite pass
@@ -117,6 +119,11 @@ void countEvals(uint index, bool first) {
 // of a vector longer than about 1.8e19 overflow float32 (a light that far
 // would have no direction and nothing would be lit).
 vec3 unitOf(vec3 v, out float len) {
+#if !ROBUST
+    // The naive way, squaring (kept for `robust: false`).
+    len = length(v);
+    return v / len;
+#endif
     float m = max(abs(v.x), max(abs(v.y), abs(v.z)));
     if (m == 0.0) {
         len = 0.0;

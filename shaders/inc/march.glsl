@@ -87,22 +87,40 @@ March march(vec3 ro, vec3 rd) {
 // is at least two float spacings at p, and with a relative epsilon at
 // least that many pixel widths at distance t, so that detail finer than a
 // pixel does not speckle the shading.
-vec3 estimateNormal(vec3 p, float h, vec3 rd, float t) {
-    float pixel = 2.0 * P.tan_half_fov / float(P.width);
-    h = max(max(h, P.footprint_epsilon * pixel * t), 2.0 * spacingAt(p));
+// The gradient of the distance at p from taps h away, scaled to the
+// gradient itself (each estimator sums its taps to a multiple of h).
+vec3 gradientAt(vec3 p, float h) {
 #if NORMAL_METHOD == 0
     float d = mapD(p);
-    vec3 g = vec3(mapD(p + vec3(h, 0, 0)) - d,
-                  mapD(p + vec3(0, h, 0)) - d,
-                  mapD(p + vec3(0, 0, h)) - d);
+    return vec3(mapD(p + vec3(h, 0, 0)) - d,
+                mapD(p + vec3(0, h, 0)) - d,
+                mapD(p + vec3(0, 0, h)) - d) / h;
 #elif NORMAL_METHOD == 1
-    vec3 g = vec3(mapD(p + vec3(h, 0, 0)) - mapD(p - vec3(h, 0, 0)),
-                  mapD(p + vec3(0, h, 0)) - mapD(p - vec3(0, h, 0)),
-                  mapD(p + vec3(0, 0, h)) - mapD(p - vec3(0, 0, h)));
+    return vec3(mapD(p + vec3(h, 0, 0)) - mapD(p - vec3(h, 0, 0)),
+                mapD(p + vec3(0, h, 0)) - mapD(p - vec3(0, h, 0)),
+                mapD(p + vec3(0, 0, h)) - mapD(p - vec3(0, 0, h))) / (2.0 * h);
 #else
     const vec2 k = vec2(1.0, -1.0);
-    vec3 g = k.xyy * mapD(p + k.xyy * h) + k.yyx * mapD(p + k.yyx * h) +
-             k.yxy * mapD(p + k.yxy * h) + k.xxx * mapD(p + k.xxx * h);
+    return (k.xyy * mapD(p + k.xyy * h) + k.yyx * mapD(p + k.yyx * h) +
+            k.yxy * mapD(p + k.yxy * h) + k.xxx * mapD(p + k.xxx * h)) / (4.0 * h);
+#endif
+}
+
+// A distance's gradient has unit length. Where the estimate's is below
+// half that, the taps straddle a feature thinner than they are apart (an
+// onion shell of 1e-6 seen with taps 1e-3 apart: the two sides cancel,
+// and the normal would be noise), so the robust march tries again with
+// taps ten times closer, down to the float spacing.
+vec3 estimateNormal(vec3 p, float h, vec3 rd, float t) {
+    float pixel = 2.0 * P.tan_half_fov / float(P.width);
+    float finest = 2.0 * spacingAt(p);
+    h = max(max(h, P.footprint_epsilon * pixel * t), finest);
+    vec3 g = gradientAt(p, h);
+#if ROBUST
+    for (int i = 0; i < 3 && !(length(g) > 0.5) && h > finest; i++) {
+        h = max(0.1 * h, finest);
+        g = gradientAt(p, h);
+    }
 #endif
     float len;
     vec3 n = unitOf(g, len);
@@ -114,30 +132,44 @@ vec3 estimateNormal(vec3 p, float h, vec3 rd, float t) {
 // soft shadows a penumbra estimate in between.
 // https://iquilezles.org/articles/rmshadows/
 //
-// The budget reaches the light: a ray that creeps (a low sun along a
-// floor, steps shrinking with the distance to the floor) would run out of
-// steps a few units out and call everything beyond lit. So the ray keeps
-// to a schedule that grows geometrically from its first step to the light
-// in `shadow_steps` steps, and steps further than its distance only when
-// it falls behind: an occluder it then lands in still blocks (the distance
-// there is negative). The naive march (`robust: false`) has the plain
-// budget: a ray out of steps is lit.
+// Robust (the default): a creeping ray (a low sun along a floor, its steps
+// shrinking with its height) would spend the seed's budget a few units out
+// and call everything beyond lit. So hard shadows' steps are over-relaxed (Keinert et al.
+// 2014, "Enhanced Sphere Tracing"): 1.9 times the distance while the
+// unbounding spheres of two steps still overlap, which holds along a floor
+// and almost doubles the reach, and a plain step the moment they do not,
+// so no surface is ever stepped over. A ray that still runs out of steps
+// before the light, next to geometry (within a tenth of its length), counts
+// as blocked: a light enclosed by a solid lights nothing through a budget
+// spent on the floor. It is counted (g_shadow_exhausted). The naive march
+// (`robust: false`) has the plain budget: a ray out of steps is lit.
+bool g_shadow_exhausted = false;
+
 float shadow(vec3 ro, vec3 rd, float max_t) {
     float eps = P.shadow_epsilon;
     float k = P.shadow_k;
     float res = 1.0;
     float t = 0.0;
     float ph = 1e20;
-#if ROBUST
-    // (To the light, or the length of a ray if that is nearer: a point
-    // light at 1e20 needs no schedule that reaches it.)
-    float scheduled = max(eps, 2.0 * spacingAt(ro));
-    float reach = min(max_t, P.max_distance);
-    float growth = exp2(log2(max(reach / scheduled, 1.0)) / float(max(P.shadow_steps, 1u)));
-#endif
+    float last = 1e30;
+    // Soft estimates sample the distance along the ray as plain steps do
+    // (the improved one assumes the last step was the last distance), so
+    // only hard shadows are relaxed.
+    float omega = SHADOW_MODE == 1 ? 1.9 : 1.0;
+    float step_taken = 0.0;
     for (uint i = 0u; i < P.shadow_steps && t < max_t; i++) {
         vec3 q = ro + rd * t;
         float d = mapD(q);
+#if ROBUST
+        if (omega > 1.0 && step_taken > abs(d) + last) {
+            // The relaxed step overshot what the last distance vouched
+            // for: go back and step plainly from here on.
+            t -= step_taken - last;
+            omega = 1.0;
+            step_taken = last;
+            continue;
+        }
+#endif
         if (d < max(eps, spacingAt(q))) {
             return 0.0;
         }
@@ -155,13 +187,23 @@ float shadow(vec3 ro, vec3 rd, float max_t) {
         }
         ph = d;
 #endif
+        last = d;
 #if ROBUST
-        scheduled *= growth;
-        t = max(t + d, scheduled);
+        // (Never relaxed past the light: no check would follow the step.)
+        step_taken = t + omega * d < max_t ? omega * d : d;
+        t += step_taken;
 #else
         t += d;
 #endif
     }
+#if ROBUST
+    if (t < max_t) {
+        g_shadow_exhausted = true;
+        if (last < 0.1 * t) {
+            return 0.0;
+        }
+    }
+#endif
     return clamp(res, 0.0, 1.0);
 }
 #endif

@@ -202,6 +202,12 @@ void pRepeat(inout vec3 p, vec3 period) {
     p = mix(p, q, step(1e-30, period));
 }
 
+// The cell of p in a repetition (0 on axes with a period of 0).
+vec3 repeatCell(vec3 p, vec3 period) {
+    vec3 safe = max(period, vec3(1e-30));
+    return round(p / safe) * step(1e-30, period);
+}
+
 // Copies at period * k for integer k in [-limit, limit] on each axis (a
 // period of 0 leaves that axis alone). Exact for shapes inside their cell.
 void pRepeatBounded(inout vec3 p, vec3 period, vec3 limit) {

@@ -98,6 +98,9 @@ pub struct Tally {
     /// Evaluations of a `Glsl` node that returned NaN or infinity (taken
     /// as no surface there).
     pub nonfinite_distances: u32,
+    /// Pixels with a shadow ray out of steps before its light (blocked
+    /// next to geometry, lit otherwise).
+    pub exhausted_shadows: u32,
 }
 
 impl Tally {
@@ -116,6 +119,19 @@ impl Tally {
                 share(out),
                 self.exhausted_hits,
                 self.exhausted_misses
+            ));
+        }
+        if self.exhausted_shadows > 0 {
+            v.push(format!(
+                "{} {} ({:.2}%) had a shadow ray run out of steps before its light (blocked \
+                 next to geometry, lit otherwise); more `march.shadow_steps` would settle them",
+                self.exhausted_shadows,
+                if self.exhausted_shadows == 1 {
+                    "pixel"
+                } else {
+                    "pixels"
+                },
+                share(self.exhausted_shadows)
             ));
         }
         if self.nonfinite_distances > 0 {
@@ -146,6 +162,7 @@ impl Tally {
         self.exhausted_hits += other.exhausted_hits;
         self.nonfinite_pixels += other.nonfinite_pixels;
         self.nonfinite_distances += other.nonfinite_distances;
+        self.exhausted_shadows += other.exhausted_shadows;
     }
 }
 

@@ -16,8 +16,8 @@ use crate::vulkan::{
     PipelineDesc, TimestampPool,
 };
 
-/// The tally's size: four counters (frame.glsl's `TALLY_*`).
-const TALLY_BYTES: u64 = 16;
+/// The tally's size: five counters (frame.glsl's `TALLY_*`).
+const TALLY_BYTES: u64 = 20;
 
 struct Pass {
     name: &'static str,
@@ -249,6 +249,7 @@ impl Renderer {
             exhausted_hits: words[1],
             nonfinite_pixels: words[2],
             nonfinite_distances: words[3],
+            exhausted_shadows: words[4],
         }
     }
 

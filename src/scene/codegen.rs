@@ -11,6 +11,7 @@
 
 use std::fmt::Write as _;
 
+use super::bounds;
 use super::types::*;
 use super::user_glsl;
 
@@ -295,20 +296,28 @@ impl Gen<'_> {
                 self.line(&format!("vec3 p{k} = {p} / {};", num(*factor)));
                 self.wrap(k, of, inherited, &format!(" * {}", num(*factor)))
             }
-            Node::Repeat { period, of } => {
-                self.line(&format!("vec3 p{k} = {p};"));
-                self.line(&format!("pRepeat(p{k}, {});", v3(*period)));
-                self.wrap(k, of, inherited, "")
-            }
+            Node::Repeat { period, of } => match self.reach(*period, of) {
+                Some(reach) => self.repeat_across(k, p, *period, None, of, reach, inherited),
+                None => {
+                    self.line(&format!("vec3 p{k} = {p};"));
+                    self.line(&format!("pRepeat(p{k}, {});", v3(*period)));
+                    self.wrap(k, of, inherited, "")
+                }
+            },
             Node::RepeatBounded { period, limit, of } => {
-                self.line(&format!("vec3 p{k} = {p};"));
                 let l = limit.map(|v| v as f32);
-                self.line(&format!(
-                    "pRepeatBounded(p{k}, {}, {});",
-                    v3(*period),
-                    v3(l)
-                ));
-                self.wrap(k, of, inherited, "")
+                match self.reach(*period, of) {
+                    Some(reach) => self.repeat_across(k, p, *period, Some(l), of, reach, inherited),
+                    None => {
+                        self.line(&format!("vec3 p{k} = {p};"));
+                        self.line(&format!(
+                            "pRepeatBounded(p{k}, {}, {});",
+                            v3(*period),
+                            v3(l)
+                        ));
+                        self.wrap(k, of, inherited, "")
+                    }
+                }
             }
             Node::Mirror { axes, of } => {
                 self.line(&format!("vec3 p{k} = {p};"));
@@ -404,6 +413,97 @@ impl Gen<'_> {
         format!("g{k}")
     }
 
+    /// Which neighbouring copies a repeated child needs, where it reaches
+    /// past its cell and the march is robust; `None` for the classic
+    /// repetition (one copy: the child stays in its cell, or its bounds
+    /// are unknown).
+    fn reach(&self, period: V3, of: &Node) -> Option<[[i32; 2]; 3]> {
+        if !self.inputs.scene.march.robust {
+            return None;
+        }
+        bounds::copies_needed(period, bounds::bounds(of)).filter(|r| r.iter().any(|a| a != &[0, 0]))
+    }
+
+    /// Repetition of a child that reaches past its cell: the union of the
+    /// copies in the neighbouring cells it reaches into (`reach`, from its
+    /// bounds), so that a shape crossing a wall is whole; and, as every
+    /// copy further away lies beyond the half cell around this one, the
+    /// distance capped at the distance to there (a bound, never below half
+    /// a cell; a loose cap would read as a near occluder to soft shadows,
+    /// so it also counts the child's extent on the axes that do not
+    /// repeat). `limit` for bounded repetition: copies past it are the end
+    /// copy again.
+    #[allow(clippy::too_many_arguments)]
+    fn repeat_across(
+        &mut self,
+        k: usize,
+        p: &str,
+        period: V3,
+        limit: Option<V3>,
+        of: &Node,
+        reach: [[i32; 2]; 3],
+        inherited: Glow,
+    ) -> (usize, Option<String>) {
+        let per = v3(period);
+        self.line(&format!("vec3 c{k} = repeatCell({p}, {per});"));
+        if let Some(l) = limit {
+            self.line(&format!("c{k} = clamp(c{k}, -{}, {});", v3(l), v3(l)));
+        }
+        self.line(&format!("vec3 x{k} = {p} - {per} * c{k};"));
+        let user = self.user;
+        let mut kids = Vec::new();
+        for jx in reach[0][0]..=reach[0][1] {
+            for jy in reach[1][0]..=reach[1][1] {
+                for jz in reach[2][0]..=reach[2][1] {
+                    let n = kids.len();
+                    let j = v3([jx as f32, jy as f32, jz as f32]);
+                    let cell = match limit {
+                        Some(l) => format!("clamp(c{k} + {j}, -{}, {})", v3(l), v3(l)),
+                        None => format!("c{k} + {j}"),
+                    };
+                    self.line(&format!("vec3 p{k}_{n} = {p} - {per} * ({cell});"));
+                    // Each copy is the same code, the same user files.
+                    self.user = user;
+                    kids.push(self.node(of, &format!("p{k}_{n}"), inherited));
+                }
+            }
+        }
+        let (_, g) = self.fold_kids(k, &kids, Fold::Union);
+        // Copies further along a crossing axis lie beyond the half cell
+        // around this one on that axis, and within the child's bounds on
+        // the axes that do not repeat: the distance to there, per axis.
+        let child = bounds::bounds(of).expect("a reach is found from bounds");
+        let axis = ["x", "y", "z"];
+        let mut caps = Vec::new();
+        for (a, r) in reach.iter().enumerate() {
+            if r == &[0, 0] {
+                continue;
+            }
+            let parts: Vec<String> = (0..3)
+                .map(|b| {
+                    let c = axis[b];
+                    if b == a {
+                        let half = num(period[a].abs() * 0.5);
+                        format!("{half} + abs({half} - abs(x{k}.{c}))")
+                    } else if period[b] == 0.0 {
+                        format!(
+                            "max(max({} - x{k}.{c}, x{k}.{c} - {}), 0.0)",
+                            num(child.min[b]),
+                            num(child.max[b])
+                        )
+                    } else {
+                        "0.0".into()
+                    }
+                })
+                .collect();
+            caps.push(format!("length(vec3({}))", parts.join(", ")));
+        }
+        for cap in caps {
+            self.line(&format!("d{k} = min(d{k}, {cap});"));
+        }
+        (k, g)
+    }
+
     fn fold(
         &mut self,
         k: usize,
@@ -414,6 +514,16 @@ impl Gen<'_> {
     ) -> (usize, Option<String>) {
         let kids: Vec<(usize, Option<String>)> =
             v.iter().map(|n| self.node(n, p, inherited)).collect();
+        self.fold_kids(k, &kids, op)
+    }
+
+    /// Folds emitted children (their ids and glow distances) into node k.
+    fn fold_kids(
+        &mut self,
+        k: usize,
+        kids: &[(usize, Option<String>)],
+        op: Fold,
+    ) -> (usize, Option<String>) {
         let (first, _) = kids[0];
         self.line(&format!("float d{k} = d{first};"));
         if self.surfaces {

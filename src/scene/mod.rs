@@ -2,6 +2,7 @@
 //! turned into GLSL (`codegen`) and, for each frame, into the uniform block
 //! (`params`, with `motion` for what moves).
 
+pub mod bounds;
 pub mod codegen;
 pub mod error;
 pub mod motion;

@@ -1,0 +1,236 @@
+//! The hard cases of `scenes/hard/`: each rendered and compared with a
+//! truth (the seed at the origin for the far and scaled ones, the explicit
+//! union of the copies for repetition, a march with many more steps, the
+//! plain surface for a thin shell), and each shown to fail with the naive
+//! setting (`march.robust: false`: no float-spacing floors, rays out of
+//! steps as background, one copy per cell, the plain shadow budget; or the
+//! seed's own epsilon or 64 shadow steps), so the suite proves it can fail.
+//! `tests/check.rs` runs `marcher check` on every one of them.
+
+mod common;
+
+use marcher::render::{CompiledScene, Frame, Params, Renderer, DEFAULT_WORKGROUP};
+use marcher::scene::types::Node;
+use marcher::scene::Scene;
+
+const W: u32 = 160;
+const H: u32 = 90;
+
+fn load(name: &str) -> Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenes")
+        .join(name);
+    Scene::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn frame(scene: &Scene) -> Frame {
+    let device = common::device();
+    common::require_validation(&device);
+    let mut r = Renderer::new(
+        &device,
+        &CompiledScene::new(scene).unwrap(),
+        [W, H],
+        DEFAULT_WORKGROUP,
+    )
+    .unwrap();
+    let f = r.frame(&Params::from_scene(scene, 1.0)).unwrap();
+    common::assert_no_validation_errors(&device);
+    f
+}
+
+/// The share (%) of pixels off by more than 8 levels in some channel.
+fn off(a: &Frame, b: &Frame) -> f64 {
+    100.0 * common::pixels_differing(&a.rgba, &b.rgba, 8) as f64 / f64::from(W * H)
+}
+
+fn with(scene: &Scene, edit: impl FnOnce(&mut Scene)) -> Scene {
+    let mut s = scene.clone();
+    edit(&mut s);
+    s
+}
+
+fn naive(scene: &Scene) -> Scene {
+    with(scene, |s| s.file.march.robust = false)
+}
+
+/// The case against its truth: within `good` % as marcher renders it, past
+/// `bad` % with the naive setting.
+fn holds(name: &str, case: &Scene, naive: &Scene, truth: &Scene, good: f64, bad: f64) {
+    let t = frame(truth);
+    let robust = off(&frame(case), &t);
+    let plain = off(&frame(naive), &t);
+    println!("{name}: {robust:.2}% of pixels off the truth, naive {plain:.2}%");
+    assert!(
+        robust <= good,
+        "{name}: {robust:.2}% off (naive {plain:.2}%)"
+    );
+    assert!(
+        plain >= bad,
+        "{name}: the naive setting is only {plain:.2}% off"
+    );
+}
+
+/// More steps than the case could need, for a truth.
+fn strict(scene: &Scene) -> Scene {
+    with(scene, |s| {
+        s.file.march.max_steps *= 10;
+        s.file.march.shadow_steps = 4000;
+    })
+}
+
+#[test]
+fn far_from_the_origin_renders_as_the_seed_at_the_origin() {
+    let seed = load("seed.ron");
+    let near = load("hard/far_1e4.ron");
+    // At 1e4 float32 still holds, naive or not (the issue's own finding).
+    let t = frame(&seed);
+    assert!(off(&frame(&near), &t) < 1.0);
+    // At 1e5 the mean difference stays under 2 levels (the issue's
+    // measure), where the naive march is off on most pixels.
+    let far = load("hard/far_1e5.ron");
+    let rgb =
+        |f: &Frame| -> Vec<[u8; 3]> { f.rgba.chunks(4).map(|p| [p[0], p[1], p[2]]).collect() };
+    let (mean, _) = common::mean_and_p99(rgb(&frame(&far)).into_iter(), rgb(&t).into_iter());
+    assert!(mean < 2.0, "far_1e5: mean {mean:.2} levels from the seed");
+    let plain = off(&frame(&naive(&far)), &t);
+    assert!(plain > 20.0, "far_1e5 naive: only {plain:.2}% off");
+}
+
+#[test]
+fn the_seed_scaled_up_and_down_renders_as_the_seed() {
+    let seed = load("seed.ron");
+    let up = load("hard/scaled_1e4.ron");
+    holds("scaled_1e4", &up, &naive(&up), &seed, 1.5, 20.0);
+    // Down: with the seed's epsilon, larger than the scene, every ray hits
+    // where it starts.
+    let down = load("hard/scaled_1e-4.ron");
+    let seeds_epsilon = with(&down, |s| s.file.march.hit_epsilon = 0.001);
+    holds("scaled_1e-4", &down, &seeds_epsilon, &seed, 1.0, 50.0);
+}
+
+/// Every repetition replaced by the explicit union of its copies (endless
+/// ones over `reach` copies either way).
+fn explicit(node: &mut Node, reach: i32) {
+    for c in node.children_mut() {
+        explicit(c, reach);
+    }
+    let copies = |period: [f32; 3], lo: [i32; 3], hi: [i32; 3], of: &Node| {
+        let mut v = Vec::new();
+        for i in lo[0]..=hi[0] {
+            for j in lo[1]..=hi[1] {
+                for k in lo[2]..=hi[2] {
+                    v.push(Node::Translate {
+                        by: [
+                            period[0] * i as f32,
+                            period[1] * j as f32,
+                            period[2] * k as f32,
+                        ],
+                        of: Box::new(of.clone()),
+                    });
+                }
+            }
+        }
+        Node::Union(v)
+    };
+    let replaced = match node {
+        Node::RepeatBounded { period, limit, of } => {
+            let l = limit.map(|x| x as i32);
+            Some(copies(*period, l.map(|x| -x), l, of))
+        }
+        Node::Repeat { period, of } => {
+            let r = period.map(|p| if p == 0.0 { 0 } else { reach });
+            Some(copies(*period, r.map(|x| -x), r, of))
+        }
+        _ => None,
+    };
+    if let Some(r) = replaced {
+        *node = r;
+    }
+}
+
+#[test]
+fn shapes_across_their_cell_walls_render_as_the_union_of_their_copies() {
+    let case = load("hard/repeat_across.ron");
+    let truth = with(&case, |s| explicit(&mut s.file.root, 25));
+    holds("repeat_across", &case, &naive(&case), &truth, 1.5, 5.0);
+}
+
+#[test]
+fn shadows_reach_their_light() {
+    // A low sun: with a budget that reaches, as a 4000-step march; with
+    // the seed's 64 steps, cut off, and said.
+    let sun = load("hard/low_sun.ron");
+    let seeds = with(&sun, |s| {
+        s.file.march.shadow_steps = 64;
+        s.file.march.robust = false;
+    });
+    holds("low_sun", &sun, &seeds, &strict(&sun), 1.0, 3.0);
+    let short = with(&sun, |s| s.file.march.shadow_steps = 64);
+    let f = frame(&short);
+    assert!(f.tally.exhausted_shadows > 0, "{:?}", f.tally);
+    // A light inside a closed sphere lights nothing outside it.
+    let enclosed = load("hard/enclosed_light.ron");
+    holds(
+        "enclosed_light",
+        &enclosed,
+        &naive(&enclosed),
+        &strict(&enclosed),
+        1.5,
+        5.0,
+    );
+    let dark = with(&enclosed, |s| {
+        if let marcher::scene::types::Light::Point { intensity, .. } = &mut s.file.lights[0] {
+            *intensity = 0.0;
+        }
+    });
+    let leak = off(&frame(&enclosed), &frame(&dark));
+    assert!(leak < 1.5, "{leak:.2}% of pixels lit by the enclosed light");
+}
+
+#[test]
+fn a_far_point_light_fails_when_its_distance_is_squared() {
+    let far = load("hard/far_light.ron");
+    let t = frame(&far);
+    let plain = frame(&naive(&far));
+    // Squared, the distance overflows and the light is gone.
+    assert!(off(&t, &plain) > 30.0, "{}", off(&t, &plain));
+}
+
+#[test]
+fn thin_and_deep_features_are_hit_where_a_strict_march_hits_them() {
+    for (name, good, bad) in [
+        ("hard/thin_sheets.ron", 0.5, 1.5),
+        ("hard/deep_menger.ron", 1.0, 10.0),
+        ("hard/warn/close_mandelbulb.ron", 10.0, 30.0),
+    ] {
+        let case = load(name);
+        holds(name, &case, &naive(&case), &strict(&case), good, bad);
+    }
+}
+
+#[test]
+fn an_eye_inside_a_solid_and_a_glow_gives_a_defined_picture() {
+    let case = load("hard/camera_inside.ron");
+    let f = frame(&case);
+    assert_eq!(f.tally.nonfinite_pixels, 0, "{:?}", f.tally);
+    assert_eq!(f.tally.exhausted_misses, 0, "{:?}", f.tally);
+    // Every ray starts inside the room: no pixel is background.
+    let background = [0u8, 0, 0];
+    assert!(f.rgba.chunks(4).all(|p| p[..3] != background));
+    // A tiny move of the eye changes nothing much.
+    let moved = with(&case, |s| {
+        if let marcher::scene::types::Camera::LookAt { eye, .. } = &mut s.file.camera {
+            eye[0] += 1e-4;
+        }
+    });
+    assert!(off(&f, &frame(&moved)) < 0.5);
+}
+
+#[test]
+fn degenerate_epsilons_are_floored_and_still_make_the_seed() {
+    let seed = load("seed.ron");
+    let case = load("hard/warn/degenerate.ron");
+    // Without the floors, an epsilon of 1e-30 hits nothing and a normal
+    // from taps at the point itself is no normal.
+    holds("degenerate", &case, &naive(&case), &seed, 5.0, 20.0);
+}
