@@ -23,7 +23,8 @@ vec3 traceOnce(vec3 ro, vec3 rd, out bool hit, out vec3 p, out vec3 n, out Surfa
         n = estimateNormal(p, P.normal_epsilon, rd, m.t);
         float visible[MAX_LIGHTS] = allVisible();
 #if SHADOW_MODE > 0
-        lightVisibility(p, n, visible);
+        bool exhausted;
+        lightVisibility(p, n, visible, exhausted);
 #endif
         float open = 1.0;
 #if AO_SAMPLES > 0

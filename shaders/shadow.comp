@@ -18,8 +18,9 @@ void main() {
     float visible[MAX_LIGHTS] = allVisible();
 #if SHADOW_MODE > 0
     if (g.hit) {
-        lightVisibility(g.pos, g.normal, visible);
-        if (g_shadow_exhausted && PC.sample_index == 0u) {
+        bool exhausted;
+        lightVisibility(g.pos, g.normal, visible, exhausted);
+        if (exhausted && PC.sample_index == 0u) {
             atomicAdd(tally[TALLY_EXHAUSTED_SHADOWS], 1u);
         }
     }

@@ -141,11 +141,9 @@ vec3 estimateNormal(vec3 p, float h, vec3 rd, float t) {
 // so no surface is ever stepped over. A ray that still runs out of steps
 // before the light, next to geometry (within a tenth of its length), counts
 // as blocked: a light enclosed by a solid lights nothing through a budget
-// spent on the floor. It is counted (g_shadow_exhausted). The naive march
+// spent on the floor. It is counted (`exhausted` is set). The naive march
 // (`robust: false`) has the plain budget: a ray out of steps is lit.
-bool g_shadow_exhausted = false;
-
-float shadow(vec3 ro, vec3 rd, float max_t) {
+float shadow(vec3 ro, vec3 rd, float max_t, inout bool exhausted) {
     float eps = P.shadow_epsilon;
     float k = P.shadow_k;
     float res = 1.0;
@@ -198,7 +196,7 @@ float shadow(vec3 ro, vec3 rd, float max_t) {
     }
 #if ROBUST
     if (t < max_t) {
-        g_shadow_exhausted = true;
+        exhausted = true;
         if (last < 0.1 * t) {
             return 0.0;
         }

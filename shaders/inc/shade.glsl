@@ -53,8 +53,10 @@ vec3 offsetFrom(vec3 p, vec3 n) {
 
 #if SHADOW_MODE > 0
 // Visibility of every light from p, marched toward each lit one.
-void lightVisibility(vec3 p, vec3 n, out float visible[MAX_LIGHTS]) {
+// `exhausted`: whether a shadow ray ran out of steps before its light.
+void lightVisibility(vec3 p, vec3 n, out float visible[MAX_LIGHTS], out bool exhausted) {
     visible = allVisible();
+    exhausted = false;
     for (uint i = 0u; i < uint(LIGHT_COUNT); i++) {
         float dist;
         vec3 l = toLight(i, p, dist);
@@ -62,7 +64,7 @@ void lightVisibility(vec3 p, vec3 n, out float visible[MAX_LIGHTS]) {
             // Leave by a few shadow epsilons too, or a coarse one would
             // find the surface itself at the ray's start.
             float eps = max(max(P.hit_epsilon, P.shadow_epsilon), 2.0 * spacingAt(p));
-            visible[i] = shadow(p + n * (4.0 * eps), l, dist);
+            visible[i] = shadow(p + n * (4.0 * eps), l, dist, exhausted);
         }
     }
 }
