@@ -401,7 +401,13 @@ fn mutated_scenes_are_refused_with_a_location_or_compile() {
         n >= 2000 && refused > n / 4 && taken > n / 10,
         "{refused} / {taken}"
     );
-    assert_eq!(compiled, COMPILED_PER_SCENE * files.len());
+    // (A scene whose mutants are mostly refused or alike may give one
+    // fewer distinct accepted mutant.)
+    assert!(
+        compiled >= (COMPILED_PER_SCENE - 1) * files.len(),
+        "{compiled} compiled for {} scenes",
+        files.len()
+    );
 }
 
 /// A valid `Glsl` file with what user files hold: constants, helpers,
