@@ -200,7 +200,7 @@ fn a_far_point_light_fails_when_its_distance_is_squared() {
 fn thin_and_deep_features_are_hit_where_a_strict_march_hits_them() {
     for (name, good, bad) in [
         ("hard/thin_sheets.ron", 0.5, 1.5),
-        ("hard/deep_menger.ron", 1.0, 10.0),
+        ("hard/deep_menger.ron", 0.5, 0.6),
         ("hard/warn/close_mandelbulb.ron", 10.0, 30.0),
     ] {
         let case = load(name);
