@@ -9,7 +9,7 @@
 
 mod common;
 
-use marcher::render::{CompiledScene, Frame, Params, Renderer, DEFAULT_WORKGROUP};
+use marcher::render::Frame;
 use marcher::scene::types::Node;
 use marcher::scene::Scene;
 
@@ -26,16 +26,7 @@ fn load(name: &str) -> Scene {
 fn frame(scene: &Scene) -> Frame {
     let device = common::device();
     common::require_validation(&device);
-    let mut r = Renderer::new(
-        &device,
-        &CompiledScene::new(scene).unwrap(),
-        [W, H],
-        DEFAULT_WORKGROUP,
-    )
-    .unwrap();
-    let f = r.frame(&Params::from_scene(scene, 1.0)).unwrap();
-    common::assert_no_validation_errors(&device);
-    f
+    common::render(&device, scene, W, H, 1.0)
 }
 
 /// The share (%) of pixels off by more than 8 levels in some channel.
