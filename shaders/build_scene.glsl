@@ -46,19 +46,22 @@ Surface material0(vec3 pw, vec3 po, float trap) {
                    m.reflectivity, m.glows, 0.0);
 }
 
-float mapD(vec3 p) {
+float mapD(vec3 p0) {
     EVAL_COUNT();
+    vec3 p = p0 + P.anchor;
     return min(sdPlane(p, vec3(0, 1, 0), -3.0), sdMenger(p, 1.0, 3).x);
 }
 
-vec2 mapDG(vec3 p) {
+vec2 mapDG(vec3 p0) {
     EVAL_COUNT();
+    vec3 p = p0 + P.anchor;
     float m = sdMenger(p, 1.0, 3).x;
     return vec2(min(sdPlane(p, vec3(0, 1, 0), -3.0), m), m);
 }
 
-SceneHit mapM(vec3 p) {
+SceneHit mapM(vec3 p0) {
     EVAL_COUNT();
+    vec3 p = p0 + P.anchor - P.anchors[0].xyz;
     float plane = sdPlane(p, vec3(0, 1, 0), -3.0);
     vec2 m = sdMenger(p, 1.0, 3);
     if (plane < m.x) {

@@ -20,6 +20,7 @@ use serde::Serialize;
 use crate::render::{CompiledScene, Params, Probe, Renderer, Tally, DEFAULT_WORKGROUP};
 use glam::Vec3;
 
+use crate::scene::frame;
 use crate::scene::types::{Camera, Node};
 use crate::scene::Scene;
 use crate::vulkan::Device;
@@ -163,7 +164,7 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
         Camera::Path { .. } => 10.0,
     }
     .max(1e-3);
-    let centre = view.eye + view.forward * target_distance;
+    let centre = view.eye + (view.forward * target_distance).as_dvec3();
 
     // Each Glsl node against what it declares, in its own frame.
     for (file, declared) in glsl_nodes(scene) {
@@ -195,7 +196,7 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
         });
     }
     // The whole scene, where the camera looks.
-    let est = lipschitz(device, scene, centre.to_array(), target_distance)?;
+    let est = lipschitz(device, scene, centre.as_vec3().to_array(), target_distance)?;
     out.push(Finding {
         check: "lipschitz",
         verdict: if est > 1.05 {
@@ -267,14 +268,26 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
         },
     });
 
-    // The hit epsilon against float32 where the scene is seen.
-    let extent = view.eye.abs().max_element().max(centre.abs().max_element());
-    // As the shaders' spacingAt: 2^-23 of the largest coordinate.
-    let spacing = extent * f32::EPSILON;
+    // The hit epsilon against float32 where the scene is seen, as the
+    // shaders' spacingAt counts it: 2^-23 of the largest coordinate in the
+    // frame the march evaluates in (camera-relative far from the origin,
+    // `scene::frame`), plus the largest offset a node's point is moved by.
+    let anchor = frame::anchor(&scene.file, view.eye);
+    let origin = if anchor == glam::DVec3::ZERO {
+        "the origin"
+    } else {
+        "the eye"
+    };
+    let extent = (view.eye - anchor)
+        .abs()
+        .max_element()
+        .max((centre - anchor).abs().max_element())
+        + frame::Frame::of(&scene.file.root).reach(anchor);
+    let spacing = (extent * f64::from(f32::EPSILON)) as f32;
     let eps = scene.file.march.hit_epsilon;
     // And against the scene where the eye is: within the epsilon of a
     // surface, every ray hits at t = 0.
-    let at_eye = Probe::new(device, scene)?.eval(&[view.eye.to_array()])?[0].distance;
+    let at_eye = Probe::new(device, scene)?.eval(&[view.eye.as_vec3().to_array()])?[0].distance;
     out.push(if at_eye.abs() < eps {
         Finding {
             check: "precision",
@@ -292,7 +305,7 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
             verdict: Verdict::Fail,
             what: format!(
                 "the hit epsilon {eps} is far below the float spacing {spacing:.3e} at \
-                 {extent:.3e} from the origin: a number float32 cannot resolve there"
+                 {extent:.3e} from {origin}: a number float32 cannot resolve there"
             ),
             hint: format!(
                 "marcher raises it to the spacing; write at least {spacing:.1e} to mean what it \
@@ -305,7 +318,7 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
             verdict: Verdict::Warn,
             what: format!(
                 "the hit epsilon {eps} is below the float spacing {spacing:.3e} at {extent:.3e} \
-                 from the origin"
+                 from {origin}"
             ),
             hint: "marcher raises it to the spacing there; move the scene nearer the origin".into(),
         }
@@ -314,7 +327,7 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
             check: "precision",
             verdict: Verdict::Pass,
             what: format!(
-                "the hit epsilon {eps} is {:.0} float spacings at {extent:.3e} from the origin",
+                "the hit epsilon {eps} is {:.0} float spacings at {extent:.3e} from {origin}",
                 eps / spacing
             ),
             hint: String::new(),

@@ -113,7 +113,9 @@ fn no_gallery_distance_reaches_past_a_surface() {
     for path in scene_files() {
         let scene = Scene::load(&path).unwrap();
         let view = scene.view(1.0);
-        let c = (view.eye + view.forward * 4.0).to_array();
+        let c = (view.eye + (view.forward * 4.0).as_dvec3())
+            .as_vec3()
+            .to_array();
         let centres = common::points(200, c, 3.0, 3);
         let d = common::probe(&device, &scene, &centres);
         let offsets = common::points(200 * 10, [0.0; 3], 1.0, 9);

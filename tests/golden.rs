@@ -214,7 +214,8 @@ fn small_changes(scene: &Scene) -> Vec<Change> {
                 // A pixel spans 2 tan(fov/2) / width at unit distance; a
                 // quarter of that at the eye's distance from the origin,
                 // which the gallery's cameras look at or near.
-                let e = p.eye;
+                // (The eye in the world: the march is camera-relative.)
+                let e: [f32; 3] = std::array::from_fn(|k| p.eye[k] + p.anchor[k]);
                 let dist = (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt().max(1.0);
                 let step = 0.25 * 2.0 * p.tan_half_fov / W as f32 * dist;
                 for k in 0..3 {

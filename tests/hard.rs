@@ -72,19 +72,29 @@ fn strict(scene: &Scene) -> Scene {
 #[test]
 fn far_from_the_origin_renders_as_the_seed_at_the_origin() {
     let seed = load("seed.ron");
-    let near = load("hard/far_1e4.ron");
-    // At 1e4 float32 still holds, naive or not (the issue's own finding).
     let t = frame(&seed);
-    assert!(off(&frame(&near), &t) < 1.0);
-    // At 1e5 the mean difference stays under 2 levels (the issue's
-    // measure), where the naive march is off on most pixels.
-    let far = load("hard/far_1e5.ron");
-    let rgb =
-        |f: &Frame| -> Vec<[u8; 3]> { f.rgba.chunks(4).map(|p| [p[0], p[1], p[2]]).collect() };
-    let (mean, _) = common::mean_and_p99(rgb(&frame(&far)).into_iter(), rgb(&t).into_iter());
-    assert!(mean < 2.0, "far_1e5: mean {mean:.2} levels from the seed");
-    let plain = off(&frame(&naive(&far)), &t);
-    assert!(plain > 20.0, "far_1e5 naive: only {plain:.2}% off");
+    // At 1e4 float32 still holds, naive or not (the issue's own finding).
+    let near = load("hard/far_1e4.ron");
+    assert!(off(&frame(&near), &t) < 0.1);
+    assert!(off(&frame(&naive(&near)), &t) < 1.0);
+    // At 1e5 and 1e7 the camera-relative march is the seed's picture;
+    // in world coordinates (the naive march) most pixels are off.
+    holds(
+        "far_1e5",
+        &load("hard/far_1e5.ron"),
+        &naive(&load("hard/far_1e5.ron")),
+        &seed,
+        0.1,
+        20.0,
+    );
+    holds(
+        "far_1e7",
+        &load("hard/far_1e7.ron"),
+        &naive(&load("hard/far_1e7.ron")),
+        &seed,
+        0.1,
+        20.0,
+    );
 }
 
 #[test]

@@ -197,7 +197,7 @@ fn the_evaluation_counter_agrees_with_the_cpu() {
                 .normalize();
             let (mut t, mut steps) = (0.0f32, 0u32);
             loop {
-                let p: Vec3 = view.eye + rd * t;
+                let p: Vec3 = view.eye.as_vec3() + rd * t;
                 let d = p.z;
                 steps += 1;
                 if d < 0.001 {

@@ -85,7 +85,7 @@ fn penumbra_profile(device: &std::sync::Arc<marcher::vulkan::Device>, k: f32) ->
     let frame = common::render(device, &scene, w, h, 0.0);
     let view = scene.view(0.0);
     let l = DVec3::new(0.5, 1.0, 0.0).normalize();
-    let eye = view.eye.as_dvec3();
+    let eye = view.eye;
     let y = h / 2;
     let mut p = Profile {
         x: vec![],
@@ -227,7 +227,7 @@ fn a_smooth_union_blends_its_colours_as_its_weight_says() {
     for x in 0..w {
         let rd = camera_ray(&view, x, y, w, h);
         let (r, b) = red_and_blue(&frame, x, y);
-        match red_share(view.eye.as_dvec3(), rd) {
+        match red_share(view.eye, rd) {
             None => assert!(r + b < 1.0, "pixel {x}: background expected, got {r}, {b}"),
             Some(share) => {
                 let (want_r, want_b) = (255.0 * share, 255.0 * (1.0 - share));

@@ -44,7 +44,7 @@ fn sponges_are_red_dominant() {
     let frame = common::render(&device, &scene, W, H, T);
     let view = scene.view(T);
     for x in [-6.0, 0.0, 6.0] {
-        let (px, py) = view.project(Vec3::new(x, 0.0, 0.0), W, H).unwrap();
+        let (px, py) = view.project(glam::DVec3::new(x, 0.0, 0.0), W, H).unwrap();
         let [r, g, b] = mean_rgb(&frame, px, py, 2);
         assert!(
             r > 100.0 && r > 2.0 * b && r > 4.0 * g,
@@ -66,13 +66,15 @@ fn ground_is_lit_and_the_shadow_is_darker() {
     let scene = Scene::seed();
     let frame = common::render(&device, &scene, W, H, T);
     let view = scene.view(T);
-    let light = Vec3::from_slice(&Params::from_scene(&scene, T).lights[0].position);
+    // The block's light is relative to the eye (the march is camera-relative).
+    let params = Params::from_scene(&scene, T);
+    let light = Vec3::from(params.lights[0].position) + Vec3::from(params.anchor);
     let shadow = shadow_on_ground(light, Vec3::ZERO);
     // Three units toward the camera from the shadow's centre, clear of
     // every sponge's shadow.
     let lit = shadow + Vec3::new(0.0, 0.0, 3.0);
-    let (sx, sy) = view.project(shadow, W, H).unwrap();
-    let (lx, ly) = view.project(lit, W, H).unwrap();
+    let (sx, sy) = view.project(shadow.as_dvec3(), W, H).unwrap();
+    let (lx, ly) = view.project(lit.as_dvec3(), W, H).unwrap();
     let dark = luminance(mean_rgb(&frame, sx, sy, 1));
     let bright = luminance(mean_rgb(&frame, lx, ly, 1));
     assert!(
@@ -159,8 +161,8 @@ fn the_uniform_block_is_the_same_in_rust_and_glsl() {
     let rust_params = members!(Params: eye, tan_half_fov, right, time, up, hit_epsilon, forward,
         max_distance, ambient, diffuse, specular, shininess, glow_color, glow_intensity,
         background, glow_radius, normal_epsilon, attenuation, shadow_k, ao_distance, ao_strength,
-        footprint_epsilon, shadow_epsilon, max_steps, shadow_steps, width, height, unused, lights,
-        materials);
+        footprint_epsilon, shadow_epsilon, max_steps, shadow_steps, width, height, unused, anchor,
+        anchor_reach, lights, materials, anchors);
     let rust_light = members!(LightParams: position, directional, color, unused);
     let rust_material = members!(MaterialParams: color, emission, second_color, reflectivity,
         ambient, diffuse, specular, shininess, texture_scale, glows, level_count, unused, levels);
@@ -241,11 +243,19 @@ fn the_uniform_block_is_the_same_in_rust_and_glsl() {
         };
         assert_eq!(&layout(&element), rust, "{name}");
     }
+    // The offsets into the nodes' frames: vec4s, as many as the limit.
+    let (n, stride, _) = array("anchors");
+    assert_eq!(
+        n,
+        Some(marcher::limits::MAX_ANCHORS as u32),
+        "anchors: length"
+    );
+    assert_eq!(stride, Some(16), "anchors: stride");
     // The block ends where Rust's struct does.
     let last = block.members.last().unwrap();
-    let (_, stride, _) = array("materials");
+    assert_eq!(last.name.as_deref(), Some("anchors"));
     assert_eq!(
-        last.offset.unwrap() + marcher::limits::MAX_MATERIALS * stride.unwrap(),
+        last.offset.unwrap() + marcher::limits::MAX_ANCHORS * 16,
         size_of::<Params>()
     );
 }

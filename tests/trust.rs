@@ -230,11 +230,12 @@ fn a_nan_distance_is_no_surface_and_is_counted() {
 }
 
 /// The seed moved far from the origin (geometry, camera and light by D on
-/// every axis) renders as the seed at the origin: no tolerance, normal
-/// offset or shadow start below the float spacing there (which at 1e5 is
-/// 0.008, eight times the seed's hit epsilon). Before, at 1e5 shadow rays
-/// started inside the surfaces they left: 52% of pixels off by more than
-/// 32 levels, ambient light only.
+/// every axis) renders as the seed at the origin: the march is relative
+/// to the eye, so float32's spacing far away (0.008 at 1e5, 1 at 1e7)
+/// never enters. Before anything was done, at 1e5 shadow rays started
+/// inside the surfaces they left: 52% of pixels off by more than 32
+/// levels, ambient light only; with only the spacing floors, 1e5 held to
+/// a mean of 1.2 levels and 1e6 did not.
 #[test]
 fn the_seed_far_from_the_origin_renders_as_at_the_origin() {
     let moved = |d: f32| {
@@ -267,10 +268,14 @@ fn the_seed_far_from_the_origin_renders_as_at_the_origin() {
         "{} is not the seed moved by 1e5",
         file.display()
     );
-    for (d, most) in [(1e4, 0.5), (1e5, 2.0)] {
+    // Camera-relative (scene::frame): as at the origin to 1e7, where the
+    // scene file's own float32 numbers still place everything exactly
+    // (measured: mean 0.000 levels at each). At 1e8 they cannot: the
+    // light's centre, 1e8 + 10, is read as 1e8 + 8.
+    for d in [1e4, 1e5, 1e6, 1e7] {
         let far = common::render(&device, &moved(d), w, h, 1.0);
         let mean = mean_difference(&origin.rgba, &far.rgba);
-        assert!(mean < most, "at {d}: mean difference {mean:.2} levels");
+        assert!(mean < 0.1, "at {d}: mean difference {mean:.2} levels");
         assert_eq!(far.tally.nonfinite_pixels, 0);
     }
 }

@@ -584,7 +584,7 @@ fn w_flies_the_eye_forward_along_the_view() {
         (forward - start.forward).length() < 1e-4,
         "the view turned: {line}"
     );
-    let moved = eye - start.eye;
+    let moved = eye - start.eye.as_vec3();
     assert!(moved.length() > 0.5, "W moved the eye by only {moved:?}");
     assert!(
         moved.normalize().dot(start.forward) > 0.999,

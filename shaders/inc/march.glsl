@@ -17,9 +17,13 @@ struct March {
 // where a hit epsilon of 0.001 or a normal's offset of 0.001 would be lost
 // in rounding (a shadow ray would start inside the surface it leaves).
 // The naive march (`robust: false`) has no such floor.
+//
+// p is in the marching frame (scene::frame: camera-relative far from the
+// origin), and a node's own point is p less an offset of up to
+// P.anchor_reach: its error is float32's at both.
 float spacingAt(vec3 p) {
 #if ROBUST
-    return max(abs(p.x), max(abs(p.y), abs(p.z))) * 1.1920929e-7;
+    return (max(abs(p.x), max(abs(p.y), abs(p.z))) + P.anchor_reach) * 1.1920929e-7;
 #else
     return 0.0;
 #endif

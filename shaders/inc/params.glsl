@@ -33,7 +33,7 @@ struct MaterialParams {
 
 // Rows of 16 bytes: a vec3 and a scalar, or four scalars.
 layout(std140, set = 0, binding = BINDING_PARAMS) uniform Params {
-    vec3 eye;
+    vec3 eye;              // in the marching frame: the origin when camera-relative
     float tan_half_fov;    // tan(horizontal field of view / 2)
     vec3 right;            // unit vectors of the view
     float time;            // seconds
@@ -61,8 +61,11 @@ layout(std140, set = 0, binding = BINDING_PARAMS) uniform Params {
     uint width;
     uint height;
     uint unused;
-    LightParams lights[MAX_LIGHTS];
+    vec3 anchor;           // the marching frame's origin in the world
+    float anchor_reach;    // the largest offset below (scene::frame)
+    LightParams lights[MAX_LIGHTS];     // point lights' positions in the marching frame
     MaterialParams materials[MAX_MATERIALS];
+    vec4 anchors[MAX_ANCHORS]; // xyz: the offsets giving nodes their own points (scene::frame)
 } P;
 
 // NaN or infinity, tested on the bits: drivers may fold isnan() and

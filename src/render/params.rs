@@ -10,11 +10,13 @@
 //! resolved here, so the shaders read plain numbers.
 
 use bytemuck::{Pod, Zeroable};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
-pub use crate::limits::{MAX_LEVEL_COLORS, MAX_LIGHTS, MAX_MATERIALS};
+pub use crate::limits::{MAX_ANCHORS, MAX_LEVEL_COLORS, MAX_LIGHTS, MAX_MATERIALS};
+use crate::scene::frame::{self, Frame};
+use crate::scene::motion::{self, View};
 use crate::scene::types::{Effect, Light, Shadows, Texture};
-use crate::scene::{motion, Scene};
+use crate::scene::Scene;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -56,6 +58,8 @@ pub struct MaterialParams {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct Params {
+    /// The eye, in the frame the shaders march in: the origin in the
+    /// robust march, which is camera-relative (`scene::frame`).
     pub eye: [f32; 3],
     /// tan(horizontal field of view / 2).
     pub tan_half_fov: f32,
@@ -96,8 +100,16 @@ pub struct Params {
     pub width: u32,
     pub height: u32,
     pub unused: u32,
+    /// The marching frame's origin in the world (rounded to f32).
+    pub anchor: [f32; 3],
+    /// The largest offset's largest coordinate: a point carries float32's
+    /// error at |p| plus this (`scene::frame::Frame::reach`).
+    pub anchor_reach: f32,
     pub lights: [LightParams; MAX_LIGHTS],
     pub materials: [MaterialParams; MAX_MATERIALS],
+    /// xyz: each anchoring node's offset (`scene::frame::Anchor::offset`),
+    /// computed in f64.
+    pub anchors: [[f32; 4]; MAX_ANCHORS],
 }
 
 impl Params {
@@ -108,10 +120,21 @@ impl Params {
     /// The block for `scene` at time `t` (seconds). The image size is the
     /// renderer's, which it writes in (`width`, `height`) itself.
     pub fn from_scene(scene: &Scene, t: f32) -> Self {
+        Self::from_view(scene, t, &motion::view(&scene.file.camera, t))
+    }
+
+    /// The block with another view than the scene's camera (the viewer's),
+    /// marched in the frame `scene::frame::anchor` picks for its eye.
+    pub fn from_view(scene: &Scene, t: f32, view: &View) -> Self {
+        Self::anchored(scene, t, view, frame::anchor(&scene.file, view.eye))
+    }
+
+    /// The block with the frame's origin at `anchor` in the world.
+    pub fn anchored(scene: &Scene, t: f32, view: &View, anchor: DVec3) -> Self {
         let f = &scene.file;
-        let view = motion::view(&f.camera, t);
         let mut p = Params {
-            eye: view.eye.to_array(),
+            eye: (view.eye - anchor).as_vec3().to_array(),
+            anchor: anchor.as_vec3().to_array(),
             tan_half_fov: view.tan_half_fov,
             right: view.right.to_array(),
             time: t,
@@ -167,8 +190,13 @@ impl Params {
                     intensity,
                 } => (direction, 1.0, color, intensity),
             };
+            let at = motion::position(at, t);
             *slot = LightParams {
-                position: motion::position(at, t).to_array(),
+                position: if directional == 0.0 {
+                    (at - anchor).as_vec3().to_array()
+                } else {
+                    at.as_vec3().to_array()
+                },
                 directional,
                 color: (Vec3::from(*color) * *intensity).to_array(),
                 unused: 0.0,
@@ -204,6 +232,11 @@ impl Params {
             }
             *slot = mp;
         }
+        let frame = Frame::of(&f.root);
+        for (slot, (_, a)) in p.anchors.iter_mut().zip(&frame.anchors) {
+            *slot = a.offset(anchor).as_vec3().extend(0.0).to_array();
+        }
+        p.anchor_reach = frame.reach(anchor) as f32;
         p
     }
 }

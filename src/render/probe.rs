@@ -66,7 +66,7 @@ impl Probe {
                 std::mem::size_of::<crate::render::Params>() as u64,
             ),
         )?;
-        params.write(Params::from_scene(scene, 0.0).as_bytes());
+        params.write(world_params(scene).as_bytes());
         set.bind_buffer(1, vk::DescriptorType::UNIFORM_BUFFER, params.raw);
         Ok(Self {
             commands: Commands::new(device, "probe commands")?,
@@ -107,8 +107,7 @@ impl Probe {
             .flat_map(|p| [p[0], p[1], p[2], 0.0])
             .collect();
         input.write(bytemuck::cast_slice(&flat));
-        self.params
-            .write(Params::from_scene(&self.scene, 0.0).as_bytes());
+        self.params.write(world_params(&self.scene).as_bytes());
         self.set
             .bind_buffer(0, vk::DescriptorType::STORAGE_BUFFER, output.raw);
         self.set
@@ -146,4 +145,11 @@ impl Probe {
             })
             .collect())
     }
+}
+
+/// The block with the world's origin as the frame's: the probe's points
+/// are world points.
+fn world_params(scene: &Scene) -> Params {
+    let view = crate::scene::motion::view(&scene.file.camera, 0.0);
+    Params::anchored(scene, 0.0, &view, glam::DVec3::ZERO)
 }

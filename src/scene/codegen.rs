@@ -12,6 +12,7 @@
 use std::fmt::Write as _;
 
 use super::bounds;
+use super::frame::{self, Frame, Role};
 use super::types::*;
 use super::user_glsl;
 
@@ -110,6 +111,10 @@ enum Glow {
 
 struct Gen<'a> {
     inputs: &'a Inputs<'a>,
+    /// Where the tree leaves the camera-relative frame.
+    frame: &'a Frame<'a>,
+    /// The node being emitted gets its point in that frame.
+    in_frame: bool,
     out: String,
     next: usize,
     user: usize,
@@ -135,6 +140,58 @@ impl Gen<'_> {
     /// the name of its glow distance (when glow distances are emitted).
     fn node(&mut self, node: &Node, p: &str, inherited: Glow) -> (usize, Option<String>) {
         let k = self.id();
+        let framed = self.in_frame;
+        let (p, anchored) = self.leave_frame(k, node, p);
+        let out = self.node_at(k, node, &p, anchored, inherited);
+        self.in_frame = framed;
+        out
+    }
+
+    /// Where a node in the marching frame leaves it (`scene::frame`): its
+    /// point, and whether the translations above it are already in it.
+    fn leave_frame(&mut self, k: usize, node: &Node, p: &str) -> (String, bool) {
+        if !self.in_frame {
+            return (p.to_string(), false);
+        }
+        match frame::role(node) {
+            Role::Keeps | Role::KeepsAndReads => (p.to_string(), false),
+            // Its child's frame moves with it (`node_at` maps the point).
+            Role::Translates(_) | Role::Maps(_) => (p.to_string(), true),
+            Role::Leaves(_) => {
+                self.in_frame = false;
+                let own = self.own_point(node, p);
+                self.line(&format!("vec3 a{k} = {own};"));
+                (format!("a{k}"), true)
+            }
+        }
+    }
+
+    /// A node's own point, from the marching frame's `p`: through its
+    /// offset in the uniform block, or past the block's slots in float32.
+    fn own_point(&self, node: &Node, p: &str) -> String {
+        let (slot, anchor) = self
+            .frame
+            .find(node)
+            .expect("the frame lists every leaving node");
+        match slot {
+            Some(i) => format!("{p} - P.anchors[{i}].xyz"),
+            None => {
+                // The frame's origin in the node's, m * anchor + b.
+                let m = anchor.m.as_mat3().to_cols_array().map(num).join(", ");
+                let b = v3(anchor.b.as_vec3().to_array());
+                format!("({p} + (mat3({m}) * P.anchor + {b}))")
+            }
+        }
+    }
+
+    fn node_at(
+        &mut self,
+        k: usize,
+        node: &Node,
+        p: &str,
+        anchored: bool,
+        inherited: Glow,
+    ) -> (usize, Option<String>) {
         let s = self.surfaces;
         match node {
             Node::Sphere { radius } => {
@@ -280,14 +337,17 @@ impl Gen<'_> {
                 (k, ga.or(gb).map(|_| format!("d{k}")))
             }
             Node::Translate { by, of } => {
-                self.line(&format!("vec3 p{k} = {p} - {};", v3(*by)));
+                if anchored {
+                    // In the marching frame: the offsets below count it.
+                    self.line(&format!("vec3 p{k} = {p};"));
+                } else {
+                    self.line(&format!("vec3 p{k} = {p} - {};", v3(*by)));
+                }
                 self.wrap(k, of, inherited, "")
             }
             Node::Rotate { axis, degrees, of } => {
                 // The inverse rotation moves the point into the shape's frame.
-                let axis = glam::Vec3::from(*axis).normalize();
-                let m = glam::Mat3::from_axis_angle(axis, -degrees.to_radians());
-                let c = m.to_cols_array();
+                let c = frame::rotation(*axis, *degrees).to_cols_array();
                 let cols: Vec<String> = c.iter().map(|x| num(*x)).collect();
                 self.line(&format!("vec3 p{k} = mat3({}) * {p};", cols.join(", ")));
                 self.wrap(k, of, inherited, "")
@@ -334,6 +394,13 @@ impl Gen<'_> {
             }
             Node::Material { name, of } => {
                 let index = (self.inputs.material_index)(name);
+                // Its textures' object point, where it is in the marching
+                // frame, through its offset.
+                let object = if self.in_frame {
+                    format!("({})", self.own_point(node, p))
+                } else {
+                    p.to_string()
+                };
                 let glows = self.inputs.scene.materials[name].glow;
                 let here = if glows { Glow::All } else { Glow::None };
                 let (c, g) = self.node(of, p, here);
@@ -342,7 +409,7 @@ impl Gen<'_> {
                     self.line(&format!("float t{k} = t{c};"));
                     // An inner material wins over this one.
                     self.line(&format!(
-                        "Surface s{k} = s{c}.id < 0.0 ? material{index}(p0, {p}, t{c}) : s{c};"
+                        "Surface s{k} = s{c}.id < 0.0 ? material{index}(pw0, {object}, t{c}) : s{c};"
                     ));
                 }
                 (k, g)
@@ -676,9 +743,12 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
     }
 
     let root_glow = Glow::None;
+    let frame = Frame::of(&scene.root);
     let body = |surfaces: bool, glow: bool| {
         let mut g = Gen {
             inputs,
+            frame: &frame,
+            in_frame: true,
             out: String::new(),
             next: 0,
             user: 0,
@@ -705,7 +775,7 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
     let (code, k, _) = body(true, false);
     let _ = write!(
         src,
-        "SceneHit mapM(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? noSurface() : s{k});\n}}\n\n#endif\n"
+        "SceneHit mapM(vec3 p0) {{\n    EVAL_COUNT();\n    vec3 pw0 = p0 + P.anchor;\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? noSurface() : s{k});\n}}\n\n#endif\n"
     );
     Generated {
         source: src,

@@ -5,6 +5,7 @@
 pub mod bounds;
 pub mod codegen;
 pub mod error;
+pub mod frame;
 pub mod motion;
 pub mod parse;
 pub mod source;

@@ -1,13 +1,15 @@
 //! Cameras and lights as functions of time.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use super::types::{Camera, CameraKey, Motion};
 
 /// A camera's frame at one instant: eye, unit basis, and field of view.
+/// The eye is in f64: far from the origin the march is relative to it
+/// (`scene::frame`), and float32 would move it by its spacing there.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct View {
-    pub eye: Vec3,
+    pub eye: DVec3,
     pub forward: Vec3,
     pub right: Vec3,
     pub up: Vec3,
@@ -18,8 +20,10 @@ pub struct View {
 impl View {
     /// Looks from `eye` at `target` with world up +Y. Straight up or down,
     /// where that basis is undefined, the world's -Z serves as up.
-    pub fn look_at(eye: Vec3, target: Vec3, hfov_degrees: f32) -> Self {
-        let forward = (target - eye).try_normalize().unwrap_or(Vec3::NEG_Z);
+    pub fn look_at(eye: DVec3, target: DVec3, hfov_degrees: f32) -> Self {
+        let forward = (target - eye)
+            .try_normalize()
+            .map_or(Vec3::NEG_Z, |f| f.as_vec3());
         let right = forward
             .cross(Vec3::Y)
             .try_normalize()
@@ -43,8 +47,8 @@ impl View {
     /// The pixel (x right, y down, centres at +0.5) a world point lands on
     /// in a `width` x `height` image, as the shader casts rays; `None`
     /// behind the eye.
-    pub fn project(&self, point: Vec3, width: u32, height: u32) -> Option<(f32, f32)> {
-        let d = point - self.eye;
+    pub fn project(&self, point: DVec3, width: u32, height: u32) -> Option<(f32, f32)> {
+        let d = (point - self.eye).as_vec3();
         let z = d.dot(self.forward);
         if z <= 0.0 {
             return None;
@@ -67,16 +71,14 @@ pub fn view(camera: &Camera, t: f32) -> View {
             phase,
             fov,
         } => {
-            let yaw = phase + speed * t;
+            let yaw = f64::from(*phase) + f64::from(*speed) * f64::from(t);
             let (sy, cy) = yaw.sin_cos();
-            let (sp, cp) = pitch.sin_cos();
-            let target = Vec3::from(*target);
-            let eye = target + *distance * Vec3::new(cp * sy, sp, cp * cy);
+            let (sp, cp) = f64::from(*pitch).sin_cos();
+            let target = d3(*target);
+            let eye = target + f64::from(*distance) * DVec3::new(cp * sy, sp, cp * cy);
             View::look_at(eye, target, *fov)
         }
-        Camera::LookAt { eye, target, fov } => {
-            View::look_at(Vec3::from(*eye), Vec3::from(*target), *fov)
-        }
+        Camera::LookAt { eye, target, fov } => View::look_at(d3(*eye), d3(*target), *fov),
         Camera::Path { keys, fov, looped } => {
             let (eye, target) = path(keys, t, *looped);
             View::look_at(eye, target, *fov)
@@ -102,10 +104,10 @@ fn segment(times: &[f32], t: f32, looped: bool) -> (usize, f32) {
 
 /// Catmull-Rom through the keys' eyes and targets (clamped at the ends, or
 /// wrapped when `looped`).
-fn path(keys: &[CameraKey], t: f32, looped: bool) -> (Vec3, Vec3) {
+fn path(keys: &[CameraKey], t: f32, looped: bool) -> (DVec3, DVec3) {
     let n = keys.len();
     if n == 1 {
-        return (keys[0].eye.into(), keys[0].target.into());
+        return (d3(keys[0].eye), d3(keys[0].target));
     }
     let times: Vec<f32> = keys.iter().map(|k| k.time).collect();
     let (i, u) = segment(&times, t, looped);
@@ -120,17 +122,22 @@ fn path(keys: &[CameraKey], t: f32, looped: bool) -> (Vec3, Vec3) {
     let i = i as isize;
     let spline = |f: fn(&CameraKey) -> [f32; 3]| {
         catmull_rom(
-            f(at(i - 1)).into(),
-            f(at(i)).into(),
-            f(at(i + 1)).into(),
-            f(at(i + 2)).into(),
-            u,
+            d3(f(at(i - 1))),
+            d3(f(at(i))),
+            d3(f(at(i + 1))),
+            d3(f(at(i + 2))),
+            f64::from(u),
         )
     };
     (spline(|k| k.eye), spline(|k| k.target))
 }
 
-fn catmull_rom(p0: Vec3, p1: Vec3, p2: Vec3, p3: Vec3, u: f32) -> Vec3 {
+/// A scene file's point, exactly, in f64.
+pub fn d3(v: [f32; 3]) -> DVec3 {
+    Vec3::from(v).as_dvec3()
+}
+
+fn catmull_rom(p0: DVec3, p1: DVec3, p2: DVec3, p3: DVec3, u: f64) -> DVec3 {
     let u2 = u * u;
     let u3 = u2 * u;
     0.5 * ((2.0 * p1)
@@ -139,32 +146,33 @@ fn catmull_rom(p0: Vec3, p1: Vec3, p2: Vec3, p3: Vec3, u: f32) -> Vec3 {
         + (3.0 * p1 - p0 - 3.0 * p2 + p3) * u3)
 }
 
-/// A point or direction at time `t`.
-pub fn position(motion: &Motion, t: f32) -> Vec3 {
+/// A point or direction at time `t` (in f64, as the eye).
+pub fn position(motion: &Motion, t: f32) -> DVec3 {
+    let t = f64::from(t);
     match motion {
-        Motion::Static(p) => Vec3::from(*p),
+        Motion::Static(p) => d3(*p),
         Motion::Orbit {
             centre,
             radius,
             speed,
             phase,
         } => {
-            let a = phase + speed * t;
-            Vec3::from(*centre) + *radius * Vec3::new(a.sin(), 0.0, a.cos())
+            let a = f64::from(*phase) + f64::from(*speed) * t;
+            d3(*centre) + f64::from(*radius) * DVec3::new(a.sin(), 0.0, a.cos())
         }
         Motion::Swing {
             centre,
             amplitude,
             rate,
-        } => Vec3::from(*centre) + Vec3::from(*amplitude) * (rate * t).sin(),
+        } => d3(*centre) + d3(*amplitude) * (f64::from(*rate) * t).sin(),
         Motion::Keyframes { keys, looped } => {
             let n = keys.len();
             if n == 1 {
-                return keys[0].1.into();
+                return d3(keys[0].1);
             }
             let times: Vec<f32> = keys.iter().map(|k| k.0).collect();
-            let (i, u) = segment(&times, t, *looped);
-            Vec3::from(keys[i].1).lerp(keys[i + 1].1.into(), u)
+            let (i, u) = segment(&times, t as f32, *looped);
+            d3(keys[i].1).lerp(d3(keys[i + 1].1), f64::from(u))
         }
     }
 }
@@ -195,13 +203,13 @@ mod tests {
     #[test]
     fn the_target_projects_to_the_image_centre() {
         let v = view(&seed_camera(), 1.0);
-        let (x, y) = v.project(Vec3::ZERO, 640, 360).unwrap();
+        let (x, y) = v.project(DVec3::ZERO, 640, 360).unwrap();
         assert!((x - 320.0).abs() < 1e-3 && (y - 180.0).abs() < 1e-3);
         // 90 degrees across: a point at 45 degrees right of the axis is on the edge.
-        let edge = v.eye + v.forward + v.right;
+        let edge = v.eye + (v.forward + v.right).as_dvec3();
         let (x, _) = v.project(edge, 640, 360).unwrap();
         assert!((x - 640.0).abs() < 1e-2);
-        assert!(v.project(v.eye - v.forward, 640, 360).is_none());
+        assert!(v.project(v.eye - v.forward.as_dvec3(), 640, 360).is_none());
     }
 
     #[test]
@@ -211,14 +219,14 @@ mod tests {
             amplitude: [5.0, 0.0, 0.0],
             rate: 5.0,
         };
-        assert_eq!(position(&swing, 0.0), Vec3::new(0.0, 10.0, 0.0));
-        assert!((position(&swing, 1.0).x - 5.0 * 5.0f32.sin()).abs() < 1e-5);
+        assert_eq!(position(&swing, 0.0), DVec3::new(0.0, 10.0, 0.0));
+        assert!((position(&swing, 1.0).x - 5.0 * 5.0f64.sin()).abs() < 1e-5);
         let keys = Motion::Keyframes {
             keys: vec![(0.0, [0.0; 3]), (2.0, [2.0, 0.0, 0.0])],
             looped: false,
         };
-        assert_eq!(position(&keys, 1.0), Vec3::new(1.0, 0.0, 0.0));
-        assert_eq!(position(&keys, 5.0), Vec3::new(2.0, 0.0, 0.0));
+        assert_eq!(position(&keys, 1.0), DVec3::new(1.0, 0.0, 0.0));
+        assert_eq!(position(&keys, 5.0), DVec3::new(2.0, 0.0, 0.0));
     }
 
     #[test]

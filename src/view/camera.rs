@@ -1,7 +1,7 @@
 //! The viewer's cameras: the scene's own, a free-flying one, and one that
 //! orbits a target under the mouse.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 use crate::scene::motion::View;
 
@@ -18,11 +18,11 @@ pub enum Mode {
 #[derive(Clone, Debug)]
 pub struct Camera {
     pub mode: Mode,
-    pub eye: Vec3,
+    pub eye: DVec3,
     /// Radians about Y (0 looks along -Z) and above the horizontal.
     pub yaw: f32,
     pub pitch: f32,
-    pub target: Vec3,
+    pub target: DVec3,
     pub distance: f32,
     /// Fly speed in units per second.
     pub speed: f32,
@@ -33,10 +33,10 @@ impl Camera {
     pub fn new() -> Self {
         Self {
             mode: Mode::Scene,
-            eye: Vec3::new(0.0, 0.0, 5.0),
+            eye: DVec3::new(0.0, 0.0, 5.0),
             yaw: 0.0,
             pitch: 0.0,
-            target: Vec3::ZERO,
+            target: DVec3::ZERO,
             distance: 5.0,
             speed: 3.0,
             tan_half_fov: 1.0,
@@ -52,8 +52,8 @@ impl Camera {
         self.tan_half_fov = from.tan_half_fov;
         if mode == Mode::Orbit {
             // Orbit the point the scene camera looks at, at its distance.
-            self.distance = from.eye.length().max(1.0);
-            self.target = from.eye + from.forward * self.distance;
+            self.distance = (from.eye.length() as f32).max(1.0);
+            self.target = from.eye + (from.forward * self.distance).as_dvec3();
         }
     }
 
@@ -67,10 +67,10 @@ impl Camera {
     pub fn view(&self, scene_view: View) -> View {
         match self.mode {
             Mode::Scene => scene_view,
-            Mode::Fly => View::look_at(self.eye, self.eye + self.forward(), 0.0)
+            Mode::Fly => View::look_at(self.eye, self.eye + self.forward().as_dvec3(), 0.0)
                 .with_tan_half_fov(self.tan_half_fov),
             Mode::Orbit => {
-                let eye = self.target - self.forward() * self.distance;
+                let eye = self.target - (self.forward() * self.distance).as_dvec3();
                 View::look_at(eye, self.target, 0.0).with_tan_half_fov(self.tan_half_fov)
             }
         }
@@ -100,7 +100,7 @@ impl Camera {
         let f = self.forward();
         let right = f.cross(Vec3::Y).normalize_or_zero();
         let step = (right * dir.x + Vec3::Y * dir.y + f * dir.z).normalize_or_zero();
-        self.eye += step * self.speed * seconds;
+        self.eye += (step * self.speed * seconds).as_dvec3();
     }
 }
 
@@ -116,7 +116,7 @@ mod tests {
 
     #[test]
     fn taking_over_keeps_the_view() {
-        let scene = View::look_at(Vec3::new(3.0, 2.0, 4.0), Vec3::ZERO, 90.0);
+        let scene = View::look_at(DVec3::new(3.0, 2.0, 4.0), DVec3::ZERO, 90.0);
         for mode in [Mode::Fly, Mode::Orbit] {
             let mut c = Camera::new();
             c.take_over(mode, &scene);
@@ -128,10 +128,10 @@ mod tests {
 
     #[test]
     fn flying_forward_moves_along_the_view() {
-        let scene = View::look_at(Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0), 90.0);
+        let scene = View::look_at(DVec3::ZERO, DVec3::new(0.0, 0.0, -1.0), 90.0);
         let mut c = Camera::new();
         c.take_over(Mode::Fly, &scene);
         c.fly(Vec3::new(0.0, 0.0, 1.0), 1.0);
-        assert!((c.eye - Vec3::new(0.0, 0.0, -3.0)).length() < 1e-4);
+        assert!((c.eye - DVec3::new(0.0, 0.0, -3.0)).length() < 1e-4);
     }
 }

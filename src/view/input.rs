@@ -121,8 +121,12 @@ mod tests {
     #[test]
     fn each_movement_key_moves_the_eye_its_way() {
         let views = [
-            View::look_at(Vec3::ZERO, Vec3::new(0.0, 0.0, -1.0), 90.0),
-            View::look_at(Vec3::new(1.0, 2.0, 3.0), Vec3::new(4.0, 1.0, 3.5), 60.0),
+            View::look_at(glam::DVec3::ZERO, glam::DVec3::new(0.0, 0.0, -1.0), 90.0),
+            View::look_at(
+                glam::DVec3::new(1.0, 2.0, 3.0),
+                glam::DVec3::new(4.0, 1.0, 3.5),
+                60.0,
+            ),
         ];
         for scene in views {
             let right = scene.forward.cross(Vec3::Y).normalize();
@@ -132,7 +136,7 @@ mod tests {
                 c.take_over(Mode::Fly, &scene);
                 let held = HashSet::from([key]);
                 c.fly(fly_axes(&held), 1.0);
-                let moved = c.eye - scene.eye;
+                let moved = (c.eye - scene.eye).as_vec3();
                 let want = axes[axis] * sign * c.speed;
                 assert!(
                     (moved - want).length() < 1e-4,

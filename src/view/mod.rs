@@ -646,14 +646,9 @@ fn draw(
     scene_view: &crate::scene::motion::View,
     mut ui: PanelFrame,
 ) -> Result<bool> {
-    let mut params = Params::from_scene(&r.controls.scene, r.controls.time);
     let view = r.steering.camera.view(*scene_view);
     r.record.last_view = Some(view);
-    params.eye = view.eye.to_array();
-    params.tan_half_fov = view.tan_half_fov;
-    params.right = view.right.to_array();
-    params.up = view.up.to_array();
-    params.forward = view.forward.to_array();
+    let params = Params::from_view(&r.controls.scene, r.controls.time, &view);
 
     let frame = r.record.frame;
     let last = cfg.frames.is_some_and(|n| frame + 1 >= n)
