@@ -101,7 +101,7 @@ fn far_from_the_origin_renders_as_the_seed_at_the_origin() {
 fn the_seed_scaled_up_and_down_renders_as_the_seed() {
     let seed = load("seed.ron");
     let up = load("hard/scaled_1e4.ron");
-    holds("scaled_1e4", &up, &naive(&up), &seed, 1.5, 20.0);
+    holds("scaled_1e4", &up, &naive(&up), &seed, 1.5, 10.0);
     // Down: with the seed's epsilon, larger than the scene, every ray hits
     // where it starts.
     let down = load("hard/scaled_1e-4.ron");
