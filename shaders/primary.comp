@@ -18,7 +18,8 @@ void main() {
     vec3 rd = cameraRay(pixel, PC.sample_index);
     March m = march(ro, rd);
     vec3 p = ro + rd * m.t;
-    vec3 n = m.hit ? estimateNormal(p, P.normal_epsilon, rd, m.t) : vec3(0.0);
+    bool stable = true;
+    vec3 n = m.hit ? estimateNormal(p, P.normal_epsilon, rd, m.t, stable) : vec3(0.0);
 #if DEBUG_VIEW == DEBUG_STEPS
     m.glow = float(m.steps);
 #elif DEBUG_VIEW == DEBUG_EXHAUSTED
@@ -29,6 +30,12 @@ void main() {
     writeGPixel(i, m.hit, m.t, n, m.glow);
     if (m.exhausted && PC.sample_index == 0u) {
         atomicAdd(tally[m.hit ? TALLY_EXHAUSTED_HITS : TALLY_EXHAUSTED_MISSES], 1u);
+    }
+    if (m.hit && m.t == 0.0 && PC.sample_index == 0u) {
+        atomicAdd(tally[TALLY_HITS_AT_START], 1u);
+    }
+    if (!stable && PC.sample_index == 0u) {
+        atomicAdd(tally[TALLY_UNSTABLE_NORMALS], 1u);
     }
 #ifdef WRITE_DEPTH
     if (PC.sample_index == 0u) {

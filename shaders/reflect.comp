@@ -20,7 +20,8 @@ vec3 traceOnce(vec3 ro, vec3 rd, out bool hit, out vec3 p, out vec3 n, out Surfa
     vec3 c = P.background;
     if (m.hit) {
         s = mapM(p).s;
-        n = estimateNormal(p, P.normal_epsilon, rd, m.t);
+        bool stable;
+        n = estimateNormal(p, P.normal_epsilon, rd, m.t, stable);
         float visible[MAX_LIGHTS] = allVisible();
 #if SHADOW_MODE > 0
         bool exhausted;

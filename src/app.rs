@@ -119,6 +119,9 @@ fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()
     // Ctrl-C stops between frames: the frame at hand is written whole.
     crate::interrupt::install();
     let total = config.frame_count();
+    if let Some(w) = crate::check::precision_warning(&scene, config.frame(0).0) {
+        eprintln!("marcher: warning: {w}");
+    }
     // What the frames counted that makes them less than trustworthy, said
     // once at the end (for a sequence, summed over its frames).
     let mut tally = crate::render::Tally::default();

@@ -7,6 +7,9 @@
 //!   it declares, and for the whole scene against 1.
 //! - `finite`: no NaN or infinite distance or pixel.
 //! - `exhausted`: the share of rays that ran out of steps.
+//! - `normals`: the share of hits whose normal does not hold with closer
+//!   taps.
+//! - `repetition`: repeated children against their cells.
 //! - `precision`: the hit epsilon against the float spacing where the
 //!   scene is.
 //! - `stability`: the eye moved by 1e-4 of its distance to what it looks at
@@ -76,6 +79,142 @@ impl std::fmt::Display for Failed {
 }
 
 impl std::error::Error for Failed {}
+
+/// The share (%) of hits whose normal does not hold with closer taps past
+/// which `normals` fails (measured: a thin onion shell 23%, the fractal
+/// gallery scene 2.5%, the seed 0.002%).
+const UNSTABLE_NORMALS: f64 = 5.0;
+
+/// Repeated children against their cells: one that reaches past its cell
+/// is evaluated in the neighbouring cells it reaches (robust march), or
+/// cut at the wall (the naive one); one of unknown bounds (a `Glsl` node,
+/// an endless shape) cannot be told.
+fn repetition(scene: &Scene) -> Finding {
+    use crate::scene::bounds;
+    let (mut crossing, mut unknown, mut too_far, mut all) = (0, 0, 0, 0);
+    scene.file.root.walk(&mut |n| {
+        let (period, of) = match n {
+            Node::Repeat { period, of } | Node::RepeatBounded { period, of, .. } => (period, of),
+            _ => return,
+        };
+        all += 1;
+        let b = bounds::bounds(of);
+        match bounds::copies_needed(*period, b) {
+            Some(r) if r.iter().any(|a| a != &[0, 0]) => crossing += 1,
+            Some(_) => {}
+            None if b.is_none() => unknown += 1,
+            None => too_far += 1,
+        }
+    });
+    let robust = scene.file.march.robust;
+    let (verdict, what, hint) = if too_far > 0 {
+        (
+            Verdict::Fail,
+            format!("{too_far} repeated children reach more than 3 cells past their own"),
+            "marcher evaluates one copy of them, and the copies they reach into are cut: a \
+             larger period, or the copies as an explicit union"
+                .to_string(),
+        )
+    } else if crossing > 0 && !robust {
+        (
+            Verdict::Fail,
+            format!("{crossing} repeated children reach past their cells"),
+            "the naive march (`robust: false`) cuts them at the cell walls".to_string(),
+        )
+    } else if unknown > 0 {
+        (
+            Verdict::Pass,
+            format!(
+                "{unknown} of {all} repetitions have children of unknown bounds (a Glsl node or \
+                 an endless shape): they must stay inside their cells"
+            ),
+            String::new(),
+        )
+    } else if crossing > 0 {
+        (
+            Verdict::Pass,
+            format!(
+                "{crossing} of {all} repeated children reach past their cells: evaluated in the \
+                 neighbouring cells they reach"
+            ),
+            String::new(),
+        )
+    } else {
+        (
+            Verdict::Pass,
+            format!("{all} repetitions, each child inside its cell"),
+            String::new(),
+        )
+    };
+    Finding {
+        check: "repetition",
+        verdict,
+        what,
+        hint,
+    }
+}
+
+/// How far ahead the camera looks: to its target where it has one.
+fn look_distance(scene: &Scene) -> f32 {
+    match &scene.file.camera {
+        Camera::Orbit { distance, .. } => *distance,
+        Camera::LookAt { eye, target, .. } => (Vec3::from(*target) - Vec3::from(*eye)).length(),
+        Camera::Path { .. } => 10.0,
+    }
+    .max(1e-3)
+}
+
+/// float32 where the scene is seen.
+struct Seen {
+    /// The spacing, as the shaders' spacingAt counts it.
+    spacing: f32,
+    /// The largest coordinate it is taken at.
+    extent: f64,
+    /// What that is measured from.
+    origin: &'static str,
+}
+
+/// As the shaders' spacingAt: 2^-23 of the largest coordinate in the frame
+/// the march evaluates in (camera-relative far from the origin,
+/// `scene::frame`), plus the largest offset a node's point is moved by,
+/// at the eye and where it looks.
+fn seen(scene: &Scene, view: &crate::scene::motion::View) -> Seen {
+    let centre = view.eye + (view.forward * look_distance(scene)).as_dvec3();
+    let anchor = frame::anchor(&scene.file, view.eye);
+    let origin = if anchor == glam::DVec3::ZERO {
+        "the origin"
+    } else {
+        "the eye"
+    };
+    let extent = (view.eye - anchor)
+        .abs()
+        .max_element()
+        .max((centre - anchor).abs().max_element())
+        + frame::Frame::of(&scene.file.root).reach(anchor);
+    Seen {
+        spacing: (extent * f64::from(f32::EPSILON)) as f32,
+        extent,
+        origin,
+    }
+}
+
+/// `render`'s warning where the hit epsilon is below float32's spacing
+/// where the scene is seen at time `t` (marcher uses the spacing there).
+pub fn precision_warning(scene: &Scene, t: f32) -> Option<String> {
+    let Seen {
+        spacing,
+        extent,
+        origin,
+    } = seen(scene, &scene.view(t));
+    let eps = scene.file.march.hit_epsilon;
+    (eps < spacing).then(|| {
+        format!(
+            "the hit epsilon {eps} is below float32's spacing {spacing:.3e} where the scene is \
+             ({extent:.3e} from {origin}): marcher uses the spacing there (`marcher check` says \
+             more)"
+        )
+    })
+}
 
 /// What to check at.
 #[derive(Clone, Debug)]
@@ -157,13 +296,7 @@ fn glsl_nodes(scene: &Scene) -> Vec<(usize, f32)> {
 pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<Vec<Finding>> {
     let mut out = Vec::new();
     let view = scene.view(cfg.time);
-    // How far ahead the camera looks: to its target where it has one.
-    let target_distance = match &scene.file.camera {
-        Camera::Orbit { distance, .. } => *distance,
-        Camera::LookAt { eye, target, .. } => (Vec3::from(*target) - Vec3::from(*eye)).length(),
-        Camera::Path { .. } => 10.0,
-    }
-    .max(1e-3);
+    let target_distance = look_distance(scene);
     let centre = view.eye + (view.forward * target_distance).as_dvec3();
 
     // Each Glsl node against what it declares, in its own frame.
@@ -268,22 +401,44 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
         },
     });
 
-    // The hit epsilon against float32 where the scene is seen, as the
-    // shaders' spacingAt counts it: 2^-23 of the largest coordinate in the
-    // frame the march evaluates in (camera-relative far from the origin,
-    // `scene::frame`), plus the largest offset a node's point is moved by.
-    let anchor = frame::anchor(&scene.file, view.eye);
-    let origin = if anchor == glam::DVec3::ZERO {
-        "the origin"
-    } else {
-        "the eye"
-    };
-    let extent = (view.eye - anchor)
-        .abs()
-        .max_element()
-        .max((centre - anchor).abs().max_element())
-        + frame::Frame::of(&scene.file.root).reach(anchor);
-    let spacing = (extent * f64::from(f32::EPSILON)) as f32;
+    // Normals: they hold with taps ten times closer.
+    let hit_pixels = frame
+        .depth
+        .as_deref()
+        .unwrap_or_default()
+        .iter()
+        .filter(|d| **d >= 0.0)
+        .count()
+        .max(1);
+    let unstable = 100.0 * f64::from(t.unstable_normals) / hit_pixels as f64;
+    out.push(Finding {
+        check: "normals",
+        verdict: if unstable > UNSTABLE_NORMALS {
+            Verdict::Fail
+        } else {
+            Verdict::Pass
+        },
+        what: format!(
+            "{} of the hits ({unstable:.2}%) have a normal that turns by more than 10 degrees, \
+             its gradient a third longer, with taps ten times closer",
+            t.unstable_normals
+        ),
+        hint: if unstable > UNSTABLE_NORMALS {
+            "the normal's taps straddle features thinner than they are apart (a thin shell \
+             shades in rings): a smaller `march.normal_epsilon`"
+                .into()
+        } else {
+            String::new()
+        },
+    });
+
+    out.push(repetition(scene));
+
+    let Seen {
+        spacing,
+        extent,
+        origin,
+    } = seen(scene, &view);
     let eps = scene.file.march.hit_epsilon;
     // And against the scene where the eye is: within the epsilon of a
     // surface, every ray hits at t = 0.

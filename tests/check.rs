@@ -36,7 +36,15 @@ fn every_gallery_and_hard_scene_passes() {
         let (code, out) = check(&[path.to_str().unwrap()], dir.path());
         assert_eq!(code, Some(0), "{}: {out}", path.display());
         assert!(!out.contains("FAIL"), "{out}");
-        for name in ["lipschitz", "finite", "exhausted", "precision", "stability"] {
+        for name in [
+            "lipschitz",
+            "finite",
+            "exhausted",
+            "normals",
+            "repetition",
+            "precision",
+            "stability",
+        ] {
             assert!(out.contains(name), "{name} missing: {out}");
         }
     }
@@ -139,4 +147,36 @@ fn nan_and_exhausted_rays_fail_and_json_says_so() {
     };
     assert_eq!(verdict("finite"), ["fail"], "{out}");
     assert_eq!(verdict("exhausted"), ["fail"], "{out}");
+}
+
+/// Repetition: the hard case's children cross their cells, which the
+/// robust march evaluates (a pass that says so) and the naive one cuts (a
+/// failure).
+#[test]
+fn repeated_children_past_their_cells_are_said_and_fail_the_naive_march() {
+    let dir = tempfile::tempdir().unwrap();
+    let case =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard/repeat_across.ron");
+    let (code, out) = check(&[case.to_str().unwrap()], dir.path());
+    assert_eq!(code, Some(0), "{out}");
+    assert!(
+        out.lines().any(|l| l.starts_with("pass  repetition")
+            && l.contains("2 of 2 repeated children reach past their cells")),
+        "{out}"
+    );
+    let text = std::fs::read_to_string(&case)
+        .unwrap()
+        .replace("march: (", "march: (robust: false, ");
+    assert!(
+        text.contains("robust: false"),
+        "the case has no march settings"
+    );
+    std::fs::write(dir.path().join("naive.ron"), text).unwrap();
+    let (code, out) = check(&["naive.ron"], dir.path());
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("FAIL  repetition") && l.contains("cuts them")),
+        "{out}"
+    );
 }

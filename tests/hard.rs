@@ -227,6 +227,21 @@ fn an_eye_inside_a_solid_and_a_glow_gives_a_defined_picture() {
     assert!(off(&f, &frame(&moved)) < 0.5);
 }
 
+/// Not solved: a shell thinner than the normal's taps shades in rings
+/// (`check` fails `normals` on it: tests/check.rs). The smaller normal
+/// epsilon `check` points to renders it as the plain ball.
+#[test]
+fn a_thin_shell_needs_the_normal_epsilon_check_asks_for() {
+    let onion = load("hard/warn/thin_onion.ron");
+    let fine = with(&onion, |s| s.file.march.normal_epsilon = Some(1e-6));
+    let ball = with(&onion, |s| {
+        if let Node::Union(v) = &mut s.file.root {
+            v[0] = Node::Sphere { radius: 1.0 };
+        }
+    });
+    holds("thin_onion", &fine, &onion, &ball, 1.0, 10.0);
+}
+
 #[test]
 fn degenerate_epsilons_are_floored_and_still_make_the_seed() {
     let seed = load("seed.ron");

@@ -83,7 +83,7 @@ fn rays_out_of_steps_next_to_a_surface_are_shaded_as_hits() {
 /// `render` says so, in one line each, with the numbers; a clean frame
 /// says nothing.
 #[test]
-fn render_warns_about_exhausted_rays_and_nonfinite_pixels() {
+fn render_warns_about_exhausted_rays_nonfinite_pixels_and_epsilons_out_of_scale() {
     let dir = tempfile::tempdir().unwrap();
     let run = |text: &str| {
         let scene = dir.path().join("s.ron");
@@ -110,6 +110,22 @@ fn render_warns_about_exhausted_rays_and_nonfinite_pixels() {
          Point(position: Static((0, 5, 5)), intensity: 3e38)], root: Sphere(radius: 2))",
     );
     assert!(err.contains("came out NaN or infinite"), "{err}");
+    // Epsilons out of scale: below float32's spacing where the scene is
+    // (1e-9 at 9 units, where the spacing is 1e-6), and larger than the
+    // whole scene (every ray hits where it starts).
+    let err = run("Scene(march: (hit_epsilon: 1e-9), root: Sphere(radius: 1))");
+    assert!(
+        err.contains("warning: the hit epsilon 0.000000001 is below float32's spacing"),
+        "{err}"
+    );
+    let err = run(
+        "Scene(camera: LookAt(eye: (0, 0, 0.0008), target: (0, 0, 0), fov: 60), \
+         march: (hit_epsilon: 0.001, max_distance: 0.01), root: Sphere(radius: 0.0001))",
+    );
+    assert!(
+        err.contains("warning: 1200 rays (100.00% of pixels) hit where they started"),
+        "{err}"
+    );
     let err = run("Scene(root: Sphere(radius: 1))");
     assert!(!err.contains("warning"), "{err}");
 }

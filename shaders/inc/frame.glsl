@@ -29,6 +29,8 @@ layout(set = 0, binding = BINDING_OUTPUT) uniform writeonly image2D out_image;
 #define TALLY_NONFINITE 2
 #define TALLY_NONFINITE_DISTANCES 3
 #define TALLY_EXHAUSTED_SHADOWS 4
+#define TALLY_UNSTABLE_NORMALS 5
+#define TALLY_HITS_AT_START 6
 
 // The debug views (DEBUG_VIEW, from `--debug`): the primary pass writes
 // what the view shows into the g-buffer's glow slot, the composite pass

@@ -115,7 +115,15 @@ vec3 gradientAt(vec3 p, float h) {
 // onion shell of 1e-6 seen with taps 1e-3 apart: the two sides cancel,
 // and the normal would be noise), so the robust march tries again with
 // taps ten times closer, down to the float spacing.
-vec3 estimateNormal(vec3 p, float h, vec3 rd, float t) {
+//
+// `stable` says whether the normal holds with taps ten times closer still:
+// false where it turns by more than 10 degrees and the gradient grows by a
+// third, the mark of taps that straddle a feature and partly cancel (a
+// shell thinner than they are apart shades in rings). Detail finer than
+// the taps turns the normal too, without the growth (a fractal's: 2.5% of
+// the hits on `fractal`, the onion 23%). Only an instrumented build
+// (`check`, `profile`: WRITE_DEPTH) looks, uncounted; elsewhere it is true.
+vec3 estimateNormal(vec3 p, float h, vec3 rd, float t, out bool stable) {
     float pixel = 2.0 * P.tan_half_fov / float(P.width);
     float finest = 2.0 * spacingAt(p);
     h = max(max(h, P.footprint_epsilon * pixel * t), finest);
@@ -128,6 +136,19 @@ vec3 estimateNormal(vec3 p, float h, vec3 rd, float t) {
 #endif
     float len;
     vec3 n = unitOf(g, len);
+    stable = true;
+#ifdef WRITE_DEPTH
+#ifdef COUNT_EVALS
+    uint evals = g_evals;
+#endif
+    float closer_len;
+    vec3 closer = unitOf(gradientAt(p, max(0.1 * h, finest)), closer_len);
+    stable = !(finiteValue(len) && len > 0.0 && finiteValue(closer_len) && closer_len > 0.0) ||
+             dot(n, closer) > 0.985 || len > 0.75 * closer_len;
+#ifdef COUNT_EVALS
+    g_evals = evals;
+#endif
+#endif
     return finiteValue(len) && len > 0.0 ? n : -rd;
 }
 

@@ -79,7 +79,7 @@ bool finiteValue(float x) {
 // gives its material), and the frame counts it (TALLY_NONFINITE_DISTANCES;
 // the probe, which has no tally, does not).
 #ifndef PROBE
-layout(std430, set = 0, binding = BINDING_TALLY) buffer Tally { uint tally[5]; };
+layout(std430, set = 0, binding = BINDING_TALLY) buffer Tally { uint tally[7]; };
 #define NOTE_NONFINITE_DISTANCE() atomicAdd(tally[3], 1u)
 #else
 #define NOTE_NONFINITE_DISTANCE()

@@ -101,6 +101,14 @@ pub struct Tally {
     /// Pixels with a shadow ray out of steps before its light (blocked
     /// next to geometry, lit otherwise).
     pub exhausted_shadows: u32,
+    /// Hit pixels whose normal turns by more than 10 degrees, and whose
+    /// gradient grows by a third, with taps ten times closer: taps that
+    /// straddle a feature thinner than they are apart. Counted only by an
+    /// instrumented renderer (`check`, `profile`), 0 otherwise.
+    pub unstable_normals: u32,
+    /// Rays that hit where they started: the eye inside a solid, or within
+    /// the hit epsilon of a surface (an epsilon larger than the scene).
+    pub hits_at_start: u32,
 }
 
 impl Tally {
@@ -119,6 +127,15 @@ impl Tally {
                 share(out),
                 self.exhausted_hits,
                 self.exhausted_misses
+            ));
+        }
+        if u64::from(self.hits_at_start) * 2 > pixels {
+            v.push(format!(
+                "{} rays ({:.2}% of pixels) hit where they started: the eye is inside a solid, or \
+                 within the hit epsilon of a surface (an epsilon larger than the scene's \
+                 features makes every ray hit at once)",
+                self.hits_at_start,
+                share(self.hits_at_start)
             ));
         }
         if self.exhausted_shadows > 0 {
@@ -163,6 +180,8 @@ impl Tally {
         self.nonfinite_pixels += other.nonfinite_pixels;
         self.nonfinite_distances += other.nonfinite_distances;
         self.exhausted_shadows += other.exhausted_shadows;
+        self.unstable_normals += other.unstable_normals;
+        self.hits_at_start += other.hits_at_start;
     }
 }
 

@@ -17,7 +17,7 @@ use crate::vulkan::{
 };
 
 /// The tally's size: five counters (frame.glsl's `TALLY_*`).
-const TALLY_BYTES: u64 = 20;
+const TALLY_BYTES: u64 = 28;
 
 struct Pass {
     name: &'static str,
@@ -250,6 +250,8 @@ impl Renderer {
             nonfinite_pixels: words[2],
             nonfinite_distances: words[3],
             exhausted_shadows: words[4],
+            unstable_normals: words[5],
+            hits_at_start: words[6],
         }
     }
 
