@@ -114,7 +114,8 @@ vec3 gradientAt(vec3 p, float h) {
 // half that, the taps straddle a feature thinner than they are apart (an
 // onion shell of 1e-6 seen with taps 1e-3 apart: the two sides cancel,
 // and the normal would be noise), so the robust march tries again with
-// taps ten times closer, down to the float spacing.
+// taps ten times closer, down to the float spacing, until the length
+// stays (within 10%) from one try to the next.
 //
 // `stable` says whether the normal holds with taps ten times closer still:
 // false where it turns by more than 10 degrees and the gradient grows by a
@@ -131,7 +132,15 @@ vec3 estimateNormal(vec3 p, float h, vec3 rd, float t, out bool stable) {
 #if ROBUST
     for (int i = 0; i < 3 && !(length(g) > 0.5) && h > finest; i++) {
         h = max(0.1 * h, finest);
-        g = gradientAt(p, h);
+        vec3 closer = gradientAt(p, h);
+        // The same length ten times closer: a field whose gradient is
+        // short everywhere (a fractal's estimate, halved for safety), not
+        // taps that cancel. Closer still would only cost.
+        bool settled = abs(length(closer) - length(g)) < 0.1 * length(closer);
+        g = closer;
+        if (settled) {
+            break;
+        }
     }
 #endif
     float len;
