@@ -122,10 +122,18 @@ const VARIANTS: &[(&str, &[(&str, &str)])] = &[
             ("AA_SAMPLES", "4"),
             ("NORMAL_METHOD", "1"),
             ("LIGHT_COUNT", "8"),
+            ("BOUNDS_COUNT", "4"),
             ("DEBUG_VIEW", "1"),
         ],
     ),
-    ("[hard]", &[("SHADOW_MODE", "1"), ("DEBUG_VIEW", "2")]),
+    (
+        "[hard]",
+        &[
+            ("SHADOW_MODE", "1"),
+            ("DEBUG_VIEW", "2"),
+            ("BOUNDS_COUNT", "1"),
+        ],
+    ),
     (
         "[count]",
         &[

@@ -28,6 +28,9 @@
 #ifndef ROBUST
 #define ROBUST 1
 #endif
+#ifndef BOUNDS_COUNT
+#define BOUNDS_COUNT 0
+#endif
 #ifndef DEBUG_VIEW
 #define DEBUG_VIEW 0
 #endif

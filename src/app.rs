@@ -3,7 +3,7 @@
 use crate::render::Params;
 use anyhow::{Context as _, Result};
 
-use crate::cli::{Command, GalleryConfig, Opts, ProfileOpts, RenderConfig, SweepOpts};
+use crate::cli::{BenchOpts, Command, GalleryConfig, Opts, ProfileOpts, RenderConfig, SweepOpts};
 use crate::error::bad_input;
 use crate::render::{check_extent, check_workgroup, CompiledScene, Renderer};
 use crate::scene::Scene;
@@ -25,6 +25,7 @@ pub fn run(opts: Opts) -> Result<()> {
         Command::View(v) => crate::view::run(v.into_config(opts.device)?),
         Command::Profile(p) => profile(&p, opts.device.as_ref()),
         Command::Sweep(s) => sweep(&s, opts.device.as_ref()),
+        Command::Bench(b) => bench(&b, opts.device.as_ref()),
         Command::Check(c) => check(&c, opts.device.as_ref()),
     }
 }
@@ -263,6 +264,69 @@ fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> 
         return Ok(());
     }
     print!("{}", crate::profile::workgroup_table(&profiles));
+    Ok(())
+}
+
+/// The scenes `bench` runs when none is named: the seed and four of the
+/// gallery's.
+const BENCH_SCENES: [&str; 4] = [
+    "scenes/blend.ron",
+    "scenes/fractal.ron",
+    "scenes/infinite.ron",
+    "scenes/mirrors.ron",
+];
+
+fn bench(opts: &BenchOpts, selector: Option<&DeviceSelector>) -> Result<()> {
+    use crate::profile::bench;
+    let cfg = opts.config()?;
+    let scenes = if opts.scenes.is_empty() {
+        let mut v = vec![Scene::seed()];
+        for p in BENCH_SCENES {
+            v.push(load_scene(Some(std::path::Path::new(p))).map_err(|e| {
+                bad_input(format!(
+                    "{e} (with no scene named, bench runs the gallery's from the checkout)"
+                ))
+            })?);
+        }
+        v
+    } else {
+        opts.scenes
+            .iter()
+            .map(|p| load_scene(Some(p)))
+            .collect::<Result<Vec<_>>>()?
+    };
+    let device = Device::open(selector)?;
+    check_extent(&device, cfg.width, cfg.height).map_err(bad_input)?;
+    if !device.adapter.timestamps {
+        anyhow::bail!(
+            "{} cannot write timestamps, so a bench cannot time anything",
+            device.adapter.name
+        );
+    }
+    let bar = indicatif::ProgressBar::new(scenes.len() as u64 * u64::from(cfg.rounds) * 2);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut out = bench::Bench {
+        device: device.adapter.name.clone(),
+        width: cfg.width,
+        height: cfg.height,
+        frames: cfg.frames,
+        rounds: cfg.rounds,
+        scenes: Vec::new(),
+    };
+    for scene in &scenes {
+        bar.set_message(scene.path.display().to_string());
+        out.scenes
+            .push(bench::bench_scene(&device, scene, &cfg, &|| bar.inc(1))?);
+    }
+    bar.finish_and_clear();
+    if opts.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        print!("{}", bench::table(&out));
+    }
     Ok(())
 }
 

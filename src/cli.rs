@@ -41,6 +41,9 @@ pub enum Command {
     Profile(ProfileOpts),
     /// What accuracy costs in time: sweep each accuracy knob against a reference render.
     Sweep(SweepOpts),
+    /// Plain sphere tracing against the fast method, in interleaved rounds: time, evaluations
+    /// and error against a reference, per scene.
+    Bench(BenchOpts),
     /// Check a scene's invariants (Lipschitz bounds, finite values, exhausted rays, precision,
     /// stability): one line each, exit 1 when one fails.
     Check(CheckOpts),
@@ -223,6 +226,45 @@ pub struct ProfileOpts {
     /// Leave out an effect the scene lists, to see what it costs (repeatable).
     #[arg(long, value_name = "EFFECT", value_enum)]
     pub without: Vec<crate::scene::types::EffectKind>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct BenchOpts {
+    /// Scene files (RON); the seed and scenes/{blend,fractal,infinite,mirrors}.ron when absent.
+    pub scenes: Vec<PathBuf>,
+    #[arg(long, default_value_t = 640, allow_negative_numbers = true)]
+    pub width: u32,
+    #[arg(long, default_value_t = 360, allow_negative_numbers = true)]
+    pub height: u32,
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub time: f32,
+    /// Timed frames per method in each round.
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
+    pub frames: u32,
+    /// Rounds, each timing plain then fast.
+    #[arg(long, default_value_t = 4, allow_negative_numbers = true)]
+    pub rounds: u32,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+impl BenchOpts {
+    pub fn config(&self) -> Result<crate::profile::bench::BenchConfig> {
+        size_and_time(self.width, self.height, self.time)?;
+        if self.frames == 0 || self.rounds == 0 {
+            return Err(bad_input("--frames and --rounds must be at least 1"));
+        }
+        at_most_timed("--frames", u64::from(self.frames) * u64::from(self.rounds))?;
+        Ok(crate::profile::bench::BenchConfig {
+            width: self.width,
+            height: self.height,
+            time: self.time,
+            frames: self.frames,
+            rounds: self.rounds,
+            workgroup: crate::render::DEFAULT_WORKGROUP,
+        })
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -555,6 +597,7 @@ pub fn parse_values(arg: &str) -> Result<(Knob, Vec<Value>)> {
         out.push(match knob.kind() {
             Kind::NormalEstimator => Value::Normal(named_value(knob, item, "an estimator")?),
             Kind::ShadowMethod => Value::Shadow(named_value(knob, item, "a method")?),
+            Kind::MarchMethod => Value::Method(named_value(knob, item, "a march method")?),
             // Checked (whole numbers for counts) with the scene.
             Kind::Number | Kind::Count => Value::Number(parse_number(knob, item)?),
         });
@@ -569,7 +612,7 @@ pub fn parse_values(arg: &str) -> Result<(Knob, Vec<Value>)> {
 pub fn parse_range(arg: &str) -> Result<(Knob, Vec<Value>)> {
     let (knob, range) = knob_arg(arg, "--range")?;
     let count = match knob.kind() {
-        Kind::NormalEstimator | Kind::ShadowMethod => {
+        Kind::NormalEstimator | Kind::ShadowMethod | Kind::MarchMethod => {
             return Err(bad_input(format!(
                 "{} has no range; name its values with --values",
                 knob.name()

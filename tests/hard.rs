@@ -10,7 +10,7 @@
 mod common;
 
 use marcher::render::Frame;
-use marcher::scene::types::Node;
+use marcher::scene::types::{Method, Node};
 use marcher::scene::Scene;
 
 const W: u32 = 160;
@@ -46,15 +46,23 @@ fn naive(scene: &Scene) -> Scene {
 
 /// The case against its truth: within `good` % as marcher renders it, past
 /// `bad` % with the naive setting.
+///
+/// With `march.method: Fast` too (rays cut to the top-level bounds), against
+/// its truth marched the same way (a strict march from the same first
+/// steps agrees with a short one where both stop early): the hard cases
+/// guard it as they guard the default.
 fn holds(name: &str, case: &Scene, naive: &Scene, truth: &Scene, good: f64, bad: f64) {
     let t = frame(truth);
     let robust = off(&frame(case), &t);
+    let fast_of = |s: &Scene| with(s, |s| s.file.march.method = Method::Fast);
+    let fast = off(&frame(&fast_of(case)), &frame(&fast_of(truth)));
     let plain = off(&frame(naive), &t);
-    println!("{name}: {robust:.2}% of pixels off the truth, naive {plain:.2}%");
+    println!("{name}: {robust:.2}% of pixels off the truth (fast {fast:.2}%), naive {plain:.2}%");
     assert!(
         robust <= good,
         "{name}: {robust:.2}% off (naive {plain:.2}%)"
     );
+    assert!(fast <= good, "{name}: the fast method is {fast:.2}% off");
     assert!(
         plain >= bad,
         "{name}: the naive setting is only {plain:.2}% off"

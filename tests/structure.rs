@@ -162,7 +162,7 @@ fn the_uniform_block_is_the_same_in_rust_and_glsl() {
         max_distance, ambient, diffuse, specular, shininess, glow_color, glow_intensity,
         background, glow_radius, normal_epsilon, attenuation, shadow_k, ao_distance, ao_strength,
         footprint_epsilon, shadow_epsilon, max_steps, shadow_steps, width, height, unused, anchor,
-        anchor_reach, lights, materials, anchors);
+        anchor_reach, lights, materials, anchors, bounds);
     let rust_light = members!(LightParams: position, directional, color, unused);
     let rust_material = members!(MaterialParams: color, emission, second_color, reflectivity,
         ambient, diffuse, specular, shininess, texture_scale, glows, level_count, unused, levels);
@@ -251,11 +251,19 @@ fn the_uniform_block_is_the_same_in_rust_and_glsl() {
         "anchors: length"
     );
     assert_eq!(stride, Some(16), "anchors: stride");
+    // The regions rays are cut to: two vec4s each.
+    let (n, stride, _) = array("bounds");
+    assert_eq!(
+        n,
+        Some(marcher::limits::MAX_BOUNDS as u32),
+        "bounds: length"
+    );
+    assert_eq!(stride, Some(32), "bounds: stride");
     // The block ends where Rust's struct does.
     let last = block.members.last().unwrap();
-    assert_eq!(last.name.as_deref(), Some("anchors"));
+    assert_eq!(last.name.as_deref(), Some("bounds"));
     assert_eq!(
-        last.offset.unwrap() + marcher::limits::MAX_ANCHORS * 16,
+        last.offset.unwrap() + marcher::limits::MAX_BOUNDS * 32,
         size_of::<Params>()
     );
 }

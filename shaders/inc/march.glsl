@@ -29,6 +29,79 @@ float spacingAt(vec3 p) {
 #endif
 }
 
+#if BOUNDS_COUNT > 0
+// Rays cut to the scene's top-level bounds (the fast method: P.bounds,
+// scene::bounds::Region): each ray is marched from where it first comes
+// within `margin` of a region (a glowing one's reach counted too) to where
+// it leaves the last; a ray that meets none costs no evaluation. Outside
+// every region no surface is nearer than the margin, so no step there
+// could hit; the steps between are those of plain sphere tracing. (Also
+// jumping the gaps between regions took 9% fewer evaluations on the seed
+// and, checked at every step, made lavapipe's shadow pass half as slow
+// again: its 8-wide lanes wait for the slowest one anyway.)
+
+// The stretch [x, y] of ro + t rd (t >= 0) within `margin` of region i,
+// or y < x where there is none.
+vec2 regionSpan(int i, vec3 ro, vec3 rd, float margin) {
+    BoundParams b = P.bounds[i];
+    if (b.lo.w < 0.5) {
+        // A box: the slabs' overlap.
+        vec3 safe = vec3(abs(rd.x) < 1e-20 ? 1e-20 : rd.x,
+                         abs(rd.y) < 1e-20 ? 1e-20 : rd.y,
+                         abs(rd.z) < 1e-20 ? 1e-20 : rd.z);
+        vec3 t0 = (b.lo.xyz - margin - ro) / safe;
+        vec3 t1 = (b.hi.xyz + margin - ro) / safe;
+        vec3 near = min(t0, t1);
+        vec3 far = max(t0, t1);
+        return vec2(max(max(near.x, near.y), max(near.z, 0.0)), min(far.x, min(far.y, far.z)));
+    }
+    // A half-space: where dot(p, n) - offset <= margin.
+    float a = dot(ro, b.lo.xyz) - b.hi.x - margin;
+    float s = dot(rd, b.lo.xyz);
+    if (abs(s) < 1e-20) {
+        return a <= 0.0 ? vec2(0.0, 1e30) : vec2(1.0, 0.0);
+    }
+    float t = -a / s;
+    return s < 0.0 ? vec2(max(t, 0.0), 1e30) : vec2(0.0, t);
+}
+
+// Every region's stretch, glowing regions within `glow` more.
+void raySpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {
+    for (int i = 0; i < BOUNDS_COUNT; i++) {
+        spans[i] = regionSpan(i, ro, rd, margin + P.bounds[i].hi.w * glow);
+    }
+}
+
+// Where to march from at or after t: t inside a stretch, else the next
+// stretch's start (1e30 where none is left).
+float nextInSpans(vec2 spans[BOUNDS_COUNT], float t) {
+    float next = 1e30;
+    for (int i = 0; i < BOUNDS_COUNT; i++) {
+        vec2 s = spans[i];
+        if (s.x <= s.y) {
+            if (t >= s.x && t <= s.y) {
+                return t;
+            }
+            if (s.x > t) {
+                next = min(next, s.x);
+            }
+        }
+    }
+    return next;
+}
+
+// The end of the last stretch (-1 where the ray meets none).
+float lastExit(vec2 spans[BOUNDS_COUNT]) {
+    float end = -1.0;
+    for (int i = 0; i < BOUNDS_COUNT; i++) {
+        if (spans[i].x <= spans[i].y) {
+            end = max(end, spans[i].y);
+        }
+    }
+    return end;
+}
+#endif
+
 // Glow integrates a density (1 - d/R)^2 over path length while the ray is
 // within R of a glowing surface, divided by R so that the radius sets the
 // halo's width and the intensity its brightness. Integrating over length
@@ -50,6 +123,14 @@ March march(vec3 ro, vec3 rd) {
     float footprint = P.footprint_epsilon * pixel;
     March m = March(0.0, 0.0, false, false, 0u);
     float last = 1e30;
+#if BOUNDS_COUNT > 0
+    vec2 spans[BOUNDS_COUNT];
+    // Within a hit's tolerance of a region, or a glow's radius.
+    float margin = 2.0 * max(P.hit_epsilon, footprint * max_t) + 4.0 * spacingAt(ro + rd * max_t);
+    raySpans(ro, rd, margin, GLOW == 1 ? P.glow_radius : 0.0, spans);
+    max_t = min(max_t, lastExit(spans));
+    m.t = nextInSpans(spans, 0.0);
+#endif
     // The ray length is tested in the loop's condition, not by a break
     // after the step: a loop bound made of uniforms alone makes lavapipe
     // (Mesa 22.3) compile a new copy of the shader with the value inlined
@@ -189,6 +270,15 @@ float shadow(vec3 ro, vec3 rd, float max_t, inout bool exhausted) {
     // only hard shadows are relaxed.
     float omega = SHADOW_MODE == 1 ? 1.9 : 1.0;
     float step_taken = 0.0;
+#if BOUNDS_COUNT > 0
+    vec2 spans[BOUNDS_COUNT];
+    // Within the hit tolerance of a region; for soft shadows, where the
+    // penumbra can reach (k d / t < 1 needs d < t / k).
+    float margin = 2.0 * max(eps, spacingAt(ro + rd * max_t)) + (SHADOW_MODE >= 2 ? max_t / max(k, 1e-6) : 0.0);
+    raySpans(ro, rd, margin, 0.0, spans);
+    max_t = min(max_t, lastExit(spans));
+    t = min(nextInSpans(spans, 0.0), max_t);
+#endif
     for (uint i = 0u; i < P.shadow_steps && t < max_t; i++) {
         vec3 q = ro + rd * t;
         float d = mapD(q);

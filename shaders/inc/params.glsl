@@ -31,6 +31,14 @@ struct MaterialParams {
     vec4 levels[MAX_LEVEL_COLORS];
 };
 
+// A top-level region a ray is cut to (render::params::BoundParams): a box
+// from lo to hi (lo.w 0), or the half-space dot(p, lo.xyz) <= hi.x (lo.w
+// 1); hi.w 1 where a glowing material reaches it.
+struct BoundParams {
+    vec4 lo;
+    vec4 hi;
+};
+
 // Rows of 16 bytes: a vec3 and a scalar, or four scalars.
 layout(std140, set = 0, binding = BINDING_PARAMS) uniform Params {
     vec3 eye;              // in the marching frame: the origin when camera-relative
@@ -66,6 +74,7 @@ layout(std140, set = 0, binding = BINDING_PARAMS) uniform Params {
     LightParams lights[MAX_LIGHTS];     // point lights' positions in the marching frame
     MaterialParams materials[MAX_MATERIALS];
     vec4 anchors[MAX_ANCHORS]; // xyz: the offsets giving nodes their own points (scene::frame)
+    BoundParams bounds[MAX_BOUNDS]; // the first BOUNDS_COUNT, in the marching frame
 } P;
 
 // NaN or infinity, tested on the bits: drivers may fold isnan() and

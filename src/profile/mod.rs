@@ -1,6 +1,7 @@
 //! Measuring: per-pass GPU time over many frames (`profile`), and what
 //! each accuracy setting costs in time and leaves in error (`sweep`).
 
+pub mod bench;
 pub mod metrics;
 pub mod plot;
 pub mod sweep;

@@ -14,7 +14,9 @@ use serde::Serialize;
 use super::metrics::{compare, ErrorMetrics};
 use super::Stats;
 use crate::render::{CodeKey, CompiledScene, Frame, Renderer};
-use crate::scene::types::{Effect, EffectKind, Node, NormalEstimator, SceneFile, ShadowMethod};
+use crate::scene::types::{
+    Effect, EffectKind, Method, Node, NormalEstimator, SceneFile, ShadowMethod,
+};
 use crate::scene::Scene;
 use crate::vulkan::Device;
 
@@ -24,6 +26,7 @@ pub enum Value {
     Number(f64),
     Normal(NormalEstimator),
     Shadow(ShadowMethod),
+    Method(Method),
 }
 
 impl std::fmt::Display for Value {
@@ -32,6 +35,7 @@ impl std::fmt::Display for Value {
             Value::Number(v) => write!(f, "{v}"),
             Value::Normal(n) => write!(f, "{n:?}"),
             Value::Shadow(m) => write!(f, "{m:?}"),
+            Value::Method(m) => write!(f, "{m:?}"),
         }
     }
 }
@@ -40,7 +44,7 @@ impl Value {
     fn number(self) -> f64 {
         match self {
             Value::Number(v) => v,
-            Value::Normal(_) | Value::Shadow(_) => 0.0,
+            Value::Normal(_) | Value::Shadow(_) | Value::Method(_) => 0.0,
         }
     }
 }
@@ -51,6 +55,8 @@ impl Value {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
 #[value(rename_all = "kebab-case")]
 pub enum Knob {
+    /// Plain sphere tracing or the fast method (`march.method`).
+    Method,
     Epsilon,
     RelativeEpsilon,
     Steps,
@@ -77,10 +83,12 @@ pub enum Kind {
     NormalEstimator,
     /// A shadow method's name.
     ShadowMethod,
+    /// A march method's name.
+    MarchMethod,
 }
 
 impl Knob {
-    pub const ALL: [Knob; 13] = [
+    pub const ALL: [Knob; 14] = [
         Knob::Epsilon,
         Knob::RelativeEpsilon,
         Knob::Steps,
@@ -94,11 +102,13 @@ impl Knob {
         Knob::AoSamples,
         Knob::AaSamples,
         Knob::Iterations,
+        Knob::Method,
     ];
 
     /// The name the command line takes.
     pub fn name(self) -> &'static str {
         match self {
+            Knob::Method => "method",
             Knob::Epsilon => "epsilon",
             Knob::RelativeEpsilon => "relative-epsilon",
             Knob::Steps => "steps",
@@ -135,6 +145,7 @@ impl Knob {
             | Knob::Iterations => Kind::Count,
             Knob::Normal => Kind::NormalEstimator,
             Knob::ShadowMethod => Kind::ShadowMethod,
+            Knob::Method => Kind::MarchMethod,
         }
     }
 
@@ -147,7 +158,8 @@ impl Knob {
             Knob::Bounces => scene.has_effect(EffectKind::Reflections),
             Knob::AoSamples => scene.has_effect(EffectKind::AmbientOcclusion),
             Knob::Iterations => fractal_iterations(&scene.file.root).is_some(),
-            Knob::Epsilon
+            Knob::Method
+            | Knob::Epsilon
             | Knob::RelativeEpsilon
             | Knob::Steps
             | Knob::Distance
@@ -161,6 +173,7 @@ impl Knob {
     pub fn default_values(self, scene: &Scene) -> Vec<Value> {
         let n = |v: &[f64]| v.iter().map(|x| Value::Number(*x)).collect();
         match self {
+            Knob::Method => vec![Value::Method(Method::Plain), Value::Method(Method::Fast)],
             Knob::Epsilon => n(&[0.1, 0.03, 0.01, 0.003, 0.001, 0.0003, 0.0001]),
             Knob::RelativeEpsilon => n(&[8.0, 4.0, 2.0, 1.0, 0.5, 0.25]),
             Knob::Steps => n(&[16.0, 32.0, 64.0, 100.0, 200.0, 400.0]),
@@ -189,6 +202,11 @@ impl Knob {
         let f = &mut s.file;
         let num = value.number();
         match self {
+            Knob::Method => {
+                if let Value::Method(m) = value {
+                    f.march.method = m;
+                }
+            }
             Knob::Epsilon => f.march.hit_epsilon = num as f32,
             Knob::RelativeEpsilon => {
                 // Relative alone: the absolute floor well below it.

@@ -12,7 +12,8 @@
 use bytemuck::{Pod, Zeroable};
 use glam::{DVec3, Vec3};
 
-pub use crate::limits::{MAX_ANCHORS, MAX_LEVEL_COLORS, MAX_LIGHTS, MAX_MATERIALS};
+pub use crate::limits::{MAX_ANCHORS, MAX_BOUNDS, MAX_LEVEL_COLORS, MAX_LIGHTS, MAX_MATERIALS};
+use crate::scene::bounds::{self, Region};
 use crate::scene::frame::{self, Frame};
 use crate::scene::motion::{self, View};
 use crate::scene::types::{Effect, Light, Shadows, Texture};
@@ -53,6 +54,17 @@ pub struct MaterialParams {
     pub unused: f32,
     /// rgb: the colour of each fractal level.
     pub levels: [[f32; 4]; MAX_LEVEL_COLORS],
+}
+
+/// A top-level region a ray is cut to (`scene::bounds::Region`), in the
+/// marching frame. A box: `lo` and `hi` its corners, `lo.w` 0. A
+/// half-space `dot(p, n) <= offset`: `lo` = (n, 1), `hi.x` the offset.
+/// `hi.w` 1 where a glowing material reaches it.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct BoundParams {
+    pub lo: [f32; 4],
+    pub hi: [f32; 4],
 }
 
 #[repr(C)]
@@ -110,6 +122,7 @@ pub struct Params {
     /// xyz: each anchoring node's offset (`scene::frame::Anchor::offset`),
     /// computed in f64.
     pub anchors: [[f32; 4]; MAX_ANCHORS],
+    pub bounds: [BoundParams; MAX_BOUNDS],
 }
 
 impl Params {
@@ -237,6 +250,26 @@ impl Params {
             *slot = a.offset(anchor).as_vec3().extend(0.0).to_array();
         }
         p.anchor_reach = frame.reach(anchor) as f32;
+        let regions = bounds::marched_regions(f).unwrap_or_default();
+        for (slot, r) in p.bounds.iter_mut().zip(&regions) {
+            let glows = if r.glows() { 1.0 } else { 0.0 };
+            let rel = |v: Vec3| (v.as_dvec3() - anchor).as_vec3();
+            *slot = match *r {
+                Region::Box { aabb, .. } => BoundParams {
+                    lo: rel(aabb.min).extend(0.0).to_array(),
+                    hi: rel(aabb.max).extend(glows).to_array(),
+                },
+                Region::HalfSpace { normal, offset, .. } => BoundParams {
+                    lo: normal.extend(1.0).to_array(),
+                    hi: [
+                        (f64::from(offset) - normal.as_dvec3().dot(anchor)) as f32,
+                        0.0,
+                        0.0,
+                        glows,
+                    ],
+                },
+            };
+        }
         p
     }
 }

@@ -9,7 +9,8 @@
 
 use glam::{Mat3, Vec3};
 
-use super::types::Node;
+use super::types::{Method, Node, SceneFile};
+use crate::limits::MAX_BOUNDS;
 
 /// A box from `min` to `max`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -211,6 +212,174 @@ pub fn copies_needed(period: [f32; 3], child: Option<Aabb>) -> Option<[[i32; 2];
     Some(out)
 }
 
+/// Where a top-level shape of the scene can be, in world coordinates: a
+/// ray is marched only where it crosses one (`Method::Fast`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Region {
+    /// Inside a box.
+    Box { aabb: Aabb, glows: bool },
+    /// Where `dot(p, normal) <= offset` (a plane's solid side).
+    HalfSpace {
+        normal: Vec3,
+        offset: f32,
+        glows: bool,
+    },
+}
+
+impl Region {
+    pub fn glows(&self) -> bool {
+        match self {
+            Region::Box { glows, .. } | Region::HalfSpace { glows, .. } => *glows,
+        }
+    }
+}
+
+/// The regions rays are cut to in this scene: its top-level shapes'
+/// (`regions`) with the fast method, where there are at most
+/// `MAX_BOUNDS`; `None` where rays are marched whole.
+pub fn marched_regions(scene: &SceneFile) -> Option<Vec<Region>> {
+    if scene.march.method == Method::Plain {
+        return None;
+    }
+    let glowing = |m: &str| scene.materials.get(m).is_some_and(|m| m.glow);
+    regions(&scene.root, &glowing).filter(|r| !r.is_empty() && r.len() <= MAX_BOUNDS)
+}
+
+/// A bounded repetition is split into its copies' boxes up to this many.
+const MAX_SPLIT: u32 = 8;
+
+/// The regions of the scene's top-level shapes (the members of unions at
+/// the root, through materials and translations, a bounded repetition's
+/// copies each), or `None` where one is unbounded (a `Glsl` node, endless
+/// repetition): then every ray must be marched whole. `glows` marks the
+/// regions a glowing material reaches, which the glow is gathered around.
+pub fn regions(root: &Node, glowing: &dyn Fn(&str) -> bool) -> Option<Vec<Region>> {
+    let mut out = Vec::new();
+    let to_world = Place {
+        m: Mat3::IDENTITY,
+        by: Vec3::ZERO,
+    };
+    collect(root, to_world, 0.0, false, glowing, &mut out)?;
+    Some(out)
+}
+
+/// A node's frame in the world: `world = m * local + by` (rotations and
+/// uniform scales, so a box stays a box around the shape and a plane a
+/// plane). `grow` (world units) is what the nodes above add around it
+/// (rounding, a shell, a smooth union's blend).
+#[derive(Clone, Copy)]
+struct Place {
+    m: Mat3,
+    by: Vec3,
+}
+
+impl Place {
+    fn then(self, m: Mat3, by: Vec3) -> Self {
+        Place {
+            m: self.m * m,
+            by: self.by + self.m * by,
+        }
+    }
+
+    fn boxed(self, b: Aabb, grow: f32) -> Aabb {
+        b.turned(self.m).moved(self.by).grown(grow)
+    }
+
+    /// A length in the node's frame, in the world's.
+    fn world(self, length: f32) -> f32 {
+        (self.m * Vec3::X).length() * length
+    }
+}
+
+fn collect(
+    node: &Node,
+    at: Place,
+    grow: f32,
+    glows: bool,
+    glowing: &dyn Fn(&str) -> bool,
+    out: &mut Vec<Region>,
+) -> Option<()> {
+    match node {
+        Node::Union(v) => {
+            for n in v {
+                collect(n, at, grow, glows, glowing, out)?;
+            }
+        }
+        Node::SmoothUnion { radius, of } => {
+            for n in of {
+                collect(n, at, grow + at.world(*radius), glows, glowing, out)?;
+            }
+        }
+        // Both stay within their amount of their child's surface.
+        Node::Round { radius: r, of } | Node::Onion { thickness: r, of } => {
+            collect(of, at, grow + at.world(*r), glows, glowing, out)?
+        }
+        Node::Material { name, of } => collect(of, at, grow, glowing(name), glowing, out)?,
+        Node::Translate { by, of } => collect(
+            of,
+            at.then(Mat3::IDENTITY, Vec3::from(*by)),
+            grow,
+            glows,
+            glowing,
+            out,
+        )?,
+        Node::Rotate { axis, degrees, of } => {
+            let axis = Vec3::from(*axis).try_normalize()?;
+            let r = Mat3::from_axis_angle(axis, degrees.to_radians());
+            collect(of, at.then(r, Vec3::ZERO), grow, glows, glowing, out)?
+        }
+        Node::Scale { factor, of } => {
+            let f = Mat3::from_diagonal(Vec3::splat(*factor));
+            collect(of, at.then(f, Vec3::ZERO), grow, glows, glowing, out)?
+        }
+        Node::Plane { normal, offset } => {
+            // dot(x, n) <= offset in the plane's frame is
+            // dot(w, m n / |m n|) <= |m n| offset + dot(by, m n / |m n|).
+            let mn = at.m * Vec3::from(*normal).normalize();
+            let n = mn.try_normalize()?;
+            out.push(Region::HalfSpace {
+                normal: n,
+                offset: mn.length() * offset + n.dot(at.by) + grow,
+                glows: glows || contains_glow(node, glowing),
+            });
+        }
+        Node::RepeatBounded { period, limit, of }
+            if limit.iter().map(|l| 2 * l + 1).product::<u32>() <= MAX_SPLIT =>
+        {
+            let b = bounds(of)?;
+            let glows = glows || contains_glow(of, glowing);
+            let [lx, ly, lz] = limit.map(|l| l as i32);
+            for x in -lx..=lx {
+                for y in -ly..=ly {
+                    for z in -lz..=lz {
+                        let j = Vec3::new(x as f32, y as f32, z as f32);
+                        out.push(Region::Box {
+                            aabb: at.boxed(b.moved(Vec3::from(*period) * j), grow),
+                            glows,
+                        });
+                    }
+                }
+            }
+        }
+        _ => out.push(Region::Box {
+            aabb: at.boxed(bounds(node)?, grow),
+            glows: glows || contains_glow(node, glowing),
+        }),
+    }
+    Some(())
+}
+
+/// Whether a glowing material is anywhere in the subtree.
+fn contains_glow(node: &Node, glowing: &dyn Fn(&str) -> bool) -> bool {
+    let mut any = false;
+    node.walk(&mut |n| {
+        if let Node::Material { name, .. } = n {
+            any |= glowing(name);
+        }
+    });
+    any
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,5 +427,38 @@ mod tests {
         );
         // Ten cells long: more than is worth unrolling.
         assert_eq!(copies_needed([1.0, 0.0, 0.0], bounds(&sphere(5.0))), None);
+    }
+
+    #[test]
+    fn the_seeds_regions_are_its_floor_and_three_sponges() {
+        let seed = crate::scene::Scene::seed();
+        let r = regions(&seed.file.root, &|m| m == "sponge").unwrap();
+        assert_eq!(r.len(), 4);
+        assert_eq!(
+            r[0],
+            Region::HalfSpace {
+                normal: Vec3::Y,
+                offset: -3.0,
+                glows: false
+            }
+        );
+        for (k, x) in [-6.0, 0.0, 6.0].into_iter().enumerate() {
+            assert_eq!(
+                r[k + 1],
+                Region::Box {
+                    aabb: Aabb::centred(Vec3::ONE).moved(Vec3::new(x, 0.0, 0.0)),
+                    glows: true
+                }
+            );
+        }
+        // Unbounded: a Glsl node anywhere at the top.
+        let glsl = Node::Union(vec![
+            sphere(1.0),
+            Node::Glsl {
+                file: "a.glsl".into(),
+                lipschitz: 1.0,
+            },
+        ]);
+        assert!(regions(&glsl, &|_| false).is_none());
     }
 }

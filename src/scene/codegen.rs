@@ -86,6 +86,11 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
         // and shadow passes some 15% faster on the seed).
         ("LIGHT_COUNT", scene.lights.len() as u32),
         ("ROBUST", u32::from(scene.march.robust)),
+        // The top-level bounds rays are cut to (the fast method).
+        (
+            "BOUNDS_COUNT",
+            bounds::marched_regions(scene).map_or(0, |r| r.len() as u32),
+        ),
         ("DEBUG_VIEW", scene.debug.map_or(0, |d| d.shader_value())),
     ]
     .into_iter()

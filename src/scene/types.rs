@@ -475,9 +475,26 @@ pub enum NormalEstimator {
     Tetrahedral,
 }
 
+/// How the march finds its way.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, clap::ValueEnum)]
+#[value(rename_all = "PascalCase")]
+pub enum Method {
+    /// Plain sphere tracing, the seed's: every step at the distance, from
+    /// the eye to the ray's length. The default until `Fast` is measured
+    /// faster on a device (on lavapipe it halves the evaluations and not
+    /// the time: README, "Speed").
+    #[default]
+    Plain,
+    /// The same steps, only where the scene can be: each ray (camera,
+    /// reflection and shadow rays) is cut to the stretches where it crosses
+    /// the bounds of the scene's top-level shapes, and jumps the gaps.
+    Fast,
+}
+
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct March {
+    pub method: Method,
     pub max_steps: u32,
     pub max_distance: f32,
     pub hit_epsilon: f32,
@@ -502,6 +519,7 @@ pub struct March {
 impl Default for March {
     fn default() -> Self {
         Self {
+            method: Method::default(),
             max_steps: 100,
             max_distance: 40.0,
             hit_epsilon: 0.001,
