@@ -41,6 +41,16 @@
 #include "inc/params.glsl"
 #include "inc/sdf.glsl"
 #include "inc/surface.glsl"
+#include "inc/bounds.glsl"
+
+#if BOUNDS_COUNT > 0
+void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {
+    spans[0] = halfSpaceSpan(P.bounds[0], ro, rd, margin);
+    for (int i = 1; i < BOUNDS_COUNT; i++) {
+        spans[i] = boxSpan(P.bounds[i], ro, rd, margin + glow);
+    }
+}
+#endif
 
 Surface material0(vec3 pw, vec3 po, float trap) {
     MaterialParams m = P.materials[0];

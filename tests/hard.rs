@@ -41,23 +41,28 @@ fn with(scene: &Scene, edit: impl FnOnce(&mut Scene)) -> Scene {
 }
 
 fn naive(scene: &Scene) -> Scene {
-    with(scene, |s| s.file.march.robust = false)
+    with(scene, |s| {
+        s.file.march.robust = false;
+        s.file.march.method = Method::Plain;
+    })
 }
 
-/// The case against its truth: within `good` % as marcher renders it, past
-/// `bad` % with the naive setting.
-///
-/// With `march.method: Fast` too (rays cut to the top-level bounds), against
-/// its truth marched the same way (a strict march from the same first
-/// steps agrees with a short one where both stop early): the hard cases
-/// guard it as they guard the default.
+/// The case against its truth: within `good` % as marcher renders it, with
+/// either march method (each against its truth marched the same way: a
+/// strict march from the same first steps agrees with a short one where
+/// both stop early), and past `bad` % with the naive setting.
 fn holds(name: &str, case: &Scene, naive: &Scene, truth: &Scene, good: f64, bad: f64) {
-    let t = frame(truth);
-    let robust = off(&frame(case), &t);
-    let fast_of = |s: &Scene| with(s, |s| s.file.march.method = Method::Fast);
-    let fast = off(&frame(&fast_of(case)), &frame(&fast_of(truth)));
+    let method = |s: &Scene, m: Method| with(s, |s| s.file.march.method = m);
+    let fast = off(
+        &frame(&method(case, Method::Fast)),
+        &frame(&method(truth, Method::Fast)),
+    );
+    let t = frame(&method(truth, Method::Plain));
+    let robust = off(&frame(&method(case, Method::Plain)), &t);
     let plain = off(&frame(naive), &t);
-    println!("{name}: {robust:.2}% of pixels off the truth (fast {fast:.2}%), naive {plain:.2}%");
+    println!(
+        "{name}: {robust:.2}% of pixels off the truth (the fast method {fast:.2}%), naive {plain:.2}%"
+    );
     assert!(
         robust <= good,
         "{name}: {robust:.2}% off (naive {plain:.2}%)"
@@ -167,14 +172,20 @@ fn shapes_across_their_cell_walls_render_as_the_union_of_their_copies() {
 #[test]
 fn shadows_reach_their_light() {
     // A low sun: with a budget that reaches, as a 4000-step march; with
-    // the seed's 64 steps, cut off, and said.
+    // the seed's 64 steps (and its plain march: the fast one starts the
+    // shadow rays near what they can meet, and 64 are then enough), cut
+    // off, and said.
     let sun = load("hard/low_sun.ron");
     let seeds = with(&sun, |s| {
         s.file.march.shadow_steps = 64;
         s.file.march.robust = false;
+        s.file.march.method = Method::Plain;
     });
     holds("low_sun", &sun, &seeds, &strict(&sun), 1.0, 3.0);
-    let short = with(&sun, |s| s.file.march.shadow_steps = 64);
+    let short = with(&sun, |s| {
+        s.file.march.shadow_steps = 64;
+        s.file.march.method = Method::Plain;
+    });
     let f = frame(&short);
     assert!(f.tally.exhausted_shadows > 0, "{:?}", f.tally);
     // A light inside a closed sphere lights nothing outside it.

@@ -71,3 +71,25 @@ fn the_fast_method_draws_the_plain_picture_with_fewer_evaluations() {
         "seed: {f:.1} evaluations against plain's {p:.1}"
     );
 }
+
+/// The grazing floor that plain sphere tracing cannot finish in its step
+/// budget (`scenes/hard/warn/grazing.ron`): the fast method starts each
+/// ray where it reaches the floor's half-space; a tenth as many run out
+/// (the rays nearest the horizon, shaded as floor), none shown as sky.
+#[test]
+fn the_fast_method_settles_rays_grazing_a_floor() {
+    let device = common::device();
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard/warn/grazing.ron");
+    let scene = Scene::load(&path).unwrap();
+    assert_eq!(scene.file.march.method, Method::Plain);
+    let plain = counted(&device, &scene).tally;
+    let fast = counted(&device, &with_method(&scene, Method::Fast)).tally;
+    let out = |t: &marcher::render::Tally| t.exhausted_hits + t.exhausted_misses;
+    assert!(out(&plain) > W * H / 10, "plain: {plain:?}");
+    assert!(
+        out(&fast) * 10 <= out(&plain),
+        "fast: {fast:?}, plain: {plain:?}"
+    );
+    assert_eq!(fast.exhausted_misses, 0, "fast: {fast:?}");
+}

@@ -176,11 +176,12 @@ fn the_reference_has_no_error_and_coarse_settings_do() {
 /// n = the first step with 5 (1 - cos θ)^n below the epsilon. Replayed on
 /// the CPU in f32 with the shader's own arithmetic, plus the 4 evaluations
 /// of the tetrahedral normal and the 1 of the composite's material lookup.
+/// Plain sphere tracing (the fast method would start each ray at the plane).
 #[test]
 fn the_evaluation_counter_agrees_with_the_cpu() {
     let scene = common::scene(
         "Scene(camera: LookAt(eye: (0, 0, 5), target: (0, 0, 0), fov: 90), \
-         march: (max_steps: 500, max_distance: 100, hit_epsilon: 0.001), \
+         march: (method: Plain, max_steps: 500, max_distance: 100, hit_epsilon: 0.001), \
          root: Plane(normal: (0, 0, 1), offset: 0))",
     );
     let device = common::device();

@@ -30,7 +30,7 @@ fn tally(scene: &Scene, w: u32, h: u32) -> (Tally, Vec<u8>) {
 fn every_exhausted_ray_is_counted() {
     let scene = common::scene(
         "Scene(camera: LookAt(eye: (0, 0, 8), target: (0, 0, 0), fov: 60), \
-         march: (max_steps: 1), root: Sphere(radius: 1))",
+         march: (method: Plain, max_steps: 1), root: Sphere(radius: 1))",
     );
     let (t, _) = tally(&scene, 40, 30);
     assert_eq!(
@@ -43,7 +43,7 @@ fn every_exhausted_ray_is_counted() {
     // With the steps it needs, none.
     let enough = common::scene(
         "Scene(camera: LookAt(eye: (0, 0, 8), target: (0, 0, 0), fov: 60), \
-         march: (max_steps: 200), root: Sphere(radius: 1))",
+         march: (method: Plain, max_steps: 200), root: Sphere(radius: 1))",
     );
     assert_eq!(tally(&enough, 40, 30).0, Tally::default());
 }
@@ -99,7 +99,7 @@ fn render_warns_about_exhausted_rays_nonfinite_pixels_and_epsilons_out_of_scale(
     };
     let err = run(
         "Scene(camera: LookAt(eye: (0, 0, 8), target: (0, 0, 0), fov: 60), \
-                   march: (max_steps: 1), root: Sphere(radius: 1))",
+                   march: (method: Plain, max_steps: 1), root: Sphere(radius: 1))",
     );
     assert!(
         err.contains("warning: 1200 rays (100.00% of pixels) ran out of steps"),

@@ -14,6 +14,9 @@ use std::time::{Duration, Instant};
 struct Xvfb {
     child: Child,
     display: String,
+    /// Kept open while the server runs: were it closed, a later write of
+    /// the server's to it would end the server with SIGPIPE.
+    _stdout: std::io::BufReader<std::process::ChildStdout>,
 }
 
 impl Xvfb {
@@ -39,9 +42,8 @@ impl Xvfb {
             .expect("Xvfb (Debian package xvfb; scripts/setup.sh installs it)");
         // Xvfb writes its display number once it accepts connections.
         let mut line = String::new();
-        std::io::BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
+        let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+        stdout.read_line(&mut line).unwrap();
         let n: u32 = line.trim().parse().unwrap_or_else(|_| {
             let _ = child.kill();
             panic!("Xvfb did not start: {line:?}")
@@ -49,6 +51,7 @@ impl Xvfb {
         Self {
             child,
             display: format!(":{n}"),
+            _stdout: stdout,
         }
     }
 

@@ -38,39 +38,10 @@ float spacingAt(vec3 p) {
 // could hit; the steps between are those of plain sphere tracing. (Also
 // jumping the gaps between regions took 9% fewer evaluations on the seed
 // and, checked at every step, made lavapipe's shadow pass half as slow
-// again: its 8-wide lanes wait for the slowest one anyway.)
-
-// The stretch [x, y] of ro + t rd (t >= 0) within `margin` of region i,
-// or y < x where there is none.
-vec2 regionSpan(int i, vec3 ro, vec3 rd, float margin) {
-    BoundParams b = P.bounds[i];
-    if (b.lo.w < 0.5) {
-        // A box: the slabs' overlap.
-        vec3 safe = vec3(abs(rd.x) < 1e-20 ? 1e-20 : rd.x,
-                         abs(rd.y) < 1e-20 ? 1e-20 : rd.y,
-                         abs(rd.z) < 1e-20 ? 1e-20 : rd.z);
-        vec3 t0 = (b.lo.xyz - margin - ro) / safe;
-        vec3 t1 = (b.hi.xyz + margin - ro) / safe;
-        vec3 near = min(t0, t1);
-        vec3 far = max(t0, t1);
-        return vec2(max(max(near.x, near.y), max(near.z, 0.0)), min(far.x, min(far.y, far.z)));
-    }
-    // A half-space: where dot(p, n) - offset <= margin.
-    float a = dot(ro, b.lo.xyz) - b.hi.x - margin;
-    float s = dot(rd, b.lo.xyz);
-    if (abs(s) < 1e-20) {
-        return a <= 0.0 ? vec2(0.0, 1e30) : vec2(1.0, 0.0);
-    }
-    float t = -a / s;
-    return s < 0.0 ? vec2(max(t, 0.0), 1e30) : vec2(0.0, t);
-}
-
-// Every region's stretch, glowing regions within `glow` more.
-void raySpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {
-    for (int i = 0; i < BOUNDS_COUNT; i++) {
-        spans[i] = regionSpan(i, ro, rd, margin + P.bounds[i].hi.w * glow);
-    }
-}
+// again: its 8-wide lanes wait for the slowest one anyway.) The scene's
+// code has sceneSpans, each region's test written out: a branch on the
+// kind read from the uniform block made lavapipe compile the shader anew
+// at every dispatch (5-7 ms a frame).
 
 // Where to march from at or after t: t inside a stretch, else the next
 // stretch's start (1e30 where none is left).
@@ -127,7 +98,7 @@ March march(vec3 ro, vec3 rd) {
     vec2 spans[BOUNDS_COUNT];
     // Within a hit's tolerance of a region, or a glow's radius.
     float margin = 2.0 * max(P.hit_epsilon, footprint * max_t) + 4.0 * spacingAt(ro + rd * max_t);
-    raySpans(ro, rd, margin, GLOW == 1 ? P.glow_radius : 0.0, spans);
+    sceneSpans(ro, rd, margin, GLOW == 1 ? P.glow_radius : 0.0, spans);
     max_t = min(max_t, lastExit(spans));
     m.t = nextInSpans(spans, 0.0);
 #endif
@@ -275,7 +246,7 @@ float shadow(vec3 ro, vec3 rd, float max_t, inout bool exhausted) {
     // Within the hit tolerance of a region; for soft shadows, where the
     // penumbra can reach (k d / t < 1 needs d < t / k).
     float margin = 2.0 * max(eps, spacingAt(ro + rd * max_t)) + (SHADOW_MODE >= 2 ? max_t / max(k, 1e-6) : 0.0);
-    raySpans(ro, rd, margin, 0.0, spans);
+    sceneSpans(ro, rd, margin, 0.0, spans);
     max_t = min(max_t, lastExit(spans));
     t = min(nextInSpans(spans, 0.0), max_t);
 #endif

@@ -718,6 +718,29 @@ fn material_fn(index: usize, m: &Material) -> String {
     f
 }
 
+/// `sceneSpans`: each top-level region's stretch of a ray (`inc/bounds.glsl`),
+/// the kind written out rather than read from the uniform block (a branch
+/// on a uniform alone makes lavapipe recompile the shader per dispatch).
+fn spans_fn(regions: &[bounds::Region]) -> String {
+    let mut f = String::from(
+        "// Each top-level region's stretch of ro + t rd; glowing ones within `glow` more.\n\
+         void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {\n",
+    );
+    for (i, r) in regions.iter().enumerate() {
+        let test = match r {
+            bounds::Region::Box { .. } => "boxSpan",
+            bounds::Region::HalfSpace { .. } => "halfSpaceSpan",
+        };
+        let margin = if r.glows() { "margin + glow" } else { "margin" };
+        let _ = writeln!(
+            f,
+            "    spans[{i}] = {test}(P.bounds[{i}], ro, rd, {margin});"
+        );
+    }
+    f.push_str("}\n\n");
+    f
+}
+
 /// Generates `scene.glsl`.
 pub fn generate(inputs: &Inputs<'_>) -> Generated {
     let scene = inputs.scene;
@@ -728,7 +751,10 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
     for (k, v) in defines(scene) {
         let _ = writeln!(src, "#define {k} {v}");
     }
-    src.push_str("\n#include \"inc/params.glsl\"\n#include \"inc/sdf.glsl\"\n#include \"inc/surface.glsl\"\n\n");
+    src.push_str("\n#include \"inc/params.glsl\"\n#include \"inc/sdf.glsl\"\n#include \"inc/surface.glsl\"\n#include \"inc/bounds.glsl\"\n\n");
+    if let Some(regions) = bounds::marched_regions(scene) {
+        src.push_str(&spans_fn(&regions));
+    }
 
     let user_files: Vec<(String, String)> = inputs
         .user_sources

@@ -480,14 +480,13 @@ pub enum NormalEstimator {
 #[value(rename_all = "PascalCase")]
 pub enum Method {
     /// Plain sphere tracing, the seed's: every step at the distance, from
-    /// the eye to the ray's length. The default until `Fast` is measured
-    /// faster on a device (on lavapipe it halves the evaluations and not
-    /// the time: README, "Speed").
-    #[default]
+    /// the eye to the ray's length. The yardstick of `marcher bench`.
     Plain,
     /// The same steps, only where the scene can be: each ray (camera,
-    /// reflection and shadow rays) is cut to the stretches where it crosses
-    /// the bounds of the scene's top-level shapes, and jumps the gaps.
+    /// reflection and shadow rays) is marched from where it first comes
+    /// near the bounds of the scene's top-level shapes to where it leaves
+    /// the last; a ray that meets none costs nothing.
+    #[default]
     Fast,
 }
 

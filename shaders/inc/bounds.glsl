@@ -1,0 +1,32 @@
+// Where a ray passes near a top-level region (render::params::BoundParams,
+// scene::bounds::Region): the stretch [x, y] of ro + t rd (t >= 0) within
+// `margin` of it, y < x where there is none. The scene's code calls one
+// per region in sceneSpans (scene::codegen), its kind known there.
+#ifndef BOUNDS_GLSL
+#define BOUNDS_GLSL
+
+// A box from b.lo to b.hi: where the slabs overlap.
+vec2 boxSpan(BoundParams b, vec3 ro, vec3 rd, float margin) {
+    vec3 safe = vec3(abs(rd.x) < 1e-20 ? 1e-20 : rd.x,
+                     abs(rd.y) < 1e-20 ? 1e-20 : rd.y,
+                     abs(rd.z) < 1e-20 ? 1e-20 : rd.z);
+    vec3 t0 = (b.lo.xyz - margin - ro) / safe;
+    vec3 t1 = (b.hi.xyz + margin - ro) / safe;
+    vec3 near = min(t0, t1);
+    vec3 far = max(t0, t1);
+    return vec2(max(max(near.x, near.y), max(near.z, 0.0)), min(far.x, min(far.y, far.z)));
+}
+
+// The half-space dot(p, b.lo.xyz) <= b.hi.x: where the plane's distance is
+// at most the margin.
+vec2 halfSpaceSpan(BoundParams b, vec3 ro, vec3 rd, float margin) {
+    float a = dot(ro, b.lo.xyz) - b.hi.x - margin;
+    float s = dot(rd, b.lo.xyz);
+    if (abs(s) < 1e-20) {
+        return a <= 0.0 ? vec2(0.0, 1e30) : vec2(1.0, 0.0);
+    }
+    float t = -a / s;
+    return s < 0.0 ? vec2(max(t, 0.0), 1e30) : vec2(0.0, t);
+}
+
+#endif
