@@ -261,6 +261,40 @@ fn a_thin_shell_needs_the_normal_epsilon_check_asks_for() {
     holds("thin_onion", &fine, &onion, &ball, 1.0, 10.0);
 }
 
+/// CSG seams: two boxes sharing a face render as the one box they make,
+/// and a box cut flush at its end as the shorter box left. No naive
+/// setting differs here (both marches meet the same exact distances); the
+/// case guards the seams against what changes next.
+#[test]
+fn csg_seams_render_as_the_shapes_they_equal() {
+    let case = load("hard/csg_seams.ron");
+    let truth = with(&case, |s| {
+        let Node::Union(v) = &mut s.file.root else {
+            panic!("the case's root is a union")
+        };
+        let b = |x: f32, hx: f32| Node::Translate {
+            by: [x, 0.0, 0.0],
+            of: Box::new(Node::Box {
+                size: [hx, 0.5, 0.5],
+            }),
+        };
+        v[1] = Node::Material {
+            name: "clay".into(),
+            of: Box::new(b(-1.0, 1.0)),
+        };
+        v[2] = Node::Material {
+            name: "clay".into(),
+            of: Box::new(b(1.25, 0.5)),
+        };
+    });
+    for method in [Method::Plain, Method::Fast] {
+        let m = |s: &Scene| with(s, |s| s.file.march.method = method);
+        let seams = off(&frame(&m(&case)), &frame(&m(&truth)));
+        println!("csg_seams ({method:?}): {seams:.2}% of pixels off the single boxes");
+        assert!(seams <= 0.5, "{method:?}: {seams:.2}% off");
+    }
+}
+
 #[test]
 fn degenerate_epsilons_are_floored_and_still_make_the_seed() {
     let seed = load("seed.ron");

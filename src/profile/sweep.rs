@@ -382,55 +382,78 @@ impl Renderers<'_> {
     }
 }
 
-/// What one setting measured.
-struct Measured {
-    /// The last timed frame, with the instrumented frame's depth.
+/// What one setting left against the reference, from its instrumented
+/// frame and a plain one.
+struct Accuracy {
+    /// A plain frame, with the instrumented frame's depth.
     frame: Frame,
-    /// Median GPU time per pass.
-    passes: Vec<(String, f64)>,
-    total_ms: Stats,
     evals_per_pixel: f64,
 }
 
-/// Renders a setting: one warm-up, `frames` timed frames, and one
-/// instrumented frame (depth and evaluation counts).
-fn measure(renderers: &mut Renderers<'_>, scene: &Scene, cfg: &SweepConfig) -> Result<Measured> {
+fn accuracy(renderers: &mut Renderers<'_>, scene: &Scene, cfg: &SweepConfig) -> Result<Accuracy> {
     let params = Params::from_scene(scene, cfg.time);
-    let r = renderers.get(scene, false)?;
-    r.frame(&params)?;
-    let mut totals = Vec::new();
-    let mut per_pass: Vec<(String, Vec<f64>)> = Vec::new();
-    let mut last = None;
-    for _ in 0..cfg.frames.max(1) {
-        let f = r.frame(&params)?;
-        totals.push(f.gpu_ms.unwrap_or(0.0));
-        for (i, p) in f.passes.iter().enumerate() {
-            if per_pass.len() <= i {
-                per_pass.push((p.name.to_string(), Vec::new()));
-            }
-            per_pass[i].1.push(p.ms);
-        }
-        last = Some(f);
-    }
-    let mut frame = last.expect("at least one frame");
+    let mut frame = renderers.get(scene, false)?.frame(&params)?;
     let counted = renderers.get(scene, true)?.frame(&params)?;
     frame.depth = counted.depth;
     let evals = counted.evals.unwrap_or_default();
     let mean = evals.iter().map(|&e| f64::from(e)).sum::<f64>() / evals.len().max(1) as f64;
-    let passes = per_pass
-        .into_iter()
-        .map(|(n, v)| (n, Stats::of(&v).median))
-        .collect();
-    Ok(Measured {
+    Ok(Accuracy {
         frame,
-        passes,
-        total_ms: Stats::of(&totals),
         evals_per_pixel: mean,
     })
 }
 
+/// A setting's timed frames so far: totals and each pass's times.
+#[derive(Default)]
+struct Timings {
+    totals: Vec<f64>,
+    per_pass: Vec<(String, Vec<f64>)>,
+}
+
+impl Timings {
+    /// One untimed frame (what the setting before left behind settles),
+    /// then `frames` timed ones.
+    fn add(
+        &mut self,
+        renderers: &mut Renderers<'_>,
+        scene: &Scene,
+        cfg: &SweepConfig,
+        frames: u32,
+    ) -> Result<()> {
+        let params = Params::from_scene(scene, cfg.time);
+        let r = renderers.get(scene, false)?;
+        r.frame(&params)?;
+        for _ in 0..frames {
+            let f = r.frame(&params)?;
+            self.totals.push(f.gpu_ms.unwrap_or(0.0));
+            for (i, p) in f.passes.iter().enumerate() {
+                if self.per_pass.len() <= i {
+                    self.per_pass.push((p.name.to_string(), Vec::new()));
+                }
+                self.per_pass[i].1.push(p.ms);
+            }
+        }
+        Ok(())
+    }
+
+    fn passes(&self) -> Vec<(String, f64)> {
+        self.per_pass
+            .iter()
+            .map(|(n, v)| (n.clone(), Stats::of(v).median))
+            .collect()
+    }
+}
+
+/// Rounds the timed frames are spread over: every setting is timed once
+/// in each, in turn, so that the device's drift (and a cold start) falls
+/// on all alike and identical settings read alike.
+pub const ROUNDS: u32 = 3;
+
 /// Runs the study; `on_row` sees each row as it is done (for progress), and
-/// the loop stops early, keeping the rows done, once `stop` is set.
+/// the loop stops early, keeping the rows done, once `stop` is set. The
+/// errors come first, one setting at a time; then the timing, `frames`
+/// per setting (rounded up to a multiple of `ROUNDS`) spread over `ROUNDS`
+/// interleaved rounds; the rows are done in the last round.
 pub fn sweep(
     device: &Arc<Device>,
     scene: &Scene,
@@ -444,26 +467,10 @@ pub fn sweep(
         height: cfg.height,
         cache: HashMap::new(),
     };
-    let reference_scene = reference(scene);
-    let reference = measure(&mut renderers, &reference_scene, cfg)?;
-    let mut rows = Vec::new();
-    let mut push = |rows: &mut Vec<Row>, row: Row| {
-        on_row(&row);
-        rows.push(row);
-    };
-    push(
-        &mut rows,
-        Row {
-            knob: "reference".into(),
-            value: "most accurate".into(),
-            passes: reference.passes.clone(),
-            total_ms: reference.total_ms,
-            error: compare(&reference.frame, &reference.frame),
-            evals_per_pixel: reference.evals_per_pixel,
-        },
-    );
-    let mut settings: Vec<(String, String, Scene)> =
-        vec![("baseline".into(), "the scene's own".into(), scene.clone())];
+    let mut settings: Vec<(String, String, Scene)> = vec![
+        ("reference".into(), "most accurate".into(), reference(scene)),
+        ("baseline".into(), "the scene's own".into(), scene.clone()),
+    ];
     for (knob, values) in &cfg.knobs {
         for v in values {
             settings.push((
@@ -473,22 +480,44 @@ pub fn sweep(
             ));
         }
     }
-    for (knob, value, s) in settings {
+    let mut measured = Vec::new();
+    for (_, _, s) in &settings {
         if stop.load(Ordering::Relaxed) {
-            break;
+            return Ok(Vec::new());
         }
-        let m = measure(&mut renderers, &s, cfg)?;
-        push(
-            &mut rows,
-            Row {
-                knob,
-                value,
-                passes: m.passes,
-                total_ms: m.total_ms,
-                error: compare(&m.frame, &reference.frame),
-                evals_per_pixel: m.evals_per_pixel,
-            },
-        );
+        measured.push(accuracy(&mut renderers, s, cfg)?);
+    }
+    let reference_frame = measured[0].frame.clone();
+    let frames = cfg.frames.max(1);
+    let mut timings: Vec<Timings> = settings.iter().map(|_| Timings::default()).collect();
+    let mut rows = Vec::new();
+    let row = |k: usize, t: &Timings| Row {
+        knob: settings[k].0.clone(),
+        value: settings[k].1.clone(),
+        passes: t.passes(),
+        total_ms: Stats::of(&t.totals),
+        error: compare(&measured[k].frame, &reference_frame),
+        evals_per_pixel: measured[k].evals_per_pixel,
+    };
+    // The reference (many times the work) is timed on its own: in the
+    // rounds, the setting after it read a third faster than its equals.
+    timings[0].add(&mut renderers, &settings[0].2, cfg, frames)?;
+    let r = row(0, &timings[0]);
+    on_row(&r);
+    rows.push(r);
+    for round in 0..ROUNDS {
+        let n = frames.div_ceil(ROUNDS);
+        for k in 1..settings.len() {
+            if stop.load(Ordering::Relaxed) {
+                return Ok(rows);
+            }
+            timings[k].add(&mut renderers, &settings[k].2, cfg, n)?;
+            if round + 1 == ROUNDS {
+                let r = row(k, &timings[k]);
+                on_row(&r);
+                rows.push(r);
+            }
+        }
     }
     Ok(rows)
 }
