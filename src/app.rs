@@ -267,6 +267,25 @@ fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> 
     Ok(())
 }
 
+/// A device that can render `width` x `height` and write timestamps, for
+/// `what` (a command that times frames).
+fn timed_device(
+    selector: Option<&DeviceSelector>,
+    width: u32,
+    height: u32,
+    what: &str,
+) -> Result<std::sync::Arc<Device>> {
+    let device = Device::open(selector)?;
+    check_extent(&device, width, height).map_err(bad_input)?;
+    if !device.adapter.timestamps {
+        anyhow::bail!(
+            "{} cannot write timestamps, so {what} cannot time anything",
+            device.adapter.name
+        );
+    }
+    Ok(device)
+}
+
 /// The scenes `bench` runs when none is named: the seed and four of the
 /// gallery's.
 const BENCH_SCENES: [&str; 4] = [
@@ -295,14 +314,7 @@ fn bench(opts: &BenchOpts, selector: Option<&DeviceSelector>) -> Result<()> {
             .map(|p| load_scene(Some(p)))
             .collect::<Result<Vec<_>>>()?
     };
-    let device = Device::open(selector)?;
-    check_extent(&device, cfg.width, cfg.height).map_err(bad_input)?;
-    if !device.adapter.timestamps {
-        anyhow::bail!(
-            "{} cannot write timestamps, so a bench cannot time anything",
-            device.adapter.name
-        );
-    }
+    let device = timed_device(selector, cfg.width, cfg.height, "a bench")?;
     let bar = indicatif::ProgressBar::new(scenes.len() as u64 * u64::from(cfg.rounds) * 2);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]")
@@ -346,14 +358,7 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
             output::check_writable(f, opts.force)?;
         }
     }
-    let device = Device::open(selector)?;
-    check_extent(&device, opts.width, opts.height).map_err(bad_input)?;
-    if !device.adapter.timestamps {
-        anyhow::bail!(
-            "{} cannot write timestamps, so a sweep cannot time anything",
-            device.adapter.name
-        );
-    }
+    let device = timed_device(selector, opts.width, opts.height, "a sweep")?;
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("making the folder `{}`", opts.out.display()))?;
     // Ctrl-C finishes the row at hand and keeps the rows done.

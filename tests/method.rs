@@ -7,24 +7,12 @@
 
 mod common;
 
-use marcher::render::{CompiledScene, Frame, Params, Renderer, DEFAULT_WORKGROUP};
+use marcher::render::Frame;
 use marcher::scene::types::Method;
 use marcher::scene::Scene;
 
 const W: u32 = 96;
 const H: u32 = 54;
-
-/// A frame with its per-pixel evaluation counts.
-fn counted(device: &std::sync::Arc<marcher::vulkan::Device>, scene: &Scene) -> Frame {
-    let mut r = Renderer::new(
-        device,
-        &CompiledScene::with(scene, true).unwrap(),
-        [W, H],
-        DEFAULT_WORKGROUP,
-    )
-    .unwrap();
-    r.frame(&Params::from_scene(scene, 1.0)).unwrap()
-}
 
 fn with_method(scene: &Scene, method: Method) -> Scene {
     let mut s = scene.clone();
@@ -44,8 +32,8 @@ fn the_fast_method_draws_the_plain_picture_with_fewer_evaluations() {
     let mut report = Vec::new();
     for path in common::scene_files() {
         let scene = Scene::load(&path).unwrap();
-        let plain = counted(&device, &with_method(&scene, Method::Plain));
-        let fast = counted(&device, &with_method(&scene, Method::Fast));
+        let plain = common::instrumented(&device, &with_method(&scene, Method::Plain), W, H);
+        let fast = common::instrumented(&device, &with_method(&scene, Method::Fast), W, H);
         let off =
             100.0 * common::pixels_differing(&plain.rgba, &fast.rgba, 8) as f64 / f64::from(W * H);
         let (p, f) = (mean_evals(&plain), mean_evals(&fast));
@@ -83,8 +71,8 @@ fn the_fast_method_settles_rays_grazing_a_floor() {
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/hard/warn/grazing.ron");
     let scene = Scene::load(&path).unwrap();
     assert_eq!(scene.file.march.method, Method::Plain);
-    let plain = counted(&device, &scene).tally;
-    let fast = counted(&device, &with_method(&scene, Method::Fast)).tally;
+    let plain = common::instrumented(&device, &scene, W, H).tally;
+    let fast = common::instrumented(&device, &with_method(&scene, Method::Fast), W, H).tally;
     let out = |t: &marcher::render::Tally| t.exhausted_hits + t.exhausted_misses;
     assert!(out(&plain) > W * H / 10, "plain: {plain:?}");
     assert!(

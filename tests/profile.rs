@@ -122,30 +122,14 @@ fn every_frame_s_passes_fit_in_its_total() {
     }
 }
 
-fn instrumented(
-    device: &std::sync::Arc<marcher::vulkan::Device>,
-    scene: &Scene,
-    w: u32,
-    h: u32,
-) -> marcher::render::Frame {
-    let mut r = Renderer::new(
-        device,
-        &CompiledScene::with(scene, true).unwrap(),
-        [w, h],
-        DEFAULT_WORKGROUP,
-    )
-    .unwrap();
-    r.frame(&Params::from_scene(scene, 1.0)).unwrap()
-}
-
 #[test]
 fn the_reference_has_no_error_and_coarse_settings_do() {
     let device = common::device();
     let (w, h) = (96, 54);
     let seed = Scene::seed();
     let reference = sweep::reference(&seed);
-    let r1 = instrumented(&device, &reference, w, h);
-    let r2 = instrumented(&device, &reference, w, h);
+    let r1 = common::instrumented(&device, &reference, w, h);
+    let r2 = common::instrumented(&device, &reference, w, h);
     let none = compare(&r2, &r1);
     assert!(
         none.psnr_db.is_infinite()
@@ -154,12 +138,12 @@ fn the_reference_has_no_error_and_coarse_settings_do() {
             && none.depth_error == 0.0
     );
 
-    let baseline = compare(&instrumented(&device, &seed, w, h), &r1);
+    let baseline = compare(&common::instrumented(&device, &seed, w, h), &r1);
     let coarse_scene = sweep::Knob::Steps.apply(
         &sweep::Knob::Epsilon.apply(&seed, sweep::Value::Number(0.1)),
         sweep::Value::Number(16.0),
     );
-    let coarse = compare(&instrumented(&device, &coarse_scene, w, h), &r1);
+    let coarse = compare(&common::instrumented(&device, &coarse_scene, w, h), &r1);
     assert!(
         coarse.mean_error > 1.5 * baseline.mean_error && coarse.psnr_db < baseline.psnr_db - 3.0,
         "coarse {coarse:?} against the default {baseline:?}"
@@ -186,7 +170,7 @@ fn the_evaluation_counter_agrees_with_the_cpu() {
     );
     let device = common::device();
     let (w, h) = (40, 24);
-    let f = instrumented(&device, &scene, w, h);
+    let f = common::instrumented(&device, &scene, w, h);
     let evals = f.evals.unwrap();
     let view = scene.view(1.0);
     let (mut exact, mut off_by_one) = (0, 0);
@@ -400,7 +384,7 @@ fn ctrl_c_keeps_the_rows_done() {
 #[test]
 fn a_one_level_offset_is_48_13_db() {
     let device = common::device();
-    let frame = instrumented(&device, &Scene::seed(), 48, 27);
+    let frame = common::instrumented(&device, &Scene::seed(), 48, 27);
     let mut off = frame.clone();
     for (i, v) in off.rgba.iter_mut().enumerate() {
         if i % 4 != 3 {
@@ -461,8 +445,8 @@ fn a_sweep_row_agrees_with_an_independent_computation() {
         setting.file.march, seed.file.march,
         "the edit did not apply"
     );
-    let test = instrumented(&device, &setting, w, h);
-    let reference = instrumented(&device, &sweep::reference(&seed), w, h);
+    let test = common::instrumented(&device, &setting, w, h);
+    let reference = common::instrumented(&device, &sweep::reference(&seed), w, h);
 
     let (mut sq, mut sum, mut max) = (0.0f64, 0.0f64, 0.0f64);
     for (a, b) in test.rgba.chunks(4).zip(reference.rgba.chunks(4)) {

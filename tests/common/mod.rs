@@ -51,6 +51,19 @@ pub fn render(device: &Arc<Device>, scene: &Scene, width: u32, height: u32, t: f
     render_with(device, scene, width, height, t, |_| {})
 }
 
+/// A frame at t = 1 from an instrumented renderer: its per-pixel
+/// evaluation counts and depth.
+pub fn instrumented(device: &Arc<Device>, scene: &Scene, width: u32, height: u32) -> Frame {
+    let mut r = Renderer::new(
+        device,
+        &CompiledScene::with(scene, true).unwrap(),
+        [width, height],
+        DEFAULT_WORKGROUP,
+    )
+    .unwrap();
+    r.frame(&Params::from_scene(scene, 1.0)).unwrap()
+}
+
 /// `render`, with the frame's uniforms changed by `change` first.
 pub fn render_with(
     device: &Arc<Device>,
