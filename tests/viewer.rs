@@ -26,6 +26,9 @@ impl Xvfb {
 
     fn with_screen(screen: &str) -> Self {
         use std::io::BufRead;
+        let _one_at_a_time = XVFB_STARTS_AND_STOPS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
         let mut child = Command::new("Xvfb")
             .args([
                 "-displayfd",
@@ -71,8 +74,18 @@ impl Xvfb {
     }
 }
 
+/// Held while a server starts and while one stops. A server stopping
+/// removes its lock file before its socket: one starting meanwhile could
+/// take the freed display number and lose its fresh socket to the other's
+/// cleanup, and its viewer then finds no display (seen three times in a
+/// day of runs, tests starting as others ended).
+static XVFB_STARTS_AND_STOPS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 impl Drop for Xvfb {
     fn drop(&mut self) {
+        let _one_at_a_time = XVFB_STARTS_AND_STOPS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
         // SIGTERM, so that Xvfb removes its lock and socket (a kill would
         // leave them for a later run to trip over).
         let _ = Command::new("kill")
