@@ -37,8 +37,8 @@ float spacingAt(vec3 p) {
 // every region no surface is nearer than the margin, so no step there
 // could hit; the steps between are those of plain sphere tracing. (Also
 // jumping the gaps between regions took 9% fewer evaluations on the seed
-// and, checked at every step, made lavapipe's shadow pass half as slow
-// again: its 8-wide lanes wait for the slowest one anyway.) The scene's
+// and, checked at every step, made lavapipe's shadow pass 70% slower: its
+// 8-wide lanes wait for the slowest one anyway.) The scene's
 // code has sceneSpans, each region's test written out: a branch on the
 // kind read from the uniform block made lavapipe compile the shader anew
 // at every dispatch (5-7 ms a frame).
