@@ -43,22 +43,16 @@ float spacingAt(vec3 p) {
 // kind read from the uniform block made lavapipe compile the shader anew
 // at every dispatch (5-7 ms a frame).
 
-// Where to march from at or after t: t inside a stretch, else the next
-// stretch's start (1e30 where none is left).
-float nextInSpans(vec2 spans[BOUNDS_COUNT], float t) {
-    float next = 1e30;
+// Where the first stretch starts (1e30 where the ray meets none; every
+// stretch starts at t >= 0).
+float firstEntry(vec2 spans[BOUNDS_COUNT]) {
+    float first = 1e30;
     for (int i = 0; i < BOUNDS_COUNT; i++) {
-        vec2 s = spans[i];
-        if (s.x <= s.y) {
-            if (t >= s.x && t <= s.y) {
-                return t;
-            }
-            if (s.x > t) {
-                next = min(next, s.x);
-            }
+        if (spans[i].x <= spans[i].y) {
+            first = min(first, spans[i].x);
         }
     }
-    return next;
+    return first;
 }
 
 // The end of the last stretch (-1 where the ray meets none).
@@ -100,7 +94,7 @@ March march(vec3 ro, vec3 rd) {
     float margin = 2.0 * max(P.hit_epsilon, footprint * max_t) + 4.0 * spacingAt(ro + rd * max_t);
     sceneSpans(ro, rd, margin, GLOW == 1 ? P.glow_radius : 0.0, spans);
     max_t = min(max_t, lastExit(spans));
-    m.t = nextInSpans(spans, 0.0);
+    m.t = firstEntry(spans);
 #endif
     // The ray length is tested in the loop's condition, not by a break
     // after the step: a loop bound made of uniforms alone makes lavapipe
@@ -248,7 +242,7 @@ float shadow(vec3 ro, vec3 rd, float max_t, inout bool exhausted) {
     float margin = 2.0 * max(eps, spacingAt(ro + rd * max_t)) + (SHADOW_MODE >= 2 ? max_t / max(k, 1e-6) : 0.0);
     sceneSpans(ro, rd, margin, 0.0, spans);
     max_t = min(max_t, lastExit(spans));
-    t = min(nextInSpans(spans, 0.0), max_t);
+    t = min(firstEntry(spans), max_t);
 #endif
     for (uint i = 0u; i < P.shadow_steps && t < max_t; i++) {
         vec3 q = ro + rd * t;

@@ -10,7 +10,7 @@ use anyhow::Result;
 use serde::Serialize;
 
 use super::metrics::{compare, ErrorMetrics};
-use super::{sweep, Stats};
+use super::{counted_frame, mean_evals, sweep, Stats, Timings};
 use crate::render::{CompiledScene, Frame, Params, Renderer};
 use crate::scene::types::Method;
 use crate::scene::Scene;
@@ -64,41 +64,16 @@ fn with_method(scene: &Scene, method: Method) -> Scene {
     s
 }
 
-/// Timed frames of one renderer, appended to `totals` and `per_pass`.
-fn time(
-    r: &mut Renderer,
-    params: &Params,
-    frames: u32,
-    totals: &mut Vec<f64>,
-    per_pass: &mut Vec<(String, Vec<f64>)>,
-) -> Result<()> {
-    // One untimed frame: what the round before left behind settles.
-    r.frame(params)?;
-    for _ in 0..frames {
-        let f = r.frame(params)?;
-        let Some(total) = f.gpu_ms else {
-            anyhow::bail!("this device cannot write timestamps, so nothing can be timed");
-        };
-        totals.push(total);
-        for (i, p) in f.passes.iter().enumerate() {
-            if per_pass.len() <= i {
-                per_pass.push((p.name.to_string(), Vec::new()));
-            }
-            per_pass[i].1.push(p.ms);
-        }
-    }
-    Ok(())
-}
-
 /// One instrumented frame: evaluation counts and depth.
 fn counted(device: &Arc<Device>, scene: &Scene, cfg: &BenchConfig) -> Result<Frame> {
-    Renderer::new(
+    let params = Params::from_scene(scene, cfg.time);
+    counted_frame(
         device,
-        &CompiledScene::with(scene, true)?,
+        scene,
         [cfg.width, cfg.height],
         cfg.workgroup,
-    )?
-    .frame(&Params::from_scene(scene, cfg.time))
+        &params,
+    )
 }
 
 /// Benchmarks one scene; `tick` is called after each timed batch.
@@ -125,17 +100,10 @@ pub fn bench_scene(
         .iter()
         .map(|s| Params::from_scene(s, cfg.time))
         .collect();
-    let mut totals = [Vec::new(), Vec::new()];
-    let mut per_pass = [Vec::new(), Vec::new()];
+    let mut timings = [Timings::default(), Timings::default()];
     for _ in 0..cfg.rounds {
         for m in 0..2 {
-            time(
-                &mut renderers[m],
-                &params[m],
-                cfg.frames,
-                &mut totals[m],
-                &mut per_pass[m],
-            )?;
+            timings[m].add(&mut renderers[m], &params[m], cfg.frames)?;
             tick();
         }
     }
@@ -143,16 +111,11 @@ pub fn bench_scene(
     let mut runs = Vec::new();
     for (m, s) in methods.iter().enumerate() {
         let f = counted(device, s, cfg)?;
-        let evals = f.evals.as_deref().unwrap_or_default();
         runs.push(MethodRun {
             method: format!("{:?}", s.file.march.method),
-            passes: per_pass[m]
-                .iter()
-                .map(|(n, v)| (n.clone(), Stats::of(v).median))
-                .collect(),
-            total_ms: Stats::of(&totals[m]),
-            evals_per_pixel: evals.iter().map(|&e| f64::from(e)).sum::<f64>()
-                / evals.len().max(1) as f64,
+            passes: timings[m].passes(),
+            total_ms: Stats::of(&timings[m].totals),
+            evals_per_pixel: mean_evals(f.evals.as_deref().unwrap_or_default()),
             error: compare(&f, &reference),
         });
     }

@@ -12,7 +12,7 @@ use std::sync::Arc;
 use anyhow::Result;
 use serde::Serialize;
 
-use crate::render::{CompiledScene, Renderer};
+use crate::render::{CompiledScene, Frame, Renderer};
 use crate::scene::Scene;
 use crate::vulkan::Device;
 
@@ -42,6 +42,58 @@ impl Stats {
             max: v.last().copied().unwrap_or(0.0),
         }
     }
+}
+
+/// A renderer's timed frames so far (`sweep` and `bench` add to them in
+/// interleaved rounds): totals and each pass's times.
+#[derive(Default)]
+pub(crate) struct Timings {
+    pub totals: Vec<f64>,
+    pub per_pass: Vec<(String, Vec<f64>)>,
+}
+
+impl Timings {
+    /// One untimed frame (what the setting before left behind settles),
+    /// then `frames` timed ones. The device writes timestamps (the
+    /// commands check it first).
+    pub fn add(&mut self, r: &mut Renderer, params: &Params, frames: u32) -> Result<()> {
+        r.frame(params)?;
+        for _ in 0..frames {
+            let f = r.frame(params)?;
+            self.totals.push(f.gpu_ms.unwrap_or(0.0));
+            for (i, p) in f.passes.iter().enumerate() {
+                if self.per_pass.len() <= i {
+                    self.per_pass.push((p.name.to_string(), Vec::new()));
+                }
+                self.per_pass[i].1.push(p.ms);
+            }
+        }
+        Ok(())
+    }
+
+    /// The median time of each pass.
+    pub fn passes(&self) -> Vec<(String, f64)> {
+        self.per_pass
+            .iter()
+            .map(|(n, v)| (n.clone(), Stats::of(v).median))
+            .collect()
+    }
+}
+
+/// One frame from an instrumented renderer: evaluation counts and depth.
+pub(crate) fn counted_frame(
+    device: &Arc<Device>,
+    scene: &Scene,
+    size: [u32; 2],
+    workgroup: [u32; 2],
+    params: &Params,
+) -> Result<Frame> {
+    Renderer::new(device, &CompiledScene::with(scene, true)?, size, workgroup)?.frame(params)
+}
+
+/// The mean of per-pixel evaluation counts.
+pub(crate) fn mean_evals(evals: &[u32]) -> f64 {
+    evals.iter().map(|&e| f64::from(e)).sum::<f64>() / evals.len().max(1) as f64
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -111,16 +163,10 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Resu
     }
     drop(renderer);
 
-    let counted = Renderer::new(
-        device,
-        &CompiledScene::with(scene, true)?,
-        [w, h],
-        cfg.workgroup,
-    )?
-    .frame(&params)?;
+    let counted = counted_frame(device, scene, [w, h], cfg.workgroup, &params)?;
     let mut evals: Vec<u32> = counted.evals.unwrap_or_default();
     evals.sort_unstable();
-    let mean = evals.iter().map(|&e| f64::from(e)).sum::<f64>() / evals.len().max(1) as f64;
+    let mean = mean_evals(&evals);
     let p99 = evals
         .get(((evals.len() as f64) * 0.99) as usize)
         .copied()

@@ -12,7 +12,7 @@ use anyhow::Result;
 use serde::Serialize;
 
 use super::metrics::{compare, ErrorMetrics};
-use super::Stats;
+use super::{mean_evals, Stats, Timings};
 use crate::render::{CodeKey, CompiledScene, Frame, Renderer};
 use crate::scene::types::{
     Effect, EffectKind, Method, Node, NormalEstimator, SceneFile, ShadowMethod,
@@ -395,53 +395,10 @@ fn accuracy(renderers: &mut Renderers<'_>, scene: &Scene, cfg: &SweepConfig) -> 
     let mut frame = renderers.get(scene, false)?.frame(&params)?;
     let counted = renderers.get(scene, true)?.frame(&params)?;
     frame.depth = counted.depth;
-    let evals = counted.evals.unwrap_or_default();
-    let mean = evals.iter().map(|&e| f64::from(e)).sum::<f64>() / evals.len().max(1) as f64;
     Ok(Accuracy {
         frame,
-        evals_per_pixel: mean,
+        evals_per_pixel: mean_evals(counted.evals.as_deref().unwrap_or_default()),
     })
-}
-
-/// A setting's timed frames so far: totals and each pass's times.
-#[derive(Default)]
-struct Timings {
-    totals: Vec<f64>,
-    per_pass: Vec<(String, Vec<f64>)>,
-}
-
-impl Timings {
-    /// One untimed frame (what the setting before left behind settles),
-    /// then `frames` timed ones.
-    fn add(
-        &mut self,
-        renderers: &mut Renderers<'_>,
-        scene: &Scene,
-        cfg: &SweepConfig,
-        frames: u32,
-    ) -> Result<()> {
-        let params = Params::from_scene(scene, cfg.time);
-        let r = renderers.get(scene, false)?;
-        r.frame(&params)?;
-        for _ in 0..frames {
-            let f = r.frame(&params)?;
-            self.totals.push(f.gpu_ms.unwrap_or(0.0));
-            for (i, p) in f.passes.iter().enumerate() {
-                if self.per_pass.len() <= i {
-                    self.per_pass.push((p.name.to_string(), Vec::new()));
-                }
-                self.per_pass[i].1.push(p.ms);
-            }
-        }
-        Ok(())
-    }
-
-    fn passes(&self) -> Vec<(String, f64)> {
-        self.per_pass
-            .iter()
-            .map(|(n, v)| (n.clone(), Stats::of(v).median))
-            .collect()
-    }
 }
 
 /// Rounds the timed frames are spread over: every setting is timed once
@@ -501,7 +458,14 @@ pub fn sweep(
     };
     // The reference (many times the work) is timed on its own: in the
     // rounds, the setting after it read a third faster than its equals.
-    timings[0].add(&mut renderers, &settings[0].2, cfg, frames)?;
+    let time = |renderers: &mut Renderers<'_>, t: &mut Timings, s: &Scene, n: u32| {
+        t.add(
+            renderers.get(s, false)?,
+            &Params::from_scene(s, cfg.time),
+            n,
+        )
+    };
+    time(&mut renderers, &mut timings[0], &settings[0].2, frames)?;
     let r = row(0, &timings[0]);
     on_row(&r);
     rows.push(r);
@@ -511,7 +475,7 @@ pub fn sweep(
             if stop.load(Ordering::Relaxed) {
                 return Ok(rows);
             }
-            timings[k].add(&mut renderers, &settings[k].2, cfg, n)?;
+            time(&mut renderers, &mut timings[k], &settings[k].2, n)?;
             if round + 1 == ROUNDS {
                 let r = row(k, &timings[k]);
                 on_row(&r);
