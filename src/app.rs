@@ -3,7 +3,7 @@
 use crate::render::Params;
 use anyhow::{Context as _, Result};
 
-use crate::cli::{BenchOpts, Command, GalleryConfig, Opts, ProfileOpts, RenderConfig, SweepOpts};
+use crate::cli::{BenchOpts, Command, GalleryConfig, Opts, ProfileOpts, SweepOpts};
 use crate::error::bad_input;
 use crate::render::{check_extent, check_workgroup, CompiledScene, Renderer};
 use crate::scene::Scene;
@@ -14,10 +14,8 @@ pub fn run(opts: Opts) -> Result<()> {
     crate::vulkan::frame_timeout().map_err(bad_input)?;
     match opts.command {
         Command::Devices => devices(opts.device.as_ref()),
-        Command::Render(render_opts) => {
-            let config = render_opts.into_config()?;
-            render(&config, opts.device.as_ref())
-        }
+        Command::Render(render_opts) => render(render_opts, opts.device.as_ref()),
+        Command::Join(join_opts) => join(&join_opts),
         Command::Gallery(gallery_opts) => {
             let config = gallery_opts.into_config()?;
             gallery(&config, opts.device.as_ref())
@@ -102,78 +100,95 @@ fn load_scene(path: Option<&std::path::Path>) -> Result<Scene> {
     Scene::load_or_seed(path).map_err(|e| crate::error::BadInput(e.to_string()).into())
 }
 
-fn render(config: &RenderConfig, selector: Option<&DeviceSelector>) -> Result<()> {
+fn render(opts: crate::cli::RenderOpts, selector: Option<&DeviceSelector>) -> Result<()> {
     // Everything the user wrote is checked before the device starts.
-    let mut scene = load_scene(config.scene.as_deref())?;
+    let mut scene = load_scene(opts.scene.as_deref())?;
+    let config = opts.into_config(&scene)?;
     scene.file.debug = config.debug;
+    scene.file.aov = !config.aov.is_empty();
     let device = Device::open(selector)?;
-    check_extent(&device, config.width, config.height).map_err(bad_input)?;
+    let extent = match config.tile {
+        Some(t) => {
+            let [w, h] = crate::job::tile_extent(&config, t);
+            let max = device.adapter.limits.max_image_dimension2_d;
+            if t > max {
+                return Err(bad_input(format!(
+                    "--tile {t} is beyond {}'s limit of {max} pixels a side",
+                    device.adapter.name
+                )));
+            }
+            check_extent(&device, w, h).map_err(|e| bad_input(format!("--tile {t}: {e}")))?;
+            [w, h]
+        }
+        None => {
+            check_extent(&device, config.width, config.height)
+                .map_err(|e| bad_input(format!("{e}; --tile renders it in parts")))?;
+            [config.width, config.height]
+        }
+    };
     check_workgroup(&device, config.workgroup).map_err(bad_input)?;
     let compiled = CompiledScene::new(&scene)?;
-    let mut renderer = Renderer::new(
-        &device,
-        &compiled,
-        [config.width, config.height],
-        config.workgroup,
-    )?;
+    let mut renderer = Renderer::new(&device, &compiled, extent, config.workgroup)?;
     output::remove_stale_temporaries(output::folder_of(&config.output));
-    // Ctrl-C stops between frames: the frame at hand is written whole.
+    // Ctrl-C stops between frames (and tiles): the frame at hand is written
+    // whole, a clip or poster not finished is not written at all.
     crate::interrupt::install();
-    let total = config.frame_count();
     if let Some(w) = crate::check::precision_warning(&scene, config.frame(0).0) {
         eprintln!("marcher: warning: {w}");
     }
+    let done = crate::job::run(&config, &scene, &mut renderer, &device.adapter.name);
     // What the frames counted that makes them less than trustworthy, said
-    // once at the end (for a sequence, summed over its frames).
-    let mut tally = crate::render::Tally::default();
-    let mut pixels = 0u64;
-    let warn = |tally: &crate::render::Tally, pixels: u64, frames: u64| {
-        for w in tally.warnings(pixels) {
-            let over = if frames > 1 {
-                format!(" (over {frames} frames)")
+    // once at the end (for a sequence, summed over its frames), also when
+    // the job was interrupted.
+    if let Ok(d) = &done {
+        for w in d.tally.warnings(d.pixels) {
+            let over = if d.rendered > 1 {
+                format!(" (over {} frames)", d.rendered)
             } else {
                 String::new()
             };
             eprintln!("marcher: warning: {w}{over}");
         }
-    };
-    for done in 0..total {
-        if crate::interrupt::requested() {
-            warn(&tally, pixels, u64::from(done));
-            return Err(
-                crate::interrupt::Interrupted(format!("wrote {done} of {total} frames")).into(),
-            );
-        }
-        let (time, path) = config.frame(done);
-        let frame = renderer
-            .frame(&Params::from_scene(&scene, time))
-            .with_context(|| format!("rendering t = {time}"))?;
-        output::write_png(&path, frame.width, frame.height, &frame.rgba, config.force)?;
-        tally.add(&frame.tally);
-        pixels += u64::from(frame.width) * u64::from(frame.height);
-        match frame.gpu_ms {
-            Some(ms) => println!(
-                "wrote {} ({}x{}, t = {time:.3} s, GPU {ms:.2} ms on {}: {})",
-                path.display(),
-                frame.width,
-                frame.height,
-                device.adapter.name,
-                frame
-                    .passes
-                    .iter()
-                    .map(|p| format!("{} {:.2}", p.name, p.ms))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-            None => println!(
-                "wrote {} ({}x{}, t = {time:.3} s; this device has no timestamps)",
-                path.display(),
-                frame.width,
-                frame.height
-            ),
-        }
     }
-    warn(&tally, pixels, u64::from(total));
+    done.map(|_| ())
+}
+
+/// Joins PNG frames into a clip.
+fn join(opts: &crate::cli::JoinOpts) -> Result<()> {
+    let format = opts.check()?;
+    crate::interrupt::install();
+    let first = image::open(&opts.frames[0])
+        .map_err(|e| bad_input(format!("`{}`: {e}", opts.frames[0].display())))?;
+    let (w, h) = (first.width(), first.height());
+    let mut clip = crate::clip::Clip::create(&opts.output, format, w, h, opts.fps, opts.force)?;
+    for path in &opts.frames {
+        if crate::interrupt::requested() {
+            return Err(crate::interrupt::Interrupted(format!(
+                "`{}` was not written",
+                opts.output.display()
+            ))
+            .into());
+        }
+        let frame = image::open(path)
+            .map_err(|e| bad_input(format!("`{}`: {e}", path.display())))?
+            .to_rgba8();
+        if frame.dimensions() != (w, h) {
+            return Err(bad_input(format!(
+                "`{}` is {}x{}, but the first frame is {w}x{h}: a clip's frames have one size",
+                path.display(),
+                frame.width(),
+                frame.height()
+            )));
+        }
+        clip.push(frame.as_raw())?;
+    }
+    clip.finish()?;
+    println!(
+        "wrote {} ({} frames, {w}x{h}, {} fps)",
+        opts.output.display(),
+        opts.frames.len(),
+        opts.fps
+    );
     Ok(())
 }
 

@@ -29,8 +29,11 @@ pub struct Opts {
 
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Render a scene (the seed scene by default) headless to a PNG, or a numbered PNG sequence.
+    /// Render a scene (the seed scene by default) headless to a PNG, a numbered PNG sequence or
+    /// a clip (GIF, MP4, WebM).
     Render(RenderOpts),
+    /// Join PNG frames (a sequence, or the shards of one) into a clip: GIF, MP4 or WebM.
+    Join(JoinOpts),
     /// List the Vulkan devices with their type, API version and timestamp support.
     Devices,
     /// Render every scene in a folder to a thumbnail each (the README's gallery).
@@ -372,7 +375,8 @@ impl GalleryOpts {
 pub struct RenderOpts {
     /// Scene file (RON); the built-in seed scene when absent.
     pub scene: Option<PathBuf>,
-    /// Output PNG. With --frames, frames go beside it as NAME_0000.png, NAME_0001.png, ...
+    /// Output: a .png (with a sequence, frames go beside it as NAME_0000.png, NAME_0001.png,
+    /// ...), or a clip: .gif (encoded here), .mp4 or .webm (through ffmpeg).
     #[arg(short, long, default_value = "frame.png")]
     pub output: PathBuf,
     /// Image width in pixels.
@@ -381,18 +385,42 @@ pub struct RenderOpts {
     /// Image height in pixels.
     #[arg(long, default_value_t = 720, allow_negative_numbers = true)]
     pub height: u32,
-    /// Scene time in seconds (of the first frame, with --frames).
+    /// Scene time in seconds (of the first frame, with a sequence).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub time: f32,
     /// Render a sequence of this many frames.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_negative_numbers = true, conflicts_with_all = ["seconds", "looped"])]
     pub frames: Option<u32>,
+    /// Render a sequence this many seconds long (at --fps).
+    #[arg(long, allow_negative_numbers = true, conflicts_with = "looped")]
+    pub seconds: Option<f64>,
+    /// Render exactly one period of the scene's motions (the seed's: 4 pi seconds), so the clip
+    /// loops without a jump; the frame rate is adjusted by under half a frame per period.
+    #[arg(long = "loop")]
+    pub looped: bool,
     /// Frames per second of the sequence (its time step is 1/fps).
     #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
     pub fps: f32,
     /// Overwrite existing files.
     #[arg(long)]
     pub force: bool,
+    /// Continue a PNG sequence: frames already there (whole, of this size) are kept, not
+    /// rendered again.
+    #[arg(long)]
+    pub resume: bool,
+    /// Render only the frames whose index is I modulo N (I from 0), for N machines sharing a
+    /// sequence: `--shard 3/8`.
+    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    pub shard: Option<Shard>,
+    /// Render each frame in tiles of N x N pixels, streaming the PNG out row by row: an image
+    /// larger than the device can hold at once (a poster).
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub tile: Option<u32>,
+    /// Also write these passes beside each PNG as 32-bit float OpenEXR, for compositing:
+    /// `depth` (linear depth along the view, inf where rays miss), `normal` (world-space unit
+    /// normal, 0 where they miss), `albedo` (base colour, alpha 0 where they miss).
+    #[arg(long, value_delimiter = ',', value_enum)]
+    pub aov: Vec<crate::render::aov::Aov>,
     /// Compute workgroup size, WIDTHxHEIGHT.
     #[arg(long, default_value = "8x8", value_parser = parse_workgroup)]
     pub workgroup: [u32; 2],
@@ -401,6 +429,71 @@ pub struct RenderOpts {
     /// (as RGB), `nan` (non-finite colours magenta, rays that met a non-finite distance cyan).
     #[arg(long, value_enum)]
     pub debug: Option<crate::scene::types::DebugView>,
+}
+
+/// Frames whose index is `index` modulo `count`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl Shard {
+    pub fn takes(self, frame: u32) -> bool {
+        frame % self.count == self.index
+    }
+}
+
+fn parse_shard(s: &str) -> Result<Shard, String> {
+    let bad = || format!("`{s}` is not a shard; write I/N with 0 <= I < N, such as 3/8");
+    let (i, n) = s.split_once('/').ok_or_else(bad)?;
+    let index: u32 = i.trim().parse().map_err(|_| bad())?;
+    let count: u32 = n.trim().parse().map_err(|_| bad())?;
+    if count == 0 {
+        return Err(format!("`{s}`: N is the number of shards, at least 1"));
+    }
+    if index >= count {
+        return Err(format!(
+            "`{s}`: shard I counts from 0, so it is below N ({count})"
+        ));
+    }
+    Ok(Shard { index, count })
+}
+
+#[derive(clap::Args, Debug)]
+pub struct JoinOpts {
+    /// The frames, in order (a shell glob such as `out/orbit_*.png` sorts them).
+    #[arg(required = true)]
+    pub frames: Vec<PathBuf>,
+    /// The clip: .gif, .mp4 or .webm.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Frames per second.
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    pub fps: f64,
+    /// Overwrite an existing clip.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl JoinOpts {
+    pub fn check(&self) -> Result<crate::clip::Format> {
+        let format = crate::clip::Format::of(&self.output)?;
+        if !format.is_clip() {
+            return Err(bad_input(format!(
+                "-o `{}`: join makes a clip (.gif, .mp4 or .webm), not a PNG",
+                self.output.display()
+            )));
+        }
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            return Err(bad_input(format!(
+                "--fps {} must be a positive number",
+                self.fps
+            )));
+        }
+        output::check_writable(&self.output, self.force)?;
+        Ok(format)
+    }
 }
 
 fn parse_workgroup(s: &str) -> Result<[u32; 2], String> {
@@ -419,42 +512,77 @@ fn parse_workgroup(s: &str) -> Result<[u32; 2], String> {
 /// A render job, checked as far as it can be without a device.
 #[derive(Clone, Debug)]
 pub struct RenderConfig {
-    pub scene: Option<PathBuf>,
     pub width: u32,
     pub height: u32,
     pub workgroup: [u32; 2],
     pub force: bool,
     /// The output file, or the base name of a sequence's files.
     pub output: PathBuf,
-    /// The first frame's time, and the time step of a sequence.
+    pub format: crate::clip::Format,
+    /// The first frame's time.
     pub time: f32,
-    pub fps: f32,
-    /// A sequence of this many frames; one frame at `output` when `None`.
+    /// The time from one frame to the next (1/fps, or a period over the
+    /// frames of a loop).
+    pub step: f64,
+    /// A sequence (PNG files, or a clip) of this many frames; one frame at
+    /// `output` when `None`.
     pub sequence: Option<u32>,
+    pub resume: bool,
+    pub shard: Option<Shard>,
+    pub tile: Option<u32>,
+    pub aov: Vec<crate::render::aov::Aov>,
     pub debug: Option<crate::scene::types::DebugView>,
+    /// The frames of this job whose files are there already (found by the
+    /// early check; a resumed sequence keeps the whole ones).
+    pub existing: Vec<u32>,
 }
 
 impl RenderConfig {
-    /// How many frames the job renders.
+    /// How many frames the whole sequence has (a shard renders some).
     pub fn frame_count(&self) -> u32 {
         self.sequence.unwrap_or(1)
     }
 
+    /// The frames this job renders, in order: all, or its shard's.
+    pub fn frames(&self) -> impl Iterator<Item = u32> + '_ {
+        let (first, step) = self.shard.map_or((0, 1), |s| (s.index, s.count));
+        (first..self.frame_count()).step_by(step as usize)
+    }
+
+    /// How many frames `frames` gives.
+    pub fn frames_in_job(&self) -> u32 {
+        let (first, step) = self.shard.map_or((0, 1), |s| (s.index, s.count));
+        self.frame_count().saturating_sub(first).div_ceil(step)
+    }
+
+    /// The clip's frames a second.
+    pub fn fps(&self) -> f64 {
+        1.0 / self.step
+    }
+
     /// Frame `i`'s time and file (computed as they are needed: a sequence
-    /// of billions of frames allocates nothing up front).
+    /// of billions of frames allocates nothing up front). A clip's frames
+    /// all go to the one file.
     pub fn frame(&self, i: u32) -> (f32, PathBuf) {
         match self.sequence {
             None => (self.time, self.output.clone()),
             Some(_) => (
-                (f64::from(self.time) + f64::from(i) / f64::from(self.fps)) as f32,
-                output::sequence_path(&self.output, i),
+                (f64::from(self.time) + f64::from(i) * self.step) as f32,
+                if self.format.is_clip() {
+                    self.output.clone()
+                } else {
+                    output::sequence_path(&self.output, i)
+                },
             ),
         }
     }
 }
 
 impl RenderOpts {
-    pub fn into_config(self) -> Result<RenderConfig> {
+    /// Checks the flags against each other and the scene (whose period a
+    /// loop needs), and that the output can be written.
+    pub fn into_config(self, scene: &crate::scene::Scene) -> Result<RenderConfig> {
+        use crate::clip::Format;
         size_and_time(self.width, self.height, self.time)?;
         if !(self.fps.is_finite() && self.fps > 0.0) {
             return Err(bad_input(format!(
@@ -462,35 +590,124 @@ impl RenderOpts {
                 self.fps
             )));
         }
-        if self.frames == Some(0) {
-            return Err(bad_input("--frames must be at least 1"));
+        let format = Format::of(&self.output)?;
+        let fps = f64::from(self.fps);
+        let mut step = 1.0 / fps;
+        let sequence = match (self.frames, self.seconds, self.looped) {
+            (Some(0), ..) => return Err(bad_input("--frames must be at least 1")),
+            (Some(n), ..) => Some(n),
+            (None, Some(s), _) => {
+                let n = s * fps;
+                if !(s.is_finite() && s > 0.0) || n.round() < 1.0 || n > f64::from(u32::MAX) {
+                    return Err(bad_input(format!(
+                        "--seconds {s} at --fps {fps} is not a number of frames from 1 to {}",
+                        u32::MAX
+                    )));
+                }
+                Some(n.round() as u32)
+            }
+            (None, None, true) => {
+                let period = crate::scene::motion::period(&scene.file).map_err(|why| {
+                    bad_input(format!(
+                        "--loop: {} has no period to loop: {why}; give --frames or --seconds",
+                        scene.path.display()
+                    ))
+                })?;
+                let n = (period * fps).round().max(1.0);
+                if n > f64::from(u32::MAX) {
+                    return Err(bad_input(format!(
+                        "--loop: one period ({period:.3} s) at --fps {fps} is more than {} frames",
+                        u32::MAX
+                    )));
+                }
+                step = period / n;
+                Some(n as u32)
+            }
+            (None, None, false) => None,
+        };
+        if format.is_clip() && sequence.is_none() {
+            return Err(bad_input(format!(
+                "-o `{}` is a clip: give its length with --frames, --seconds or --loop",
+                self.output.display()
+            )));
         }
-        let config = RenderConfig {
-            scene: self.scene,
+        if let Some(shard) = self.shard {
+            if sequence.is_none() || format.is_clip() {
+                return Err(bad_input(format!(
+                    "--shard {}/{} splits a PNG sequence (give --frames, --seconds or --loop and                      -o NAME.png); join the frames into a clip with `marcher join`",
+                    shard.index, shard.count
+                )));
+            }
+        }
+        if self.resume && (sequence.is_none() || format.is_clip()) {
+            return Err(bad_input(
+                "--resume continues a PNG sequence (--frames, --seconds or --loop with -o                  NAME.png); a single image or a clip is written whole",
+            ));
+        }
+        if let Some(t) = self.tile {
+            if t == 0 {
+                return Err(bad_input("--tile 0: a tile is at least 1 pixel a side"));
+            }
+            if format.is_clip() {
+                return Err(bad_input(
+                    "--tile renders PNG images in tiles; a clip's frames are rendered whole",
+                ));
+            }
+        }
+        if !self.aov.is_empty() && format.is_clip() {
+            return Err(bad_input(
+                "--aov writes OpenEXR files beside PNG frames; give -o NAME.png",
+            ));
+        }
+        let mut config = RenderConfig {
             width: self.width,
             height: self.height,
             workgroup: self.workgroup,
             force: self.force,
             output: self.output,
+            format,
             time: self.time,
-            fps: self.fps,
-            sequence: self.frames,
+            step,
+            sequence,
+            resume: self.resume,
+            shard: self.shard,
+            tile: self.tile,
+            aov: self.aov,
             debug: self.debug,
+            existing: Vec::new(),
         };
         if let Some(n) = config.sequence {
             // Every frame's time must be a number the scene can be
             // evaluated at: the last is the largest.
-            let last = f64::from(config.time) + f64::from(n - 1) / f64::from(config.fps);
+            let last = f64::from(config.time) + f64::from(n - 1) * config.step;
             if last.is_nan() || last.abs() >= f64::from(f32::MAX) {
                 return Err(bad_input(format!(
-                    "--frames {n} at --fps {} from --time {} reaches t = {last:e} s, beyond what \
+                    "{n} frames at --fps {} from --time {} reach t = {last:e} s, beyond what \
                      a scene's time can be",
-                    config.fps, config.time
+                    config.fps(),
+                    config.time
                 )));
             }
-            output::check_sequence_writable(&config.output, n, config.force)?;
-        } else {
-            output::check_writable(&config.output, config.force)?;
+        }
+        match (config.sequence, config.format.is_clip()) {
+            (Some(n), false) => {
+                let shard = config.shard;
+                let takes = |i| shard.is_none_or(|s| s.takes(i));
+                config.existing = output::check_sequence_writable(
+                    &config.output,
+                    n,
+                    takes,
+                    config.force || config.resume,
+                )?;
+            }
+            _ => output::check_writable(&config.output, config.force)?,
+        }
+        for aov in &config.aov {
+            let (_, first) = config.frame(0);
+            let path = aov.path_beside(&first);
+            if config.sequence.is_none() {
+                output::check_writable(&path, config.force)?;
+            }
         }
         Ok(config)
     }

@@ -107,14 +107,21 @@ pub fn check_writable(path: &Path, force: bool) -> Result<()> {
     check_target(path, force)
 }
 
-/// The early check of a sequence of `count` frames named after `base`:
-/// the folder can be written and no frame's file exists (unless `force`,
-/// and then only regular files). It lists the folder once rather than
-/// looking up every name, so a sequence of billions of frames is checked
-/// as fast as one of three.
-pub fn check_sequence_writable(base: &Path, count: u32, force: bool) -> Result<()> {
+/// The early check of a sequence of `count` frames named after `base`, of
+/// which this job `takes` some (a shard's): the folder can be written and
+/// no file of a frame it takes exists (unless `force`, and then only
+/// regular files). It lists the folder once rather than looking up every
+/// name, so a sequence of billions of frames is checked as fast as one of
+/// three. Returns the frames it takes whose files are there, in order (a
+/// resumed sequence keeps the whole ones).
+pub fn check_sequence_writable(
+    base: &Path,
+    count: u32,
+    takes: impl Fn(u32) -> bool,
+    force: bool,
+) -> Result<Vec<u32>> {
     let first = sequence_path(base, 0);
-    check_writable(&first, force)?;
+    check_writable(&first, force || !takes(0))?;
     let folder = folder_of(base);
     let name0 = first
         .file_name()
@@ -123,7 +130,7 @@ pub fn check_sequence_writable(base: &Path, count: u32, force: bool) -> Result<(
         .to_string();
     // `stem_0000.ext`: what comes before and after the number.
     let Some(at) = name0.rfind("_0000") else {
-        return Ok(());
+        return Ok(vec![]);
     };
     let (head, tail) = (&name0[..at + 1], &name0[at + 5..]);
     let entries = std::fs::read_dir(folder).map_err(|e| {
@@ -132,7 +139,7 @@ pub fn check_sequence_writable(base: &Path, count: u32, force: bool) -> Result<(
             folder.display()
         ))
     })?;
-    let mut found: Vec<(u64, PathBuf)> = Vec::new();
+    let mut found: Vec<(u32, PathBuf)> = Vec::new();
     for e in entries.flatten() {
         let name = e.file_name();
         let Some(name) = name.to_str() else { continue };
@@ -147,17 +154,18 @@ pub fn check_sequence_writable(base: &Path, count: u32, force: bool) -> Result<(
         // frame 7's).
         if let Ok(i) = digits.parse::<u64>() {
             if i < u64::from(count)
+                && takes(i as u32)
                 && sequence_path(base, i as u32).file_name() == Some(e.file_name().as_os_str())
             {
-                found.push((i, e.path()));
+                found.push((i as u32, e.path()));
             }
         }
     }
     found.sort();
-    for (_, path) in found {
-        check_target(&path, force)?;
+    for (_, path) in &found {
+        check_target(path, force)?;
     }
-    Ok(())
+    Ok(found.into_iter().map(|(i, _)| i).collect())
 }
 
 /// Whether a process with this id is running (on Linux, through /proc).
@@ -203,53 +211,118 @@ pub fn remove_stale_temporaries(folder: &Path) -> usize {
     removed
 }
 
-/// Writes `bytes` (produced by `encode` into a writer) to `path`: into a
-/// temporary file beside it, flushed and synced, then renamed into place;
-/// the folder is synced after the rename. On any error nothing is left
-/// under the final name that was not there before, and no temporary file.
+/// A file being written: a temporary file beside its final name, which
+/// `commit` syncs and renames into place. Dropped uncommitted (an error,
+/// an interruption), it removes the temporary file and leaves nothing.
+/// For files written over time (a clip's frames, a poster's rows).
+pub struct Pending {
+    path: PathBuf,
+    force: bool,
+    temp: tempfile::NamedTempFile,
+}
+
+impl Pending {
+    /// Starts writing `path` (checked: see `check_target`).
+    pub fn new(path: &Path, force: bool) -> Result<Self> {
+        check_target(path, force)?;
+        let folder = folder_of(path);
+        let temp = tempfile::Builder::new()
+            .prefix(&format!("{TEMP_PREFIX}{}-", std::process::id()))
+            .suffix(TEMP_SUFFIX)
+            // The mode any other tool gives a new file: 0666 less the umask.
+            .permissions(Permissions::from_mode(0o666))
+            .tempfile_in(folder)
+            .with_context(|| format!("creating a temporary file in `{}`", folder.display()))?;
+        Ok(Self {
+            path: path.to_path_buf(),
+            force,
+            temp,
+        })
+    }
+
+    /// The temporary file, to write to.
+    pub fn file(&self) -> &std::fs::File {
+        self.temp.as_file()
+    }
+
+    /// The temporary file's path (for a program that writes it itself).
+    pub fn temp_path(&self) -> &Path {
+        self.temp.path()
+    }
+
+    /// "writing `path`", for errors.
+    pub fn writing(&self) -> String {
+        format!("writing `{}`", self.path.display())
+    }
+
+    /// Syncs the temporary file and renames it into place; the folder is
+    /// synced after the rename. Whatever appeared under the final name
+    /// since the early check is kept (without `force`), and is never
+    /// replaced unless it is a regular file.
+    pub fn commit(mut self) -> Result<()> {
+        let writing = self.writing();
+        self.temp
+            .as_file_mut()
+            .sync_all()
+            .with_context(|| writing.clone())?;
+        check_target(&self.path, self.force)?;
+        // The temporary file is removed if persisting fails.
+        let persisted = if self.force {
+            self.temp.persist(&self.path).map(|_| ())
+        } else {
+            self.temp.persist_noclobber(&self.path).map(|_| ())
+        };
+        persisted.map_err(|e| {
+            if e.error.kind() == std::io::ErrorKind::AlreadyExists {
+                exists_error(&self.path)
+            } else {
+                anyhow::Error::new(e.error).context(writing)
+            }
+        })?;
+        // The rename itself is durable once the folder is synced.
+        if let Ok(dir) = std::fs::File::open(folder_of(&self.path)) {
+            let _ = dir.sync_all();
+        }
+        Ok(())
+    }
+}
+
+/// Writes `bytes` (produced by `encode` into a writer) to `path` through a
+/// `Pending` file: on any error nothing is left under the final name that
+/// was not there before, and no temporary file.
 pub fn write_atomically(
     path: &Path,
     force: bool,
     encode: impl FnOnce(&mut std::io::BufWriter<&std::fs::File>) -> Result<()>,
 ) -> Result<()> {
-    let folder = folder_of(path);
-    let mut temp = tempfile::Builder::new()
-        .prefix(&format!("{TEMP_PREFIX}{}-", std::process::id()))
-        .suffix(TEMP_SUFFIX)
-        // The mode any other tool gives a new file: 0666 less the umask.
-        .permissions(Permissions::from_mode(0o666))
-        .tempfile_in(folder)
-        .with_context(|| format!("creating a temporary file in `{}`", folder.display()))?;
-    let writing = || format!("writing `{}`", path.display());
+    let pending = Pending::new(path, force)?;
     {
-        let mut w = std::io::BufWriter::new(temp.as_file());
-        encode(&mut w).with_context(writing)?;
+        let mut w = std::io::BufWriter::new(pending.file());
+        encode(&mut w).with_context(|| pending.writing())?;
         // A BufWriter dropped unflushed would lose its last write error.
-        w.flush().with_context(writing)?;
+        w.flush().with_context(|| pending.writing())?;
     }
-    temp.as_file_mut().sync_all().with_context(writing)?;
-    // Checked again at the last moment: whatever appeared since the early
-    // check is kept (without --force), and is never replaced unless it is
-    // a regular file.
-    check_target(path, force)?;
-    // The temporary file is removed if persisting fails.
-    let persisted = if force {
-        temp.persist(path).map(|_| ())
-    } else {
-        temp.persist_noclobber(path).map(|_| ())
-    };
-    persisted.map_err(|e| {
-        if e.error.kind() == std::io::ErrorKind::AlreadyExists {
-            exists_error(path)
-        } else {
-            anyhow::Error::new(e.error).context(writing())
-        }
-    })?;
-    // The rename itself is durable once the folder is synced.
-    if let Ok(dir) = std::fs::File::open(folder) {
-        let _ = dir.sync_all();
+    pending.commit()
+}
+
+/// Whether `path` holds a whole PNG of `width` x `height` (a finished
+/// frame a resumed sequence keeps); `Err` says why a file there is not
+/// one of this sequence's frames.
+pub fn complete_png(path: &Path, width: u32, height: u32) -> Result<bool, String> {
+    if !path.exists() {
+        return Ok(false);
     }
-    Ok(())
+    let image =
+        image::open(path).map_err(|e| format!("`{}` is not a whole PNG: {e}", path.display()))?;
+    if (image.width(), image.height()) != (width, height) {
+        return Err(format!(
+            "`{}` is {}x{}, not {width}x{height}",
+            path.display(),
+            image.width(),
+            image.height()
+        ));
+    }
+    Ok(true)
 }
 
 /// Encodes RGBA8 pixels as PNG and moves the file into place.

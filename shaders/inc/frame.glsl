@@ -48,14 +48,20 @@ bool pixelOf(out uvec2 pixel, out uint index) {
     pixel = gl_GlobalInvocationID.xy;
     uvec2 extent = uvec2(P.width, P.height);
     index = pixel.y * extent.x + pixel.x;
-    return pixel.x < extent.x && pixel.y < extent.y;
+    // (A poster's last tiles reach past its edge: those pixels are not
+    // marched, nor counted.)
+    uvec2 whole = pixel + uvec2(P.origin_x, P.origin_y);
+    return pixel.x < extent.x && pixel.y < extent.y && whole.x < P.image_width
+        && whole.y < P.image_height;
 }
 
 // The camera ray through this sample of the pixel. Sample 0 is at the
 // pixel centre, the rest on the R2 sequence (Roberts 2018), which covers
 // the pixel evenly for any count.
 vec3 cameraRay(uvec2 pixel, uint sample_index) {
-    uvec2 extent = uvec2(P.width, P.height);
+    // A tile's pixel where it is in the whole image, whose size the rays span.
+    pixel += uvec2(P.origin_x, P.origin_y);
+    uvec2 extent = uvec2(P.image_width, P.image_height);
     vec2 jitter = sample_index == 0u
         ? vec2(0.5)
         : fract(vec2(0.5) + float(sample_index) * vec2(0.7548776662, 0.5698402910));

@@ -84,7 +84,7 @@ const float GLOW_GAIN = 0.3;
 March march(vec3 ro, vec3 rd) {
     float max_t = P.max_distance;
     // A pixel's width at unit distance.
-    float pixel = 2.0 * P.tan_half_fov / float(P.width);
+    float pixel = 2.0 * P.tan_half_fov / float(P.image_width);
     float footprint = P.footprint_epsilon * pixel;
     March m = March(0.0, 0.0, false, false, 0u);
     float last = 1e30;
@@ -171,7 +171,7 @@ vec3 gradientAt(vec3 p, float h) {
 // the hits on `fractal`, the onion 23%). Only an instrumented build
 // (`check`, `profile`: WRITE_DEPTH) looks, uncounted; elsewhere it is true.
 vec3 estimateNormal(vec3 p, float h, vec3 rd, float t, out bool stable) {
-    float pixel = 2.0 * P.tan_half_fov / float(P.width);
+    float pixel = 2.0 * P.tan_half_fov / float(P.image_width);
     float finest = 2.0 * spacingAt(p);
     h = max(max(h, P.footprint_epsilon * pixel * t), finest);
     vec3 g = gradientAt(p, h);

@@ -66,9 +66,13 @@ layout(std140, set = 0, binding = BINDING_PARAMS) uniform Params {
     float shadow_epsilon;  // resolved on the CPU: the hit epsilon where not given
     uint max_steps;
     uint shadow_steps;
-    uint width;
+    uint width;            // what is dispatched
     uint height;
     uint unused;
+    uint origin_x;         // where it sits in the whole image (a poster's tile)
+    uint origin_y;
+    uint image_width;      // the whole image, which the camera's rays span
+    uint image_height;
     vec3 anchor;           // the marching frame's origin in the world
     float anchor_reach;    // the largest offset below (scene::frame)
     LightParams lights[MAX_LIGHTS];     // point lights' positions in the marching frame

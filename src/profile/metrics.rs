@@ -86,6 +86,7 @@ mod tests {
             tally: Default::default(),
             evals: None,
             depth: Some(depth.to_vec()),
+            aov: None,
         }
     }
 

@@ -42,10 +42,16 @@ pub enum Binding {
     /// What a frame counts that makes its picture less than trustworthy:
     /// exhausted rays, non-finite pixels.
     Tally,
+    /// The centre sample's base colour (rgb; a: 1 for a hit, 0 for a
+    /// miss), for compositing (`--aov`).
+    Albedo,
+    /// The centre sample's world-space normal (xyz) and linear depth along
+    /// the view (w; -1 for a miss), for compositing.
+    Geometry,
 }
 
 impl Binding {
-    pub const ALL: [Binding; 11] = [
+    pub const ALL: [Binding; 13] = [
         Binding::Output,
         Binding::Params,
         Binding::Counts,
@@ -57,6 +63,8 @@ impl Binding {
         Binding::Depth,
         Binding::Visibility2,
         Binding::Tally,
+        Binding::Albedo,
+        Binding::Geometry,
     ];
 
     /// The binding number.
@@ -85,6 +93,8 @@ impl Binding {
             Binding::Depth => "BINDING_DEPTH",
             Binding::Visibility2 => "BINDING_VISIBILITY2",
             Binding::Tally => "BINDING_TALLY",
+            Binding::Albedo => "BINDING_ALBEDO",
+            Binding::Geometry => "BINDING_GEOMETRY",
         }
     }
 
@@ -102,12 +112,19 @@ impl Binding {
             Binding::Depth => "depth",
             Binding::Visibility2 => "visibility, lights 4-7",
             Binding::Tally => "tally",
+            Binding::Albedo => "albedo",
+            Binding::Geometry => "geometry",
         }
     }
 
     /// Whether only an instrumented renderer fills it (counts, depth).
     pub fn instrumentation(self) -> bool {
         matches!(self, Binding::Counts | Binding::Depth)
+    }
+
+    /// Whether the host reads it back after a frame (where it is used).
+    pub fn read_back(self) -> bool {
+        self.instrumentation() || matches!(self, Binding::Albedo | Binding::Geometry)
     }
 }
 
@@ -129,6 +146,8 @@ const fn glsl_block(b: Binding) -> Option<&'static str> {
         Binding::Accum => Some("buffer Accum { vec4 accum[]; }"),
         Binding::Depth => Some("writeonly buffer Depth { float depth[]; }"),
         Binding::Visibility2 => Some("buffer Visibility2 { vec4 visibility2[]; }"),
+        Binding::Albedo => Some("writeonly buffer Albedo { vec4 albedo[]; }"),
+        Binding::Geometry => Some("writeonly buffer Geometry { vec4 geometry[]; }"),
     }
 }
 
@@ -183,7 +202,9 @@ const fn kind_of(b: Binding) -> Kind {
         | Binding::Visibility
         | Binding::Reflected
         | Binding::Accum
-        | Binding::Visibility2 => Kind::PerPixel { bytes: 16 },
+        | Binding::Visibility2
+        | Binding::Albedo
+        | Binding::Geometry => Kind::PerPixel { bytes: 16 },
         Binding::Tally => Kind::Tally,
     }
 }

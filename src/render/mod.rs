@@ -3,6 +3,7 @@
 //! scene needs, each dispatched and timed on its own; the image is read
 //! back with the GPU time of every pass.
 
+pub mod aov;
 pub mod bindings;
 pub mod params;
 mod passes;
@@ -203,6 +204,9 @@ pub struct Frame {
     pub evals: Option<Vec<u32>>,
     /// Distance along each pixel's centre ray (-1 for a miss), likewise.
     pub depth: Option<Vec<f32>>,
+    /// The compositing passes' buffers, where the scene was compiled with
+    /// them (`--aov`).
+    pub aov: Option<aov::Buffers>,
 }
 
 impl Frame {

@@ -108,10 +108,18 @@ pub struct Params {
     pub shadow_epsilon: f32,
     pub max_steps: u32,
     pub shadow_steps: u32,
-    /// The image's size: set by the renderer, which knows it.
+    /// The size of what is dispatched (the renderer's, which it writes
+    /// in itself).
     pub width: u32,
     pub height: u32,
     pub unused: u32,
+    /// Where the dispatched pixels sit in the whole image, and the whole
+    /// image's size, which the camera's rays span: a tile of a poster
+    /// (`tile`); the renderer makes it the dispatch when the size is 0.
+    pub origin_x: u32,
+    pub origin_y: u32,
+    pub image_width: u32,
+    pub image_height: u32,
     /// The marching frame's origin in the world (rounded to f32).
     pub anchor: [f32; 3],
     /// The largest offset's largest coordinate: a point carries float32's
@@ -128,6 +136,14 @@ pub struct Params {
 impl Params {
     pub fn as_bytes(&self) -> &[u8] {
         bytemuck::bytes_of(self)
+    }
+
+    /// The same block for the pixels from `origin` of an image of `size`:
+    /// every pixel's rays are the ones it has in the whole image.
+    pub fn tile(mut self, origin: [u32; 2], size: [u32; 2]) -> Self {
+        [self.origin_x, self.origin_y] = origin;
+        [self.image_width, self.image_height] = size;
+        self
     }
 
     /// The block for `scene` at time `t` (seconds). The image size is the

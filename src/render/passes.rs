@@ -17,10 +17,31 @@ pub struct Pass {
     pub name: &'static str,
     /// Its compute shader under `shaders/`.
     pub shader: &'static str,
-    /// The effect that calls for it; `None` for the passes every frame has.
-    pub effect: Option<EffectKind>,
+    /// What calls for it.
+    pub needs: Needs,
     pub reads: &'static [Binding],
     pub writes: &'static [Binding],
+}
+
+/// What makes a frame dispatch a pass.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Needs {
+    /// Every frame.
+    Always,
+    /// A scene that lists the effect.
+    Effect(EffectKind),
+    /// A render that writes passes for compositing (`--aov`).
+    Aov,
+}
+
+impl Needs {
+    fn met_by(self, scene: &Scene) -> bool {
+        match self {
+            Needs::Always => true,
+            Needs::Effect(e) => scene.has_effect(e),
+            Needs::Aov => scene.file.aov,
+        }
+    }
 }
 
 /// Every pass, in dispatch order. Every pass also reads the uniform block
@@ -29,35 +50,35 @@ pub const PASSES: &[Pass] = &[
     Pass {
         name: "primary",
         shader: "primary.comp",
-        effect: None,
+        needs: Needs::Always,
         reads: &[],
         writes: &[Binding::GBuffer, Binding::Depth],
     },
     Pass {
         name: "shadow",
         shader: "shadow.comp",
-        effect: Some(EffectKind::Shadows),
+        needs: Needs::Effect(EffectKind::Shadows),
         reads: &[Binding::GBuffer],
         writes: &[Binding::Visibility, Binding::Visibility2],
     },
     Pass {
         name: "ao",
         shader: "ao.comp",
-        effect: Some(EffectKind::AmbientOcclusion),
+        needs: Needs::Effect(EffectKind::AmbientOcclusion),
         reads: &[Binding::GBuffer],
         writes: &[Binding::Occlusion],
     },
     Pass {
         name: "reflect",
         shader: "reflect.comp",
-        effect: Some(EffectKind::Reflections),
+        needs: Needs::Effect(EffectKind::Reflections),
         reads: &[Binding::GBuffer],
         writes: &[Binding::Reflected],
     },
     Pass {
         name: "composite",
         shader: "composite.comp",
-        effect: None,
+        needs: Needs::Always,
         reads: &[
             Binding::GBuffer,
             Binding::Visibility,
@@ -66,6 +87,13 @@ pub const PASSES: &[Pass] = &[
             Binding::Reflected,
         ],
         writes: &[Binding::Accum, Binding::Output],
+    },
+    Pass {
+        name: "aov",
+        shader: "aov.comp",
+        needs: Needs::Aov,
+        reads: &[Binding::GBuffer],
+        writes: &[Binding::Albedo, Binding::Geometry],
     },
 ];
 
@@ -82,11 +110,12 @@ pub struct PassShader {
 }
 
 /// The passes a scene needs, in dispatch order: the primary march and the
-/// composite always, the others only for the effects the scene lists.
+/// composite always, the others only for the effects the scene lists (and
+/// the compositing passes' where a render asks for them).
 pub fn pass_names(scene: &Scene) -> Vec<&'static str> {
     PASSES
         .iter()
-        .filter(|p| p.effect.is_none_or(|e| scene.has_effect(e)))
+        .filter(|p| p.needs.met_by(scene))
         .map(|p| p.name)
         .collect()
 }

@@ -47,6 +47,8 @@ pub struct Renderer {
     tally: Buffer,
     samples: u32,
     instrumented: bool,
+    /// Whether the compositing pass runs (and its buffers are read back).
+    aov: bool,
     /// The view bound as the output image (binding 0).
     bound: vk::ImageView,
     commands: Commands,
@@ -140,7 +142,7 @@ impl Renderer {
                             name: b.label(),
                             size: if used(b) { pixels * bytes } else { 16 },
                             usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-                            location: if b.instrumentation() {
+                            location: if b.read_back() {
                                 MemoryLocation::GpuToCpu
                             } else {
                                 MemoryLocation::GpuOnly
@@ -167,6 +169,7 @@ impl Renderer {
             tally: tally.expect("the table has a tally"),
             samples: scene.samples,
             instrumented: scene.instrumented,
+            aov: scene.passes.iter().any(|p| p.name == "aov"),
             bound,
         })
     }
@@ -236,6 +239,9 @@ impl Renderer {
         let mut params = *params;
         params.width = width;
         params.height = height;
+        if params.image_width == 0 {
+            params = params.tile([0, 0], [width, height]);
+        }
         self.params.write(params.as_bytes());
         // Host writes before the submission are visible to the frame.
         self.tally.write(&[0; TALLY_BYTES as usize]);
@@ -286,6 +292,16 @@ impl Renderer {
             depth: self.instrumented.then(|| {
                 bytemuck::cast_slice::<u8, f32>(&self.buffer(Binding::Depth).mapped()[..size])
                     .to_vec()
+            }),
+            aov: self.aov.then(|| {
+                let read = |b: Binding| {
+                    bytemuck::cast_slice::<u8, [f32; 4]>(&self.buffer(b).mapped()[..size * 4])
+                        .to_vec()
+                };
+                super::aov::Buffers {
+                    albedo: read(Binding::Albedo),
+                    geometry: read(Binding::Geometry),
+                }
             }),
         })
     }

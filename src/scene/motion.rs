@@ -2,7 +2,7 @@
 
 use glam::{DVec3, Vec3};
 
-use super::types::{Camera, CameraKey, Motion};
+use super::types::{Camera, CameraKey, Light, Motion};
 
 /// A camera's frame at one instant: eye, unit basis, and field of view.
 /// The eye is in f64: far from the origin the march is relative to it
@@ -177,6 +177,99 @@ pub fn position(motion: &Motion, t: f32) -> DVec3 {
     }
 }
 
+/// What repeats in time: a motion's period in seconds, `Still` for one
+/// that never moves, or `Never` (with what it is) for one that moves and
+/// does not come back.
+#[derive(Clone, Debug, PartialEq)]
+enum Repeats {
+    Still,
+    Every(f64),
+    Never(String),
+}
+
+fn turn(speed: f32) -> Repeats {
+    if speed == 0.0 {
+        Repeats::Still
+    } else {
+        Repeats::Every(std::f64::consts::TAU / f64::from(speed).abs())
+    }
+}
+
+/// Keys over times: looped, their span; clamped, still only with one key.
+fn keyed(times: &[f32], looped: bool, what: &str) -> Repeats {
+    match times {
+        [] | [_] => Repeats::Still,
+        [first, .., last] if looped => Repeats::Every(f64::from(*last) - f64::from(*first)),
+        _ => Repeats::Never(format!("{what} stops at its last key (it is not `looped`)")),
+    }
+}
+
+fn camera_repeats(camera: &Camera) -> Repeats {
+    match camera {
+        Camera::Orbit { speed, .. } => turn(*speed),
+        Camera::LookAt { .. } => Repeats::Still,
+        Camera::Path { keys, looped, .. } => {
+            let times: Vec<f32> = keys.iter().map(|k| k.time).collect();
+            keyed(&times, *looped, "the camera's path")
+        }
+    }
+}
+
+fn motion_repeats(motion: &Motion, what: &str) -> Repeats {
+    match motion {
+        Motion::Static(_) => Repeats::Still,
+        Motion::Orbit { speed, .. } => turn(*speed),
+        Motion::Swing { rate, .. } => turn(*rate),
+        Motion::Keyframes { keys, looped } => {
+            let times: Vec<f32> = keys.iter().map(|k| k.0).collect();
+            keyed(&times, *looped, what)
+        }
+    }
+}
+
+/// The scene's period: the shortest time after which its camera and every
+/// light are where they were (the least common multiple of their periods,
+/// found among the first thousand multiples of the longest, to a part in
+/// 10^5). `Err` says why there is none: nothing moves, a motion that stops,
+/// or periods with no common multiple in reach (say 1 s and pi s).
+pub fn period(file: &super::types::SceneFile) -> Result<f64, String> {
+    let mut all = vec![("the camera".to_string(), camera_repeats(&file.camera))];
+    for (i, light) in file.lights.iter().enumerate() {
+        let (Light::Point { position: m, .. } | Light::Directional { direction: m, .. }) = light;
+        let what = format!("light {i}");
+        all.push((what.clone(), motion_repeats(m, &what)));
+    }
+    let mut periods = Vec::new();
+    for (what, r) in &all {
+        match r {
+            Repeats::Still => {}
+            Repeats::Every(p) => periods.push((what.as_str(), *p)),
+            Repeats::Never(why) => return Err(why.clone()),
+        }
+    }
+    let Some(&(_, longest)) = periods.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else {
+        return Err("nothing in the scene moves, so it has no period".into());
+    };
+    for k in 1..=1000u32 {
+        let t = longest * f64::from(k);
+        let fits = periods.iter().all(|&(_, p)| {
+            let n = t / p;
+            (n - n.round()).abs() <= 1e-4
+        });
+        if fits {
+            return Ok(t);
+        }
+    }
+    let list: Vec<String> = periods
+        .iter()
+        .map(|(what, p)| format!("{what} every {p:.4} s"))
+        .collect();
+    Err(format!(
+        "its motions have no common period within 1000 turns of the longest ({})",
+        list.join(", ")
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -246,5 +339,67 @@ mod tests {
         }
         let mid = view(&cam, 1.5).eye.x;
         assert!(mid > 0.0 && mid < 3.0);
+    }
+
+    #[test]
+    fn the_seed_repeats_every_four_pi_seconds() {
+        let seed = crate::scene::Scene::seed().file;
+        let t = period(&seed).unwrap();
+        assert!((t - 4.0 * std::f64::consts::PI).abs() < 1e-9, "{t}");
+        // Same pictures a period apart.
+        assert!(
+            (view(&seed.camera, 0.3).eye - view(&seed.camera, 0.3 + t as f32).eye).length() < 1e-4
+        );
+    }
+
+    #[test]
+    fn scenes_without_a_period_say_why() {
+        let mut file = crate::scene::Scene::seed().file;
+        file.lights = vec![Light::Point {
+            position: Motion::Orbit {
+                centre: [0.0; 3],
+                radius: 1.0,
+                speed: 1.0,
+                phase: 0.0,
+            },
+            color: [1.0; 3],
+            intensity: 1.0,
+        }];
+        // Orbit 0.5 rad/s (4 pi s) and 1 rad/s (2 pi s): 4 pi.
+        assert!((period(&file).unwrap() - 4.0 * std::f64::consts::PI).abs() < 1e-9);
+        file.camera = Camera::LookAt {
+            eye: [0.0, 0.0, 5.0],
+            target: [0.0; 3],
+            fov: 60.0,
+        };
+        assert!((period(&file).unwrap() - std::f64::consts::TAU).abs() < 1e-9);
+        file.lights[0] = Light::Point {
+            position: Motion::Keyframes {
+                keys: vec![(0.0, [0.0; 3]), (3.0, [1.0; 3])],
+                looped: true,
+            },
+            color: [1.0; 3],
+            intensity: 1.0,
+        };
+        assert_eq!(period(&file).unwrap(), 3.0);
+        file.camera = crate::scene::Scene::seed().file.camera;
+        let err = period(&file).unwrap_err();
+        assert!(err.contains("no common period"), "{err}");
+        file.lights[0] = Light::Point {
+            position: Motion::Keyframes {
+                keys: vec![(0.0, [0.0; 3]), (3.0, [1.0; 3])],
+                looped: false,
+            },
+            color: [1.0; 3],
+            intensity: 1.0,
+        };
+        assert!(period(&file).unwrap_err().contains("light 0 stops"));
+        file.lights.clear();
+        file.camera = Camera::LookAt {
+            eye: [0.0, 0.0, 5.0],
+            target: [0.0; 3],
+            fov: 60.0,
+        };
+        assert!(period(&file).unwrap_err().contains("nothing"));
     }
 }

@@ -32,6 +32,10 @@ pub struct SceneFile {
     /// by the file).
     #[serde(skip)]
     pub debug: Option<DebugView>,
+    /// Whether frames also fill the compositing passes (set by `--aov`,
+    /// not by the file).
+    #[serde(skip)]
+    pub aov: bool,
 }
 
 /// What a debug view shows in each pixel instead of its colour.

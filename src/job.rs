@@ -1,0 +1,310 @@
+//! The render command's work: the frames of a job (all, or a shard's),
+//! where they go (one PNG, a PNG sequence that can resume, or a clip),
+//! each rendered whole or in tiles streamed out row by row, with the
+//! compositing passes beside them, a progress bar, and Ctrl-C honoured
+//! between frames and tiles.
+
+use std::collections::BTreeSet;
+use std::path::Path;
+
+use anyhow::{Context as _, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::cli::RenderConfig;
+use crate::clip::Clip;
+use crate::error::bad_input;
+use crate::output;
+use crate::render::aov::Buffers;
+use crate::render::params::Params;
+use crate::render::{Renderer, Tally};
+use crate::scene::Scene;
+
+/// What a job's frames added up to.
+#[derive(Default)]
+pub struct Done {
+    pub tally: Tally,
+    pub pixels: u64,
+    /// Frames rendered (kept ones of a resumed sequence not counted).
+    pub rendered: u32,
+    pub kept: u32,
+}
+
+/// One rendered frame: its pixels, compositing buffers, and what the GPU
+/// said of it.
+struct Rendered {
+    rgba: Vec<u8>,
+    aov: Option<Buffers>,
+    line: String,
+}
+
+/// The frames a resumed sequence already has (whole PNGs of the right
+/// size), checked before anything renders; a file there that is not one
+/// is an error naming --resume (or, with --force, rendered again). Only
+/// the files found are looked at: a sequence of billions of frames holds
+/// nothing per frame.
+fn kept_frames(config: &RenderConfig) -> Result<BTreeSet<u32>> {
+    let mut kept = BTreeSet::new();
+    if !config.resume {
+        return Ok(kept);
+    }
+    for &i in &config.existing {
+        let (_, path) = config.frame(i);
+        match output::complete_png(&path, config.width, config.height) {
+            Ok(true) => {
+                kept.insert(i);
+            }
+            Ok(false) | Err(_) if config.force => {}
+            Ok(false) => {}
+            Err(why) => {
+                return Err(bad_input(format!(
+                    "--resume: {why}; it is not a frame of this sequence (remove it, or pass \
+                     --force to render it again)"
+                )))
+            }
+        }
+    }
+    Ok(kept)
+}
+
+fn progress(total: u64, unit: &str) -> ProgressBar {
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(&format!(
+            "{{bar:30}} {{pos}}/{{len}} {unit} ({{per_sec}}, {{eta}} left)"
+        ))
+        .expect("a valid template"),
+    );
+    bar
+}
+
+fn interrupted(what: String) -> anyhow::Error {
+    crate::interrupt::Interrupted(what).into()
+}
+
+/// Renders the job. `renderer` is of the frame's size, or of one tile.
+pub fn run(
+    config: &RenderConfig,
+    scene: &Scene,
+    renderer: &mut Renderer,
+    device_name: &str,
+) -> Result<Done> {
+    let kept = kept_frames(config)?;
+    let todo = u64::from(config.frames_in_job()) - kept.len() as u64;
+    let mut done = Done {
+        kept: kept.len() as u32,
+        ..Done::default()
+    };
+    if done.kept > 0 {
+        eprintln!(
+            "marcher: --resume: {} of the {} frames are there already",
+            done.kept,
+            config.frames_in_job()
+        );
+    }
+    let tiles = config.tile.map(|t| tiles_of(config, t));
+    let bar = match tiles {
+        // A poster's bar counts tiles.
+        Some(n) if config.sequence.is_none() => progress(n, "tiles"),
+        _ => progress(todo, "frames"),
+    };
+    let mut clip = match config.format.is_clip() {
+        true => Some(Clip::create(
+            &config.output,
+            config.format,
+            config.width,
+            config.height,
+            config.fps(),
+            config.force,
+        )?),
+        false => None,
+    };
+    for i in config.frames() {
+        if kept.contains(&i) {
+            continue;
+        }
+        if crate::interrupt::requested() {
+            bar.abandon();
+            return Err(interrupted(match &clip {
+                Some(_) => format!(
+                    "the clip was not written ({} of {} frames were rendered)",
+                    done.rendered,
+                    config.frame_count()
+                ),
+                None => format!("wrote {} of {todo} frames", done.rendered),
+            }));
+        }
+        let (time, path) = config.frame(i);
+        let params = Params::from_scene(scene, time);
+        let rendered = match config.tile {
+            Some(t) => render_tiled(config, renderer, &params, t, &path, &bar, &mut done)?,
+            None => {
+                let frame = renderer
+                    .frame(&params)
+                    .with_context(|| format!("rendering t = {time}"))?;
+                done.tally.add(&frame.tally);
+                let line = match frame.gpu_ms {
+                    Some(ms) => format!(
+                        "GPU {ms:.2} ms on {device_name}: {}",
+                        frame
+                            .passes
+                            .iter()
+                            .map(|p| format!("{} {:.2}", p.name, p.ms))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                    None => "this device has no timestamps".into(),
+                };
+                Rendered {
+                    rgba: frame.rgba,
+                    aov: frame.aov,
+                    line,
+                }
+            }
+        };
+        done.pixels += u64::from(config.width) * u64::from(config.height);
+        match clip.as_mut() {
+            Some(c) => c.push(&rendered.rgba)?,
+            None if config.tile.is_none() => output::write_png(
+                &path,
+                config.width,
+                config.height,
+                &rendered.rgba,
+                config.force,
+            )?,
+            None => {}
+        }
+        if let Some(buffers) = &rendered.aov {
+            for aov in &config.aov {
+                aov.write(
+                    &aov.path_beside(&path),
+                    config.width,
+                    config.height,
+                    buffers,
+                    config.force,
+                )?;
+            }
+        }
+        done.rendered += 1;
+        let what = match &clip {
+            Some(_) => format!("frame {i} of {}", config.output.display()),
+            None => format!("wrote {}", path.display()),
+        };
+        bar.suspend(|| {
+            println!(
+                "{what} ({}x{}, t = {time:.3} s, {})",
+                config.width, config.height, rendered.line
+            )
+        });
+        if config.tile.is_none() || config.sequence.is_some() {
+            bar.inc(1);
+        }
+    }
+    bar.finish_and_clear();
+    if let Some(c) = clip {
+        c.finish()?;
+        println!(
+            "wrote {} ({} frames, {}x{}, {:.3} fps)",
+            config.output.display(),
+            done.rendered,
+            config.width,
+            config.height,
+            config.fps()
+        );
+    }
+    Ok(done)
+}
+
+/// The size of a job's tiles of side `t`: no larger than the image.
+pub fn tile_extent(config: &RenderConfig, t: u32) -> [u32; 2] {
+    [t.min(config.width), t.min(config.height)]
+}
+
+fn tiles_of(config: &RenderConfig, t: u32) -> u64 {
+    let [tw, th] = tile_extent(config, t);
+    u64::from(config.width.div_ceil(tw)) * u64::from(config.height.div_ceil(th))
+}
+
+/// Renders one frame as tiles of `t` x `t` (the renderer's size), a row of
+/// tiles at a time, streaming each row of pixels into the PNG at `path` as
+/// soon as its row of tiles is in: memory holds one row of tiles, however
+/// tall the image. The compositing buffers, where asked for, are gathered
+/// whole.
+fn render_tiled(
+    config: &RenderConfig,
+    renderer: &mut Renderer,
+    params: &Params,
+    t: u32,
+    path: &Path,
+    bar: &ProgressBar,
+    done: &mut Done,
+) -> Result<Rendered> {
+    let (w, h) = (config.width, config.height);
+    let [tw, th] = tile_extent(config, t);
+    let pending = output::Pending::new(path, config.force)?;
+    // Unbuffered: the encoder writes whole chunks, and a buffer dropped
+    // inside it would lose its last write's error.
+    let mut encoder = png::Encoder::new(pending.file(), w, h);
+    encoder.set_color(png::ColorType::Rgba);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().with_context(|| pending.writing())?;
+    let mut stream = writer.stream_writer().with_context(|| pending.writing())?;
+    let mut aov = (!config.aov.is_empty()).then(|| Buffers {
+        albedo: vec![[0.0; 4]; (w as usize) * (h as usize)],
+        geometry: vec![[0.0; 4]; (w as usize) * (h as usize)],
+    });
+    let mut gpu_ms = 0.0;
+    let mut timed = true;
+    for ty in 0..h.div_ceil(th) {
+        let rows = th.min(h - ty * th) as usize;
+        let mut strip = vec![0u8; w as usize * rows * 4];
+        for tx in 0..w.div_ceil(tw) {
+            if crate::interrupt::requested() {
+                bar.abandon();
+                return Err(interrupted(format!(
+                    "`{}` was not written (a poster is written whole)",
+                    path.display()
+                )));
+            }
+            let (x0, y0) = (tx * tw, ty * th);
+            let frame = renderer
+                .frame(&params.tile([x0, y0], [w, h]))
+                .with_context(|| format!("rendering the tile at ({x0}, {y0})"))?;
+            done.tally.add(&frame.tally);
+            match frame.gpu_ms {
+                Some(ms) => gpu_ms += ms,
+                None => timed = false,
+            }
+            let cols = tw.min(w - x0) as usize;
+            for r in 0..rows {
+                let from = r * tw as usize * 4;
+                let to = (r * w as usize + x0 as usize) * 4;
+                strip[to..to + cols * 4].copy_from_slice(&frame.rgba[from..from + cols * 4]);
+            }
+            if let (Some(all), Some(tile)) = (aov.as_mut(), frame.aov.as_ref()) {
+                for r in 0..rows {
+                    let from = r * tw as usize;
+                    let to = (y0 as usize + r) * w as usize + x0 as usize;
+                    all.albedo[to..to + cols].copy_from_slice(&tile.albedo[from..from + cols]);
+                    all.geometry[to..to + cols].copy_from_slice(&tile.geometry[from..from + cols]);
+                }
+            }
+            if config.sequence.is_none() {
+                bar.inc(1);
+            }
+        }
+        std::io::Write::write_all(&mut stream, &strip).with_context(|| pending.writing())?;
+    }
+    stream.finish().with_context(|| pending.writing())?;
+    writer.finish().with_context(|| pending.writing())?;
+    pending.commit()?;
+    let tiles = tiles_of(config, t);
+    Ok(Rendered {
+        rgba: Vec::new(),
+        aov,
+        line: if timed {
+            format!("{tiles} tiles of {tw}x{th}, GPU {gpu_ms:.2} ms in all")
+        } else {
+            format!("{tiles} tiles of {tw}x{th}")
+        },
+    })
+}
