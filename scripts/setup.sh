@@ -2,6 +2,10 @@
 # Installs the Debian packages marcher needs to build and to run headless on
 # lavapipe (Mesa's CPU Vulkan driver). Safe to run again: it installs only
 # what is missing. Needs root or sudo.
+#
+#   scripts/setup.sh            what building, rendering and `cargo test` need
+#   scripts/setup.sh --video    also ffmpeg, for `render -o clip.mp4 / .webm`
+#   scripts/setup.sh --farm     also Slurm and munge, for scripts/farm-test.sh
 set -euo pipefail
 
 packages=(
@@ -14,6 +18,19 @@ packages=(
   libx11-6 libx11-xcb1 libxcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon0 libxkbcommon-x11-0
   xvfb xdotool
 )
+
+for option in "$@"; do
+  case "$option" in
+    --video) packages+=(ffmpeg) ;;
+    # A one-node Slurm cluster (scripts/farm-test.sh); python3 reads the
+    # Kubernetes manifest there.
+    --farm) packages+=(slurmctld slurmd slurm-client munge python3) ;;
+    *)
+      echo "setup: unknown option $option (there are --video and --farm)" >&2
+      exit 2
+      ;;
+  esac
+done
 
 missing=()
 for p in "${packages[@]}"; do

@@ -202,8 +202,9 @@ pub fn run(
     bar.finish_and_clear();
     if let Some(c) = clip {
         c.finish()?;
+        // The rate in full: `marcher join --fps` with it makes the same clip.
         println!(
-            "wrote {} ({} frames, {}x{}, {:.3} fps)",
+            "wrote {} ({} frames, {}x{}, {} fps)",
             config.output.display(),
             done.rendered,
             config.width,

@@ -42,12 +42,15 @@ pub struct CompiledScene {
 }
 
 /// What decides a scene's code: the generated source, the samples per
-/// pixel and the instrumentation.
+/// pixel, the instrumentation and the passes.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct CodeKey {
     source: String,
     samples: u32,
     instrumented: bool,
+    /// The passes dispatched (what turns a pass on need not be in the
+    /// source: `--aov`'s is not).
+    passes: Vec<&'static str>,
 }
 
 impl CodeKey {
@@ -57,6 +60,7 @@ impl CodeKey {
             source: scene.generate().source,
             samples: scene.samples(),
             instrumented,
+            passes: passes::pass_names(scene),
         }
     }
 }

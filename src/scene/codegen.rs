@@ -92,9 +92,6 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
             bounds::marched_regions(scene).map_or(0, |r| r.len() as u32),
         ),
         ("DEBUG_VIEW", scene.debug.map_or(0, |d| d.shader_value())),
-        // (Read by no shader but the aov pass's: it makes a scene with the
-        // pass another code key.)
-        ("AOV", u32::from(scene.aov)),
     ]
     .into_iter()
     .map(|(k, v)| (k.to_string(), v.to_string()))
