@@ -107,6 +107,7 @@ const VARIANTS: &[(&str, &[(&str, &str)])] = &[
             ("SHADOW_MODE", "0"),
             ("GLOW", "0"),
             ("ATTENUATION", "0"),
+            ("FOG", "0"),
             ("NORMAL_METHOD", "0"),
             ("LIGHT_COUNT", "0"),
             ("ROBUST", "0"),

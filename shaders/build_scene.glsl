@@ -16,6 +16,9 @@
 #ifndef ATTENUATION
 #define ATTENUATION 1
 #endif
+#ifndef FOG
+#define FOG 1
+#endif
 #ifndef AO_SAMPLES
 #define AO_SAMPLES 0
 #endif

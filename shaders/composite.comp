@@ -55,6 +55,10 @@ void main() {
     GPixel g = readGPixel(pixel, i);
     bool hit = g.hit;
     vec3 c = P.background;
+#if FOG
+    // A miss sees the fog as far as the longest ray.
+    c = mix(P.fog_color, c, exp(-P.fog_density * P.max_distance));
+#endif
     Surface s = noSurface();
     if (hit) {
         s = mapM(g.pos).s;
@@ -79,6 +83,9 @@ void main() {
 #if REFLECTION_BOUNCES > 0
         vec4 r = reflected[i];
         c = mix(c, r.rgb, r.a);
+#endif
+#if FOG
+        c = mix(P.fog_color, c, exp(-P.fog_density * g.t));
 #endif
     }
 #if GLOW && DEBUG_VIEW == 0

@@ -32,18 +32,15 @@ impl Format {
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
         match ext.as_deref() {
-            Some("png") => Ok(Format::Png),
+            // A name without an extension gets a PNG, as it always has.
+            Some("png") | None => Ok(Format::Png),
             Some("gif") => Ok(Format::Gif),
             Some("mp4") => Ok(Format::Mp4),
             Some("webm") => Ok(Format::Webm),
-            other => Err(bad_input(format!(
-                "-o `{}`: {}; marcher writes .png (a frame, or a sequence with --frames), .gif, \
-                 .mp4 and .webm (clips)",
+            Some(other) => Err(bad_input(format!(
+                "-o `{}`: unknown extension `.{other}`; marcher writes .png (a frame, or a \
+                 sequence with --frames), .gif, .mp4 and .webm (clips)",
                 path.display(),
-                match other {
-                    Some(e) => format!("unknown extension `.{e}`"),
-                    None => "no extension".into(),
-                }
             ))),
         }
     }
@@ -343,7 +340,7 @@ mod tests {
             err.contains("-o") && err.contains(".avi") && err.contains(".gif"),
             "{err}"
         );
-        assert!(Format::of(Path::new("noext")).is_err());
+        assert_eq!(Format::of(Path::new("noext")).unwrap(), Format::Png);
     }
 
     /// A smooth dark gradient (the glow's kind) beside colourful noise that

@@ -42,6 +42,29 @@ fn syntax_errors_say_where_and_what_was_expected() {
     assert_error("Scene(root: Sphere(radius: 1.0.0))", "1", &[]);
 }
 
+/// What other tools' habits write, answered with what marcher expects.
+#[test]
+fn habits_from_other_tools_are_answered() {
+    // Vectors in brackets, as in JSON or GLSL arrays.
+    assert_error(
+        "Scene(camera: LookAt(eye: [0, 1, 5], target: (0, 0, 0)), root: Sphere(radius: 1))",
+        "1",
+        &["Expected opening `(`", "written in parentheses: (x, y, z)"],
+    );
+    // A non-uniform scale.
+    assert_error(
+        "Scene(root: Scale(factor: (1, 2, 1), of: Sphere(radius: 1)))",
+        "1",
+        &["Expected float", "`Scale` takes one number"],
+    );
+    // A vector where one number goes.
+    assert_error(
+        "Scene(root: Sphere(radius: (1, 2)))",
+        "1",
+        &["Expected float", "one number, not a vector"],
+    );
+}
+
 #[test]
 fn unknown_names_list_the_valid_ones() {
     assert_error(
@@ -60,9 +83,9 @@ fn unknown_names_list_the_valid_ones() {
         &["`Sofft`", "`Soft`", "`Improved`"],
     );
     assert_error(
-        "Scene(effects: [Fog(coefficient: 1)], root: Sphere(radius: 1))",
+        "Scene(effects: [Mist(coefficient: 1)], root: Sphere(radius: 1))",
         "1",
-        &["`Fog`", "`Attenuation`", "`AmbientOcclusion`"],
+        &["`Mist`", "`Attenuation`", "`Fog`", "`AmbientOcclusion`"],
     );
     assert_error(
         "Scene(rooot: Sphere(radius: 1))",

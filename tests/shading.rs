@@ -251,3 +251,72 @@ fn a_smooth_union_blends_its_colours_as_its_weight_says() {
         "half way: red {r}, blue {b}"
     );
 }
+
+// ------------------------------------------------------------------- fog
+
+/// A white floor under a directional light straight down (lit to exactly
+/// white, so without fog every floor pixel is the same), seen towards the
+/// horizon through a blue haze: each floor pixel of the centre column is
+/// mix(fog, white, exp(-density t)) within 2 levels, t the distance to the
+/// floor along its ray (in f64 here), and the sky is the fog.
+#[test]
+fn fog_fades_towards_its_colour_with_distance_along_the_ray() {
+    let device = common::device();
+    let scene = |fog: &str| {
+        common::scene(&format!(
+            "Scene(
+                camera: LookAt(eye: (0, 1, 0), target: (0, 0.2, -10), fov: 60),
+                lights: [Directional(direction: Static((0, -1, 0)))],
+                lighting: (ambient: 0.3, diffuse: 0.7, specular: 0),
+                background: (0.9, 0.1, 0.1),
+                effects: [{fog}],
+                root: Plane(normal: (0, 1, 0), offset: 0),
+            )"
+        ))
+    };
+    let (w, h) = (41, 81);
+    let density = 0.1;
+    let fog = [0.2, 0.4, 0.8];
+    let hazy = scene(&format!(
+        "Fog(color: ({}, {}, {}), density: {density})",
+        fog[0], fog[1], fog[2]
+    ));
+    let frame = common::render(&device, &hazy, w, h, 0.0);
+    let clear = common::render(&device, &scene(""), w, h, 0.0);
+    let view = hazy.view(0.0);
+    let (mut floor, mut sky) = (0, 0);
+    for y in 0..h {
+        let rd = camera_ray(&view, w / 2, y, w, h);
+        let got = common::rgb(&frame, w / 2, y);
+        let want: Vec<f64> = if rd.y < -1e-3 {
+            floor += 1;
+            let t = -view.eye.y / rd.y;
+            let keep = (-density * t).exp();
+            // Without fog, lit to white.
+            assert_eq!(common::rgb(&clear, w / 2, y), [255.0; 3], "row {y}");
+            fog.iter()
+                .map(|f| 255.0 * (f * (1.0 - keep) + keep))
+                .collect()
+        } else if rd.y > 1e-3 {
+            sky += 1;
+            fog.iter().map(|f| 255.0 * f).collect()
+        } else {
+            continue;
+        };
+        for c in 0..3 {
+            assert!(
+                (f64::from(got[c]) - want[c]).abs() <= 2.0,
+                "row {y}: {got:?}, the fog says {want:?}"
+            );
+        }
+    }
+    assert!(floor > 20 && sky > 10, "{floor} floor rows, {sky} sky rows");
+    // Without a colour the fog is the background.
+    let plain = scene(&format!("Fog(density: {density})"));
+    let frame = common::render(&device, &plain, w, h, 0.0);
+    let top = common::rgb(&frame, w / 2, 0);
+    assert!(
+        (top[0] - 229.5).abs() <= 1.0 && (top[2] - 25.5).abs() <= 1.0,
+        "{top:?}"
+    );
+}

@@ -162,7 +162,7 @@ fn the_uniform_block_is_the_same_in_rust_and_glsl() {
         max_distance, ambient, diffuse, specular, shininess, glow_color, glow_intensity,
         background, glow_radius, normal_epsilon, attenuation, shadow_k, ao_distance, ao_strength,
         footprint_epsilon, shadow_epsilon, max_steps, shadow_steps, width, height, unused, origin_x,
-        origin_y, image_width, image_height, anchor,
+        origin_y, image_width, image_height, fog_color, fog_density, anchor,
         anchor_reach, lights, materials, anchors, bounds);
     let rust_light = members!(LightParams: position, directional, color, unused);
     let rust_material = members!(MaterialParams: color, emission, second_color, reflectivity,

@@ -73,6 +73,8 @@ layout(std140, set = 0, binding = BINDING_PARAMS) uniform Params {
     uint origin_y;
     uint image_width;      // the whole image, which the camera's rays span
     uint image_height;
+    vec3 fog_color;        // what the fog fades toward
+    float fog_density;     // per unit of distance along the camera ray
     vec3 anchor;           // the marching frame's origin in the world
     float anchor_reach;    // the largest offset below (scene::frame)
     LightParams lights[MAX_LIGHTS];     // point lights' positions in the marching frame

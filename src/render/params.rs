@@ -120,6 +120,10 @@ pub struct Params {
     pub origin_y: u32,
     pub image_width: u32,
     pub image_height: u32,
+    /// What the fog fades toward (the background where the scene gives no
+    /// colour), and its density per unit of distance along the camera ray.
+    pub fog_color: [f32; 3],
+    pub fog_density: f32,
     /// The marching frame's origin in the world (rounded to f32).
     pub anchor: [f32; 3],
     /// The largest offset's largest coordinate: a point carries float32's
@@ -195,6 +199,10 @@ impl Params {
                     p.glow_radius = *radius;
                 }
                 Effect::Attenuation { coefficient } => p.attenuation = *coefficient,
+                Effect::Fog { color, density } => {
+                    p.fog_color = color.unwrap_or(f.background);
+                    p.fog_density = *density;
+                }
                 Effect::Shadows(Shadows::Soft { k } | Shadows::Improved { k }) => p.shadow_k = *k,
                 Effect::Shadows(Shadows::Hard) => {}
                 Effect::AmbientOcclusion {

@@ -52,6 +52,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
     let mut bounces = 0;
     let mut glow = 0;
     let mut attenuation = 0;
+    let mut fog = 0;
     let mut ao = 0;
     let mut aa = 1;
     for e in &scene.effects {
@@ -60,6 +61,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
             Effect::Reflections { bounces: b } => bounces = *b,
             Effect::Glow { .. } => glow = 1,
             Effect::Attenuation { .. } => attenuation = 1,
+            Effect::Fog { .. } => fog = 1,
             Effect::AmbientOcclusion { samples, .. } => ao = *samples,
             Effect::AntiAliasing { samples } => aa = *samples,
         }
@@ -78,6 +80,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
         ("REFLECTION_BOUNCES", bounces),
         ("GLOW", glow),
         ("ATTENUATION", attenuation),
+        ("FOG", fog),
         ("AO_SAMPLES", ao),
         ("AA_SAMPLES", aa),
         ("NORMAL_METHOD", normal),

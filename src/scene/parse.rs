@@ -35,6 +35,11 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
             if !found.is_empty() && !message.contains(&found) {
                 message.push_str(&format!(", found `{found}`"));
             }
+            let (before, after) = source.split_at(byte_at(source, &start));
+            if let Some(hint) = hint(&message, after.trim_start().chars().next(), before) {
+                message.push_str("; ");
+                message.push_str(hint);
+            }
             SceneError {
                 file: file.to_path_buf(),
                 line: start.line,
@@ -42,6 +47,45 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
                 message,
             }
         })
+}
+
+/// What a newcomer most likely meant, for the RON errors a scene written
+/// from other tools' habits runs into; `before` is the text before the
+/// error, `next` the first character from it on.
+fn hint(message: &str, next: Option<char>, before: &str) -> Option<&'static str> {
+    let field = before
+        .trim_end()
+        .strip_suffix(':')
+        .map(|b| b.trim_end())
+        .and_then(|b| {
+            b.rsplit(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .next()
+        });
+    if next == Some('[') && message.contains("Expected opening `(`") {
+        return Some("vectors and colours are written in parentheses: (x, y, z)");
+    }
+    if next == Some('(') && message.contains("Expected float") {
+        return Some(match field {
+            Some("factor") => {
+                "`Scale` takes one number (a uniform scale, whose distance is exact); stretch \
+                 a shape with its own sizes instead"
+            }
+            _ => "this is one number, not a vector",
+        });
+    }
+    None
+}
+
+/// The byte offset of a RON position (1-based line, column in characters).
+fn byte_at(source: &str, at: &ron::error::Position) -> usize {
+    let mut offset = 0;
+    for (i, line) in source.split_inclusive('\n').enumerate() {
+        if i + 1 == at.line {
+            return offset + char_to_byte(line, at.col.saturating_sub(1));
+        }
+        offset += line.len();
+    }
+    source.len()
 }
 
 /// A RON message with the names it quotes (`...`) escaped and shortened,

@@ -324,6 +324,14 @@ pub enum Effect {
     Attenuation {
         coefficient: f32,
     },
+    /// Depth fog: a hit's colour goes toward `color` (the background where
+    /// not given) as exp(-density * its distance along the camera ray),
+    /// whatever lights it; a miss shows the fog as at the longest ray.
+    Fog {
+        #[serde(default)]
+        color: Option<V3>,
+        density: f32,
+    },
     AmbientOcclusion {
         #[serde(default = "five")]
         samples: u32,
@@ -360,6 +368,7 @@ pub enum EffectKind {
     Reflections,
     Glow,
     Attenuation,
+    Fog,
     AmbientOcclusion,
     AntiAliasing,
 }
@@ -372,6 +381,7 @@ impl EffectKind {
             EffectKind::Reflections => "Reflections",
             EffectKind::Glow => "Glow",
             EffectKind::Attenuation => "Attenuation",
+            EffectKind::Fog => "Fog",
             EffectKind::AmbientOcclusion => "AmbientOcclusion",
             EffectKind::AntiAliasing => "AntiAliasing",
         }
@@ -385,6 +395,7 @@ impl Effect {
             Effect::Reflections { .. } => EffectKind::Reflections,
             Effect::Glow { .. } => EffectKind::Glow,
             Effect::Attenuation { .. } => EffectKind::Attenuation,
+            Effect::Fog { .. } => EffectKind::Fog,
             Effect::AmbientOcclusion { .. } => EffectKind::AmbientOcclusion,
             Effect::AntiAliasing { .. } => EffectKind::AntiAliasing,
         }

@@ -396,6 +396,10 @@ fn effects(list: &[Effect]) -> Check {
                 .and_then(|_| non_negative("intensity", *intensity))
                 .and_then(|_| positive("radius", *radius)),
             Effect::Attenuation { coefficient } => non_negative("coefficient", *coefficient),
+            Effect::Fog { color, density } => color
+                .as_ref()
+                .map_or(Ok(()), |c| finite("color", c))
+                .and_then(|_| non_negative("density", *density)),
             Effect::AmbientOcclusion {
                 samples,
                 distance,

@@ -49,6 +49,10 @@ impl Controls {
                 radius: 0.3,
             },
             Effect::Attenuation { coefficient: 0.05 },
+            Effect::Fog {
+                color: None,
+                density: 0.05,
+            },
             Effect::Reflections { bounces: 2 },
             Effect::AmbientOcclusion {
                 samples: 5,
@@ -281,6 +285,7 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
         EffectKind::Shadows,
         EffectKind::Glow,
         EffectKind::Attenuation,
+        EffectKind::Fog,
         EffectKind::Reflections,
         EffectKind::AmbientOcclusion,
         EffectKind::AntiAliasing,
@@ -327,6 +332,13 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             }
             Effect::Attenuation { coefficient } => ui
                 .add(egui::Slider::new(coefficient, 0.0..=0.5).text("attenuation"))
+                .changed(),
+            Effect::Fog { density, .. } => ui
+                .add(
+                    egui::Slider::new(density, 0.001..=1.0)
+                        .logarithmic(true)
+                        .text("fog density"),
+                )
                 .changed(),
             Effect::Reflections { bounces } => {
                 let mut ch = ui
