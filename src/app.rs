@@ -97,7 +97,11 @@ fn devices(selector: Option<&DeviceSelector>) -> Result<()> {
 /// The scene a command names, or the seed scene; a mistake in it is the
 /// user's (exit 2).
 fn load_scene(path: Option<&std::path::Path>) -> Result<Scene> {
-    Scene::load_or_seed(path).map_err(|e| crate::error::BadInput(e.to_string()).into())
+    let scene = Scene::load_or_seed(path).map_err(|e| crate::error::BadInput(e.to_string()))?;
+    for note in &scene.notes {
+        eprintln!("marcher: warning: {note}");
+    }
+    Ok(scene)
 }
 
 fn render(opts: crate::cli::RenderOpts, selector: Option<&DeviceSelector>) -> Result<()> {

@@ -933,6 +933,7 @@ fn check_knob_value(scene: &crate::scene::Scene, knob: Knob, value: &Value) -> R
     }
     let applied = knob.apply(scene, *value);
     crate::scene::validate::validate(&applied.file, "", &scene.path)
+        .map(|_| ())
         .map_err(|e| bad_input(format!("{}={value}: {}", knob.name(), e.message)))
 }
 

@@ -142,9 +142,17 @@ pub fn run(
                     .frame(&params)
                     .with_context(|| format!("rendering t = {time}"))?;
                 done.tally.add(&frame.tally);
+                // The first frame a renderer draws also pays for the
+                // driver's warm-up (lavapipe compiles each pipeline at its
+                // first dispatch): said, so it is not read as the cost.
+                let warm_up = if done.rendered == 0 {
+                    " (first frame: includes the driver's warm-up)"
+                } else {
+                    ""
+                };
                 let line = match frame.gpu_ms {
                     Some(ms) => format!(
-                        "GPU {ms:.2} ms on {device_name}: {}",
+                        "GPU {ms:.2} ms{warm_up} on {device_name}: {}",
                         frame
                             .passes
                             .iter()

@@ -42,6 +42,32 @@ fn syntax_errors_say_where_and_what_was_expected() {
     assert_error("Scene(root: Sphere(radius: 1.0.0))", "1", &[]);
 }
 
+/// A repeated shape that reaches past its cell is valid (drawn whole) but
+/// said, at its node; one inside its cell is not.
+#[test]
+fn a_repeat_wider_than_its_cell_is_noted_at_its_node() {
+    let path = std::path::Path::new("scene.ron");
+    let wide = marcher::scene::Scene::from_source(
+        "Scene(\n  root: Repeat(period: (2, 0, 2), of: Box(size: (1.5, 0.5, 0.5))),\n)",
+        path,
+    )
+    .unwrap();
+    assert_eq!(wide.notes.len(), 1);
+    let note = wide.notes[0].to_string();
+    assert!(note.starts_with("scene.ron:2:9: Repeat:"), "{note}");
+    assert!(
+        note.contains("from (-1.5, -0.5, -0.5) to (1.5, 0.5, 0.5)"),
+        "{note}"
+    );
+    assert!(note.contains("reaches past its cell"), "{note}");
+    let inside = marcher::scene::Scene::from_source(
+        "Scene(root: Repeat(period: (4, 0, 4), of: Box(size: (1.5, 0.5, 0.5))))",
+        path,
+    )
+    .unwrap();
+    assert!(inside.notes.is_empty(), "{:?}", inside.notes);
+}
+
 /// What other tools' habits write, answered with what marcher expects.
 #[test]
 fn habits_from_other_tools_are_answered() {

@@ -50,6 +50,9 @@ pub struct Scene {
     pub user_files: Vec<UserFile>,
     /// For each `Glsl` node in pre-order, its file's index in `user_files`.
     pub user_nodes: Vec<usize>,
+    /// What validation found valid but worth saying, each at its node
+    /// (`render` and `view` print them as warnings).
+    pub notes: Vec<SceneError>,
 }
 
 /// A `Glsl` file as the scene uses it.
@@ -98,7 +101,7 @@ impl Scene {
     /// `Glsl` files are looked up from.
     pub fn from_source(source: &str, path: &Path) -> Result<Self, SceneError> {
         let file = parse::parse(source, path)?;
-        validate::validate(&file, source, path)?;
+        let notes = validate::validate(&file, source, path)?;
         let dir = path.parent().unwrap_or(Path::new(""));
         let mut user_files: Vec<UserFile> = Vec::new();
         let mut user_nodes = Vec::new();
@@ -127,6 +130,7 @@ impl Scene {
             path: path.to_path_buf(),
             user_files,
             user_nodes,
+            notes,
         })
     }
 

@@ -18,6 +18,8 @@ struct Checker<'a> {
     next: usize,
     nodes: usize,
     materials: &'a BTreeSet<String>,
+    /// What is valid but worth saying, at its node (`Scene::notes`).
+    notes: Vec<SceneError>,
 }
 
 type Check = Result<(), String>;
@@ -124,6 +126,10 @@ impl Checker<'_> {
         }
         if let Err(message) = self.fields(node) {
             return Err(self.error_at(line, col, format!("{name}: {message}")));
+        }
+        if let Some(note) = note(node) {
+            let note = self.error_at(line, col, format!("{name}: {note}"));
+            self.notes.push(note);
         }
         for child in node.children() {
             self.node(child, depth + 1)?;
@@ -285,7 +291,13 @@ impl Checker<'_> {
 
 /// Checks everything that parsing cannot. Errors point at the node
 /// (or the section) they are about.
-pub fn validate(scene: &SceneFile, source: &str, file: &Path) -> Result<(), SceneError> {
+/// Checks a parsed scene against its source (for positions); returns the
+/// notes on what is valid but costs or surprises (see `note`).
+pub fn validate(
+    scene: &SceneFile,
+    source: &str,
+    file: &Path,
+) -> Result<Vec<SceneError>, SceneError> {
     let top = |message: String, what: &str| {
         let (line, col) = string_position(source, what, 0)
             .or_else(|| source.find(what).map(|i| super::parse::line_col(source, i)))
@@ -333,8 +345,44 @@ pub fn validate(scene: &SceneFile, source: &str, file: &Path) -> Result<(), Scen
         next: 0,
         nodes: 0,
         materials: &names,
+        notes: Vec::new(),
     };
-    checker.node(&scene.root, 1)
+    checker.node(&scene.root, 1)?;
+    Ok(checker.notes)
+}
+
+/// What a valid node does that its author may not expect: a repeated
+/// child larger than its cell (drawn whole, by evaluating the copies in
+/// the neighbouring cells it reaches, which costs evaluations, or cut at
+/// the cell walls by the naive march).
+fn note(node: &Node) -> Option<String> {
+    let (Node::Repeat { period, of } | Node::RepeatBounded { period, of, .. }) = node else {
+        return None;
+    };
+    let b = super::bounds::bounds(of)?;
+    let reach = match super::bounds::copies_needed(*period, Some(b)) {
+        Some(r) if r.iter().all(|a| a == &[0, 0]) => return None,
+        Some(_) => {
+            "each copy is also evaluated in the neighbouring cells it reaches (more \
+                    evaluations a step)"
+        }
+        None => "it reaches more than 3 cells past its own, where it is cut",
+    };
+    let n = |x: f32| {
+        let s = format!("{x:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    let v = |p: glam::Vec3| format!("({}, {}, {})", n(p.x), n(p.y), n(p.z));
+    Some(format!(
+        "the repeated shape, from {} to {}, reaches past its cell (the period ({}, {}, {}) \
+         around the origin): {reach}; a larger period, or the shape centred, keeps the copies \
+         apart",
+        v(b.min),
+        v(b.max),
+        period[0],
+        period[1],
+        period[2]
+    ))
 }
 
 fn material(m: &Material) -> Check {

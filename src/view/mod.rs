@@ -65,6 +65,9 @@ pub struct ViewConfig {
 pub fn run(cfg: ViewConfig) -> Result<()> {
     let mut scene = Scene::load_or_seed(cfg.scene.as_deref())
         .map_err(|e| crate::error::BadInput(e.to_string()))?;
+    for note in &scene.notes {
+        eprintln!("marcher: warning: {note}");
+    }
     scene.file.debug = cfg.debug;
     if let Some(p) = &cfg.screenshot {
         crate::output::check_writable(p, false)?;

@@ -86,6 +86,9 @@ pub fn rebuild(path: PathBuf, debug: Option<DebugView>, tx: Sender<Built>) {
         let built = match Scene::load(&path) {
             Err(e) => Built::ReloadFailed(e.to_string()),
             Ok(mut scene) => {
+                for note in &scene.notes {
+                    log::warn!("{note}");
+                }
                 scene.file.debug = debug;
                 match CompiledScene::new(&scene) {
                     Ok(compiled) => Built::Reloaded(Box::new(scene), compiled),
