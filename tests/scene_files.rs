@@ -628,3 +628,132 @@ fn glsl_names_are_private_to_their_file() {
         );
     }
 }
+
+/// A definition used three times is the same scene as the three copies
+/// written out (the same generated code), definitions may use others, and
+/// the mistakes are located: an unknown name at its `Ref`, a definition
+/// that refers to itself at the reference that closes the loop, a name
+/// defined twice.
+#[test]
+fn definitions_are_named_subtrees_used_by_reference() {
+    let path = std::path::Path::new("scene.ron");
+    let with_defs = marcher::scene::Scene::from_source(
+        r#"Scene(
+    defs: {
+        "block": Union([Ref("tower"), Translate(by: (1, 0, 0), of: Box(size: (0.4, 0.2, 0.4)))]),
+        "tower": Box(size: (0.3, 1, 0.3)),
+    },
+    root: Union([
+        Ref("block"),
+        Translate(by: (3, 0, 0), of: Ref("block")),
+        Translate(by: (6, 0, 0), of: Rotate(axis: (0, 1, 0), degrees: 30, of: Ref("block"))),
+    ]),
+)"#,
+        path,
+    )
+    .unwrap();
+    let written = marcher::scene::Scene::from_source(
+        r#"Scene(
+    root: Union([
+        Union([Box(size: (0.3, 1, 0.3)), Translate(by: (1, 0, 0), of: Box(size: (0.4, 0.2, 0.4)))]),
+        Translate(by: (3, 0, 0), of: Union([Box(size: (0.3, 1, 0.3)), Translate(by: (1, 0, 0), of: Box(size: (0.4, 0.2, 0.4)))])),
+        Translate(by: (6, 0, 0), of: Rotate(axis: (0, 1, 0), degrees: 30, of: Union([Box(size: (0.3, 1, 0.3)), Translate(by: (1, 0, 0), of: Box(size: (0.4, 0.2, 0.4)))]))),
+    ]),
+)"#,
+        path,
+    )
+    .unwrap();
+    assert_eq!(with_defs.file.root, written.file.root);
+    assert_eq!(with_defs.generate().source, written.generate().source);
+
+    assert_error(
+        "Scene(\n  defs: { \"a\": Sphere(radius: 1) },\n  root: Union([Ref(\"a\"), Ref(\"b\")]),\n)",
+        "3:26",
+        &["Ref: there is no definition `b`", "`defs` has `a`"],
+    );
+    assert_error(
+        "Scene(root: Ref(\"a\"))",
+        "1:13",
+        &["no definition `a`", "the scene has no `defs`"],
+    );
+    assert_error(
+        "Scene(\n  defs: {\n    \"a\": Union([Ref(\"b\")]),\n    \"b\": Translate(by: (1, 0, 0), of: Ref(\"a\")),\n  },\n  root: Ref(\"a\"),\n)",
+        "4:39",
+        &["refers to itself", "`a` -> `b` -> `a`"],
+    );
+    assert_error(
+        "Scene(defs: { \"a\": Sphere(radius: 1), \"a\": Sphere(radius: 2) }, root: Ref(\"a\"))",
+        "1",
+        &["the definition `a` is defined twice"],
+    );
+    // A definition's own mistakes are found at their place in it.
+    assert_error(
+        "Scene(\n  defs: { \"a\": Sphere(radius: -1) },\n  root: Ref(\"a\"),\n)",
+        "2:16",
+        &["Sphere", "radius"],
+    );
+    // Doubling at each level grows past the node limit: refused, not expanded
+    // without end.
+    let mut defs = String::from("\"d0\": Sphere(radius: 1),");
+    for i in 1..20 {
+        defs.push_str(&format!(
+            "\"d{i}\": Union([Ref(\"d{}\"), Ref(\"d{}\")]),",
+            i - 1,
+            i - 1
+        ));
+    }
+    let e = error_of(&format!("Scene(defs: {{ {defs} }}, root: Ref(\"d19\"))"));
+    assert!(e.contains("more than") && e.contains("nodes"), "{e}");
+}
+
+/// A colour on a shape is a material of that colour and the file's
+/// defaults otherwise (one per colour, however often it is written);
+/// they count among the 16 materials.
+#[test]
+fn colours_on_shapes_are_materials() {
+    let path = std::path::Path::new("scene.ron");
+    let s = marcher::scene::Scene::from_source(
+        r#"Scene(
+    materials: { "same": (color: (1, 0.5, 0)) },
+    root: Union([
+        Color(color: (1, 0.5, 0), of: Sphere(radius: 1)),
+        Translate(by: (3, 0, 0), of: Color(color: (1, 0.5, 0), of: Box(size: (1, 1, 1)))),
+        Color(color: (0.2, 0.3, 0.9), of: Plane(normal: (0, 1, 0), offset: -1)),
+    ]),
+)"#,
+        path,
+    )
+    .unwrap();
+    let m = &s.file.materials;
+    assert_eq!(m.len(), 3, "{:?}", m.keys().collect::<Vec<_>>());
+    // The file's own material of that colour, with every default, is the
+    // same material.
+    assert_eq!(m["(1, 0.5, 0)"], m["same"]);
+    let mut named = Vec::new();
+    s.file.root.walk(&mut |n| {
+        if let marcher::scene::types::Node::Material { name, .. } = n {
+            named.push(name.clone());
+        }
+    });
+    assert_eq!(named, ["(1, 0.5, 0)", "(1, 0.5, 0)", "(0.2, 0.3, 0.9)"]);
+    assert!(s.generate().source.contains("sdPlane"));
+    // Seventeen colours are seventeen materials: too many.
+    let shapes: Vec<String> = (0..17)
+        .map(|i| {
+            format!(
+                "Color(color: ({}, 0, 0), of: Sphere(radius: 1))",
+                i as f32 / 20.0
+            )
+        })
+        .collect();
+    let e = error_of(&format!("Scene(root: Union([{}]))", shapes.join(", ")));
+    assert!(
+        e.contains("17 materials") && e.contains("at most 16"),
+        "{e}"
+    );
+    assert_error(
+        "Scene(root: Color(color: (1, -1, 0), of: Sphere(radius: 1)))",
+        "1",
+        &["Color", "negative"],
+    );
+}

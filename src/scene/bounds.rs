@@ -116,7 +116,9 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
         Node::Menger { size, .. } => c(Vec3::splat(*size)),
         // Its distance estimate is the distance to this sphere outside it.
         Node::Mandelbulb { .. } => c(Vec3::splat(1.25)),
-        Node::Plane { .. } | Node::Cylinder { .. } | Node::Glsl { .. } => return None,
+        Node::Plane { .. } | Node::Cylinder { .. } | Node::Glsl { .. } | Node::Ref(_) => {
+            return None
+        }
         Node::Union(v) => all(v)?,
         Node::SmoothUnion { radius, of } => all(of)?.grown(*radius),
         // Inside every member: a member's bounds are enough.
@@ -172,7 +174,7 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
                 max: Vec3::new(xz, b.max.y, xz),
             }
         }
-        Node::Material { of, .. } => bounds(of)?,
+        Node::Material { of, .. } | Node::Color { of, .. } => bounds(of)?,
     })
 }
 
@@ -315,6 +317,8 @@ fn collect(
             collect(of, at, grow + at.world(*r), glows, glowing, out)?
         }
         Node::Material { name, of } => collect(of, at, grow, glowing(name), glowing, out)?,
+        // (A loaded scene has none: each is a material by then.)
+        Node::Color { of, .. } => collect(of, at, grow, false, glowing, out)?,
         Node::Translate { by, of } => collect(
             of,
             at.then(Mat3::IDENTITY, Vec3::from(*by)),

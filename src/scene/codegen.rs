@@ -295,6 +295,9 @@ impl Gen<'_> {
                 &format!("sdMandelbulb({p}, {}, {iterations})", num(*power)),
                 inherited,
             ),
+            Node::Ref(_) | Node::Color { .. } => {
+                unreachable!("a loaded scene's references and colours are expanded")
+            }
             Node::Glsl { lipschitz, .. } => {
                 let file = self.inputs.user_nodes[self.user];
                 self.user += 1;

@@ -129,7 +129,7 @@ pub fn role(node: &Node) -> Role {
         }
         Node::Repeat { period, .. } => Role::Leaves(Leave::Repeat { period: *period }),
         Node::Plane { normal, .. } => Role::Leaves(Leave::Plane { normal: *normal }),
-        Node::Material { .. } => Role::KeepsAndReads,
+        Node::Material { .. } | Node::Color { .. } => Role::KeepsAndReads,
         Node::Union(_)
         | Node::Intersection(_)
         | Node::Subtraction(_)
@@ -155,6 +155,7 @@ pub fn role(node: &Node) -> Role {
         | Node::Menger { .. }
         | Node::Mandelbulb { .. }
         | Node::Glsl { .. }
+        | Node::Ref(_)
         | Node::RepeatBounded { .. }
         | Node::Mirror { .. }
         | Node::Polar { .. } => Role::Leaves(Leave::Point),

@@ -100,8 +100,9 @@ impl Scene {
     /// Parses and checks scene text; `path` names it in errors and is where
     /// `Glsl` files are looked up from.
     pub fn from_source(source: &str, path: &Path) -> Result<Self, SceneError> {
-        let file = parse::parse(source, path)?;
+        let mut file = parse::parse(source, path)?;
         let notes = validate::validate(&file, source, path)?;
+        validate::expand_refs(&mut file, source, path)?;
         let dir = path.parent().unwrap_or(Path::new(""));
         let mut user_files: Vec<UserFile> = Vec::new();
         let mut user_nodes = Vec::new();

@@ -137,8 +137,13 @@ fn char_to_byte(line: &str, chars: usize) -> usize {
 /// so this lines up with a pre-order walk of the parsed nodes, which lets
 /// checks made after parsing point at the node they are about.
 pub fn node_positions(source: &str) -> Vec<(String, usize, usize)> {
+    field_node_positions(source, "root")
+}
+
+/// As `node_positions`, for the trees under another field (`defs:`).
+pub fn field_node_positions(source: &str, field: &str) -> Vec<(String, usize, usize)> {
     let mut out = Vec::new();
-    let Some(root) = find_field(source, "root") else {
+    let Some(root) = find_field(source, field) else {
         return out;
     };
     let bytes = source.as_bytes();
@@ -205,7 +210,7 @@ pub fn node_positions(source: &str) -> Vec<(String, usize, usize)> {
 }
 
 /// Byte offset just after `name:` at the top level of the scene struct.
-fn find_field(source: &str, name: &str) -> Option<usize> {
+pub fn find_field(source: &str, name: &str) -> Option<usize> {
     let mut from = 0;
     while let Some(i) = source[from..].find(name) {
         let at = from + i;

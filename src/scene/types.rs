@@ -27,6 +27,10 @@ pub struct SceneFile {
     /// Colour of rays that hit nothing.
     #[serde(default)]
     pub background: V3,
+    /// Named subtrees, used by `Ref("name")` anywhere in the tree (and in
+    /// other definitions); expanded when the scene is loaded.
+    #[serde(default, deserialize_with = "unique_defs")]
+    pub defs: BTreeMap<String, Node>,
     pub root: Node,
     /// A debug view in place of the shaded picture (set by `--debug`, not
     /// by the file).
@@ -192,18 +196,20 @@ pub enum Motion {
 
 // ---------------------------------------------------------------- materials
 
-/// The materials map, where a name written twice is an error (as a field
-/// written twice is) rather than the last one silently winning.
-fn unique_materials<'de, D>(d: D) -> Result<BTreeMap<String, Material>, D::Error>
+/// A map of names (materials, definitions) where a name written twice is
+/// an error (as a field written twice is) rather than the last one
+/// silently winning; `what` names its entries in the error.
+fn unique_map<'de, D, V>(d: D, what: &'static str) -> Result<BTreeMap<String, V>, D::Error>
 where
     D: serde::Deserializer<'de>,
+    V: Deserialize<'de>,
 {
-    struct Unique;
-    impl<'de> serde::de::Visitor<'de> for Unique {
-        type Value = BTreeMap<String, Material>;
+    struct Unique<V>(&'static str, std::marker::PhantomData<V>);
+    impl<'de, V: Deserialize<'de>> serde::de::Visitor<'de> for Unique<V> {
+        type Value = BTreeMap<String, V>;
 
         fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-            f.write_str("a map of material names to materials")
+            write!(f, "a map of {} names to {}s", self.0, self.0)
         }
 
         fn visit_map<A: serde::de::MapAccess<'de>>(
@@ -214,17 +220,32 @@ where
             while let Some(name) = map.next_key::<String>()? {
                 if out.contains_key(&name) {
                     return Err(serde::de::Error::custom(format!(
-                        "the material `{}` is defined twice",
+                        "the {} `{}` is defined twice",
+                        self.0,
                         super::source::shown(&name)
                     )));
                 }
-                let m = map.next_value::<Material>()?;
-                out.insert(name, m);
+                let v = map.next_value::<V>()?;
+                out.insert(name, v);
             }
             Ok(out)
         }
     }
-    d.deserialize_map(Unique)
+    d.deserialize_map(Unique(what, std::marker::PhantomData))
+}
+
+fn unique_materials<'de, D>(d: D) -> Result<BTreeMap<String, Material>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    unique_map(d, "material")
+}
+
+fn unique_defs<'de, D>(d: D) -> Result<BTreeMap<String, Node>, D::Error>
+where
+    D: serde::Deserializer<'de>,
+{
+    unique_map(d, "definition")
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -253,6 +274,24 @@ pub struct Material {
     pub glow: bool,
     #[serde(default)]
     pub texture: Option<Texture>,
+}
+
+impl Material {
+    /// A material of one colour and every other field as a file's default
+    /// (what a `Color` node stands for).
+    pub fn of_color(color: V3) -> Self {
+        Material {
+            color,
+            ambient: 1.0,
+            diffuse: 1.0,
+            specular: 1.0,
+            shininess: None,
+            emission: 0.0,
+            reflectivity: 0.0,
+            glow: false,
+            texture: None,
+        }
+    }
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
@@ -634,6 +673,9 @@ pub enum Node {
         file: PathBuf,
         lipschitz: f32,
     },
+    /// The definition of this name in `defs`, in its place (replaced by a
+    /// copy of it when the scene is loaded: no loaded tree holds one).
+    Ref(String),
 
     // Combinations.
     Union(Vec<Node>),
@@ -712,6 +754,13 @@ pub enum Node {
         name: String,
         of: Box<Node>,
     },
+    /// A colour straight on a shape: a material of that colour and the
+    /// scene's lighting (made into a material when the scene is loaded,
+    /// one per colour, counted among the 16).
+    Color {
+        color: V3,
+        of: Box<Node>,
+    },
 }
 
 /// A node's children as a `Vec` of references, shared or mutable (`iter`
@@ -733,7 +782,8 @@ macro_rules! children_of {
             | Node::RepeatBounded { of, .. }
             | Node::Mirror { of, .. }
             | Node::Polar { of, .. }
-            | Node::Material { of, .. } => vec![of.$as()],
+            | Node::Material { of, .. }
+            | Node::Color { of, .. } => vec![of.$as()],
             Node::Blend { a, b, .. } => vec![a.$as(), b.$as()],
             Node::Sphere { .. }
             | Node::Box { .. }
@@ -751,7 +801,8 @@ macro_rules! children_of {
             | Node::Ellipsoid { .. }
             | Node::Menger { .. }
             | Node::Mandelbulb { .. }
-            | Node::Glsl { .. } => vec![],
+            | Node::Glsl { .. }
+            | Node::Ref(_) => vec![],
         }
     };
 }
@@ -794,6 +845,8 @@ impl Node {
             Node::Mirror { .. } => "Mirror",
             Node::Polar { .. } => "Polar",
             Node::Material { .. } => "Material",
+            Node::Color { .. } => "Color",
+            Node::Ref(_) => "Ref",
         }
     }
 

@@ -18,6 +18,7 @@ struct Checker<'a> {
     next: usize,
     nodes: usize,
     materials: &'a BTreeSet<String>,
+    defs: &'a BTreeSet<String>,
     /// What is valid but worth saying, at its node (`Scene::notes`).
     notes: Vec<SceneError>,
 }
@@ -216,6 +217,23 @@ impl Checker<'_> {
                 at_most("iterations", *iterations, 1, MAX_MANDELBULB_ITERATIONS)
             }
             Node::Glsl { lipschitz, .. } => positive("lipschitz", *lipschitz),
+            Node::Ref(name) if !self.defs.contains(name) => Err(format!(
+                "there is no definition `{}`; {}",
+                shown(name),
+                if self.defs.is_empty() {
+                    "the scene has no `defs`".to_string()
+                } else {
+                    format!(
+                        "`defs` has {}",
+                        self.defs
+                            .iter()
+                            .map(|d| format!("`{}`", shown(d)))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                }
+            )),
+            Node::Ref(_) => Ok(()),
             Node::Union(v) => count("Union", v, 1),
             Node::Intersection(v) => count("Intersection", v, 1),
             Node::Subtraction(v) => count("Subtraction", v, 2),
@@ -265,6 +283,13 @@ impl Checker<'_> {
                 }
             }
             Node::Polar { count, .. } => at_most("count", *count, 1, MAX_POLAR_COUNT),
+            Node::Color { color, .. } => {
+                finite("color", color)?;
+                if color.iter().any(|c| *c < 0.0) {
+                    return Err(format!("color {color:?} has a negative component"));
+                }
+                Ok(())
+            }
             Node::Material { name, .. } => {
                 if self.materials.contains(name) {
                     Ok(())
@@ -339,16 +364,233 @@ pub fn validate(
     finite("background", &scene.background).map_err(|e| top(e, "background"))?;
 
     let names: BTreeSet<String> = scene.materials.keys().cloned().collect();
+    let def_names: BTreeSet<String> = scene.defs.keys().cloned().collect();
+    // The trees in the order the file writes them, so that each node is
+    // matched with its own position.
+    let at = |field: &str| super::parse::find_field(source, field).unwrap_or(usize::MAX);
+    let (root_at, defs_at) = (at("root"), at("defs"));
+    let (root_positions, def_positions) = (
+        node_positions(source),
+        super::parse::field_node_positions(source, "defs"),
+    );
+    let positions = if defs_at < root_at {
+        [def_positions, root_positions].concat()
+    } else {
+        [root_positions, def_positions].concat()
+    };
     let mut checker = Checker {
         file,
-        positions: node_positions(source),
+        positions,
         next: 0,
         nodes: 0,
         materials: &names,
+        defs: &def_names,
         notes: Vec::new(),
     };
-    checker.node(&scene.root, 1)?;
+    let mut defs: Vec<(&String, &Node)> = scene.defs.iter().collect();
+    defs.sort_by_key(|(name, _)| def_position(source, name));
+    if defs_at < root_at {
+        for (_, d) in &defs {
+            checker.node(d, 1)?;
+        }
+        checker.node(&scene.root, 1)?;
+    } else {
+        checker.node(&scene.root, 1)?;
+        for (_, d) in &defs {
+            checker.node(d, 1)?;
+        }
+    }
+    cycles(scene).map_err(|(from, to, message)| {
+        let (line, col) = ref_position(source, def_position(source, &from), &to);
+        SceneError {
+            file: file.to_path_buf(),
+            line,
+            col,
+            message,
+        }
+    })?;
     Ok(checker.notes)
+}
+
+/// Where the definition of `name` is written (its quoted name after
+/// `defs:`), as a byte offset.
+fn def_position(source: &str, name: &str) -> usize {
+    let from = super::parse::find_field(source, "defs").unwrap_or(0);
+    source[from..]
+        .find(&format!("{name:?}"))
+        .map_or(usize::MAX, |i| from + i)
+}
+
+/// The line and column of the first `Ref("name")` written after `after`.
+fn ref_position(source: &str, after: usize, name: &str) -> (usize, usize) {
+    let quoted = format!("{name:?}");
+    let mut from = after.min(source.len());
+    while let Some(i) = source[from..].find(&quoted) {
+        let at = from + i;
+        let before = source[..at].trim_end();
+        if let Some(open) = before.strip_suffix('(') {
+            if open.trim_end().ends_with("Ref") {
+                let start = open.trim_end().len() - 3;
+                return super::parse::line_col(source, start);
+            }
+        }
+        from = at + quoted.len();
+    }
+    (1, 1)
+}
+
+/// The definitions that refer to themselves, directly or through others:
+/// `Err((definition, the name it refers to, message))` for the first cycle.
+fn cycles(scene: &SceneFile) -> Result<(), (String, String, String)> {
+    fn refs(node: &Node, out: &mut Vec<String>) {
+        if let Node::Ref(name) = node {
+            out.push(name.clone());
+        }
+        for c in node.children() {
+            refs(c, out);
+        }
+    }
+    fn visit(
+        name: &str,
+        scene: &SceneFile,
+        path: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) -> Result<(), (String, String, String)> {
+        if done.contains(name) {
+            return Ok(());
+        }
+        path.push(name.to_string());
+        let mut out = Vec::new();
+        if let Some(def) = scene.defs.get(name) {
+            refs(def, &mut out);
+        }
+        for to in out {
+            if let Some(at) = path.iter().position(|n| *n == to) {
+                let cycle: Vec<String> = path[at..]
+                    .iter()
+                    .chain(std::iter::once(&to))
+                    .map(|n| format!("`{}`", shown(n)))
+                    .collect();
+                return Err((
+                    name.to_string(),
+                    to.clone(),
+                    format!(
+                        "Ref: the definition `{}` refers to itself: {}",
+                        shown(&to),
+                        cycle.join(" -> ")
+                    ),
+                ));
+            }
+            visit(&to, scene, path, done)?;
+        }
+        path.pop();
+        done.insert(name.to_string());
+        Ok(())
+    }
+    let mut done = BTreeSet::new();
+    for name in scene.defs.keys() {
+        visit(name, scene, &mut Vec::new(), &mut done)?;
+    }
+    Ok(())
+}
+
+/// Replaces every `Ref` in the root with a copy of its definition (and the
+/// references in that, in turn); validated first, so every name exists and
+/// no definition refers to itself. A tree that grows past the node or depth
+/// limit by it is refused, at the root.
+pub fn expand_refs(scene: &mut SceneFile, source: &str, file: &Path) -> Result<(), SceneError> {
+    fn expand(
+        node: &mut Node,
+        defs: &std::collections::BTreeMap<String, Node>,
+        count: &mut usize,
+        depth: usize,
+    ) -> Result<(), String> {
+        if let Node::Ref(name) = node {
+            let mut copy = defs
+                .get(name.as_str())
+                .cloned()
+                .ok_or_else(|| format!("there is no definition `{}`", shown(name)))?;
+            expand(&mut copy, defs, count, depth)?;
+            *node = copy;
+            return Ok(());
+        }
+        *count += 1;
+        if *count > MAX_NODES {
+            return Err(format!(
+                "with its definitions in place of their references the scene has more than \
+                 {MAX_NODES} nodes"
+            ));
+        }
+        if depth > MAX_DEPTH {
+            return Err(format!(
+                "with its definitions in place of their references the tree is nested deeper \
+                 than {MAX_DEPTH} levels"
+            ));
+        }
+        for c in node.children_mut() {
+            expand(c, defs, count, depth + 1)?;
+        }
+        Ok(())
+    }
+    let at_root = |message: String| {
+        let (line, col) = super::parse::find_field(source, "root")
+            .map_or((1, 1), |i| super::parse::line_col(source, i));
+        SceneError {
+            file: file.to_path_buf(),
+            line,
+            col,
+            message,
+        }
+    };
+    if !scene.defs.is_empty() {
+        let mut count = 0;
+        let mut root = scene.root.clone();
+        expand(&mut root, &scene.defs, &mut count, 1).map_err(at_root)?;
+        scene.root = root;
+    }
+    colours_to_materials(scene).map_err(at_root)
+}
+
+/// Makes each `Color` node a `Material` node of a material of that colour
+/// (one per colour, named for it: `(1, 0.5, 0)`), and refuses a scene whose
+/// materials then number more than the limit.
+fn colours_to_materials(scene: &mut SceneFile) -> Result<(), String> {
+    fn name_of(c: V3) -> String {
+        let n = |x: f32| {
+            let s = format!("{x:.4}");
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        };
+        format!("({}, {}, {})", n(c[0]), n(c[1]), n(c[2]))
+    }
+    fn convert(node: &mut Node, made: &mut Vec<(String, V3)>) {
+        if let Node::Color { color, of } = node {
+            let name = name_of(*color);
+            if !made.iter().any(|(n, _)| *n == name) {
+                made.push((name.clone(), *color));
+            }
+            let of = std::mem::replace(of, Box::new(Node::Union(vec![])));
+            *node = Node::Material { name, of };
+        }
+        for c in node.children_mut() {
+            convert(c, made);
+        }
+    }
+    let mut made = Vec::new();
+    convert(&mut scene.root, &mut made);
+    for (name, color) in made {
+        scene
+            .materials
+            .entry(name)
+            .or_insert_with(|| Material::of_color(color));
+    }
+    if scene.materials.len() > MAX_MATERIALS {
+        return Err(format!(
+            "{} materials with the colours written on shapes (each colour is one); at most \
+             {MAX_MATERIALS} are supported",
+            scene.materials.len()
+        ));
+    }
+    Ok(())
 }
 
 /// What a valid node does that its author may not expect: a repeated
