@@ -404,3 +404,68 @@ fn the_sponge_reports_the_level_that_carved_it() {
         "not every level was sampled: {seen:?}"
     );
 }
+
+/// `Pick` in a repetition: each cell keeps the child `cell_pick` says (the
+/// shader's hash and the CPU's agree), both children appear, and a cell
+/// reached as a neighbour's copy (a child wider than its cell) makes the
+/// same pick as from inside it.
+#[test]
+fn a_pick_keeps_one_child_per_cell_by_its_index() {
+    use marcher::scene::codegen::cell_pick;
+    let device = common::device();
+    let radii = [0.2f32, 0.4, 0.6];
+    let pick = format!(
+        "Pick([{}])",
+        radii
+            .iter()
+            .map(|r| format!("Sphere(radius: {r})"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    // Inside its cell (period 2) and reaching past it (a child offset to
+    // the cell wall, so the neighbours' copies are evaluated too).
+    for (offset, root) in [
+        (0.0, format!("Repeat(period: (2, 0, 2), of: {pick})")),
+        (
+            0.9,
+            format!("Repeat(period: (2, 0, 2), of: Translate(by: (0.9, 0, 0), of: {pick}))"),
+        ),
+    ] {
+        let scene = common::scene(&format!("Scene(root: {root})"));
+        let mut points = Vec::new();
+        let mut cells = Vec::new();
+        for x in -4..4 {
+            for z in -4..4 {
+                // Above the sphere's centre: the distance is 0.9 - radius
+                // (no other copy is nearer there).
+                points.push([2.0 * x as f32 + offset, 0.9, 2.0 * z as f32]);
+                cells.push([x, 0, z]);
+            }
+        }
+        // Past the cell wall, in the next cell: the nearest sphere is
+        // still this cell's, reached as the neighbour's copy (0.7 from its
+        // centre; the next cell's is 1.3 away, never nearer).
+        let mut expect: Vec<f32> = vec![0.9; points.len()];
+        if offset > 0.0 {
+            for x in -4..4 {
+                for z in -4..4 {
+                    points.push([2.0 * x as f32 + 1.6, 0.0, 2.0 * z as f32]);
+                    cells.push([x, 0, z]);
+                    expect.push(0.7);
+                }
+            }
+        }
+        let got = common::probe(&device, &scene, &points);
+        let mut seen = [0; 3];
+        for ((s, c), e) in got.iter().zip(&cells).zip(&expect) {
+            let want = cell_pick(*c, 3) as usize;
+            seen[want] += 1;
+            assert!(
+                (s.distance - (e - radii[want])).abs() < 1e-4,
+                "cell {c:?} (offset {offset}): distance {}, its pick is {want}",
+                s.distance
+            );
+        }
+        assert!(seen.iter().all(|n| *n >= 10), "picks {seen:?}");
+    }
+}

@@ -208,6 +208,18 @@ vec3 repeatCell(vec3 p, vec3 period) {
     return round(p / safe) * step(1e-30, period);
 }
 
+// Which of `count` choices the cell `c` (a repetition's integer index)
+// takes: an integer hash of the index (multiply, xor, shift; the constants
+// are src/scene/codegen.rs's `cell_pick`, which tests compare with), the
+// same for the cell wherever it is evaluated from.
+int cellPick(vec3 c, int count) {
+    uvec3 q = uvec3(ivec3(c) + ivec3(32768));
+    uint h = q.x * 1597334677u ^ q.y * 3812015801u ^ q.z * 2798796415u;
+    h = (h ^ (h >> 15)) * 2246822519u;
+    h ^= h >> 13;
+    return int(h % uint(count));
+}
+
 // Copies at period * k for integer k in [-limit, limit] on each axis (a
 // period of 0 leaves that axis alone). Exact for shapes inside their cell.
 void pRepeatBounded(inout vec3 p, vec3 period, vec3 limit) {

@@ -119,7 +119,7 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
         Node::Plane { .. } | Node::Cylinder { .. } | Node::Glsl { .. } | Node::Ref(_) => {
             return None
         }
-        Node::Union(v) => all(v)?,
+        Node::Union(v) | Node::Pick(v) => all(v)?,
         Node::SmoothUnion { radius, of } => all(of)?.grown(*radius),
         // Inside every member: a member's bounds are enough.
         Node::Intersection(v) | Node::SmoothIntersection { of: v, .. } => {

@@ -130,6 +130,9 @@ struct Gen<'a> {
     surfaces: bool,
     /// Emit glow distances (for mapDG): the variable holding each node's.
     glow: bool,
+    /// The cell index (a vec3 expression) of the nearest repetition above
+    /// the node being emitted, for `Pick`.
+    cell: Option<String>,
 }
 
 impl Gen<'_> {
@@ -312,6 +315,7 @@ impl Gen<'_> {
                 )
             }
             Node::Union(v) => self.fold(k, v, p, inherited, Fold::Union),
+            Node::Pick(v) => self.pick(k, v, p, inherited),
             Node::Intersection(v) => self.fold(k, v, p, inherited, Fold::Intersection),
             Node::Subtraction(v) => self.fold(k, v, p, inherited, Fold::Subtraction),
             Node::SmoothUnion { radius, of } => {
@@ -370,9 +374,10 @@ impl Gen<'_> {
             Node::Repeat { period, of } => match self.reach(*period, of) {
                 Some(reach) => self.repeat_across(k, p, *period, None, of, reach, inherited),
                 None => {
+                    self.line(&format!("vec3 c{k} = repeatCell({p}, {});", v3(*period)));
                     self.line(&format!("vec3 p{k} = {p};"));
                     self.line(&format!("pRepeat(p{k}, {});", v3(*period)));
-                    self.wrap(k, of, inherited, "")
+                    self.in_cell(format!("c{k}"), |g| g.wrap(k, of, inherited, ""))
                 }
             },
             Node::RepeatBounded { period, limit, of } => {
@@ -380,13 +385,19 @@ impl Gen<'_> {
                 match self.reach(*period, of) {
                     Some(reach) => self.repeat_across(k, p, *period, Some(l), of, reach, inherited),
                     None => {
+                        self.line(&format!(
+                            "vec3 c{k} = clamp(repeatCell({p}, {}), -{}, {});",
+                            v3(*period),
+                            v3(l),
+                            v3(l)
+                        ));
                         self.line(&format!("vec3 p{k} = {p};"));
                         self.line(&format!(
                             "pRepeatBounded(p{k}, {}, {});",
                             v3(*period),
                             v3(l)
                         ));
-                        self.wrap(k, of, inherited, "")
+                        self.in_cell(format!("c{k}"), |g| g.wrap(k, of, inherited, ""))
                     }
                 }
             }
@@ -499,7 +510,24 @@ impl Gen<'_> {
         if !self.inputs.scene.march.robust {
             return None;
         }
-        bounds::copies_needed(period, bounds::bounds(of)).filter(|r| r.iter().any(|a| a != &[0, 0]))
+        let needed = bounds::copies_needed(period, bounds::bounds(of));
+        // Cells that pick different shapes: the distance jumps at the walls
+        // unless the neighbours' shapes are evaluated too (at least the
+        // adjacent cell on each repeated axis).
+        let mut picks = false;
+        of.walk(&mut |n| picks |= matches!(n, Node::Pick(_)));
+        let needed = match (needed, picks) {
+            (Some(mut r), true) => {
+                for (a, reach) in r.iter_mut().enumerate() {
+                    if period[a] != 0.0 {
+                        *reach = [reach[0].min(-1), reach[1].max(1)];
+                    }
+                }
+                Some(r)
+            }
+            (r, _) => r,
+        };
+        needed.filter(|r| r.iter().any(|a| a != &[0, 0]))
     }
 
     /// Repetition of a child that reaches past its cell: the union of the
@@ -539,10 +567,14 @@ impl Gen<'_> {
                         Some(l) => format!("clamp(c{k} + {j}, -{}, {})", v3(l), v3(l)),
                         None => format!("c{k} + {j}"),
                     };
-                    self.line(&format!("vec3 p{k}_{n} = {p} - {per} * ({cell});"));
+                    self.line(&format!("vec3 c{k}_{n} = {cell};"));
+                    self.line(&format!("vec3 p{k}_{n} = {p} - {per} * c{k}_{n};"));
                     // Each copy is the same code, the same user files.
                     self.user = user;
-                    kids.push(self.node(of, &format!("p{k}_{n}"), inherited));
+                    let kid = self.in_cell(format!("c{k}_{n}"), |g| {
+                        g.node(of, &format!("p{k}_{n}"), inherited)
+                    });
+                    kids.push(kid);
                 }
             }
         }
@@ -580,6 +612,54 @@ impl Gen<'_> {
             self.line(&format!("d{k} = min(d{k}, {cap});"));
         }
         (k, g)
+    }
+
+    /// Emits `f` with `cell` as the nearest repetition's cell.
+    fn in_cell<T>(&mut self, cell: String, f: impl FnOnce(&mut Self) -> T) -> T {
+        let outer = self.cell.replace(cell);
+        let r = f(self);
+        self.cell = outer;
+        r
+    }
+
+    /// One of the children, by a hash of the nearest repetition's cell:
+    /// only the one kept is evaluated (each child's code in its own branch),
+    /// its distance, surface and glow.
+    fn pick(&mut self, k: usize, v: &[Node], p: &str, inherited: Glow) -> (usize, Option<String>) {
+        match &self.cell {
+            Some(cell) => {
+                let line = format!("int i{k} = cellPick({cell}, {});", v.len());
+                self.line(&line);
+            }
+            None => self.line(&format!("int i{k} = 0;")),
+        }
+        // Whether a child glows is known once it is emitted, inside its
+        // branch: where glow is emitted at all, the pick has a glow
+        // distance, far (1e30) for a child that does not glow.
+        let any_glow = self.glow;
+        self.line(&format!("float d{k} = 1e30;"));
+        if self.surfaces {
+            self.line(&format!("float t{k} = 0.0;"));
+            self.line(&format!("Surface s{k} = noSurface();"));
+        }
+        if any_glow {
+            self.line(&format!("float g{k} = 1e30;"));
+        }
+        for (j, n) in v.iter().enumerate() {
+            self.line(&format!("if (i{k} == {j}) {{"));
+            let (c, g) = self.node(n, p, inherited);
+            let mut then = format!("d{k} = d{c};");
+            if self.surfaces {
+                then.push_str(&format!(" t{k} = t{c}; s{k} = s{c};"));
+            }
+            if any_glow {
+                // A child that does not glow is far from glowing.
+                then.push_str(&format!(" g{k} = {};", g.unwrap_or_else(|| "1e30".into())));
+            }
+            self.line(&then);
+            self.line("}");
+        }
+        (k, any_glow.then(|| format!("g{k}")))
     }
 
     fn fold(
@@ -791,6 +871,7 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
             user: 0,
             surfaces,
             glow,
+            cell: None,
         };
         let (k, gl) = g.node(&scene.root, "p0", root_glow);
         (g.out, k, gl)
@@ -818,6 +899,19 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
         source: src,
         user_files,
     }
+}
+
+/// Which of `count` children a `Pick` keeps in the repetition cell `c`:
+/// the shaders' `cellPick` (shaders/inc/sdf.glsl), computed the same way,
+/// for tests and tools that need to know a cell's pick.
+pub fn cell_pick(c: [i32; 3], count: u32) -> u32 {
+    let q = c.map(|x| x.wrapping_add(32768) as u32);
+    let mut h = q[0].wrapping_mul(1_597_334_677)
+        ^ q[1].wrapping_mul(3_812_015_801)
+        ^ q[2].wrapping_mul(2_798_796_415);
+    h = (h ^ (h >> 15)).wrapping_mul(2_246_822_519);
+    h ^= h >> 13;
+    h % count
 }
 
 #[cfg(test)]

@@ -131,6 +131,7 @@ pub fn role(node: &Node) -> Role {
         Node::Plane { normal, .. } => Role::Leaves(Leave::Plane { normal: *normal }),
         Node::Material { .. } | Node::Color { .. } => Role::KeepsAndReads,
         Node::Union(_)
+        | Node::Pick(_)
         | Node::Intersection(_)
         | Node::Subtraction(_)
         | Node::SmoothUnion { .. }

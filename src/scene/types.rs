@@ -748,6 +748,10 @@ pub enum Node {
         count: u32,
         of: Box<Node>,
     },
+    /// One of the shapes in each cell of the nearest repetition above it,
+    /// chosen by a hash of the cell's index: variety in a repetition (a
+    /// street of different houses). Outside a repetition, the first.
+    Pick(Vec<Node>),
 
     /// Gives the shape below a named material.
     Material {
@@ -769,7 +773,9 @@ pub enum Node {
 macro_rules! children_of {
     ($node:expr, $iter:ident, $as:ident) => {
         match $node {
-            Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) => v.$iter().collect(),
+            Node::Union(v) | Node::Intersection(v) | Node::Subtraction(v) | Node::Pick(v) => {
+                v.$iter().collect()
+            }
             Node::SmoothUnion { of, .. }
             | Node::SmoothIntersection { of, .. }
             | Node::SmoothSubtraction { of, .. } => of.$iter().collect(),
@@ -844,6 +850,7 @@ impl Node {
             Node::RepeatBounded { .. } => "RepeatBounded",
             Node::Mirror { .. } => "Mirror",
             Node::Polar { .. } => "Polar",
+            Node::Pick(_) => "Pick",
             Node::Material { .. } => "Material",
             Node::Color { .. } => "Color",
             Node::Ref(_) => "Ref",

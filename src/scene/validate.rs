@@ -235,6 +235,7 @@ impl Checker<'_> {
             )),
             Node::Ref(_) => Ok(()),
             Node::Union(v) => count("Union", v, 1),
+            Node::Pick(v) => count("Pick", v, 1),
             Node::Intersection(v) => count("Intersection", v, 1),
             Node::Subtraction(v) => count("Subtraction", v, 2),
             Node::SmoothUnion { radius, of } | Node::SmoothIntersection { radius, of } => {
