@@ -258,7 +258,8 @@ fn a_smooth_union_blends_its_colours_as_its_weight_says() {
 /// white, so without fog every floor pixel is the same), seen towards the
 /// horizon through a blue haze: each floor pixel of the centre column is
 /// mix(fog, white, exp(-density t)) within 2 levels, t the distance to the
-/// floor along its ray (in f64 here), and the sky is the fog.
+/// floor along its ray (in f64 here), and the sky is the fog as far as the
+/// longest ray.
 #[test]
 fn fog_fades_towards_its_colour_with_distance_along_the_ray() {
     let device = common::device();
@@ -277,6 +278,7 @@ fn fog_fades_towards_its_colour_with_distance_along_the_ray() {
     let (w, h) = (41, 81);
     let density = 0.1;
     let fog = [0.2, 0.4, 0.8];
+    let background = [0.9, 0.1, 0.1];
     let hazy = scene(&format!(
         "Fog(color: ({}, {}, {}), density: {density})",
         fog[0], fog[1], fog[2]
@@ -288,9 +290,13 @@ fn fog_fades_towards_its_colour_with_distance_along_the_ray() {
     for y in 0..h {
         let rd = camera_ray(&view, w / 2, y, w, h);
         let got = common::rgb(&frame, w / 2, y);
+        let far = f64::from(hazy.file.march.max_distance);
         let want: Vec<f64> = if rd.y < -1e-3 {
-            floor += 1;
             let t = -view.eye.y / rd.y;
+            if t > 0.9 * far {
+                continue; // past the longest ray, near the horizon
+            }
+            floor += 1;
             let keep = (-density * t).exp();
             // Without fog, lit to white.
             assert_eq!(common::rgb(&clear, w / 2, y), [255.0; 3], "row {y}");
@@ -299,7 +305,12 @@ fn fog_fades_towards_its_colour_with_distance_along_the_ray() {
                 .collect()
         } else if rd.y > 1e-3 {
             sky += 1;
-            fog.iter().map(|f| 255.0 * f).collect()
+            // The fog as far as the longest ray, over the background.
+            let keep = (-density * far).exp();
+            fog.iter()
+                .zip(background)
+                .map(|(f, b)| 255.0 * (f * (1.0 - keep) + b * keep))
+                .collect()
         } else {
             continue;
         };
