@@ -164,7 +164,14 @@ fn join(opts: &crate::cli::JoinOpts) -> Result<()> {
     let first = image::open(&opts.frames[0])
         .map_err(|e| bad_input(format!("`{}`: {e}", opts.frames[0].display())))?;
     let (w, h) = (first.width(), first.height());
-    let mut clip = crate::clip::Clip::create(&opts.output, format, w, h, opts.fps, opts.force)?;
+    let mut clip = crate::clip::Clip::create(&crate::clip::Spec {
+        path: &opts.output,
+        format,
+        width: w,
+        height: h,
+        fps: opts.fps,
+        force: opts.force,
+    })?;
     for path in &opts.frames {
         if crate::interrupt::requested() {
             return Err(crate::interrupt::Interrupted(format!(

@@ -57,21 +57,24 @@ pub enum Clip {
     Video(VideoClip),
 }
 
+/// What a clip is to be: where, in which format, its frames' size and
+/// rate, and whether it may replace a file there.
+#[derive(Clone, Copy, Debug)]
+pub struct Spec<'a> {
+    pub path: &'a Path,
+    pub format: Format,
+    pub width: u32,
+    pub height: u32,
+    pub fps: f64,
+    pub force: bool,
+}
+
 impl Clip {
-    /// Starts a clip of `width` x `height` frames at `fps` at `path`.
-    pub fn create(
-        path: &Path,
-        format: Format,
-        width: u32,
-        height: u32,
-        fps: f64,
-        force: bool,
-    ) -> Result<Self> {
-        match format {
-            Format::Gif => Ok(Clip::Gif(GifClip::create(path, width, height, fps, force)?)),
-            Format::Mp4 | Format::Webm => Ok(Clip::Video(VideoClip::create(
-                path, format, width, height, fps, force,
-            )?)),
+    /// Starts a clip.
+    pub fn create(spec: &Spec) -> Result<Self> {
+        match spec.format {
+            Format::Gif => Ok(Clip::Gif(GifClip::create(spec)?)),
+            Format::Mp4 | Format::Webm => Ok(Clip::Video(VideoClip::create(spec)?)),
             Format::Png => anyhow::bail!("a PNG is not a clip"),
         }
     }
@@ -111,7 +114,16 @@ pub struct GifClip {
 }
 
 impl GifClip {
-    fn create(path: &Path, width: u32, height: u32, fps: f64, force: bool) -> Result<Self> {
+    fn create(
+        &Spec {
+            path,
+            width,
+            height,
+            fps,
+            force,
+            ..
+        }: &Spec,
+    ) -> Result<Self> {
         if width > GIF_MAX_SIDE || height > GIF_MAX_SIDE {
             return Err(bad_input(format!(
                 "a GIF is at most {GIF_MAX_SIDE} pixels a side, not {width}x{height}"
@@ -217,12 +229,14 @@ const FFMPEG_MISSING: &str =
 
 impl VideoClip {
     fn create(
-        path: &Path,
-        format: Format,
-        width: u32,
-        height: u32,
-        fps: f64,
-        force: bool,
+        &Spec {
+            path,
+            format,
+            width,
+            height,
+            fps,
+            force,
+        }: &Spec,
     ) -> Result<Self> {
         let pending = Pending::new(path, force)?;
         let codec: &[&str] = match format {

@@ -108,14 +108,14 @@ pub fn run(
         _ => progress(todo, "frames"),
     };
     let mut clip = match config.format.is_clip() {
-        true => Some(Clip::create(
-            &config.output,
-            config.format,
-            config.width,
-            config.height,
-            config.fps(),
-            config.force,
-        )?),
+        true => Some(Clip::create(&crate::clip::Spec {
+            path: &config.output,
+            format: config.format,
+            width: config.width,
+            height: config.height,
+            fps: config.fps(),
+            force: config.force,
+        })?),
         false => None,
     };
     for i in config.frames() {

@@ -7,26 +7,7 @@ mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
-fn marcher(args: &[&str]) -> Output {
-    marcher_env(args, &[])
-}
-
-fn marcher_env(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
-    cmd.args(args).env("RUST_LOG", "warn");
-    for (k, v) in env {
-        cmd.env(k, v);
-    }
-    cmd.output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use common::{files_in, marcher, marcher_env, stderr, stdout};
 
 /// A clean failure: the code, one line naming the problem, no panic.
 fn assert_fails(o: &Output, code: i32, needle: &str) {
@@ -35,15 +16,6 @@ fn assert_fails(o: &Output, code: i32, needle: &str) {
     assert!(err.contains(needle), "expected `{needle}` in: {err}");
     assert!(!err.contains("panicked"), "panicked: {err}");
     assert_eq!(err.trim().lines().count(), 1, "more than one line: {err}");
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]

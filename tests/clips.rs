@@ -8,18 +8,7 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn marcher(args: &[&str]) -> Output {
-    marcher_env(args, &[])
-}
-
-fn marcher_env(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
-    cmd.args(args).env("RUST_LOG", "warn");
-    for (k, v) in env {
-        cmd.env(k, v);
-    }
-    cmd.output().unwrap()
-}
+use common::{files_in, marcher, marcher_env};
 
 fn ok(o: &Output) -> String {
     let err = String::from_utf8_lossy(&o.stderr);
@@ -37,15 +26,6 @@ fn refused(o: &Output, needle: &str) {
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-fn files_in(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    v.sort();
-    v
 }
 
 fn pixels(path: &Path) -> image::RgbaImage {

@@ -13,12 +13,7 @@ use marcher::profile::sweep;
 use marcher::render::{CompiledScene, Renderer, DEFAULT_WORKGROUP};
 use marcher::scene::Scene;
 
-fn marcher(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_marcher"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+use common::marcher;
 
 #[test]
 fn profile_json_lists_the_scenes_passes_and_they_add_up() {

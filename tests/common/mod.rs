@@ -237,3 +237,38 @@ pub fn scene_files() -> Vec<std::path::PathBuf> {
     v.sort();
     v
 }
+
+// ------------------------------------------------- the binary, end to end
+
+/// Runs the `marcher` binary with `args` (log level warn).
+pub fn marcher(args: &[&str]) -> std::process::Output {
+    marcher_env(args, &[])
+}
+
+/// As `marcher`, with extra environment variables.
+pub fn marcher_env(args: &[&str], env: &[(&str, &str)]) -> std::process::Output {
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_marcher"));
+    cmd.args(args).env("RUST_LOG", "warn");
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd.output().unwrap()
+}
+
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+pub fn stdout(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// The names in a folder, sorted.
+pub fn files_in(dir: &std::path::Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
