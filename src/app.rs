@@ -431,6 +431,7 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
             knob: &r.knob,
             label: r.value.clone(),
             ms: r.total_ms.median,
+            evals: r.evals_per_pixel,
             error: r.error.mean_error,
         })
         .collect();

@@ -244,7 +244,7 @@ fn the_sweep_writes_a_csv_a_table_and_a_plot_that_parse() {
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
     assert_eq!(md.lines().count(), 2 + 10);
     let plot = image::open(out.join("sweep.png")).unwrap();
-    assert_eq!((plot.width(), plot.height()), (1000, 640));
+    assert_eq!((plot.width(), plot.height()), (1600, 720));
     // Not a blank canvas: the plot drew lines in colour.
     assert!(plot
         .to_rgb8()
