@@ -177,6 +177,30 @@ impl Default for Stats {
     }
 }
 
+/// Below this many frames a second the panel says how to get more.
+const SLOW_FPS: f64 = 10.0;
+
+/// What the panel says when frames are slow: the rate, and the render
+/// scale that would bring it to about `SLOW_FPS` (a frame's cost goes with
+/// its pixels, the square of the scale); `None` when frames are not slow
+/// or not yet measured.
+pub fn slow_hint(fps: f64, scale: f32) -> Option<String> {
+    if !(fps > 0.0 && fps < SLOW_FPS) {
+        return None;
+    }
+    let wanted = (f64::from(scale) * (fps / SLOW_FPS).sqrt()).clamp(0.1, 1.0);
+    if f64::from(scale) <= 0.1 + 1e-6 {
+        return Some(format!(
+            "slow: {fps:.1} fps at the smallest render scale; a smaller window, fewer effects \
+             or the fast march method would help"
+        ));
+    }
+    Some(format!(
+        "slow: {fps:.1} fps. A render scale of {wanted:.2} (the slider below, or \
+         marcher view --scale {wanted:.2}) would give about {SLOW_FPS:.0}"
+    ))
+}
+
 /// Draws the panel; returns whether anything was changed.
 pub fn show(
     ui: &mut egui::Ui,
@@ -194,6 +218,9 @@ pub fn show(
                 ui.heading("marcher");
                 ui.label(c.scene.path.display().to_string());
                 ui.label(format!("{:.1} fps; render {:.1} ms wall", stats.fps, stats.wall_ms));
+                if let Some(hint) = slow_hint(stats.fps, c.scale) {
+                    ui.label(RichText::new(hint).color(Color32::from_rgb(255, 190, 90)));
+                }
                 ui.label(format!("GPU timestamps {:.2} ms:", stats.gpu_ms));
                 for (name, ms) in &stats.passes {
                     ui.label(format!("  {name}: {ms:.2} ms"));
@@ -440,4 +467,19 @@ fn accuracy(ui: &mut egui::Ui, c: &mut Controls) -> bool {
         }
     });
     changed
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slow_frames_name_the_scale_that_would_do() {
+        assert_eq!(slow_hint(30.0, 1.0), None);
+        assert_eq!(slow_hint(0.0, 1.0), None);
+        let h = slow_hint(2.5, 1.0).unwrap();
+        // A quarter of the frame rate wanted: half the scale.
+        assert!(h.contains("2.5 fps") && h.contains("--scale 0.50"), "{h}");
+        assert!(slow_hint(1.0, 0.1).unwrap().contains("smallest"));
+    }
 }
