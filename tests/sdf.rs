@@ -201,6 +201,28 @@ fn domain_operators_match() {
             r::sphere(DVec3::new(p.x - 1.5 * k, p.y, p.z), 0.4)
         },
     );
+    // A sphere elongated along Y is a capsule; along X and Z, a disc with a
+    // rounded rim (the distance of the point moved into the clamp).
+    check(
+        "elongate",
+        "Elongate(by: (0, 1, 0), of: Sphere(radius: 0.5))",
+        |p| {
+            r::capsule(
+                p,
+                DVec3::new(0.0, -1.0, 0.0),
+                DVec3::new(0.0, 1.0, 0.0),
+                0.5,
+            )
+        },
+    );
+    check(
+        "elongate two axes",
+        "Elongate(by: (0.7, 0, 0.4), of: Sphere(radius: 0.3))",
+        |p| {
+            let h = DVec3::new(0.7, 0.0, 0.4);
+            r::sphere(p - p.clamp(-h, h), 0.3)
+        },
+    );
     check(
         "mirror",
         "Mirror(axes: [X, Z], of: Translate(by: (0.8, 0, 0.5), of: Sphere(radius: 0.3)))",

@@ -165,6 +165,14 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
             }
             b
         }
+        Node::Elongate { by, of } => {
+            let b = bounds(of)?;
+            let h = v(*by).abs();
+            Aabb {
+                min: b.min - h,
+                max: b.max + h,
+            }
+        }
         Node::Polar { of, .. } => {
             let b = bounds(of)?;
             let r = b.reach();

@@ -401,6 +401,11 @@ impl Gen<'_> {
                     }
                 }
             }
+            Node::Elongate { by, of } => {
+                let h = v3(*by);
+                self.line(&format!("vec3 p{k} = {p} - clamp({p}, -{h}, {h});"));
+                self.wrap(k, of, inherited, "")
+            }
             Node::Mirror { axes, of } => {
                 self.line(&format!("vec3 p{k} = {p};"));
                 for a in axes {

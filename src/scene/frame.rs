@@ -159,6 +159,7 @@ pub fn role(node: &Node) -> Role {
         | Node::Ref(_)
         | Node::RepeatBounded { .. }
         | Node::Mirror { .. }
+        | Node::Elongate { .. }
         | Node::Polar { .. } => Role::Leaves(Leave::Point),
     }
 }

@@ -743,6 +743,13 @@ pub enum Node {
         axes: Vec<Axis>,
         of: Box<Node>,
     },
+    /// The child pulled apart at its centre by `by` (half lengths) on each
+    /// axis, the gap filled with its cross-section: a sphere becomes a
+    /// capsule or a rounded box (Quilez's elongation; exact outside).
+    Elongate {
+        by: V3,
+        of: Box<Node>,
+    },
     /// `count` copies around the Y axis.
     Polar {
         count: u32,
@@ -787,6 +794,7 @@ macro_rules! children_of {
             | Node::Repeat { of, .. }
             | Node::RepeatBounded { of, .. }
             | Node::Mirror { of, .. }
+            | Node::Elongate { of, .. }
             | Node::Polar { of, .. }
             | Node::Material { of, .. }
             | Node::Color { of, .. } => vec![of.$as()],
@@ -849,6 +857,7 @@ impl Node {
             Node::Repeat { .. } => "Repeat",
             Node::RepeatBounded { .. } => "RepeatBounded",
             Node::Mirror { .. } => "Mirror",
+            Node::Elongate { .. } => "Elongate",
             Node::Polar { .. } => "Polar",
             Node::Pick(_) => "Pick",
             Node::Material { .. } => "Material",

@@ -276,6 +276,13 @@ impl Checker<'_> {
                 }
                 Ok(())
             }
+            Node::Elongate { by, .. } => {
+                finite("by", by)?;
+                if by.iter().any(|x| *x < 0.0) {
+                    return Err(format!("by {by:?} has a negative half length"));
+                }
+                Ok(())
+            }
             Node::Mirror { axes, .. } => {
                 if axes.is_empty() {
                     Err("axes must name at least one of X, Y, Z".into())
