@@ -24,6 +24,8 @@
 
 mod common;
 
+use common::{diff, Tolerance};
+
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -79,54 +81,6 @@ fn cases() -> Vec<Case> {
         height: 90,
     });
     v
-}
-
-/// The difference between a render and a golden.
-#[derive(Debug)]
-struct Diff {
-    mean: f32,
-    p99: f32,
-    /// Share of pixels more than 2 levels off in some channel.
-    over2: f32,
-}
-
-fn diff(frame: &Frame, golden: &image::RgbaImage) -> Diff {
-    assert_eq!((frame.width, frame.height), golden.dimensions());
-    let rgb = |p: &[u8]| [p[0], p[1], p[2]];
-    let (mean, p99) = common::mean_and_p99(
-        frame.rgba.chunks(4).map(rgb),
-        golden.as_raw().chunks(4).map(rgb),
-    );
-    // Alpha too: it marks NaN pixels.
-    let over = common::pixels_differing(&frame.rgba, golden.as_raw(), 2);
-    Diff {
-        mean,
-        p99,
-        over2: over as f32 / (frame.width * frame.height) as f32,
-    }
-}
-
-#[derive(Clone, Copy, Debug)]
-enum Tolerance {
-    Lavapipe,
-    Portable,
-}
-
-impl Tolerance {
-    fn for_device(device: &Device) -> Self {
-        if common::is_lavapipe(device) {
-            Tolerance::Lavapipe
-        } else {
-            Tolerance::Portable
-        }
-    }
-
-    fn holds(self, d: &Diff) -> bool {
-        match self {
-            Tolerance::Lavapipe => d.mean <= 0.05 && d.over2 <= 0.002,
-            Tolerance::Portable => d.mean <= 1.0 && d.p99 <= 12.0,
-        }
-    }
 }
 
 fn render_with(

@@ -272,3 +272,55 @@ pub fn files_in(dir: &std::path::Path) -> Vec<String> {
     v.sort();
     v
 }
+
+// ------------------------------------------------------- golden images
+
+/// The difference between a render and a golden.
+#[derive(Debug)]
+pub struct Diff {
+    pub mean: f32,
+    pub p99: f32,
+    /// Share of pixels more than 2 levels off in some channel.
+    pub over2: f32,
+}
+
+pub fn diff(frame: &Frame, golden: &image::RgbaImage) -> Diff {
+    assert_eq!((frame.width, frame.height), golden.dimensions());
+    let rgb = |p: &[u8]| [p[0], p[1], p[2]];
+    let (mean, p99) = mean_and_p99(
+        frame.rgba.chunks(4).map(rgb),
+        golden.as_raw().chunks(4).map(rgb),
+    );
+    // Alpha too: it marks NaN pixels.
+    let over = pixels_differing(&frame.rgba, golden.as_raw(), 2);
+    Diff {
+        mean,
+        p99,
+        over2: over as f32 / (frame.width * frame.height) as f32,
+    }
+}
+
+/// How close a render must be to its golden: nearly exact on lavapipe,
+/// which renders bit for bit the same; a portable tolerance elsewhere.
+#[derive(Clone, Copy, Debug)]
+pub enum Tolerance {
+    Lavapipe,
+    Portable,
+}
+
+impl Tolerance {
+    pub fn for_device(device: &marcher::vulkan::Device) -> Self {
+        if is_lavapipe(device) {
+            Tolerance::Lavapipe
+        } else {
+            Tolerance::Portable
+        }
+    }
+
+    pub fn holds(self, d: &Diff) -> bool {
+        match self {
+            Tolerance::Lavapipe => d.mean <= 0.05 && d.over2 <= 0.002,
+            Tolerance::Portable => d.mean <= 1.0 && d.p99 <= 12.0,
+        }
+    }
+}
