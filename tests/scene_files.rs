@@ -81,7 +81,11 @@ fn habits_from_other_tools_are_answered() {
     assert_error(
         "Scene(root: Scale(factor: (1, 2, 1), of: Sphere(radius: 1)))",
         "1",
-        &["Expected float", "`Scale` takes one number"],
+        &[
+            "Expected float",
+            "`Scale` takes one number",
+            "`Stretch(by: (x, y, z)",
+        ],
     );
     // A vector where one number goes.
     assert_error(

@@ -223,6 +223,13 @@ fn domain_operators_match() {
             r::sphere(p - p.clamp(-h, h), 0.3)
         },
     );
+    // A stretched sphere: the sphere's distance at the unstretched point
+    // times the smallest factor (a bound, below the ellipsoid's distance).
+    check(
+        "stretch",
+        "Stretch(by: (1, 2, 0.5), of: Sphere(radius: 0.6))",
+        |p| r::sphere(p / DVec3::new(1.0, 2.0, 0.5), 0.6) * 0.5,
+    );
     check(
         "mirror",
         "Mirror(axes: [X, Z], of: Translate(by: (0.8, 0, 0.5), of: Sphere(radius: 0.3)))",

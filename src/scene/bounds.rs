@@ -135,6 +135,14 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
             let axis = v(*axis).try_normalize()?;
             bounds(of)?.turned(Mat3::from_axis_angle(axis, degrees.to_radians()))
         }
+        Node::Stretch { by, of } => {
+            let b = bounds(of)?;
+            let f = v(*by);
+            Aabb {
+                min: b.min * f,
+                max: b.max * f,
+            }
+        }
         Node::Scale { factor, of } => {
             let b = bounds(of)?;
             let f = factor.abs();

@@ -367,6 +367,11 @@ impl Gen<'_> {
                 self.line(&format!("vec3 p{k} = mat3({}) * {p};", cols.join(", ")));
                 self.wrap(k, of, inherited, "")
             }
+            Node::Stretch { by, of } => {
+                let least = by.iter().cloned().fold(f32::INFINITY, f32::min);
+                self.line(&format!("vec3 p{k} = {p} / {};", v3(*by)));
+                self.wrap(k, of, inherited, &format!(" * {}", num(least)))
+            }
             Node::Scale { factor, of } => {
                 self.line(&format!("vec3 p{k} = {p} / {};", num(*factor)));
                 self.wrap(k, of, inherited, &format!(" * {}", num(*factor)))

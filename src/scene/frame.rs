@@ -127,6 +127,9 @@ pub fn role(node: &Node) -> Role {
         Node::Scale { factor, .. } => {
             Role::Maps(DMat3::from_diagonal(DVec3::splat(1.0 / f64::from(*factor))))
         }
+        Node::Stretch { by, .. } => {
+            Role::Maps(DMat3::from_diagonal(DVec3::ONE / super::motion::d3(*by)))
+        }
         Node::Repeat { period, .. } => Role::Leaves(Leave::Repeat { period: *period }),
         Node::Plane { normal, .. } => Role::Leaves(Leave::Plane { normal: *normal }),
         Node::Material { .. } | Node::Color { .. } => Role::KeepsAndReads,

@@ -67,8 +67,8 @@ fn hint(message: &str, next: Option<char>, before: &str) -> Option<&'static str>
     if next == Some('(') && message.contains("Expected float") {
         return Some(match field {
             Some("factor") => {
-                "`Scale` takes one number (a uniform scale, whose distance is exact); stretch \
-                 a shape with its own sizes instead"
+                "`Scale` takes one number (a uniform scale, whose distance is exact); for a \
+                 factor on each axis use `Stretch(by: (x, y, z), of: ...)`"
             }
             _ => "this is one number, not a vector",
         });

@@ -725,6 +725,13 @@ pub enum Node {
         factor: f32,
         of: Box<Node>,
     },
+    /// A scale by a factor on each axis. A bound: the child's distance
+    /// times the smallest factor (the most the stretch can bring a point
+    /// nearer), exact only where the factors are equal.
+    Stretch {
+        by: V3,
+        of: Box<Node>,
+    },
 
     // Domain operators.
     /// Copies every `period` on each axis with a non-zero period, forever.
@@ -791,6 +798,7 @@ macro_rules! children_of {
             | Node::Translate { of, .. }
             | Node::Rotate { of, .. }
             | Node::Scale { of, .. }
+            | Node::Stretch { of, .. }
             | Node::Repeat { of, .. }
             | Node::RepeatBounded { of, .. }
             | Node::Mirror { of, .. }
@@ -854,6 +862,7 @@ impl Node {
             Node::Translate { .. } => "Translate",
             Node::Rotate { .. } => "Rotate",
             Node::Scale { .. } => "Scale",
+            Node::Stretch { .. } => "Stretch",
             Node::Repeat { .. } => "Repeat",
             Node::RepeatBounded { .. } => "RepeatBounded",
             Node::Mirror { .. } => "Mirror",

@@ -261,6 +261,7 @@ impl Checker<'_> {
                 finite("degrees", &[*degrees])
             }
             Node::Scale { factor, .. } => positive("factor", *factor),
+            Node::Stretch { by, .. } => positive3("by", *by),
             Node::Repeat { period, .. } => {
                 for v in period {
                     non_negative("period", *v)?;
