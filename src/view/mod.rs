@@ -166,6 +166,8 @@ struct Steering {
 /// memory, the last view.
 struct Record {
     stats: Stats,
+    /// Whether slow frames were said on stderr (once a run).
+    said_slow: bool,
     last_instant: Instant,
     frame: u64,
     rss_after_warmup: Option<u64>,
@@ -333,6 +335,7 @@ impl App {
             },
             record: Record {
                 stats: Stats::new(),
+                said_slow: false,
                 last_instant: Instant::now(),
                 frame: 0,
                 rss_after_warmup: None,
@@ -698,6 +701,12 @@ fn draw(
     }
     let (gpu, passes) = r.screen.renderer.times()?;
     r.record.stats.add(gpu, &passes);
+    if !r.record.said_slow {
+        if let Some(hint) = panel::slow_hint(r.record.stats.fps, r.controls.scale) {
+            eprintln!("marcher: {hint}");
+            r.record.said_slow = true;
+        }
+    }
     r.record.frame += 1;
     r.builds.frames_since_reload += 1;
     if r.record.frame == WARMUP_FRAMES {

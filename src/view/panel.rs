@@ -196,7 +196,7 @@ pub fn slow_hint(fps: f64, scale: f32) -> Option<String> {
         ));
     }
     Some(format!(
-        "slow: {fps:.1} fps. A render scale of {wanted:.2} (the slider below, or \
+        "slow: {fps:.1} fps. A render scale of {wanted:.2} (the render scale slider, or \
          marcher view --scale {wanted:.2}) would give about {SLOW_FPS:.0}"
     ))
 }
@@ -218,9 +218,6 @@ pub fn show(
                 ui.heading("marcher");
                 ui.label(c.scene.path.display().to_string());
                 ui.label(format!("{:.1} fps; render {:.1} ms wall", stats.fps, stats.wall_ms));
-                if let Some(hint) = slow_hint(stats.fps, c.scale) {
-                    ui.label(RichText::new(hint).color(Color32::from_rgb(255, 190, 90)));
-                }
                 ui.label(format!("GPU timestamps {:.2} ms:", stats.gpu_ms));
                 for (name, ms) in &stats.passes {
                     ui.label(format!("  {name}: {ms:.2} ms"));
@@ -246,6 +243,11 @@ pub fn show(
                 changed |= accuracy(ui, c);
                 ui.separator();
                 ui.label("Tab or F1 hides this panel; F11 fullscreen; F12 screenshot; Space pauses; R resets the camera; Esc quits");
+                // Last, so that its coming and going moves no control.
+                if let Some(hint) = slow_hint(stats.fps, c.scale) {
+                    ui.separator();
+                    ui.label(RichText::new(hint).color(Color32::from_rgb(255, 190, 90)));
+                }
             });
         });
     changed
