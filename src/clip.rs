@@ -114,22 +114,14 @@ pub struct GifClip {
 }
 
 impl GifClip {
-    fn create(
-        &Spec {
-            path,
-            width,
-            height,
-            fps,
-            force,
-            ..
-        }: &Spec,
-    ) -> Result<Self> {
+    fn create(spec: &Spec) -> Result<Self> {
+        let (width, height) = (spec.width, spec.height);
         if width > GIF_MAX_SIDE || height > GIF_MAX_SIDE {
             return Err(bad_input(format!(
                 "a GIF is at most {GIF_MAX_SIDE} pixels a side, not {width}x{height}"
             )));
         }
-        let pending = Pending::new(path, force)?;
+        let pending = Pending::new(spec.path, spec.force)?;
         let file = pending
             .file()
             .try_clone()
@@ -145,7 +137,7 @@ impl GifClip {
             pending,
             size,
             frames: 0,
-            fps,
+            fps: spec.fps,
         })
     }
 
@@ -228,18 +220,9 @@ const FFMPEG_MISSING: &str =
      write a .gif";
 
 impl VideoClip {
-    fn create(
-        &Spec {
-            path,
-            format,
-            width,
-            height,
-            fps,
-            force,
-        }: &Spec,
-    ) -> Result<Self> {
-        let pending = Pending::new(path, force)?;
-        let codec: &[&str] = match format {
+    fn create(spec: &Spec) -> Result<Self> {
+        let pending = Pending::new(spec.path, spec.force)?;
+        let codec: &[&str] = match spec.format {
             // yuv420p (what players expect) needs even sides: pad by one.
             Format::Mp4 => &[
                 "-c:v",
@@ -271,9 +254,9 @@ impl VideoClip {
             .args(["-hide_banner", "-loglevel", "error", "-nostdin", "-y"])
             .args(["-f", "rawvideo", "-pix_fmt", "rgba"])
             .arg("-s")
-            .arg(format!("{width}x{height}"))
+            .arg(format!("{}x{}", spec.width, spec.height))
             .arg("-framerate")
-            .arg(format!("{fps}"))
+            .arg(format!("{}", spec.fps))
             .args(["-i", "pipe:0", "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"])
             .args(codec)
             .arg(pending.temp_path())
