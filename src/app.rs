@@ -140,21 +140,9 @@ fn render(opts: crate::cli::RenderOpts, selector: Option<&DeviceSelector>) -> Re
     if let Some(w) = crate::check::precision_warning(&scene, config.frame(0).0) {
         eprintln!("marcher: warning: {w}");
     }
-    let done = crate::job::run(&config, &scene, &mut renderer, &device.adapter.name);
-    // What the frames counted that makes them less than trustworthy, said
-    // once at the end (for a sequence, summed over its frames), also when
-    // the job was interrupted.
-    if let Ok(d) = &done {
-        for w in d.tally.warnings(d.pixels) {
-            let over = if d.rendered > 1 {
-                format!(" (over {} frames)", d.rendered)
-            } else {
-                String::new()
-            };
-            eprintln!("marcher: warning: {w}{over}");
-        }
-    }
-    done.map(|_| ())
+    // (The job says what makes its frames less than trustworthy, also when
+    // Ctrl-C stops it.)
+    crate::job::run(&config, &scene, &mut renderer, &device.adapter.name).map(|_| ())
 }
 
 /// Joins PNG frames into a clip.

@@ -77,7 +77,22 @@ fn progress(total: u64, unit: &str) -> ProgressBar {
     bar
 }
 
-fn interrupted(what: String) -> anyhow::Error {
+/// What the frames rendered so far counted that makes them less than
+/// trustworthy, said once (for a sequence, summed over its frames): at the
+/// end, and when Ctrl-C stops the job.
+fn say_warnings(done: &Done) {
+    for w in done.tally.warnings(done.pixels) {
+        let over = if done.rendered > 1 {
+            format!(" (over {} frames)", done.rendered)
+        } else {
+            String::new()
+        };
+        eprintln!("marcher: warning: {w}{over}");
+    }
+}
+
+fn interrupted(done: &Done, what: String) -> anyhow::Error {
+    say_warnings(done);
     crate::interrupt::Interrupted(what).into()
 }
 
@@ -124,14 +139,17 @@ pub fn run(
         }
         if crate::interrupt::requested() {
             bar.abandon();
-            return Err(interrupted(match &clip {
-                Some(_) => format!(
-                    "the clip was not written ({} of {} frames were rendered)",
-                    done.rendered,
-                    config.frame_count()
-                ),
-                None => format!("wrote {} of {todo} frames", done.rendered),
-            }));
+            return Err(interrupted(
+                &done,
+                match &clip {
+                    Some(_) => format!(
+                        "the clip was not written ({} of {} frames were rendered)",
+                        done.rendered,
+                        config.frame_count()
+                    ),
+                    None => format!("wrote {} of {todo} frames", done.rendered),
+                },
+            ));
         }
         let (time, path) = config.frame(i);
         let params = Params::from_scene(scene, time);
@@ -208,6 +226,7 @@ pub fn run(
         }
     }
     bar.finish_and_clear();
+    say_warnings(&done);
     if let Some(c) = clip {
         c.finish()?;
         // The rate in full: `marcher join --fps` with it makes the same clip.
@@ -269,10 +288,13 @@ fn render_tiled(
         for tx in 0..w.div_ceil(tw) {
             if crate::interrupt::requested() {
                 bar.abandon();
-                return Err(interrupted(format!(
-                    "`{}` was not written (a poster is written whole)",
-                    path.display()
-                )));
+                return Err(interrupted(
+                    done,
+                    format!(
+                        "`{}` was not written (a poster is written whole)",
+                        path.display()
+                    ),
+                ));
             }
             let (x0, y0) = (tx * tw, ty * th);
             let frame = renderer
