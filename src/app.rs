@@ -145,21 +145,11 @@ fn render(opts: crate::cli::RenderOpts, selector: Option<&DeviceSelector>) -> Re
     crate::job::run(&config, &scene, &mut renderer, &device.adapter.name).map(|_| ())
 }
 
-/// Joins PNG frames into a clip.
+/// Joins PNG frames into a clip (its size the first frame's).
 fn join(opts: &crate::cli::JoinOpts) -> Result<()> {
     let format = opts.check()?;
     crate::interrupt::install();
-    let first = image::open(&opts.frames[0])
-        .map_err(|e| bad_input(format!("`{}`: {e}", opts.frames[0].display())))?;
-    let (w, h) = (first.width(), first.height());
-    let mut clip = crate::clip::Clip::create(&crate::clip::Spec {
-        path: &opts.output,
-        format,
-        width: w,
-        height: h,
-        fps: opts.fps,
-        force: opts.force,
-    })?;
+    let mut clip: Option<(crate::clip::Clip, (u32, u32))> = None;
     for path in &opts.frames {
         if crate::interrupt::requested() {
             return Err(crate::interrupt::Interrupted(format!(
@@ -171,7 +161,22 @@ fn join(opts: &crate::cli::JoinOpts) -> Result<()> {
         let frame = image::open(path)
             .map_err(|e| bad_input(format!("`{}`: {e}", path.display())))?
             .to_rgba8();
-        if frame.dimensions() != (w, h) {
+        let (c, (w, h)) = match &mut clip {
+            Some(c) => c,
+            None => {
+                let (width, height) = frame.dimensions();
+                let c = crate::clip::Clip::create(&crate::clip::Spec {
+                    path: &opts.output,
+                    format,
+                    width,
+                    height,
+                    fps: opts.fps,
+                    force: opts.force,
+                })?;
+                clip.insert((c, (width, height)))
+            }
+        };
+        if frame.dimensions() != (*w, *h) {
             return Err(bad_input(format!(
                 "`{}` is {}x{}, but the first frame is {w}x{h}: a clip's frames have one size",
                 path.display(),
@@ -179,9 +184,10 @@ fn join(opts: &crate::cli::JoinOpts) -> Result<()> {
                 frame.height()
             )));
         }
-        clip.push(frame.as_raw())?;
+        c.push(frame.as_raw())?;
     }
-    clip.finish()?;
+    let (c, (w, h)) = clip.ok_or_else(|| bad_input("join needs at least one frame"))?;
+    c.finish()?;
     println!(
         "wrote {} ({} frames, {w}x{h}, {} fps)",
         opts.output.display(),

@@ -634,14 +634,16 @@ impl RenderOpts {
         if let Some(shard) = self.shard {
             if sequence.is_none() || format.is_clip() {
                 return Err(bad_input(format!(
-                    "--shard {}/{} splits a PNG sequence (give --frames, --seconds or --loop and                      -o NAME.png); join the frames into a clip with `marcher join`",
+                    "--shard {}/{} splits a PNG sequence (give --frames, --seconds or --loop and \
+                     -o NAME.png); join the frames into a clip with `marcher join`",
                     shard.index, shard.count
                 )));
             }
         }
         if self.resume && (sequence.is_none() || format.is_clip()) {
             return Err(bad_input(
-                "--resume continues a PNG sequence (--frames, --seconds or --loop with -o                  NAME.png); a single image or a clip is written whole",
+                "--resume continues a PNG sequence (--frames, --seconds or --loop with -o \
+                 NAME.png); a single image or a clip is written whole",
             ));
         }
         if let Some(t) = self.tile {
@@ -702,11 +704,11 @@ impl RenderOpts {
             }
             _ => output::check_writable(&config.output, config.force)?,
         }
-        for aov in &config.aov {
-            let (_, first) = config.frame(0);
-            let path = aov.path_beside(&first);
-            if config.sequence.is_none() {
-                output::check_writable(&path, config.force)?;
+        // A single image's passes are checked now; a sequence's, as each
+        // frame's are written.
+        if config.sequence.is_none() {
+            for aov in &config.aov {
+                output::check_writable(&aov.path_beside(&config.output), config.force)?;
             }
         }
         Ok(config)
