@@ -49,6 +49,29 @@ fn finite(field: &str, v: &[f32]) -> Check {
     }
 }
 
+/// Each component finite and zero or more.
+fn non_negative3(field: &str, v: V3) -> Check {
+    finite(field, &v)?;
+    if v.iter().any(|x| *x < 0.0) {
+        return Err(format!(
+            "{field} {v:?} has a negative component; each must be zero or more"
+        ));
+    }
+    Ok(())
+}
+
+/// "there is no WHAT `name`; " and then `lead` and the names there are, or
+/// `none` where there are none.
+fn unknown(what: &str, name: &str, known: &BTreeSet<String>, lead: &str, none: &str) -> String {
+    let listed = if known.is_empty() {
+        none.to_string()
+    } else {
+        let names: Vec<String> = known.iter().map(|k| format!("`{}`", shown(k))).collect();
+        format!("{lead}{}", names.join(", "))
+    };
+    format!("there is no {what} `{}`; {listed}", shown(name))
+}
+
 fn positive3(field: &str, v: V3) -> Check {
     if v.iter().all(|x| x.is_finite() && *x > 0.0) {
         Ok(())
@@ -217,21 +240,12 @@ impl Checker<'_> {
                 at_most("iterations", *iterations, 1, MAX_MANDELBULB_ITERATIONS)
             }
             Node::Glsl { lipschitz, .. } => positive("lipschitz", *lipschitz),
-            Node::Ref(name) if !self.defs.contains(name) => Err(format!(
-                "there is no definition `{}`; {}",
-                shown(name),
-                if self.defs.is_empty() {
-                    "the scene has no `defs`".to_string()
-                } else {
-                    format!(
-                        "`defs` has {}",
-                        self.defs
-                            .iter()
-                            .map(|d| format!("`{}`", shown(d)))
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    )
-                }
+            Node::Ref(name) if !self.defs.contains(name) => Err(unknown(
+                "definition",
+                name,
+                self.defs,
+                "`defs` has ",
+                "the scene has no `defs`",
             )),
             Node::Ref(_) => Ok(()),
             Node::Union(v) => count("Union", v, 1),
@@ -277,13 +291,7 @@ impl Checker<'_> {
                 }
                 Ok(())
             }
-            Node::Elongate { by, .. } => {
-                finite("by", by)?;
-                if by.iter().any(|x| *x < 0.0) {
-                    return Err(format!("by {by:?} has a negative half length"));
-                }
-                Ok(())
-            }
+            Node::Elongate { by, .. } => non_negative3("by", *by),
             Node::Mirror { axes, .. } => {
                 if axes.is_empty() {
                     Err("axes must name at least one of X, Y, Z".into())
@@ -292,30 +300,17 @@ impl Checker<'_> {
                 }
             }
             Node::Polar { count, .. } => at_most("count", *count, 1, MAX_POLAR_COUNT),
-            Node::Color { color, .. } => {
-                finite("color", color)?;
-                if color.iter().any(|c| *c < 0.0) {
-                    return Err(format!("color {color:?} has a negative component"));
-                }
-                Ok(())
-            }
+            Node::Color { color, .. } => non_negative3("color", *color),
             Node::Material { name, .. } => {
                 if self.materials.contains(name) {
                     Ok(())
                 } else {
-                    let known: Vec<_> = self
-                        .materials
-                        .iter()
-                        .map(|m| format!("`{}`", shown(m)))
-                        .collect();
-                    Err(format!(
-                        "there is no material `{}`; the scene defines {}",
-                        shown(name),
-                        if known.is_empty() {
-                            "none".to_string()
-                        } else {
-                            known.join(", ")
-                        }
+                    Err(unknown(
+                        "material",
+                        name,
+                        self.materials,
+                        "the scene defines ",
+                        "the scene defines none",
                     ))
                 }
             }
