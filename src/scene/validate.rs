@@ -49,6 +49,16 @@ fn finite(field: &str, v: &[f32]) -> Check {
     }
 }
 
+/// A vector as a scene file writes it, `(1, 0.5, 0)`: each component to
+/// `decimals` places, trailing zeros dropped.
+fn vector(v: V3, decimals: usize) -> String {
+    let n = |x: f32| {
+        let s = format!("{x:.decimals$}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    };
+    format!("({}, {}, {})", n(v[0]), n(v[1]), n(v[2]))
+}
+
 /// Each component finite and zero or more.
 fn non_negative3(field: &str, v: V3) -> Check {
     finite(field, &v)?;
@@ -559,16 +569,9 @@ pub fn expand_refs(scene: &mut SceneFile, source: &str, file: &Path) -> Result<(
 /// (one per colour, named for it: `(1, 0.5, 0)`), and refuses a scene whose
 /// materials then number more than the limit.
 fn colours_to_materials(scene: &mut SceneFile) -> Result<(), String> {
-    fn name_of(c: V3) -> String {
-        let n = |x: f32| {
-            let s = format!("{x:.4}");
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        };
-        format!("({}, {}, {})", n(c[0]), n(c[1]), n(c[2]))
-    }
     fn convert(node: &mut Node, made: &mut Vec<(String, V3)>) {
         if let Node::Color { color, of } = node {
-            let name = name_of(*color);
+            let name = vector(*color, 4);
             if !made.iter().any(|(n, _)| *n == name) {
                 made.push((name.clone(), *color));
             }
@@ -614,20 +617,12 @@ fn note(node: &Node) -> Option<String> {
         }
         None => "it reaches more than 3 cells past its own, where it is cut",
     };
-    let n = |x: f32| {
-        let s = format!("{x:.3}");
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    };
-    let v = |p: glam::Vec3| format!("({}, {}, {})", n(p.x), n(p.y), n(p.z));
     Some(format!(
-        "the repeated shape, from {} to {}, reaches past its cell (the period ({}, {}, {}) \
-         around the origin): {reach}; a larger period, or the shape centred, keeps the copies \
-         apart",
-        v(b.min),
-        v(b.max),
-        period[0],
-        period[1],
-        period[2]
+        "the repeated shape, from {} to {}, reaches past its cell (the period {} around the \
+         origin): {reach}; a larger period, or the shape centred, keeps the copies apart",
+        vector(b.min.to_array(), 3),
+        vector(b.max.to_array(), 3),
+        vector(*period, 4),
     ))
 }
 
