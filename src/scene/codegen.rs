@@ -379,10 +379,14 @@ impl Gen<'_> {
             Node::Repeat { period, of } => match self.reach(*period, of) {
                 Some(reach) => self.repeat_across(k, p, *period, None, of, reach, inherited),
                 None => {
-                    self.line(&format!("vec3 c{k} = repeatCell({p}, {});", v3(*period)));
                     self.line(&format!("vec3 p{k} = {p};"));
                     self.line(&format!("pRepeat(p{k}, {});", v3(*period)));
-                    self.in_cell(format!("c{k}"), |g| g.wrap(k, of, inherited, ""))
+                    if has_pick(of) {
+                        self.line(&format!("vec3 c{k} = repeatCell({p}, {});", v3(*period)));
+                        self.in_cell(format!("c{k}"), |g| g.wrap(k, of, inherited, ""))
+                    } else {
+                        self.wrap(k, of, inherited, "")
+                    }
                 }
             },
             Node::RepeatBounded { period, limit, of } => {
@@ -390,19 +394,23 @@ impl Gen<'_> {
                 match self.reach(*period, of) {
                     Some(reach) => self.repeat_across(k, p, *period, Some(l), of, reach, inherited),
                     None => {
-                        self.line(&format!(
-                            "vec3 c{k} = clamp(repeatCell({p}, {}), -{}, {});",
-                            v3(*period),
-                            v3(l),
-                            v3(l)
-                        ));
                         self.line(&format!("vec3 p{k} = {p};"));
                         self.line(&format!(
                             "pRepeatBounded(p{k}, {}, {});",
                             v3(*period),
                             v3(l)
                         ));
-                        self.in_cell(format!("c{k}"), |g| g.wrap(k, of, inherited, ""))
+                        if has_pick(of) {
+                            self.line(&format!(
+                                "vec3 c{k} = clamp(repeatCell({p}, {}), -{}, {});",
+                                v3(*period),
+                                v3(l),
+                                v3(l)
+                            ));
+                            self.in_cell(format!("c{k}"), |g| g.wrap(k, of, inherited, ""))
+                        } else {
+                            self.wrap(k, of, inherited, "")
+                        }
                     }
                 }
             }
@@ -524,9 +532,7 @@ impl Gen<'_> {
         // Cells that pick different shapes: the distance jumps at the walls
         // unless the neighbours' shapes are evaluated too (at least the
         // adjacent cell on each repeated axis).
-        let mut picks = false;
-        of.walk(&mut |n| picks |= matches!(n, Node::Pick(_)));
-        let needed = match (needed, picks) {
+        let needed = match (needed, has_pick(of)) {
             (Some(mut r), true) => {
                 for (a, reach) in r.iter_mut().enumerate() {
                     if period[a] != 0.0 {
@@ -909,6 +915,14 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
         source: src,
         user_files,
     }
+}
+
+/// Whether a `Pick` is anywhere in the subtree (its repetition then
+/// names its cells for it).
+fn has_pick(node: &Node) -> bool {
+    let mut any = false;
+    node.walk(&mut |n| any |= matches!(n, Node::Pick(_)));
+    any
 }
 
 /// Which of `count` children a `Pick` keeps in the repetition cell `c`:
