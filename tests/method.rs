@@ -81,3 +81,49 @@ fn the_fast_method_settles_rays_grazing_a_floor() {
     );
     assert_eq!(fast.exhausted_misses, 0, "fast: {fast:?}");
 }
+
+/// Shadow rays leaving the floor are not marched (`leavesHalfSpace` in
+/// inc/bounds.glsl): on a floor alone the shadows cost the fast method no
+/// evaluation at all, where plain sphere tracing creeps up from the floor
+/// at every pixel. A low light, whose soft shadow the floor darkens itself
+/// (k times the slope is below 1), comes out as plain sphere tracing's
+/// with steps enough to reach the light (4000): the floor's share of the
+/// penumbra is known without marching. (Plain with its 64 steps does not
+/// get there: over half the pixels are off; printed.)
+#[test]
+fn shadow_rays_leaving_the_floor_cost_nothing() {
+    let device = common::device();
+    let floor = |shadows: &str, march: &str| {
+        common::scene(&format!(
+            "Scene(camera: LookAt(eye: (0, 1, 0), target: (0, 0.6, -4), fov: 70), \
+             lights: [Point(position: Static((0, 0.2, -12)), intensity: 10)], \
+             effects: [{shadows}], march: ({march}), \
+             root: Plane(normal: (0, 1, 0), offset: 0))"
+        ))
+    };
+    let soft = "Shadows(Soft(k: 32))";
+    let fast = common::instrumented(&device, &floor(soft, "method: Fast"), W, H);
+    let unshadowed = common::instrumented(&device, &floor("", "method: Fast"), W, H);
+    let plain = common::instrumented(&device, &floor(soft, "method: Plain"), W, H);
+    // Plain with steps enough to reach the light along the floor.
+    let truth = floor(soft, "method: Plain, shadow_steps: 4000");
+    let truth = common::instrumented(&device, &truth, W, H);
+    let (f, u, p) = (
+        mean_evals(&fast),
+        mean_evals(&unshadowed),
+        mean_evals(&plain),
+    );
+    assert_eq!(f, u, "fast with shadows {f:.2} evaluations, without {u:.2}");
+    assert!(p > u + 3.0, "plain's shadows cost only {:.2}", p - u);
+    // The floor darkens itself towards the horizon: the shadowed picture
+    // is not the unshadowed one, and both methods agree.
+    let darker = common::pixels_differing(&fast.rgba, &unshadowed.rgba, 8);
+    assert!(darker > (W * H / 10) as usize, "{darker} pixels darkened");
+    let off = common::pixels_differing(&fast.rgba, &truth.rgba, 8);
+    let plain_off = common::pixels_differing(&plain.rgba, &truth.rgba, 8);
+    println!("off the long march: fast {off} pixels, plain {plain_off}");
+    assert!(
+        off * 100 <= (W * H) as usize,
+        "{off} pixels off the long march's"
+    );
+}

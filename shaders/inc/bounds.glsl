@@ -17,9 +17,22 @@ vec2 boxSpan(BoundParams b, vec3 ro, vec3 rd, float margin) {
     return vec2(max(max(near.x, near.y), max(near.z, 0.0)), min(far.x, min(far.y, far.z)));
 }
 
+// Whether the ray starts outside the half-space dot(p, b.lo.xyz) <= b.hi.x
+// (on its surface or above) and moves away from it: then it never comes
+// nearer to anything within it. A shadow or reflection ray leaving the
+// ground is the common case: marched, it would creep up from the floor in
+// steps as small as its height (about 6 evaluations a pixel on the seed's
+// floor) to learn that the floor does not shadow itself.
+bool leavesHalfSpace(BoundParams b, vec3 ro, vec3 rd) {
+    return dot(rd, b.lo.xyz) > 0.0 && dot(ro, b.lo.xyz) >= b.hi.x;
+}
+
 // The half-space dot(p, b.lo.xyz) <= b.hi.x: where the plane's distance is
-// at most the margin.
-vec2 halfSpaceSpan(BoundParams b, vec3 ro, vec3 rd, float margin) {
+// at most the margin; nothing where `drop_left` and the ray leaves it.
+vec2 halfSpaceSpan(BoundParams b, vec3 ro, vec3 rd, float margin, bool drop_left) {
+    if (drop_left && leavesHalfSpace(b, ro, rd)) {
+        return vec2(1.0, 0.0);
+    }
     float a = dot(ro, b.lo.xyz) - b.hi.x - margin;
     float s = dot(rd, b.lo.xyz);
     if (abs(s) < 1e-20) {
@@ -27,6 +40,17 @@ vec2 halfSpaceSpan(BoundParams b, vec3 ro, vec3 rd, float margin) {
     }
     float t = -a / s;
     return s < 0.0 ? vec2(max(t, 0.0), 1e30) : vec2(0.0, t);
+}
+
+// The least distance / t over 0 < t <= len from a ray leaving the
+// half-space to it (1e30 where the ray does not leave it): its distance
+// grows as a + t s, so the least is at the far end, a / len + s. A soft
+// shadow's penumbra from the half-spaces the ray was not marched through.
+float leftPenumbra(BoundParams b, vec3 ro, vec3 rd, float len) {
+    if (!leavesHalfSpace(b, ro, rd)) {
+        return 1e30;
+    }
+    return (dot(ro, b.lo.xyz) - b.hi.x) / len + dot(rd, b.lo.xyz);
 }
 
 #endif

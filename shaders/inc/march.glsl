@@ -55,6 +55,26 @@ float firstEntry(vec2 spans[BOUNDS_COUNT]) {
     return first;
 }
 
+// The stretch of the spans' union that holds t or is the first after it:
+// its start (t, or 1e30 where none is left), and its end in `end`.
+float nextStretch(vec2 spans[BOUNDS_COUNT], float t, out float end) {
+    float start = 1e30;
+    for (int i = 0; i < BOUNDS_COUNT; i++) {
+        if (spans[i].x <= spans[i].y && spans[i].y >= t) {
+            start = min(start, max(spans[i].x, t));
+        }
+    }
+    // Where the spans that hold its start end (one overlapping those is
+    // joined when the march gets there).
+    end = start;
+    for (int i = 0; i < BOUNDS_COUNT; i++) {
+        if (spans[i].x <= start && spans[i].y >= start) {
+            end = max(end, spans[i].y);
+        }
+    }
+    return start;
+}
+
 // The end of the last stretch (-1 where the ray meets none).
 float lastExit(vec2 spans[BOUNDS_COUNT]) {
     float end = -1.0;
@@ -94,7 +114,8 @@ March march(vec3 ro, vec3 rd) {
     float margin = 2.0 * max(P.hit_epsilon, footprint * max_t) + 4.0 * spacingAt(ro + rd * max_t);
     sceneSpans(ro, rd, margin, GLOW == 1 ? P.glow_radius : 0.0, spans);
     max_t = min(max_t, lastExit(spans));
-    m.t = firstEntry(spans);
+    float end;
+    m.t = nextStretch(spans, 0.0, end);
 #endif
     // The ray length is tested in the loop's condition, not by a break
     // after the step: a loop bound made of uniforms alone makes lavapipe
@@ -120,6 +141,13 @@ March march(vec3 ro, vec3 rd) {
         }
         last = d;
         m.t += d;
+#if BOUNDS_COUNT > 0
+        if (m.t > end) {
+            // Past this stretch: on to the next, over a gap no surface
+            // comes within the margin of.
+            m.t = nextStretch(spans, m.t, end);
+        }
+#endif
     }
     if (!m.hit && m.t <= max_t) {
         m.exhausted = true;
@@ -241,6 +269,11 @@ float shadow(vec3 ro, vec3 rd, float max_t, inout bool exhausted) {
     // penumbra can reach (k d / t < 1 needs d < t / k).
     float margin = 2.0 * max(eps, spacingAt(ro + rd * max_t)) + (SHADOW_MODE >= 2 ? max_t / max(k, 1e-6) : 0.0);
     sceneSpans(ro, rd, margin, 0.0, spans);
+#if SHADOW_MODE >= 2
+    // The half-spaces it leaves (the floor it starts on) are not marched;
+    // their share of the penumbra is known without it.
+    res = min(res, k * sceneLeftPenumbra(ro, rd, max_t));
+#endif
     max_t = min(max_t, lastExit(spans));
     t = min(firstEntry(spans), max_t);
 #endif

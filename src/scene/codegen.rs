@@ -823,23 +823,36 @@ fn material_fn(index: usize, m: &Material) -> String {
 /// `sceneSpans`: each top-level region's stretch of a ray (`inc/bounds.glsl`),
 /// the kind written out rather than read from the uniform block (a branch
 /// on a uniform alone makes lavapipe recompile the shader per dispatch).
+/// A half-space the ray leaves is dropped (a glowing one kept where the
+/// glow is gathered); `sceneLeftPenumbra` gives their share of a soft
+/// shadow.
 fn spans_fn(regions: &[bounds::Region]) -> String {
     let mut f = String::from(
         "// Each top-level region's stretch of ro + t rd; glowing ones within `glow` more.\n\
          void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {\n",
     );
+    let mut left = String::from(
+        "// The least distance / t to the half-spaces sceneSpans drops, over 0 < t <= len.\n\
+         float sceneLeftPenumbra(vec3 ro, vec3 rd, float len) {\n    float least = 1e30;\n",
+    );
     for (i, r) in regions.iter().enumerate() {
-        let test = match r {
-            bounds::Region::Box { .. } => "boxSpan",
-            bounds::Region::HalfSpace { .. } => "halfSpaceSpan",
-        };
         let margin = if r.glows() { "margin + glow" } else { "margin" };
-        let _ = writeln!(
-            f,
-            "    spans[{i}] = {test}(P.bounds[{i}], ro, rd, {margin});"
-        );
+        let line = match r {
+            bounds::Region::Box { .. } => format!("boxSpan(P.bounds[{i}], ro, rd, {margin})"),
+            bounds::Region::HalfSpace { .. } => {
+                let drop = if r.glows() { "glow == 0.0" } else { "true" };
+                let _ = writeln!(
+                    left,
+                    "    least = min(least, leftPenumbra(P.bounds[{i}], ro, rd, len));"
+                );
+                format!("halfSpaceSpan(P.bounds[{i}], ro, rd, {margin}, {drop})")
+            }
+        };
+        let _ = writeln!(f, "    spans[{i}] = {line};");
     }
     f.push_str("}\n\n");
+    left.push_str("    return least;\n}\n\n");
+    f.push_str(&left);
     f
 }
 
