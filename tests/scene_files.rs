@@ -761,3 +761,37 @@ fn colours_on_shapes_are_materials() {
         &["Color", "negative"],
     );
 }
+
+/// A twist's bound comes from its shape's reach from the axis: a shape
+/// without bounds is refused at the Twist, or, through a definition, once
+/// the definitions are in place (at `root`). Displace's numbers are
+/// checked where they are written.
+#[test]
+fn deformations_need_what_their_bounds_come_from() {
+    assert_error(
+        "Scene(\n    root: Union([\n        Twist(rate: 30, of: Plane(normal: (0, 1, 0), offset: 0)),\n    ]),\n)",
+        "3:9",
+        &["Twist", "needs bounds", "plane"],
+    );
+    assert_error(
+        "Scene(\n    defs: {\"floor\": Plane(normal: (0, 1, 0), offset: 0)},\n    root: Twist(rate: 30, of: Ref(\"floor\")),\n)",
+        "3",
+        &["Twist", "definitions in place", "needs bounds"],
+    );
+    assert_error(
+        "Scene(root: Displace(amount: 0.1, scale: 0, of: Sphere(radius: 1)))",
+        "1:13",
+        &["Displace", "scale"],
+    );
+    assert_error(
+        "Scene(root: Displace(amount: -0.1, scale: 1, of: Sphere(radius: 1)))",
+        "1:13",
+        &["Displace", "amount"],
+    );
+    // Bounded, through a definition: accepted.
+    Scene::from_source(
+        "Scene(defs: {\"b\": Box(size: (1, 1, 1))}, root: Twist(rate: 30, of: Ref(\"b\")))",
+        Path::new("scene.ron"),
+    )
+    .unwrap();
+}

@@ -255,7 +255,65 @@ fn domain_operators_match() {
     );
 }
 
-const BOUNDED: [&str; 12] = [
+/// Twist: within the cylinder its box reaches, each slice is the box
+/// turned as `Rotate` turns it by rate × y degrees, its distance divided
+/// by the twist's stretch; outside, the distance to the cylinder and the
+/// projected point's added as squares (`twistDistance`).
+#[test]
+fn twist_turns_each_slice_as_rotate_would() {
+    let size = DVec3::new(0.3, 1.0, 0.6);
+    let reach = 0.3f64.hypot(0.6);
+    let rate = 50.0f64;
+    let a = rate.to_radians() * reach;
+    let stretch = 0.5 * (a + (a * a + 4.0).sqrt());
+    assert!(
+        (f64::from(marcher::scene::codegen::twist_stretch(50.0, reach as f32)) - stretch).abs()
+            < 1e-6
+    );
+    check(
+        "twist",
+        "Twist(rate: 50, of: Box(size: (0.3, 1, 0.6)))",
+        |p| {
+            let r = p.x.hypot(p.z);
+            let outside = (r - reach).max(0.0);
+            let q = if outside > 0.0 {
+                DVec3::new(p.x * reach / r, p.y, p.z * reach / r)
+            } else {
+                p
+            };
+            let d = r::box3(r::rotate(q, DVec3::Y, -rate * p.y), size) / stretch;
+            if outside > 0.0 {
+                outside.hypot(d.max(0.0))
+            } else {
+                d
+            }
+        },
+    );
+}
+
+/// Displace moves a sphere's surface by at most its amount, and its
+/// distance is the displaced field over 1 + 3 sqrt(3) amount / scale.
+#[test]
+fn displace_stays_within_its_amount() {
+    let device = common::device();
+    let scene =
+        common::scene("Scene(root: Displace(amount: 0.1, scale: 0.25, of: Sphere(radius: 1)))");
+    let l = 1.0 + 3.0 * 3f64.sqrt() * 0.1 / 0.25;
+    let pts = common::points(3000, [0.0; 3], 1.8, 5);
+    let got = common::probe(&device, &scene, &pts);
+    let mut moved = 0.0f64;
+    for (p, s) in pts.iter().zip(&got) {
+        let q = DVec3::new(p[0] as f64, p[1] as f64, p[2] as f64);
+        let undisplaced = r::sphere(q, 1.0);
+        let noise = f64::from(s.distance) * l - undisplaced;
+        assert!(noise.abs() <= 0.1 + 1e-4, "at {p:?} moved by {noise}");
+        moved = moved.max(noise.abs());
+    }
+    // Not a sphere: the noise moves it by a good part of its amount.
+    assert!(moved > 0.05, "moved by at most {moved}");
+}
+
+const BOUNDED: [&str; 15] = [
     "Ellipsoid(radii: (1.2, 0.5, 0.8))",
     "Menger(size: 1.2, iterations: 4)",
     "SmoothUnion(radius: 0.5, of: [Sphere(radius: 0.7), Translate(by: (0.9, 0, 0), of: Box(size: (0.5, 0.5, 0.5)))])",
@@ -268,6 +326,9 @@ const BOUNDED: [&str; 12] = [
     "Cone(bottom: 1, top: 0, height: 1)",
     "BoxFrame(size: (1, 1, 1), thickness: 0.05)",
     "Subtraction([Menger(size: 1, iterations: 2), Cylinder(radius: 0.3)])",
+    "Twist(rate: 90, of: Box(size: (0.3, 1.2, 0.7)))",
+    "Twist(rate: -200, of: Translate(by: (0.4, 0, 0), of: Torus(major: 0.5, minor: 0.15)))",
+    "Displace(amount: 0.15, scale: 0.3, of: Box(size: (0.8, 0.8, 0.8)))",
 ];
 
 /// The invariant itself: around a point at distance d from the scene, the

@@ -256,4 +256,51 @@ vec2 opSmoothSubtraction(float a, float b, float k) {
     return vec2(mix(a, -b, h) + k * h * (1.0 - h), 1.0 - h);
 }
 
+// Twist about Y (codegen: Twist): the point in the untwisted child's
+// frame, the slice at height y turned back by rate * y radians (right-
+// handed, as Rotate); outside the cylinder of radius `reach` the child
+// reaches, the point projected onto it first, and in w how far outside.
+vec4 opTwist(vec3 p, float rate, float reach) {
+    float r = length(p.xz);
+    float outside = max(r - reach, 0.0);
+    vec2 xz = outside > 0.0 ? p.xz * (reach / r) : p.xz;
+    float a = -rate * p.y;
+    float c = cos(a);
+    float s = sin(a);
+    return vec4(c * xz.x + s * xz.y, p.y, -s * xz.x + c * xz.y, outside);
+}
+
+// The twisted distance from the child's d (already divided by the twist's
+// stretch) at the projected point, `outside` the cylinder: the projection
+// onto a convex cylinder leaves a point at least as far from everything in
+// it, in a direction square to the rest, so the two add as squares.
+float twistDistance(float d, float outside) {
+    return outside > 0.0 ? length(vec2(outside, max(d, 0.0))) : d;
+}
+
+// A smooth value noise in [-1, 1], lattice 1 apart: a hash at each corner,
+// blended by smoothstep. Along an axis it changes at most 1.5 (smoothstep's
+// steepest) times the largest step between corners (2): its gradient is at
+// most 3 sqrt(3) long (codegen: Displace divides by this).
+float cornerValue(ivec3 c) {
+    uvec3 v = uvec3(c) * uvec3(1597334673u, 3812015801u, 2798796415u);
+    uint h = (v.x ^ v.y ^ v.z) * 1597334677u;
+    h ^= h >> 16;
+    h *= 2246822519u;
+    h ^= h >> 13;
+    return float(h >> 8) / 8388607.5 - 1.0;
+}
+
+float valueNoise(vec3 x) {
+    vec3 i = floor(x);
+    vec3 f = x - i;
+    vec3 u = f * f * (3.0 - 2.0 * f);
+    ivec3 c = ivec3(i);
+    float x00 = mix(cornerValue(c), cornerValue(c + ivec3(1, 0, 0)), u.x);
+    float x10 = mix(cornerValue(c + ivec3(0, 1, 0)), cornerValue(c + ivec3(1, 1, 0)), u.x);
+    float x01 = mix(cornerValue(c + ivec3(0, 0, 1)), cornerValue(c + ivec3(1, 0, 1)), u.x);
+    float x11 = mix(cornerValue(c + ivec3(0, 1, 1)), cornerValue(c + ivec3(1, 1, 1)), u.x);
+    return mix(mix(x00, x10, u.y), mix(x01, x11, u.y), u.z);
+}
+
 #endif

@@ -181,17 +181,24 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
                 max: b.max + h,
             }
         }
-        Node::Polar { of, .. } => {
+        // Turned about Y: within the cylinder the child reaches.
+        Node::Polar { of, .. } | Node::Twist { of, .. } => {
             let b = bounds(of)?;
-            let r = b.reach();
-            let xz = r.x.hypot(r.z);
+            let xz = axial_reach(&b);
             Aabb {
                 min: Vec3::new(-xz, b.min.y, -xz),
                 max: Vec3::new(xz, b.max.y, xz),
             }
         }
+        Node::Displace { amount, of, .. } => bounds(of)?.grown(amount.abs()),
         Node::Material { of, .. } | Node::Color { of, .. } => bounds(of)?,
     })
+}
+
+/// How far from the Y axis a box reaches.
+pub fn axial_reach(b: &Aabb) -> f32 {
+    let r = b.reach();
+    r.x.hypot(r.z)
 }
 
 /// The bounds of all of `v`, when each has some.

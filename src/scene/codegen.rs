@@ -419,6 +419,32 @@ impl Gen<'_> {
                 self.line(&format!("vec3 p{k} = {p} - clamp({p}, -{h}, {h});"));
                 self.wrap(k, of, inherited, "")
             }
+            Node::Twist { rate, of } => {
+                let reach = bounds::axial_reach(&bounds::bounds(of).expect("validated: bounded"));
+                let stretch = twist_stretch(*rate, reach);
+                let rate = num(rate.to_radians());
+                self.line(&format!(
+                    "vec4 w{k} = opTwist({p}, {rate}, {});",
+                    num(reach)
+                ));
+                self.line(&format!("vec3 p{k} = w{k}.xyz;"));
+                let (c, g) = self.node(of, &format!("p{k}"), inherited);
+                let s = num(stretch);
+                self.pass(k, c, &format!("twistDistance(d{c} / {s}, w{k}.w)"));
+                let g = g.map(|g| self.glow_value(k, &format!("twistDistance({g} / {s}, w{k}.w)")));
+                (k, g)
+            }
+            Node::Displace { amount, scale, of } => {
+                let (c, g) = self.node(of, p, inherited);
+                let (a, l) = (num(*amount), num(displace_stretch(*amount, *scale)));
+                self.line(&format!(
+                    "float n{k} = {a} * valueNoise({p} / {});",
+                    num(*scale)
+                ));
+                self.pass(k, c, &format!("(d{c} + n{k}) / {l}"));
+                let g = g.map(|g| self.glow_value(k, &format!("({g} + n{k}) / {l}")));
+                (k, g)
+            }
             Node::Mirror { axes, of } => {
                 self.line(&format!("vec3 p{k} = {p};"));
                 for a in axes {
@@ -930,6 +956,24 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
     }
 }
 
+/// The most a twist of `rate` degrees per unit stretches a length within
+/// `reach` of its axis, which its distance is divided by. Untwisting moves
+/// a point across the slice by rate (radians) times its radius for each
+/// unit it moves along the axis: a shear by a = rate r, whose largest
+/// singular value is (a + sqrt(a^2 + 4)) / 2 (the often quoted
+/// sqrt(1 + a^2) is the longest column, not the most it stretches).
+pub fn twist_stretch(rate: f32, reach: f32) -> f32 {
+    let a = (rate.to_radians() * reach).abs();
+    0.5 * (a + (a * a + 4.0).sqrt())
+}
+
+/// What `Displace` divides by: 1 plus the noise's steepest slope
+/// (3 sqrt(3) per lattice unit, `valueNoise` in sdf.glsl) times the amount
+/// over the scale.
+pub fn displace_stretch(amount: f32, scale: f32) -> f32 {
+    1.0 + 3.0 * 3f32.sqrt() * amount / scale
+}
+
 /// Whether a `Pick` is anywhere in the subtree (its repetition then
 /// names its cells for it).
 fn has_pick(node: &Node) -> bool {
@@ -954,6 +998,36 @@ pub fn cell_pick(c: [i32; 3], count: u32) -> u32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The twist's stretch is the most its untwisting map lengthens a
+    /// step: in the slice's radial, tangential and axial directions its
+    /// Jacobian is the identity with a = rate r added where a step along
+    /// the axis moves the point tangentially. The longest |J v| over unit
+    /// steps v, searched, against the formula (and above sqrt(1 + a^2)).
+    #[test]
+    fn the_twist_divides_by_its_largest_stretch() {
+        for (rate, reach) in [
+            (10.0f32, 1.0f32),
+            (90.0, 0.76),
+            (-200.0, 0.65),
+            (720.0, 2.0),
+        ] {
+            let a = f64::from(rate.to_radians() * reach).abs();
+            let most = (0..100_000)
+                .map(|i| {
+                    let t = std::f64::consts::PI * f64::from(i) / 100_000.0;
+                    let (vt, vy) = (t.cos(), t.sin());
+                    (vt + a * vy).hypot(vy)
+                })
+                .fold(0.0, f64::max);
+            let got = f64::from(twist_stretch(rate, reach));
+            assert!(
+                (got - most).abs() < 1e-4 * most,
+                "a = {a}: {got} against {most}"
+            );
+            assert!(got > (1.0 + a * a).sqrt(), "a = {a}");
+        }
+    }
 
     #[test]
     fn numbers_read_back_exactly() {

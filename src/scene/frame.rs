@@ -163,6 +163,8 @@ pub fn role(node: &Node) -> Role {
         | Node::RepeatBounded { .. }
         | Node::Mirror { .. }
         | Node::Elongate { .. }
+        | Node::Twist { .. }
+        | Node::Displace { .. }
         | Node::Polar { .. } => Role::Leaves(Leave::Point),
     }
 }

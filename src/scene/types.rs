@@ -733,6 +733,23 @@ pub enum Node {
         of: Box<Node>,
     },
 
+    // Deformations: distances that are bounds, divided by the most the
+    // deformation can stretch a length (docs/scenes.md says by how much).
+    /// The child twisted about the Y axis: the slice at height y turned by
+    /// `rate` × y degrees, right-handed as `Rotate`. Needs a child with
+    /// bounds (its reach from the axis sets the bound).
+    Twist {
+        rate: f32,
+        of: Box<Node>,
+    },
+    /// The child's surface moved out and in by up to `amount`, by a smooth
+    /// value noise whose features are `scale` apart.
+    Displace {
+        amount: f32,
+        scale: f32,
+        of: Box<Node>,
+    },
+
     // Domain operators.
     /// Copies every `period` on each axis with a non-zero period, forever.
     Repeat {
@@ -803,6 +820,8 @@ macro_rules! children_of {
             | Node::RepeatBounded { of, .. }
             | Node::Mirror { of, .. }
             | Node::Elongate { of, .. }
+            | Node::Twist { of, .. }
+            | Node::Displace { of, .. }
             | Node::Polar { of, .. }
             | Node::Material { of, .. }
             | Node::Color { of, .. } => vec![of.$as()],
@@ -867,6 +886,8 @@ impl Node {
             Node::RepeatBounded { .. } => "RepeatBounded",
             Node::Mirror { .. } => "Mirror",
             Node::Elongate { .. } => "Elongate",
+            Node::Twist { .. } => "Twist",
+            Node::Displace { .. } => "Displace",
             Node::Polar { .. } => "Polar",
             Node::Pick(_) => "Pick",
             Node::Material { .. } => "Material",

@@ -302,6 +302,18 @@ impl Checker<'_> {
                 Ok(())
             }
             Node::Elongate { by, .. } => non_negative3("by", *by),
+            Node::Twist { rate, of } => {
+                finite("rate", &[*rate])?;
+                // (Through a reference, checked once it is expanded.)
+                if !contains_ref(of) && super::bounds::bounds(of).is_none() {
+                    return Err(UNBOUNDED_TWIST.into());
+                }
+                Ok(())
+            }
+            Node::Displace { amount, scale, .. } => {
+                non_negative("amount", *amount)?;
+                positive("scale", *scale)
+            }
             Node::Mirror { axes, .. } => {
                 if axes.is_empty() {
                     Err("axes must name at least one of X, Y, Z".into())
@@ -512,6 +524,16 @@ fn cycles(scene: &SceneFile) -> Result<(), (String, String, String)> {
 /// references in that, in turn); validated first, so every name exists and
 /// no definition refers to itself. A tree that grows past the node or depth
 /// limit by it is refused, at the root.
+const UNBOUNDED_TWIST: &str = "its shape needs bounds (its reach from the Y axis sets the \
+     twist's bound), and a plane, cylinder, endless repetition or Glsl node has none";
+
+/// Whether a reference is anywhere in the subtree.
+fn contains_ref(node: &Node) -> bool {
+    let mut any = false;
+    node.walk(&mut |n| any |= matches!(n, Node::Ref(_)));
+    any
+}
+
 pub fn expand_refs(scene: &mut SceneFile, source: &str, file: &Path) -> Result<(), SceneError> {
     fn expand(
         node: &mut Node,
@@ -560,6 +582,17 @@ pub fn expand_refs(scene: &mut SceneFile, source: &str, file: &Path) -> Result<(
         let mut count = 0;
         let mut root = scene.root.clone();
         expand(&mut root, &scene.defs, &mut count, 1).map_err(at_root)?;
+        let mut unbounded = false;
+        root.walk(&mut |n| {
+            if let Node::Twist { of, .. } = n {
+                unbounded |= super::bounds::bounds(of).is_none();
+            }
+        });
+        if unbounded {
+            return Err(at_root(format!(
+                "Twist (with its definitions in place): {UNBOUNDED_TWIST}"
+            )));
+        }
         scene.root = root;
     }
     colours_to_materials(scene).map_err(at_root)
