@@ -762,8 +762,8 @@ fn colours_on_shapes_are_materials() {
     );
 }
 
-/// A twist's bound comes from its shape's reach from the axis: a shape
-/// without bounds is refused at the Twist, or, through a definition, once
+/// A twist's or bend's bound comes from its shape's reach from the axis: a
+/// shape without bounds is refused at the node, or, through a definition, once
 /// the definitions are in place (at `root`). Displace's numbers are
 /// checked where they are written.
 #[test]
@@ -777,6 +777,11 @@ fn deformations_need_what_their_bounds_come_from() {
         "Scene(\n    defs: {\"floor\": Plane(normal: (0, 1, 0), offset: 0)},\n    root: Twist(rate: 30, of: Ref(\"floor\")),\n)",
         "3",
         &["Twist", "definitions in place", "needs bounds"],
+    );
+    assert_error(
+        "Scene(root: Bend(rate: 10, of: Repeat(period: (1, 0, 0), of: Sphere(radius: 0.2))))",
+        "1:13",
+        &["Bend", "needs bounds"],
     );
     assert_error(
         "Scene(root: Displace(amount: 0.1, scale: 0, of: Sphere(radius: 1)))",

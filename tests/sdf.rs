@@ -291,6 +291,35 @@ fn twist_turns_each_slice_as_rotate_would() {
     );
 }
 
+/// Bend: each slice at x is the box turned about Z by rate × x degrees,
+/// over the bend's stretch, and outside the cylinder about Z as the twist.
+#[test]
+fn bend_turns_each_slice_about_z() {
+    let size = DVec3::new(1.0, 0.2, 0.3);
+    let reach = 1.0f64.hypot(0.2);
+    let rate = 40.0f64;
+    let stretch = 1.0 + rate.to_radians() * reach;
+    check(
+        "bend",
+        "Bend(rate: 40, of: Box(size: (1, 0.2, 0.3)))",
+        |p| {
+            let r = p.x.hypot(p.y);
+            let outside = (r - reach).max(0.0);
+            let q = if outside > 0.0 {
+                DVec3::new(p.x * reach / r, p.y * reach / r, p.z)
+            } else {
+                p
+            };
+            let d = r::box3(r::rotate(q, DVec3::Z, -rate * q.x), size) / stretch;
+            if outside > 0.0 {
+                outside.hypot(d.max(0.0))
+            } else {
+                d
+            }
+        },
+    );
+}
+
 /// Displace moves a sphere's surface by at most its amount, and its
 /// distance is the displaced field over 1 + 3 sqrt(3) amount / scale.
 #[test]
@@ -313,7 +342,7 @@ fn displace_stays_within_its_amount() {
     assert!(moved > 0.05, "moved by at most {moved}");
 }
 
-const BOUNDED: [&str; 15] = [
+const BOUNDED: [&str; 17] = [
     "Ellipsoid(radii: (1.2, 0.5, 0.8))",
     "Menger(size: 1.2, iterations: 4)",
     "SmoothUnion(radius: 0.5, of: [Sphere(radius: 0.7), Translate(by: (0.9, 0, 0), of: Box(size: (0.5, 0.5, 0.5)))])",
@@ -329,6 +358,8 @@ const BOUNDED: [&str; 15] = [
     "Twist(rate: 90, of: Box(size: (0.3, 1.2, 0.7)))",
     "Twist(rate: -200, of: Translate(by: (0.4, 0, 0), of: Torus(major: 0.5, minor: 0.15)))",
     "Displace(amount: 0.15, scale: 0.3, of: Box(size: (0.8, 0.8, 0.8)))",
+    "Bend(rate: 60, of: Box(size: (1.2, 0.15, 0.3)))",
+    "Bend(rate: -150, of: Translate(by: (0, 0.3, 0), of: Capsule(a: (-0.8, 0, 0), b: (0.8, 0, 0), radius: 0.2)))",
 ];
 
 /// The invariant itself: around a point at distance d from the scene, the

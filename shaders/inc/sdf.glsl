@@ -256,25 +256,43 @@ vec2 opSmoothSubtraction(float a, float b, float k) {
     return vec2(mix(a, -b, h) + k * h * (1.0 - h), 1.0 - h);
 }
 
-// Twist about Y (codegen: Twist): the point in the untwisted child's
-// frame, the slice at height y turned back by rate * y radians (right-
-// handed, as Rotate); outside the cylinder of radius `reach` the child
-// reaches, the point projected onto it first, and in w how far outside.
-vec4 opTwist(vec3 p, float rate, float reach) {
-    float r = length(p.xz);
+// Twist and Bend turn each slice of their child about an axis by an angle
+// that grows along it (codegen): outside the cylinder of radius `reach`
+// about that axis, which holds the child, the point is projected onto it
+// first. The coordinates across the axis, projected where outside, and in
+// z how far outside.
+vec3 ontoCylinder(vec2 across, float reach) {
+    float r = length(across);
     float outside = max(r - reach, 0.0);
-    vec2 xz = outside > 0.0 ? p.xz * (reach / r) : p.xz;
-    float a = -rate * p.y;
-    float c = cos(a);
-    float s = sin(a);
-    return vec4(c * xz.x + s * xz.y, p.y, -s * xz.x + c * xz.y, outside);
+    return vec3(outside > 0.0 ? across * (reach / r) : across, outside);
 }
 
-// The twisted distance from the child's d (already divided by the twist's
+// Twist about Y: the point in the untwisted child's frame, the slice at
+// height y turned back by rate * y radians (right-handed, as Rotate); w
+// how far outside the cylinder.
+vec4 opTwist(vec3 p, float rate, float reach) {
+    vec3 c = ontoCylinder(p.xz, reach);
+    float a = -rate * p.y;
+    float co = cos(a);
+    float si = sin(a);
+    return vec4(co * c.x + si * c.y, p.y, -si * c.x + co * c.y, c.z);
+}
+
+// Bend in the XY plane: the slice at x (of the point projected onto the
+// cylinder about Z) turned back by rate * x radians about Z.
+vec4 opBend(vec3 p, float rate, float reach) {
+    vec3 c = ontoCylinder(p.xy, reach);
+    float a = -rate * c.x;
+    float co = cos(a);
+    float si = sin(a);
+    return vec4(co * c.x - si * c.y, si * c.x + co * c.y, p.z, c.z);
+}
+
+// The turned child's distance from its d (already divided by the turn's
 // stretch) at the projected point, `outside` the cylinder: the projection
 // onto a convex cylinder leaves a point at least as far from everything in
 // it, in a direction square to the rest, so the two add as squares.
-float twistDistance(float d, float outside) {
+float turnedDistance(float d, float outside) {
     return outside > 0.0 ? length(vec2(outside, max(d, 0.0))) : d;
 }
 

@@ -190,6 +190,16 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
                 max: Vec3::new(xz, b.max.y, xz),
             }
         }
+        // Turned about Z: within the cylinder along Z the child reaches.
+        Node::Bend { of, .. } => {
+            let b = bounds(of)?;
+            let r = b.reach();
+            let xy = r.x.hypot(r.y);
+            Aabb {
+                min: Vec3::new(-xy, -xy, b.min.z),
+                max: Vec3::new(xy, xy, b.max.z),
+            }
+        }
         Node::Displace { amount, of, .. } => bounds(of)?.grown(amount.abs()),
         Node::Material { of, .. } | Node::Color { of, .. } => bounds(of)?,
     })

@@ -421,18 +421,30 @@ impl Gen<'_> {
             }
             Node::Twist { rate, of } => {
                 let reach = bounds::axial_reach(&bounds::bounds(of).expect("validated: bounded"));
-                let stretch = twist_stretch(*rate, reach);
-                let rate = num(rate.to_radians());
-                self.line(&format!(
-                    "vec4 w{k} = opTwist({p}, {rate}, {});",
-                    num(reach)
-                ));
-                self.line(&format!("vec3 p{k} = w{k}.xyz;"));
-                let (c, g) = self.node(of, &format!("p{k}"), inherited);
-                let s = num(stretch);
-                self.pass(k, c, &format!("twistDistance(d{c} / {s}, w{k}.w)"));
-                let g = g.map(|g| self.glow_value(k, &format!("twistDistance({g} / {s}, w{k}.w)")));
-                (k, g)
+                self.turn(
+                    k,
+                    "opTwist",
+                    *rate,
+                    reach,
+                    twist_stretch(*rate, reach),
+                    of,
+                    p,
+                    inherited,
+                )
+            }
+            Node::Bend { rate, of } => {
+                let r = bounds::bounds(of).expect("validated: bounded").reach();
+                let reach = r.x.hypot(r.y);
+                self.turn(
+                    k,
+                    "opBend",
+                    *rate,
+                    reach,
+                    bend_stretch(*rate, reach),
+                    of,
+                    p,
+                    inherited,
+                )
             }
             Node::Displace { amount, scale, of } => {
                 let (c, g) = self.node(of, p, inherited);
@@ -537,6 +549,30 @@ impl Gen<'_> {
                 self.glow_value(k, &format!("{g}{scale}"))
             }
         });
+        (k, g)
+    }
+
+    /// A twist or bend (`op`, inc/sdf.glsl): the child at the turned-back
+    /// point, its distance over the turn's `stretch` within the cylinder
+    /// of radius `reach` and added as squares to the way there outside.
+    #[allow(clippy::too_many_arguments)]
+    fn turn(
+        &mut self,
+        k: usize,
+        op: &str,
+        rate: f32,
+        reach: f32,
+        stretch: f32,
+        of: &Node,
+        p: &str,
+        inherited: Glow,
+    ) -> (usize, Option<String>) {
+        let (rate, reach, s) = (num(rate.to_radians()), num(reach), num(stretch));
+        self.line(&format!("vec4 w{k} = {op}({p}, {rate}, {reach});"));
+        self.line(&format!("vec3 p{k} = w{k}.xyz;"));
+        let (c, g) = self.node(of, &format!("p{k}"), inherited);
+        self.pass(k, c, &format!("turnedDistance(d{c} / {s}, w{k}.w)"));
+        let g = g.map(|g| self.glow_value(k, &format!("turnedDistance({g} / {s}, w{k}.w)")));
         (k, g)
     }
 
@@ -967,6 +1003,15 @@ pub fn twist_stretch(rate: f32, reach: f32) -> f32 {
     0.5 * (a + (a * a + 4.0).sqrt())
 }
 
+/// The most a bend of `rate` degrees per unit stretches a length within
+/// `reach` of its axis: unbending adds to a step along X the turn's
+/// rate (radians) times the point's offset across, a rank-one change
+/// I + a w e_x^T with |a| <= rate r, at most 1 + rate r long, and that
+/// long where w lies along X (at x = 0, |y| = reach).
+pub fn bend_stretch(rate: f32, reach: f32) -> f32 {
+    1.0 + (rate.to_radians() * reach).abs()
+}
+
 /// What `Displace` divides by: 1 plus the noise's steepest slope
 /// (3 sqrt(3) per lattice unit, `valueNoise` in sdf.glsl) times the amount
 /// over the scale.
@@ -1026,6 +1071,50 @@ mod tests {
                 "a = {a}: {got} against {most}"
             );
             assert!(got > (1.0 + a * a).sqrt(), "a = {a}");
+        }
+    }
+
+    /// The bend's stretch: the largest singular value of the unbending
+    /// map's Jacobian (by differences, in f64) over the disc of radius
+    /// `reach` about Z, against the formula.
+    #[test]
+    fn the_bend_divides_by_its_largest_stretch() {
+        for (rate, reach) in [(20.0f32, 1.0f32), (-90.0, 0.7), (300.0, 1.5)] {
+            let k = f64::from(rate.to_radians());
+            let unbend = |x: f64, y: f64| {
+                let (s, c) = (-k * x).sin_cos();
+                (c * x - s * y, s * x + c * y)
+            };
+            let mut most = 0.0f64;
+            let n = 300;
+            for i in 0..=n {
+                for j in 0..=n {
+                    let x = f64::from(reach) * (2.0 * f64::from(i) / f64::from(n) - 1.0);
+                    let y = f64::from(reach) * (2.0 * f64::from(j) / f64::from(n) - 1.0);
+                    if x.hypot(y) > f64::from(reach) {
+                        continue;
+                    }
+                    let h = 1e-6;
+                    let (a0, b0) = unbend(x, y);
+                    let (ax, bx) = unbend(x + h, y);
+                    let (ay, by) = unbend(x, y + h);
+                    let m = [(ax - a0) / h, (ay - a0) / h, (bx - b0) / h, (by - b0) / h];
+                    // The largest singular value of [[m0, m1], [m2, m3]].
+                    let t = m.iter().map(|v| v * v).sum::<f64>();
+                    let det = m[0] * m[3] - m[1] * m[2];
+                    let s = (0.5 * (t + (t * t - 4.0 * det * det).max(0.0).sqrt())).sqrt();
+                    most = most.max(s);
+                }
+            }
+            let got = f64::from(bend_stretch(rate, reach));
+            assert!(
+                most <= got * (1.0 + 1e-4),
+                "{rate}, {reach}: {most} above {got}"
+            );
+            assert!(
+                most >= got * (1.0 - 1e-3),
+                "{rate}, {reach}: {most} well below {got}"
+            );
         }
     }
 

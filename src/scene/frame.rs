@@ -164,6 +164,7 @@ pub fn role(node: &Node) -> Role {
         | Node::Mirror { .. }
         | Node::Elongate { .. }
         | Node::Twist { .. }
+        | Node::Bend { .. }
         | Node::Displace { .. }
         | Node::Polar { .. } => Role::Leaves(Leave::Point),
     }

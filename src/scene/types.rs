@@ -742,6 +742,14 @@ pub enum Node {
         rate: f32,
         of: Box<Node>,
     },
+    /// The child bent in the XY plane: the slice at x turned by `rate` × x
+    /// degrees about the Z axis (right-handed), so a bar along X curls
+    /// towards +Y at both ends for a positive rate. Needs a child with
+    /// bounds, as `Twist`.
+    Bend {
+        rate: f32,
+        of: Box<Node>,
+    },
     /// The child's surface moved out and in by up to `amount`, by a smooth
     /// value noise whose features are `scale` apart.
     Displace {
@@ -821,6 +829,7 @@ macro_rules! children_of {
             | Node::Mirror { of, .. }
             | Node::Elongate { of, .. }
             | Node::Twist { of, .. }
+            | Node::Bend { of, .. }
             | Node::Displace { of, .. }
             | Node::Polar { of, .. }
             | Node::Material { of, .. }
@@ -887,6 +896,7 @@ impl Node {
             Node::Mirror { .. } => "Mirror",
             Node::Elongate { .. } => "Elongate",
             Node::Twist { .. } => "Twist",
+            Node::Bend { .. } => "Bend",
             Node::Displace { .. } => "Displace",
             Node::Polar { .. } => "Polar",
             Node::Pick(_) => "Pick",

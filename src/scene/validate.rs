@@ -302,11 +302,11 @@ impl Checker<'_> {
                 Ok(())
             }
             Node::Elongate { by, .. } => non_negative3("by", *by),
-            Node::Twist { rate, of } => {
+            Node::Twist { rate, of } | Node::Bend { rate, of } => {
                 finite("rate", &[*rate])?;
                 // (Through a reference, checked once it is expanded.)
                 if !contains_ref(of) && super::bounds::bounds(of).is_none() {
-                    return Err(UNBOUNDED_TWIST.into());
+                    return Err(UNBOUNDED_TURN.into());
                 }
                 Ok(())
             }
@@ -524,8 +524,9 @@ fn cycles(scene: &SceneFile) -> Result<(), (String, String, String)> {
 /// references in that, in turn); validated first, so every name exists and
 /// no definition refers to itself. A tree that grows past the node or depth
 /// limit by it is refused, at the root.
-const UNBOUNDED_TWIST: &str = "its shape needs bounds (its reach from the Y axis sets the \
-     twist's bound), and a plane, cylinder, endless repetition or Glsl node has none";
+/// Why a `Twist` or `Bend` of an unbounded shape is refused.
+const UNBOUNDED_TURN: &str = "its shape needs bounds (its reach from the axis sets the \
+     bound), and a plane, cylinder, endless repetition or Glsl node has none";
 
 /// Whether a reference is anywhere in the subtree.
 fn contains_ref(node: &Node) -> bool {
@@ -582,15 +583,17 @@ pub fn expand_refs(scene: &mut SceneFile, source: &str, file: &Path) -> Result<(
         let mut count = 0;
         let mut root = scene.root.clone();
         expand(&mut root, &scene.defs, &mut count, 1).map_err(at_root)?;
-        let mut unbounded = false;
+        let mut unbounded = None;
         root.walk(&mut |n| {
-            if let Node::Twist { of, .. } = n {
-                unbounded |= super::bounds::bounds(of).is_none();
+            if let Node::Twist { of, .. } | Node::Bend { of, .. } = n {
+                if super::bounds::bounds(of).is_none() {
+                    unbounded = Some(n.name());
+                }
             }
         });
-        if unbounded {
+        if let Some(name) = unbounded {
             return Err(at_root(format!(
-                "Twist (with its definitions in place): {UNBOUNDED_TWIST}"
+                "{name} (with its definitions in place): {UNBOUNDED_TURN}"
             )));
         }
         scene.root = root;
