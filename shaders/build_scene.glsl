@@ -59,7 +59,7 @@ float sceneLeftPenumbra(vec3 ro, vec3 rd, float len) {
 }
 #endif
 
-Surface material0(vec3 pw, vec3 po, float trap) {
+Surface material0(vec3 pw, vec3 po, float trap, vec3 cell) {
     MaterialParams m = P.materials[0];
     int level = clamp(int(trap + 0.5), 0, int(m.level_count) - 1);
     return Surface(m.levels[level].rgb, m.emission, vec4(m.ambient, m.diffuse, m.specular, m.shininess),
@@ -87,7 +87,7 @@ SceneHit mapM(vec3 p0) {
     if (plane < m.x) {
         return SceneHit(plane, 0.0, noSurface());
     }
-    return SceneHit(m.x, m.y, material0(p, p, m.y));
+    return SceneHit(m.x, m.y, material0(p, p, m.y, vec3(0.0)));
 }
 
 #endif

@@ -793,6 +793,16 @@ fn deformations_need_what_their_bounds_come_from() {
         "1:13",
         &["Displace", "amount"],
     );
+    assert_error(
+        "Scene(root: Repeat(period: (2, 0, 2), of: CellScale(min: 1.5, max: 0.5, of: Sphere(radius: 1))))",
+        "1:43",
+        &["CellScale", "min (1.5) is more than max (0.5)"],
+    );
+    assert_error(
+        "Scene(\n    materials: {\"paint\": (color: (1, 1, 1), texture: PerCell(colors: []))},\n    root: Sphere(radius: 1),\n)",
+        "2",
+        &["PerCell needs 1 to 6 colours, not 0"],
+    );
     // Bounded, through a definition: accepted.
     Scene::from_source(
         "Scene(defs: {\"b\": Box(size: (1, 1, 1))}, root: Twist(rate: 30, of: Ref(\"b\")))",

@@ -590,3 +590,67 @@ fn a_pick_keeps_one_child_per_cell_by_its_index() {
         assert!(seen.iter().all(|n| *n >= 10), "picks {seen:?}");
     }
 }
+
+/// CellScale scales each cell's copy by its own factor from the cell's
+/// hash (`cell_value`, salt 2): above each sphere's centre the distance is
+/// 0.9 - 0.5 f; the factors spread over the range.
+#[test]
+fn cell_scale_gives_each_cell_its_own_size() {
+    use marcher::scene::codegen::cell_value;
+    let device = common::device();
+    let scene = common::scene(
+        "Scene(root: Repeat(period: (2, 0, 2), of: CellScale(min: 0.4, max: 1.2, of: Sphere(radius: 0.5))))",
+    );
+    let mut points = Vec::new();
+    let mut cells = Vec::new();
+    for x in -5..5 {
+        for z in -5..5 {
+            points.push([2.0 * x as f32, 0.9, 2.0 * z as f32]);
+            cells.push([x, 0, z]);
+        }
+    }
+    let got = common::probe(&device, &scene, &points);
+    let (mut lo, mut hi) = (f32::INFINITY, 0.0f32);
+    for (s, c) in got.iter().zip(&cells) {
+        let f = 0.4 + 0.8 * cell_value(*c, 2);
+        lo = lo.min(f);
+        hi = hi.max(f);
+        assert!(
+            (s.distance - (0.9 - 0.5 * f)).abs() < 1e-4,
+            "cell {c:?}: distance {}, its factor {f}",
+            s.distance
+        );
+    }
+    assert!(hi - lo > 0.5, "factors from {lo} to {hi}");
+}
+
+/// A PerCell texture gives each cell of the repetition one colour of its
+/// palette, read back as the albedo AOV of a grid of spheres seen from
+/// above: every hit is one of the colours, each colour a good share.
+#[test]
+fn per_cell_colours_each_cell_from_its_palette() {
+    let device = common::device();
+    let palette = [[1.0f32, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let mut scene = common::scene(
+        "Scene(camera: LookAt(eye: (0.01, 30, 0), target: (0, 0, 0), fov: 60), \
+         materials: {\"paint\": (color: (1, 1, 1), texture: PerCell(colors: [(1, 0, 0), (0, 1, 0), (0, 0, 1)]))}, \
+         root: Repeat(period: (2, 0, 2), of: Material(name: \"paint\", of: Sphere(radius: 0.8))))",
+    );
+    scene.file.aov = true;
+    let frame = common::render(&device, &scene, 96, 96, 1.0);
+    let albedo = &frame.aov.as_ref().unwrap().albedo;
+    let mut count = [0usize; 3];
+    for a in albedo.iter().filter(|a| a[3] > 0.5) {
+        let k = palette
+            .iter()
+            .position(|c| (0..3).all(|i| (c[i] - a[i]).abs() < 1e-3))
+            .unwrap_or_else(|| panic!("albedo {a:?} is none of the palette"));
+        count[k] += 1;
+    }
+    let hits: usize = count.iter().sum();
+    assert!(hits > 96 * 96 / 4, "{hits} hits");
+    assert!(
+        count.iter().all(|&n| n * 6 > hits),
+        "colours {count:?} of {hits} hits"
+    );
+}

@@ -208,16 +208,28 @@ vec3 repeatCell(vec3 p, vec3 period) {
     return round(p / safe) * step(1e-30, period);
 }
 
-// Which of `count` choices the cell `c` (a repetition's integer index)
-// takes: an integer hash of the index (multiply, xor, shift; the constants
-// are src/scene/codegen.rs's `cell_pick`, which tests compare with), the
-// same for the cell wherever it is evaluated from.
-int cellPick(vec3 c, int count) {
+// A hash of the cell `c` (a repetition's integer index), the same for the
+// cell wherever it is evaluated from; `salt` keeps the uses apart (0 for
+// Pick, 1 for PerCell colours, 2 for CellScale), so that a cell's shape,
+// colour and size do not follow one another. Multiply, xor, shift: the
+// constants are src/scene/codegen.rs's `cell_hash`, which tests compare
+// with.
+uint cellHash(vec3 c, uint salt) {
     uvec3 q = uvec3(ivec3(c) + ivec3(32768));
-    uint h = q.x * 1597334677u ^ q.y * 3812015801u ^ q.z * 2798796415u;
+    uint h = q.x * 1597334677u ^ q.y * 3812015801u ^ q.z * 2798796415u ^ salt * 2654435769u;
     h = (h ^ (h >> 15)) * 2246822519u;
     h ^= h >> 13;
-    return int(h % uint(count));
+    return h;
+}
+
+// Which of `count` choices the cell takes (Pick).
+int cellPick(vec3 c, int count) {
+    return int(cellHash(c, 0u) % uint(count));
+}
+
+// A value in [0, 1) for the cell (CellScale).
+float cellValue(vec3 c, uint salt) {
+    return float(cellHash(c, salt) >> 8) * (1.0 / 16777216.0);
 }
 
 // Copies at period * k for integer k in [-limit, limit] on each axis (a

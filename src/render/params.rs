@@ -259,7 +259,7 @@ impl Params {
                     mp.second_color = *other;
                     mp.texture_scale = *scale;
                 }
-                Some(Texture::FractalLevel { colors }) => {
+                Some(Texture::FractalLevel { colors }) | Some(Texture::PerCell { colors }) => {
                     for (l, c) in mp.levels.iter_mut().zip(colors) {
                         *l = Vec3::from(*c).extend(1.0).to_array();
                     }

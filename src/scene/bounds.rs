@@ -190,6 +190,14 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
                 max: Vec3::new(xz, b.max.y, xz),
             }
         }
+        // Each copy between its bounds times min and times max.
+        Node::CellScale { min, max, of } => {
+            let b = bounds(of)?;
+            Aabb {
+                min: (b.min * *min).min(b.min * *max),
+                max: (b.max * *min).max(b.max * *max),
+            }
+        }
         // Turned about Z: within the cylinder along Z the child reaches.
         Node::Bend { of, .. } => {
             let b = bounds(of)?;

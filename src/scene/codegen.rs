@@ -316,6 +316,15 @@ impl Gen<'_> {
             }
             Node::Union(v) => self.fold(k, v, p, inherited, Fold::Union),
             Node::Pick(v) => self.pick(k, v, p, inherited),
+            Node::CellScale { min, max, of } => {
+                let cell = self.cell.clone().unwrap_or_else(|| "vec3(0.0)".into());
+                let (lo, hi) = (num(*min), num(*max));
+                self.line(&format!(
+                    "float f{k} = mix({lo}, {hi}, cellValue({cell}, 2u));"
+                ));
+                self.line(&format!("vec3 p{k} = {p} / f{k};"));
+                self.wrap(k, of, inherited, &format!(" * f{k}"))
+            }
             Node::Intersection(v) => self.fold(k, v, p, inherited, Fold::Intersection),
             Node::Subtraction(v) => self.fold(k, v, p, inherited, Fold::Subtraction),
             Node::SmoothUnion { radius, of } => {
@@ -381,7 +390,7 @@ impl Gen<'_> {
                 None => {
                     self.line(&format!("vec3 p{k} = {p};"));
                     self.line(&format!("pRepeat(p{k}, {});", v3(*period)));
-                    if has_pick(of) {
+                    if self.reads_cell(of) {
                         self.line(&format!("vec3 c{k} = repeatCell({p}, {});", v3(*period)));
                         self.in_cell(format!("c{k}"), |g| g.wrap(k, of, inherited, ""))
                     } else {
@@ -400,7 +409,7 @@ impl Gen<'_> {
                             v3(*period),
                             v3(l)
                         ));
-                        if has_pick(of) {
+                        if self.reads_cell(of) {
                             self.line(&format!(
                                 "vec3 c{k} = clamp(repeatCell({p}, {}), -{}, {});",
                                 v3(*period),
@@ -485,9 +494,11 @@ impl Gen<'_> {
                 self.line(&format!("float d{k} = d{c};"));
                 if s {
                     self.line(&format!("float t{k} = t{c};"));
+                    // The repetition's cell, for a PerCell texture.
+                    let cell = self.cell.clone().unwrap_or_else(|| "vec3(0.0)".into());
                     // An inner material wins over this one.
                     self.line(&format!(
-                        "Surface s{k} = s{c}.id < 0.0 ? material{index}(pw0, {object}, t{c}) : s{c};"
+                        "Surface s{k} = s{c}.id < 0.0 ? material{index}(pw0, {object}, t{c}, {cell}) : s{c};"
                     ));
                 }
                 (k, g)
@@ -594,7 +605,7 @@ impl Gen<'_> {
         // Cells that pick different shapes: the distance jumps at the walls
         // unless the neighbours' shapes are evaluated too (at least the
         // adjacent cell on each repeated axis).
-        let needed = match (needed, has_pick(of)) {
+        let needed = match (needed, self.reads_cell(of)) {
             (Some(mut r), true) => {
                 for (a, reach) in r.iter_mut().enumerate() {
                     if period[a] != 0.0 {
@@ -690,6 +701,10 @@ impl Gen<'_> {
             self.line(&format!("d{k} = min(d{k}, {cap});"));
         }
         (k, g)
+    }
+
+    fn reads_cell(&self, node: &Node) -> bool {
+        reads_cell(node, &self.inputs.scene.materials)
     }
 
     /// Emits `f` with `cell` as the nearest repetition's cell.
@@ -851,7 +866,7 @@ fn material_fn(index: usize, m: &Material) -> String {
     let mut f = String::new();
     let _ = writeln!(
         f,
-        "Surface material{index}(vec3 pw, vec3 po, float trap) {{"
+        "Surface material{index}(vec3 pw, vec3 po, float trap, vec3 cell) {{"
     );
     let _ = writeln!(f, "    MaterialParams m = P.materials[{index}];");
     let color = match &m.texture {
@@ -873,6 +888,9 @@ fn material_fn(index: usize, m: &Material) -> String {
                 "    int level = clamp(int(trap + 0.5), 0, int(m.level_count) - 1);"
             );
             "m.levels[level].rgb".to_string()
+        }
+        Some(Texture::PerCell { .. }) => {
+            "m.levels[cellHash(cell, 1u) % uint(m.level_count)].rgb".to_string()
         }
     };
     let _ = writeln!(
@@ -1019,11 +1037,21 @@ pub fn displace_stretch(amount: f32, scale: f32) -> f32 {
     1.0 + 3.0 * 3f32.sqrt() * amount / scale
 }
 
-/// Whether a `Pick` is anywhere in the subtree (its repetition then
-/// names its cells for it).
-fn has_pick(node: &Node) -> bool {
+/// Whether anything in the subtree reads the cell of the repetition above
+/// it (a `Pick`, a `CellScale`, a material with a `PerCell` texture): the
+/// repetition then names its cells, and evaluates its neighbours' copies,
+/// which differ from this cell's.
+fn reads_cell(node: &Node, materials: &std::collections::BTreeMap<String, Material>) -> bool {
     let mut any = false;
-    node.walk(&mut |n| any |= matches!(n, Node::Pick(_)));
+    node.walk(&mut |n| {
+        any |= match n {
+            Node::Pick(_) | Node::CellScale { .. } => true,
+            Node::Material { name, .. } => materials
+                .get(name)
+                .is_some_and(|m| matches!(m.texture, Some(Texture::PerCell { .. }))),
+            _ => false,
+        }
+    });
     any
 }
 
@@ -1031,13 +1059,24 @@ fn has_pick(node: &Node) -> bool {
 /// the shaders' `cellPick` (shaders/inc/sdf.glsl), computed the same way,
 /// for tests and tools that need to know a cell's pick.
 pub fn cell_pick(c: [i32; 3], count: u32) -> u32 {
+    cell_hash(c, 0) % count
+}
+
+/// `cellHash` in inc/sdf.glsl: a cell's hash, `salt` per use.
+pub fn cell_hash(c: [i32; 3], salt: u32) -> u32 {
     let q = c.map(|x| x.wrapping_add(32768) as u32);
     let mut h = q[0].wrapping_mul(1_597_334_677)
         ^ q[1].wrapping_mul(3_812_015_801)
-        ^ q[2].wrapping_mul(2_798_796_415);
+        ^ q[2].wrapping_mul(2_798_796_415)
+        ^ salt.wrapping_mul(2_654_435_769);
     h = (h ^ (h >> 15)).wrapping_mul(2_246_822_519);
     h ^= h >> 13;
-    h % count
+    h
+}
+
+/// `cellValue` in inc/sdf.glsl: a cell's value in [0, 1).
+pub fn cell_value(c: [i32; 3], salt: u32) -> f32 {
+    (cell_hash(c, salt) >> 8) as f32 / 16_777_216.0
 }
 
 #[cfg(test)]

@@ -166,7 +166,8 @@ pub fn role(node: &Node) -> Role {
         | Node::Twist { .. }
         | Node::Bend { .. }
         | Node::Displace { .. }
-        | Node::Polar { .. } => Role::Leaves(Leave::Point),
+        | Node::Polar { .. }
+        | Node::CellScale { .. } => Role::Leaves(Leave::Point),
     }
 }
 

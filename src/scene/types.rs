@@ -318,6 +318,10 @@ pub enum Texture {
     /// Colour by the fractal iteration that carved the surface: `colors[0]`
     /// for the outer surface, `colors[k]` for level k (the seed's sponges).
     FractalLevel { colors: Vec<V3> },
+    /// One of `colors` for each cell of the repetition above the material,
+    /// by a hash of the cell's index (the material inside the repetition:
+    /// `Repeat(of: Material(...))`); the first outside one.
+    PerCell { colors: Vec<V3> },
 }
 
 #[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
@@ -787,6 +791,14 @@ pub enum Node {
         count: u32,
         of: Box<Node>,
     },
+    /// The child scaled in each cell of the nearest repetition above it by
+    /// a factor from `min` to `max`, by a hash of the cell's index (exact,
+    /// as `Scale`): a forest of trees of different heights.
+    CellScale {
+        min: f32,
+        max: f32,
+        of: Box<Node>,
+    },
     /// One of the shapes in each cell of the nearest repetition above it,
     /// chosen by a hash of the cell's index: variety in a repetition (a
     /// street of different houses). Outside a repetition, the first.
@@ -832,6 +844,7 @@ macro_rules! children_of {
             | Node::Bend { of, .. }
             | Node::Displace { of, .. }
             | Node::Polar { of, .. }
+            | Node::CellScale { of, .. }
             | Node::Material { of, .. }
             | Node::Color { of, .. } => vec![of.$as()],
             Node::Blend { a, b, .. } => vec![a.$as(), b.$as()],
@@ -900,6 +913,7 @@ impl Node {
             Node::Displace { .. } => "Displace",
             Node::Polar { .. } => "Polar",
             Node::Pick(_) => "Pick",
+            Node::CellScale { .. } => "CellScale",
             Node::Material { .. } => "Material",
             Node::Color { .. } => "Color",
             Node::Ref(_) => "Ref",

@@ -310,6 +310,14 @@ impl Checker<'_> {
                 }
                 Ok(())
             }
+            Node::CellScale { min, max, .. } => {
+                positive("min", *min)?;
+                positive("max", *max)?;
+                if min > max {
+                    return Err(format!("min ({min}) is more than max ({max})"));
+                }
+                Ok(())
+            }
             Node::Displace { amount, scale, .. } => {
                 non_negative("amount", *amount)?;
                 positive("scale", *scale)
@@ -688,18 +696,22 @@ fn material(m: &Material) -> Check {
             finite("texture colour", other)?;
             positive("texture scale", *scale)
         }
-        Some(Texture::FractalLevel { colors }) => {
-            if colors.is_empty() || colors.len() > MAX_LEVEL_COLORS {
-                return Err(format!(
-                    "FractalLevel needs 1 to {MAX_LEVEL_COLORS} colours, not {}",
-                    colors.len()
-                ));
-            }
-            colors
-                .iter()
-                .try_for_each(|c| finite("FractalLevel colour", c))
-        }
+        Some(Texture::FractalLevel { colors }) => palette("FractalLevel", colors),
+        Some(Texture::PerCell { colors }) => palette("PerCell", colors),
     }
+}
+
+/// A texture's list of colours: 1 to MAX_LEVEL_COLORS, each finite.
+fn palette(texture: &str, colors: &[V3]) -> Check {
+    if colors.is_empty() || colors.len() > MAX_LEVEL_COLORS {
+        return Err(format!(
+            "{texture} needs 1 to {MAX_LEVEL_COLORS} colours, not {}",
+            colors.len()
+        ));
+    }
+    colors
+        .iter()
+        .try_for_each(|c| finite(&format!("{texture} colour"), c))
 }
 
 fn effects(list: &[Effect]) -> Check {
