@@ -274,21 +274,27 @@ fn twist_turns_each_slice_as_rotate_would() {
         "twist",
         "Twist(rate: 50, of: Box(size: (0.3, 1, 0.6)))",
         |p| {
-            let r = p.x.hypot(p.z);
-            let outside = (r - reach).max(0.0);
-            let q = if outside > 0.0 {
-                DVec3::new(p.x * reach / r, p.y, p.z * reach / r)
-            } else {
-                p
-            };
-            let d = r::box3(r::rotate(q, DVec3::Y, -rate * p.y), size) / stretch;
-            if outside > 0.0 {
-                outside.hypot(d.max(0.0))
-            } else {
-                d
-            }
+            turned(p, DVec3::Y, reach, |q| {
+                r::box3(r::rotate(q, DVec3::Y, -rate * q.y), size) / stretch
+            })
         },
     );
+}
+
+/// A twist's or bend's distance (`ontoCylinder` and `turnedDistance` in
+/// inc/sdf.glsl): within `reach` of the axis the turned distance `inside`
+/// gives; outside, p moved onto the cylinder and the way there added as
+/// squares to what is left of the distance there.
+fn turned(p: DVec3, axis: DVec3, reach: f64, inside: impl Fn(DVec3) -> f64) -> f64 {
+    let along = axis * p.dot(axis);
+    let across = p - along;
+    let outside = (across.length() - reach).max(0.0);
+    if outside > 0.0 {
+        let q = along + across * (reach / across.length());
+        outside.hypot(inside(q).max(0.0))
+    } else {
+        inside(p)
+    }
 }
 
 /// Bend: each slice at x is the box turned about Z by rate × x degrees,
@@ -303,19 +309,9 @@ fn bend_turns_each_slice_about_z() {
         "bend",
         "Bend(rate: 40, of: Box(size: (1, 0.2, 0.3)))",
         |p| {
-            let r = p.x.hypot(p.y);
-            let outside = (r - reach).max(0.0);
-            let q = if outside > 0.0 {
-                DVec3::new(p.x * reach / r, p.y * reach / r, p.z)
-            } else {
-                p
-            };
-            let d = r::box3(r::rotate(q, DVec3::Z, -rate * q.x), size) / stretch;
-            if outside > 0.0 {
-                outside.hypot(d.max(0.0))
-            } else {
-                d
-            }
+            turned(p, DVec3::Z, reach, |q| {
+                r::box3(r::rotate(q, DVec3::Z, -rate * q.x), size) / stretch
+            })
         },
     );
 }
