@@ -803,6 +803,44 @@ fn deformations_need_what_their_bounds_come_from() {
         "2",
         &["PerCell needs 1 to 6 colours, not 0"],
     );
+    // A stretch past what a march can use (or past float32) is refused at
+    // the node: a twist's from its rate and its shape's reach, a bend's, a
+    // displacement's from amount over scale; through a definition at the
+    // root.
+    assert_error(
+        "Scene(root: Union([Sphere(radius: 1), Twist(rate: 1e30, of: Box(size: (0.4, 1, 0.4)))]))",
+        "1:39",
+        &[
+            "Twist",
+            "rate of 1000000000000000000000000000000",
+            "divides the distance by inf",
+            "a lower rate",
+        ],
+    );
+    assert_error(
+        "Scene(root: Twist(rate: 10, of: Translate(by: (1e30, 0, 0), of: Sphere(radius: 1))))",
+        "1:13",
+        &[
+            "Twist",
+            "reaching 1000000000000000000000000000000 from the axis",
+            "a smaller shape",
+        ],
+    );
+    assert_error(
+        "Scene(root: Bend(rate: 100000, of: Box(size: (1, 0.2, 0.2))))",
+        "1:13",
+        &["Bend", "divides the distance by 17", "at most 1000"],
+    );
+    assert_error(
+        "Scene(root: Displace(amount: 1e30, scale: 1e-30, of: Sphere(radius: 1)))",
+        "1:13",
+        &["Displace", "divides the distance by inf", "a larger scale"],
+    );
+    assert_error(
+        "Scene(\n    defs: {\"far\": Translate(by: (1e30, 0, 0), of: Sphere(radius: 1))},\n    root: Twist(rate: 10, of: Ref(\"far\")),\n)",
+        "3",
+        &["Twist", "definitions in place", "divides the distance by"],
+    );
     // Bounded, through a definition: accepted.
     Scene::from_source(
         "Scene(defs: {\"b\": Box(size: (1, 1, 1))}, root: Twist(rate: 30, of: Ref(\"b\")))",

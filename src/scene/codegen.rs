@@ -428,32 +428,14 @@ impl Gen<'_> {
                 self.line(&format!("vec3 p{k} = {p} - clamp({p}, -{h}, {h});"));
                 self.wrap(k, of, inherited, "")
             }
-            Node::Twist { rate, of } => {
-                let reach = bounds::axial_reach(&bounds::bounds(of).expect("validated: bounded"));
-                self.turn(
-                    k,
-                    "opTwist",
-                    *rate,
-                    reach,
-                    twist_stretch(*rate, reach),
-                    of,
-                    p,
-                    inherited,
-                )
-            }
-            Node::Bend { rate, of } => {
-                let r = bounds::bounds(of).expect("validated: bounded").reach();
-                let reach = r.x.hypot(r.y);
-                self.turn(
-                    k,
-                    "opBend",
-                    *rate,
-                    reach,
-                    bend_stretch(*rate, reach),
-                    of,
-                    p,
-                    inherited,
-                )
+            Node::Twist { rate, of } | Node::Bend { rate, of } => {
+                let (reach, stretch) = turn(node).expect("validated: bounded");
+                let op = if matches!(node, Node::Twist { .. }) {
+                    "opTwist"
+                } else {
+                    "opBend"
+                };
+                self.turn(k, op, *rate, reach, stretch, of, p, inherited)
             }
             Node::Displace { amount, scale, of } => {
                 let (c, g) = self.node(of, p, inherited);
@@ -1007,6 +989,24 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
     Generated {
         source: src,
         user_files,
+    }
+}
+
+/// A twist's or bend's reach from its axis (from its shape's bounds) and
+/// the stretch its distance is divided by; None for other nodes and for a
+/// shape without bounds.
+pub fn turn(node: &Node) -> Option<(f32, f32)> {
+    match node {
+        Node::Twist { rate, of } => {
+            let reach = bounds::axial_reach(&bounds::bounds(of)?);
+            Some((reach, twist_stretch(*rate, reach)))
+        }
+        Node::Bend { rate, of } => {
+            let r = bounds::bounds(of)?.reach();
+            let reach = r.x.hypot(r.y);
+            Some((reach, bend_stretch(*rate, reach)))
+        }
+        _ => None,
     }
 }
 

@@ -305,10 +305,11 @@ impl Checker<'_> {
             Node::Twist { rate, of } | Node::Bend { rate, of } => {
                 finite("rate", &[*rate])?;
                 // (Through a reference, checked once it is expanded.)
-                if !contains_ref(of) && super::bounds::bounds(of).is_none() {
-                    return Err(UNBOUNDED_TURN.into());
+                if contains_ref(of) {
+                    Ok(())
+                } else {
+                    turn(node)
                 }
-                Ok(())
             }
             Node::CellScale { min, max, .. } => {
                 positive("min", *min)?;
@@ -320,7 +321,13 @@ impl Checker<'_> {
             }
             Node::Displace { amount, scale, .. } => {
                 non_negative("amount", *amount)?;
-                positive("scale", *scale)
+                positive("scale", *scale)?;
+                let l = super::codegen::displace_stretch(*amount, *scale);
+                stretch(
+                    &format!("an amount of {amount} over a scale of {scale}"),
+                    l,
+                    "a smaller amount or a larger scale",
+                )
             }
             Node::Mirror { axes, .. } => {
                 if axes.is_empty() {
@@ -528,13 +535,44 @@ fn cycles(scene: &SceneFile) -> Result<(), (String, String, String)> {
     Ok(())
 }
 
-/// Replaces every `Ref` in the root with a copy of its definition (and the
-/// references in that, in turn); validated first, so every name exists and
-/// no definition refers to itself. A tree that grows past the node or depth
-/// limit by it is refused, at the root.
 /// Why a `Twist` or `Bend` of an unbounded shape is refused.
 const UNBOUNDED_TURN: &str = "its shape needs bounds (its reach from the axis sets the \
      bound), and a plane, cylinder, endless repetition or Glsl node has none";
+
+/// The most a deformation may divide its distance by: beyond, each step
+/// is less than a thousandth of the way, and a hit is taken that many hit
+/// epsilons short of the surface.
+const MAX_STRETCH: f32 = 1000.0;
+
+/// A twist or bend: its shape has bounds, and the stretch they give is one
+/// a march can use.
+fn turn(node: &Node) -> Check {
+    let Some((reach, l)) = super::codegen::turn(node) else {
+        return Err(UNBOUNDED_TURN.into());
+    };
+    let (Node::Twist { rate, .. } | Node::Bend { rate, .. }) = node else {
+        unreachable!("codegen::turn is Some only for Twist and Bend")
+    };
+    stretch(
+        &format!("a rate of {rate} degrees a unit over a shape reaching {reach} from the axis"),
+        l,
+        "a lower rate or a smaller shape",
+    )
+}
+
+/// A deformation's stretch `l` (what its distance is divided by), from
+/// `what`, is at most MAX_STRETCH.
+fn stretch(what: &str, l: f32, fix: &str) -> Check {
+    if l.is_finite() && l <= MAX_STRETCH {
+        Ok(())
+    } else {
+        Err(format!(
+            "{what} divides the distance by {l} (at most {MAX_STRETCH}: beyond, each step is \
+             less than a thousandth of the way and hits land that many hit epsilons short of \
+             the surface); {fix}"
+        ))
+    }
+}
 
 /// Whether a reference is anywhere in the subtree.
 fn contains_ref(node: &Node) -> bool {
@@ -543,6 +581,10 @@ fn contains_ref(node: &Node) -> bool {
     any
 }
 
+/// Replaces every `Ref` in the root with a copy of its definition (and the
+/// references in that, in turn); validated first, so every name exists and
+/// no definition refers to itself. A tree that grows past the node or depth
+/// limit by it is refused, at the root.
 pub fn expand_refs(scene: &mut SceneFile, source: &str, file: &Path) -> Result<(), SceneError> {
     fn expand(
         node: &mut Node,
@@ -591,18 +633,17 @@ pub fn expand_refs(scene: &mut SceneFile, source: &str, file: &Path) -> Result<(
         let mut count = 0;
         let mut root = scene.root.clone();
         expand(&mut root, &scene.defs, &mut count, 1).map_err(at_root)?;
-        let mut unbounded = None;
+        let mut refused = None;
         root.walk(&mut |n| {
-            if let Node::Twist { of, .. } | Node::Bend { of, .. } = n {
-                if super::bounds::bounds(of).is_none() {
-                    unbounded = Some(n.name());
-                }
+            if refused.is_some() || !matches!(n, Node::Twist { .. } | Node::Bend { .. }) {
+                return;
+            }
+            if let Err(e) = turn(n) {
+                refused = Some(format!("{} (with its definitions in place): {e}", n.name()));
             }
         });
-        if let Some(name) = unbounded {
-            return Err(at_root(format!(
-                "{name} (with its definitions in place): {UNBOUNDED_TURN}"
-            )));
+        if let Some(e) = refused {
+            return Err(at_root(e));
         }
         scene.root = root;
     }
