@@ -812,7 +812,7 @@ fn deformations_need_what_their_bounds_come_from() {
         "1:39",
         &[
             "Twist",
-            "rate of 1000000000000000000000000000000",
+            "rate of 1e30 degrees",
             "divides the distance by inf",
             "a lower rate",
         ],
@@ -820,11 +820,7 @@ fn deformations_need_what_their_bounds_come_from() {
     assert_error(
         "Scene(root: Twist(rate: 10, of: Translate(by: (1e30, 0, 0), of: Sphere(radius: 1))))",
         "1:13",
-        &[
-            "Twist",
-            "reaching 1000000000000000000000000000000 from the axis",
-            "a smaller shape",
-        ],
+        &["Twist", "reaching 1e30 from the axis", "a smaller shape"],
     );
     assert_error(
         "Scene(root: Bend(rate: 100000, of: Box(size: (1, 0.2, 0.2))))",
@@ -834,7 +830,12 @@ fn deformations_need_what_their_bounds_come_from() {
     assert_error(
         "Scene(root: Displace(amount: 1e30, scale: 1e-30, of: Sphere(radius: 1)))",
         "1:13",
-        &["Displace", "divides the distance by inf", "a larger scale"],
+        &[
+            "Displace",
+            "amount of 1e30 over a scale of 1e-30",
+            "divides the distance by inf",
+            "a larger scale",
+        ],
     );
     assert_error(
         "Scene(\n    defs: {\"far\": Translate(by: (1e30, 0, 0), of: Sphere(radius: 1))},\n    root: Twist(rate: 10, of: Ref(\"far\")),\n)",

@@ -53,10 +53,23 @@ fn finite(field: &str, v: &[f32]) -> Check {
 /// `decimals` places, trailing zeros dropped.
 fn vector(v: V3, decimals: usize) -> String {
     let n = |x: f32| {
+        if x != 0.0 && (x.abs() >= 1e6 || x.abs() < 0.1f32.powi(decimals as i32)) {
+            return number(x);
+        }
         let s = format!("{x:.decimals$}");
         s.trim_end_matches('0').trim_end_matches('.').to_string()
     };
     format!("({}, {}, {})", n(v[0]), n(v[1]), n(v[2]))
+}
+
+/// A number for a message: as written where that is short, with an
+/// exponent where it is very large or small (1e30, not 31 digits).
+fn number(x: f32) -> String {
+    if x.is_finite() && x != 0.0 && (x.abs() >= 1e6 || x.abs() < 1e-4) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 /// Each component finite and zero or more.
@@ -324,7 +337,11 @@ impl Checker<'_> {
                 positive("scale", *scale)?;
                 let l = super::codegen::displace_stretch(*amount, *scale);
                 stretch(
-                    &format!("an amount of {amount} over a scale of {scale}"),
+                    &format!(
+                        "an amount of {} over a scale of {}",
+                        number(*amount),
+                        number(*scale)
+                    ),
                     l,
                     "a smaller amount or a larger scale",
                 )
@@ -554,7 +571,11 @@ fn turn(node: &Node) -> Check {
         unreachable!("codegen::turn is Some only for Twist and Bend")
     };
     stretch(
-        &format!("a rate of {rate} degrees a unit over a shape reaching {reach} from the axis"),
+        &format!(
+            "a rate of {} degrees a unit over a shape reaching {} from the axis",
+            number(*rate),
+            number(reach)
+        ),
         l,
         "a lower rate or a smaller shape",
     )
@@ -567,9 +588,10 @@ fn stretch(what: &str, l: f32, fix: &str) -> Check {
         Ok(())
     } else {
         Err(format!(
-            "{what} divides the distance by {l} (at most {MAX_STRETCH}: beyond, each step is \
+            "{what} divides the distance by {} (at most {MAX_STRETCH}: beyond, each step is \
              less than a thousandth of the way and hits land that many hit epsilons short of \
-             the surface); {fix}"
+             the surface); {fix}",
+            number(l)
         ))
     }
 }
