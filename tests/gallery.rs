@@ -27,7 +27,17 @@ fn the_gallery_has_every_scene_the_readme_shows() {
         .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
         .collect();
     for want in [
-        "seed", "csg", "blend", "mirrors", "infinite", "textures", "fractal",
+        "seed",
+        "csg",
+        "blend",
+        "mirrors",
+        "infinite",
+        "textures",
+        "fractal",
+        "snowman",
+        "city",
+        "primitives",
+        "deform",
     ] {
         assert!(names.iter().any(|n| n == want), "no scenes/{want}.ron");
     }
