@@ -68,6 +68,62 @@ fn a_repeat_wider_than_its_cell_is_noted_at_its_node() {
     assert!(inside.notes.is_empty(), "{:?}", inside.notes);
 }
 
+/// A node that reads a repetition's cell (Pick, CellScale, a material
+/// with a PerCell texture, or a reference to a definition holding one)
+/// with no repetition around it is noted at its node; inside one, or in a
+/// definition only referenced inside one, it is not.
+#[test]
+fn a_per_cell_node_with_no_repetition_around_it_is_noted() {
+    let path = std::path::Path::new("scene.ron");
+    let notes = |body: &str| -> Vec<String> {
+        let src = format!(
+            "Scene(\n  materials: {{\"p\": (color: (1, 1, 1), texture: PerCell(colors: [(1, 0, 0), (0, 1, 0)]))}},\n  \
+             defs: {{\"k\": CellScale(min: 0.5, max: 1, of: Box(size: (1, 1, 1)))}},\n  root: {body},\n)"
+        );
+        marcher::scene::Scene::from_source(&src, path)
+            .unwrap()
+            .notes
+            .iter()
+            .map(|n| n.to_string())
+            .collect()
+    };
+    for (body, at, what) in [
+        (
+            "Pick([Sphere(radius: 1), Box(size: (1, 1, 1))])",
+            "4:9: Pick:",
+            "every copy is its first shape",
+        ),
+        (
+            "Translate(by: (1, 0, 0), of: CellScale(min: 0.5, max: 1.5, of: Sphere(radius: 1)))",
+            "4:38: CellScale:",
+            "every copy has the same size",
+        ),
+        (
+            "Material(name: \"p\", of: Repeat(period: (3, 0, 3), of: Sphere(radius: 1)))",
+            "4:9: Material:",
+            "a PerCell texture gives every copy the same colour",
+        ),
+        (
+            "Union([Sphere(radius: 0.3), Ref(\"k\")])",
+            "4:37: Ref:",
+            "its definition `k` holds a CellScale",
+        ),
+    ] {
+        let got = notes(body);
+        assert_eq!(got.len(), 1, "{body}: {got:?}");
+        assert!(got[0].starts_with(&format!("scene.ron:{at}")), "{}", got[0]);
+        assert!(got[0].contains(what), "{}", got[0]);
+        assert!(got[0].contains("there is none"), "{}", got[0]);
+    }
+    for body in [
+        "Repeat(period: (3, 0, 3), of: Material(name: \"p\", of: Pick([Sphere(radius: 1), Ref(\"k\")])))",
+        "RepeatBounded(period: (3, 0, 0), limit: (2, 0, 0), of: Ref(\"k\"))",
+        "Sphere(radius: 1)",
+    ] {
+        assert!(notes(body).is_empty(), "{body}: {:?}", notes(body));
+    }
+}
+
 /// What other tools' habits write, answered with what marcher expects.
 #[test]
 fn habits_from_other_tools_are_answered() {

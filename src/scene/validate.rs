@@ -19,8 +19,14 @@ struct Checker<'a> {
     nodes: usize,
     materials: &'a BTreeSet<String>,
     defs: &'a BTreeSet<String>,
+    def_trees: &'a std::collections::BTreeMap<String, Node>,
+    /// The materials whose texture reads the repetition's cell.
+    per_cell: BTreeSet<String>,
     /// What is valid but worth saying, at its node (`Scene::notes`).
     notes: Vec<SceneError>,
+    /// How many repetitions are around the node being checked, where that
+    /// is known (None in a definition: its place is its references').
+    repetitions: Option<usize>,
 }
 
 type Check = Result<(), String>;
@@ -174,14 +180,79 @@ impl Checker<'_> {
         if let Err(message) = self.fields(node) {
             return Err(self.error_at(line, col, format!("{name}: {message}")));
         }
-        if let Some(note) = note(node) {
+        if let Some(note) = note(node).or_else(|| self.no_cell(node)) {
             let note = self.error_at(line, col, format!("{name}: {note}"));
             self.notes.push(note);
+        }
+        let repeats = matches!(node, Node::Repeat { .. } | Node::RepeatBounded { .. });
+        let outer = self.repetitions;
+        if repeats {
+            self.repetitions = outer.map(|n| n + 1);
         }
         for child in node.children() {
             self.node(child, depth + 1)?;
         }
+        self.repetitions = outer;
         Ok(())
+    }
+
+    /// A node that reads the cell of the repetition around it (or a
+    /// reference to a definition holding one) with none around it: every
+    /// copy of it is the same.
+    fn no_cell(&self, node: &Node) -> Option<String> {
+        const NONE_AROUND: &str =
+            "reads the cell of a Repeat or RepeatBounded around it, and there is none";
+        if self.repetitions != Some(0) {
+            return None;
+        }
+        if let Node::Ref(name) = node {
+            let def = self.def_trees.get(name)?;
+            let (what, reader) = self.uncelled(def, &mut BTreeSet::from([name.clone()]))?;
+            return Some(format!(
+                "its definition `{}` holds a {} that {NONE_AROUND}: {what}; put the \
+                 reference inside a repetition",
+                shown(name),
+                reader.name()
+            ));
+        }
+        let what = self.cell_reader(node)?;
+        Some(format!(
+            "it {NONE_AROUND}: {what}; put it inside a repetition"
+        ))
+    }
+
+    /// What goes wrong where `node` reads a repetition's cell and has none.
+    fn cell_reader(&self, node: &Node) -> Option<&'static str> {
+        match node {
+            Node::Pick(_) => Some("every copy is its first shape"),
+            Node::CellScale { .. } => Some("every copy has the same size"),
+            Node::Material { name, .. } if self.per_cell.contains(name) => {
+                Some("a PerCell texture gives every copy the same colour")
+            }
+            _ => None,
+        }
+    }
+
+    /// The first node in `node` (through references not yet `seen`) that
+    /// reads a cell outside any repetition within it.
+    fn uncelled<'n>(
+        &'n self,
+        node: &'n Node,
+        seen: &mut BTreeSet<String>,
+    ) -> Option<(&'static str, &'n Node)> {
+        if let Some(what) = self.cell_reader(node) {
+            return Some((what, node));
+        }
+        match node {
+            Node::Repeat { .. } | Node::RepeatBounded { .. } => None,
+            Node::Ref(name) if seen.insert(name.clone()) => {
+                self.uncelled(self.def_trees.get(name)?, seen)
+            }
+            _ => node
+                .children()
+                .into_iter()
+                .find_map(|c| self.uncelled(c, seen)),
+        }
     }
 
     fn fields(&self, node: &Node) -> Check {
@@ -443,17 +514,31 @@ pub fn validate(
         nodes: 0,
         materials: &names,
         defs: &def_names,
+        def_trees: &scene.defs,
+        per_cell: scene
+            .materials
+            .iter()
+            .filter(|(_, m)| matches!(m.texture, Some(Texture::PerCell { .. })))
+            .map(|(name, _)| name.clone())
+            .collect(),
         notes: Vec::new(),
+        repetitions: None,
     };
     let mut defs: Vec<(&String, &Node)> = scene.defs.iter().collect();
     defs.sort_by_key(|(name, _)| def_position(source, name));
+    let root = |checker: &mut Checker| {
+        checker.repetitions = Some(0);
+        let checked = checker.node(&scene.root, 1);
+        checker.repetitions = None;
+        checked
+    };
     if defs_at < root_at {
         for (_, d) in &defs {
             checker.node(d, 1)?;
         }
-        checker.node(&scene.root, 1)?;
+        root(&mut checker)?;
     } else {
-        checker.node(&scene.root, 1)?;
+        root(&mut checker)?;
         for (_, d) in &defs {
             checker.node(d, 1)?;
         }
