@@ -34,6 +34,9 @@
 #ifndef BOUNDS_COUNT
 #define BOUNDS_COUNT 0
 #endif
+#ifndef RELAX
+#define RELAX 1
+#endif
 #ifndef DEBUG_VIEW
 #define DEBUG_VIEW 0
 #endif

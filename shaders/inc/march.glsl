@@ -94,6 +94,27 @@ float lastExit(vec2 spans[BOUNDS_COUNT]) {
 // The gain makes intensity 1 match the seed's halo (measured on its frame).
 const float GLOW_GAIN = 0.3;
 
+// The fast method over-relaxes camera and reflection rays (Keinert et al.
+// 2014, "Enhanced Sphere Tracing"): a step longer than the distance, kept
+// only where the next point's unbounding sphere still meets the last one
+// (together they cover the step, so no surface was passed); where they do
+// not, or the point is inside, the march goes back to where the plain step
+// would have ended and steps on from there. The step is RELAXATION times
+// 2 d / (1 + slope), the slope being how fast the distance fell over the
+// last step (for a plane, the longest step whose sphere still meets this
+// one: twice the distance along it, the distance itself straight at it),
+// at most 1.9 d. Plain steps where the distance is under NEAR times the
+// hit tolerance, so that hits land where plain sphere tracing's do. Not
+// where a distance is an estimate (RELAX is 0 for a Mandelbulb or a Glsl
+// node): on the Mandelbulb seen close (hard/warn/close_mandelbulb) it
+// doubled the pixels off the converged picture, the steps trusting an
+// estimate twice. Measured (`marcher bench`, 320x180): mirrors 146.1 to
+// 136.0 evaluations a pixel, blend 92.1 to 88.9, infinite 47.1 to 43.0; a
+// fixed 1.6 with no relaxing after the first overlap failure, as
+// Keinert's listing, saved less and cost the seed 6% more.
+#define RELAXATION 0.95
+#define NEAR 4.0
+
 // Marches from ro along unit rd. A hit is a step whose distance falls below
 // the hit epsilon, or below the relative epsilon times the width of a pixel
 // at that distance, whichever is larger. Running out of ray length is a
@@ -117,6 +138,12 @@ March march(vec3 ro, vec3 rd) {
     float end;
     m.t = nextStretch(spans, 0.0, end);
 #endif
+#if BOUNDS_COUNT == 0
+    float end = max_t;
+#endif
+#if RELAX
+    float step_taken = 0.0;
+#endif
     // The ray length is tested in the loop's condition, not by a break
     // after the step: a loop bound made of uniforms alone makes lavapipe
     // (Mesa 22.3) compile a new copy of the shader with the value inlined
@@ -135,17 +162,56 @@ March march(vec3 ro, vec3 rd) {
         float d = mapD(p);
 #endif
         m.steps++;
-        if (d < max(max(P.hit_epsilon, footprint * m.t), spacingAt(p))) {
+#if RELAX
+        if (step_taken > last && (d < 0.0 || step_taken > d + last)) {
+            // The relaxed step went past what the last sphere vouched for
+            // and this one does not cover the rest (or it is inside): back
+            // to the plain step's end.
+            m.t -= step_taken - last;
+            step_taken = last;
+            continue;
+        }
+#endif
+        float tolerance = max(max(P.hit_epsilon, footprint * m.t), spacingAt(p));
+        if (d < tolerance) {
             m.hit = true;
             break;
         }
+#if RELAX
+        // How fast the distance falls along the ray, from the last step:
+        // were the surface a plane, the next sphere would still meet this
+        // one for steps up to 2 d / (1 + slope).
+        float slope = step_taken > 0.0 ? clamp((last - d) / step_taken, 0.0, 1.0) : 0.5;
+        float omega = clamp(RELAXATION * 2.0 / (1.0 + slope), 1.0, 1.9);
+        // Plain steps near a surface, where the hit is taken (so that it
+        // lands where plain sphere tracing's would).
+        if (d < NEAR * tolerance) {
+            omega = 1.0;
+        }
+#if GLOW
+        // Never past where a glow begins (a plain step never is: the glow
+        // is gathered a sample a step, and a longer step would pass over
+        // part of it).
+        omega = min(omega, max(1.0, (s.y - radius) / max(d, 1e-30)));
+#endif
+#endif
         last = d;
+#if RELAX
+        // Never relaxed past the stretch's end or the ray's: no check
+        // would follow the step there.
+        step_taken = m.t + omega * d < min(end, max_t) ? omega * d : d;
+        m.t += step_taken;
+#else
         m.t += d;
+#endif
 #if BOUNDS_COUNT > 0
         if (m.t > end) {
             // Past this stretch: on to the next, over a gap no surface
             // comes within the margin of.
             m.t = nextStretch(spans, m.t, end);
+#if RELAX
+            step_taken = 0.0;
+#endif
         }
 #endif
     }

@@ -89,6 +89,12 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
         // and shadow passes some 15% faster on the seed).
         ("LIGHT_COUNT", scene.lights.len() as u32),
         ("ROBUST", u32::from(scene.march.robust)),
+        // Over-relaxed camera and reflection rays (the fast method), where
+        // every distance is a bound.
+        (
+            "RELAX",
+            u32::from(scene.march.method != super::types::Method::Plain && !estimates(&scene.root)),
+        ),
         // The top-level bounds rays are cut to (the fast method).
         (
             "BOUNDS_COUNT",
@@ -1035,6 +1041,16 @@ pub fn bend_stretch(rate: f32, reach: f32) -> f32 {
 /// over the scale.
 pub fn displace_stretch(amount: f32, scale: f32) -> f32 {
     1.0 + 3.0 * 3f32.sqrt() * amount / scale
+}
+
+/// Whether the subtree has a distance that is an estimate rather than a
+/// bound everywhere (a Mandelbulb's, loose close to its surface, or a Glsl
+/// node's, only as good as its declared bound): over-relaxed steps, which
+/// trust the distance at two points, are not taken there.
+fn estimates(node: &Node) -> bool {
+    let mut any = false;
+    node.walk(&mut |n| any |= matches!(n, Node::Mandelbulb { .. } | Node::Glsl { .. }));
+    any
 }
 
 /// Whether anything in the subtree reads the cell of the repetition above
