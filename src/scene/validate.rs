@@ -649,11 +649,11 @@ const MAX_STRETCH: f32 = 1000.0;
 /// A twist or bend: its shape has bounds, and the stretch they give is one
 /// a march can use.
 fn turn(node: &Node) -> Check {
+    let (Node::Twist { rate, .. } | Node::Bend { rate, .. }) = node else {
+        return Ok(());
+    };
     let Some((reach, l)) = super::codegen::turn(node) else {
         return Err(UNBOUNDED_TURN.into());
-    };
-    let (Node::Twist { rate, .. } | Node::Bend { rate, .. }) = node else {
-        unreachable!("codegen::turn is Some only for Twist and Bend")
     };
     stretch(
         &format!(
