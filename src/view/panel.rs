@@ -217,15 +217,24 @@ pub fn show(
             egui::ScrollArea::vertical().show(ui, |ui| {
                 ui.heading("marcher");
                 ui.label(c.scene.path.display().to_string());
-                ui.label(format!("{:.1} fps; render {:.1} ms wall", stats.fps, stats.wall_ms));
-                ui.label(format!("GPU timestamps {:.2} ms:", stats.gpu_ms));
+                // Averaged over each second: a dash until one has passed.
+                let measured = stats.fps > 0.0;
+                let n = |v: f64, places: usize| {
+                    if measured {
+                        format!("{v:.places$}")
+                    } else {
+                        "-".to_string()
+                    }
+                };
+                ui.label(format!("{} fps; render {} ms wall", n(stats.fps, 1), n(stats.wall_ms, 1)));
+                ui.label(format!("GPU timestamps {} ms:", n(stats.gpu_ms, 2)));
                 for (name, ms) in &stats.passes {
                     ui.label(format!("  {name}: {ms:.2} ms"));
                 }
                 if stats.direct {
                     ui.label("  (written to the window directly: no blit)");
                 } else {
-                    ui.label(format!("  blit: {:.2} ms", stats.blit_ms));
+                    ui.label(format!("  blit: {} ms", n(stats.blit_ms, 2)));
                 }
                 for s in status {
                     ui.label(RichText::new(s).color(Color32::LIGHT_BLUE));
