@@ -201,8 +201,7 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
         // Turned about Z: within the cylinder along Z the child reaches.
         Node::Bend { of, .. } => {
             let b = bounds(of)?;
-            let r = b.reach();
-            let xy = r.x.hypot(r.y);
+            let xy = z_reach(&b);
             Aabb {
                 min: Vec3::new(-xy, -xy, b.min.z),
                 max: Vec3::new(xy, xy, b.max.z),
@@ -217,6 +216,12 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
 pub fn axial_reach(b: &Aabb) -> f32 {
     let r = b.reach();
     r.x.hypot(r.z)
+}
+
+/// How far from the Z axis a box reaches.
+pub fn z_reach(b: &Aabb) -> f32 {
+    let r = b.reach();
+    r.x.hypot(r.y)
 }
 
 /// The bounds of all of `v`, when each has some.
@@ -416,13 +421,7 @@ fn collect(
 
 /// Whether a glowing material is anywhere in the subtree.
 fn contains_glow(node: &Node, glowing: &dyn Fn(&str) -> bool) -> bool {
-    let mut any = false;
-    node.walk(&mut |n| {
-        if let Node::Material { name, .. } = n {
-            any |= glowing(name);
-        }
-    });
-    any
+    node.any(&mut |n| matches!(n, Node::Material { name, .. } if glowing(name)))
 }
 
 #[cfg(test)]

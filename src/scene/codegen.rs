@@ -1008,8 +1008,7 @@ pub fn turn(node: &Node) -> Option<(f32, f32)> {
             Some((reach, twist_stretch(*rate, reach)))
         }
         Node::Bend { rate, of } => {
-            let r = bounds::bounds(of)?.reach();
-            let reach = r.x.hypot(r.y);
+            let reach = bounds::z_reach(&bounds::bounds(of)?);
             Some((reach, bend_stretch(*rate, reach)))
         }
         _ => None,
@@ -1048,9 +1047,7 @@ pub fn displace_stretch(amount: f32, scale: f32) -> f32 {
 /// node's, only as good as its declared bound): over-relaxed steps, which
 /// trust the distance at two points, are not taken there.
 fn estimates(node: &Node) -> bool {
-    let mut any = false;
-    node.walk(&mut |n| any |= matches!(n, Node::Mandelbulb { .. } | Node::Glsl { .. }));
-    any
+    node.any(&mut |n| matches!(n, Node::Mandelbulb { .. } | Node::Glsl { .. }))
 }
 
 /// Whether anything in the subtree reads the cell of the repetition above
@@ -1058,17 +1055,13 @@ fn estimates(node: &Node) -> bool {
 /// repetition then names its cells, and evaluates its neighbours' copies,
 /// which differ from this cell's.
 fn reads_cell(node: &Node, materials: &std::collections::BTreeMap<String, Material>) -> bool {
-    let mut any = false;
-    node.walk(&mut |n| {
-        any |= match n {
-            Node::Pick(_) | Node::CellScale { .. } => true,
-            Node::Material { name, .. } => materials
-                .get(name)
-                .is_some_and(|m| matches!(m.texture, Some(Texture::PerCell { .. }))),
-            _ => false,
-        }
-    });
-    any
+    node.any(&mut |n| match n {
+        Node::Pick(_) | Node::CellScale { .. } => true,
+        Node::Material { name, .. } => materials
+            .get(name)
+            .is_some_and(|m| matches!(m.texture, Some(Texture::PerCell { .. }))),
+        _ => false,
+    })
 }
 
 /// Which of `count` children a `Pick` keeps in the repetition cell `c`:

@@ -320,7 +320,8 @@ pub enum Texture {
     FractalLevel { colors: Vec<V3> },
     /// One of `colors` for each cell of the repetition above the material,
     /// by a hash of the cell's index (the material inside the repetition:
-    /// `Repeat(of: Material(...))`); the first outside one.
+    /// `Repeat(of: Material(...))`); outside one, every copy the same colour
+    /// (the load notes it).
     PerCell { colors: Vec<V3> },
 }
 
@@ -939,6 +940,11 @@ impl Node {
         for c in self.children() {
             c.walk(f);
         }
+    }
+
+    /// Whether `f` holds for this node or any node below it.
+    pub fn any(&self, f: &mut dyn FnMut(&Node) -> bool) -> bool {
+        f(self) || self.children().into_iter().any(|c| c.any(f))
     }
 
     /// `walk`, mutable.

@@ -683,9 +683,7 @@ fn stretch(what: &str, l: f32, fix: &str) -> Check {
 
 /// Whether a reference is anywhere in the subtree.
 fn contains_ref(node: &Node) -> bool {
-    let mut any = false;
-    node.walk(&mut |n| any |= matches!(n, Node::Ref(_)));
-    any
+    node.any(&mut |n| matches!(n, Node::Ref(_)))
 }
 
 /// Replaces every `Ref` in the root with a copy of its definition (and the
