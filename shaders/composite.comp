@@ -102,11 +102,15 @@ void main() {
     c = debugColour(g, c, invalid > 0.5);
 #endif
     vec4 sum = vec4(clamp(c, 0.0, 1.0), invalid);
+#if AA_SAMPLES > 1
+    // (Only with anti-aliasing: lavapipe runs the code under an `if` for
+    // every pixel, whichever way it goes.)
     if (PC.sample_index > 0u) {
         vec4 before = accum[i];
         sum = vec4(before.rgb + sum.rgb, max(before.a, invalid));
     }
     accum[i] = sum;
+#endif
     if (PC.sample_index + 1u == uint(AA_SAMPLES)) {
         // (A debug view keeps its colours opaque: the nan view marks them.)
         float alpha = sum.a > 0.5 && DEBUG_VIEW == 0 ? 0.0 : 1.0;

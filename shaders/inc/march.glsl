@@ -268,21 +268,25 @@ vec3 estimateNormal(vec3 p, float h, vec3 rd, float t, out bool stable) {
     float pixel = 2.0 * P.tan_half_fov / float(P.image_width);
     float finest = 2.0 * spacingAt(p);
     h = max(max(h, P.footprint_epsilon * pixel * t), finest);
-    vec3 g = gradientAt(p, h);
-#if ROBUST
-    for (int i = 0; i < 3 && !(length(g) > 0.5) && h > finest; i++) {
-        h = max(0.1 * h, finest);
-        vec3 closer = gradientAt(p, h);
+    // The first try and up to three closer ones in one loop: lavapipe runs
+    // a loop's body at least once for every 8 pixels, even where none of
+    // them enters it (a separate retry loop cost as much as the first
+    // try's four taps), and leaves it once all 8 are done.
+    vec3 g;
+    float before = 0.0;
+    for (int i = 0; i < 4; i++) {
+        g = gradientAt(p, h);
+        float len = length(g);
         // The same length ten times closer: a field whose gradient is
         // short everywhere (a fractal's estimate, halved for safety), not
         // taps that cancel. Closer still would only cost.
-        bool settled = abs(length(closer) - length(g)) < 0.1 * length(closer);
-        g = closer;
-        if (settled) {
+        bool settled = i > 0 && abs(len - before) < 0.1 * len;
+        before = len;
+        if (ROBUST == 0 || len > 0.5 || settled || h <= finest || i == 3) {
             break;
         }
+        h = max(0.1 * h, finest);
     }
-#endif
     float len;
     vec3 n = unitOf(g, len);
     stable = true;

@@ -849,41 +849,45 @@ impl Gen<'_> {
 }
 
 /// One material's surface function: its colour (textured), coefficients
-/// and flags, read from the uniform array.
+/// and flags, read from the uniform array. Each field is read where it is
+/// used: a local copy of the struct (`MaterialParams m = P.materials[i]`)
+/// made lavapipe copy its whole level-colour array to memory for the
+/// texture's per-pixel index, 7 of the composite pass's 23 ms on the seed
+/// at 640x360.
 fn material_fn(index: usize, m: &Material) -> String {
     let mut f = String::new();
     let _ = writeln!(
         f,
         "Surface material{index}(vec3 pw, vec3 po, float trap, vec3 cell) {{"
     );
-    let _ = writeln!(f, "    MaterialParams m = P.materials[{index}];");
+    let m_ = format!("P.materials[{index}]");
     let color = match &m.texture {
-        None => "m.color".to_string(),
+        None => format!("{m_}.color"),
         Some(Texture::Checker { space, .. }) => {
             let q = if *space == Space::World { "pw" } else { "po" };
-            let _ = writeln!(f, "    vec3 q = floor({q} / m.texture_scale);");
-            "(mod(q.x + q.y + q.z, 2.0) < 1.0 ? m.color : m.second_color)".to_string()
+            let _ = writeln!(f, "    vec3 q = floor({q} / {m_}.texture_scale);");
+            format!("(mod(q.x + q.y + q.z, 2.0) < 1.0 ? {m_}.color : {m_}.second_color)")
         }
         Some(Texture::Stripes { space, axis, .. }) => {
             let q = if *space == Space::World { "pw" } else { "po" };
             let c = ["x", "y", "z"][axis.index()];
-            let _ = writeln!(f, "    float q = floor({q}.{c} / m.texture_scale);");
-            "(mod(q, 2.0) < 1.0 ? m.color : m.second_color)".to_string()
+            let _ = writeln!(f, "    float q = floor({q}.{c} / {m_}.texture_scale);");
+            format!("(mod(q, 2.0) < 1.0 ? {m_}.color : {m_}.second_color)")
         }
         Some(Texture::FractalLevel { .. }) => {
             let _ = writeln!(
                 f,
-                "    int level = clamp(int(trap + 0.5), 0, int(m.level_count) - 1);"
+                "    int level = clamp(int(trap + 0.5), 0, int({m_}.level_count) - 1);"
             );
-            "m.levels[level].rgb".to_string()
+            format!("{m_}.levels[level].rgb")
         }
         Some(Texture::PerCell { .. }) => {
-            "m.levels[cellHash(cell, 1u) % uint(m.level_count)].rgb".to_string()
+            format!("{m_}.levels[cellHash(cell, 1u) % uint({m_}.level_count)].rgb")
         }
     };
     let _ = writeln!(
         f,
-        "    return Surface({color}, m.emission, vec4(m.ambient, m.diffuse, m.specular, m.shininess), m.reflectivity, m.glows, {index}.0);\n}}"
+        "    return Surface({color}, {m_}.emission, vec4({m_}.ambient, {m_}.diffuse, {m_}.specular, {m_}.shininess), {m_}.reflectivity, {m_}.glows, {index}.0);\n}}"
     );
     f
 }
