@@ -52,8 +52,9 @@
 #if BOUNDS_COUNT > 0
 void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {
     spans[0] = halfSpaceSpan(P.bounds[0], ro, rd, margin, true);
+    vec3 inv = inverseDirection(rd);
     for (int i = 1; i < BOUNDS_COUNT; i++) {
-        spans[i] = boxSpan(P.bounds[i], ro, rd, margin + glow);
+        spans[i] = boxSpan(P.bounds[i], ro, inv, margin + glow);
     }
 }
 

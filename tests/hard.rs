@@ -48,26 +48,30 @@ fn naive(scene: &Scene) -> Scene {
 }
 
 /// The case against its truth: within `good` % as marcher renders it, with
-/// either march method (each against its truth marched the same way: a
-/// strict march from the same first steps agrees with a short one where
-/// both stop early), and past `bad` % with the naive setting.
+/// every march method (the fast and relaxed ones each against its truth
+/// marched the same way: a strict march from the same first steps agrees
+/// with a short one where both stop early), and past `bad` % with the
+/// naive setting.
 fn holds(name: &str, case: &Scene, naive: &Scene, truth: &Scene, good: f64, bad: f64) {
     let method = |s: &Scene, m: Method| with(s, |s| s.file.march.method = m);
-    let fast = off(
-        &frame(&method(case, Method::Fast)),
-        &frame(&method(truth, Method::Fast)),
-    );
+    let against_own = |m: Method| off(&frame(&method(case, m)), &frame(&method(truth, m)));
+    let fast = against_own(Method::Fast);
+    let relaxed = against_own(Method::Relaxed);
     let t = frame(&method(truth, Method::Plain));
     let robust = off(&frame(&method(case, Method::Plain)), &t);
     let plain = off(&frame(naive), &t);
     println!(
-        "{name}: {robust:.2}% of pixels off the truth (the fast method {fast:.2}%), naive {plain:.2}%"
+        "{name}: {robust:.2}% of pixels off the truth (fast {fast:.2}%, relaxed {relaxed:.2}%), naive {plain:.2}%"
     );
     assert!(
         robust <= good,
         "{name}: {robust:.2}% off (naive {plain:.2}%)"
     );
     assert!(fast <= good, "{name}: the fast method is {fast:.2}% off");
+    assert!(
+        relaxed <= good,
+        "{name}: the relaxed method is {relaxed:.2}% off"
+    );
     assert!(
         plain >= bad,
         "{name}: the naive setting is only {plain:.2}% off"
@@ -287,7 +291,7 @@ fn csg_seams_render_as_the_shapes_they_equal() {
             of: Box::new(b(1.25, 0.5)),
         };
     });
-    for method in [Method::Plain, Method::Fast] {
+    for method in [Method::Plain, Method::Fast, Method::Relaxed] {
         let m = |s: &Scene| with(s, |s| s.file.march.method = method);
         let seams = off(&frame(&m(&case)), &frame(&m(&truth)));
         println!("csg_seams ({method:?}): {seams:.2}% of pixels off the single boxes");

@@ -1,7 +1,8 @@
-//! `march.method: Fast` (rays cut to the top-level bounds) against plain
-//! sphere tracing: the gallery's pictures within 2% of pixels (different
-//! first steps land differently on a fractal's detail and in mirrors),
-//! never more evaluations on any scene. The hard cases check it against
+//! `march.method: Fast` (rays cut to the top-level bounds) and `Relaxed`
+//! (over-relaxed steps too) against plain sphere tracing: the gallery's
+//! pictures within 2% of pixels (different first steps land differently on
+//! a fractal's detail and in mirrors), fast never with more evaluations on
+//! any scene, relaxed never with more than 2% over fast's. The hard cases check it against
 //! their truths (`tests/hard.rs`). The evaluations are the measure of work
 //! here; times are `marcher profile`'s, never a test's.
 
@@ -34,26 +35,42 @@ fn the_fast_method_draws_the_plain_picture_with_fewer_evaluations() {
         let scene = Scene::load(&path).unwrap();
         let plain = common::instrumented(&device, &with_method(&scene, Method::Plain), W, H);
         let fast = common::instrumented(&device, &with_method(&scene, Method::Fast), W, H);
-        let off =
-            100.0 * common::pixels_differing(&plain.rgba, &fast.rgba, 8) as f64 / f64::from(W * H);
-        let (p, f) = (mean_evals(&plain), mean_evals(&fast));
+        let relaxed = common::instrumented(&device, &with_method(&scene, Method::Relaxed), W, H);
+        let off = |f: &Frame| {
+            100.0 * common::pixels_differing(&plain.rgba, &f.rgba, 8) as f64 / f64::from(W * H)
+        };
+        let (p, f, r) = (mean_evals(&plain), mean_evals(&fast), mean_evals(&relaxed));
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let (off_fast, off_relaxed) = (off(&fast), off(&relaxed));
         println!(
-            "{name}: {off:.2}% of pixels off by more than 8 levels, evaluations {p:.1} -> {f:.1}"
+            "{name}: {off_fast:.2}% of pixels off by more than 8 levels (relaxed {off_relaxed:.2}%), evaluations {p:.1} -> {f:.1} (relaxed {r:.1})"
         );
         let hard = path.components().any(|c| c.as_os_str() == "hard");
-        report.push((name, off, p, f, hard));
+        report.push((name, off_fast, off_relaxed, p, f, r, hard));
     }
     common::assert_no_validation_errors(&device);
-    for (name, off, p, f, hard) in &report {
-        assert!(*hard || *off <= 2.0, "{name}: fast is {off:.2}% off plain");
+    for (name, off_fast, off_relaxed, p, f, r, hard) in &report {
+        assert!(
+            *hard || *off_fast <= 2.0,
+            "{name}: fast is {off_fast:.2}% off plain"
+        );
+        assert!(
+            *hard || *off_relaxed <= 2.0,
+            "{name}: relaxed is {off_relaxed:.2}% off plain"
+        );
         assert!(
             f <= &(p * 1.001),
             "{name}: fast took {f:.1} evaluations, plain {p:.1}"
         );
+        // Relaxed steps are only taken where they save (overlap failures
+        // cost one evaluation each, repaid by the longer steps around).
+        assert!(
+            r <= &(f * 1.02),
+            "{name}: relaxed took {r:.1} evaluations, fast {f:.1}"
+        );
     }
     // The seed: its sky and the floor beside its sponges cost nothing.
-    let (_, _, p, f, _) = report.iter().find(|r| r.0 == "seed").unwrap();
+    let (_, _, _, p, f, _, _) = report.iter().find(|r| r.0 == "seed").unwrap();
     assert!(
         f / p < 0.6,
         "seed: {f:.1} evaluations against plain's {p:.1}"

@@ -94,24 +94,28 @@ float lastExit(vec2 spans[BOUNDS_COUNT]) {
 // The gain makes intensity 1 match the seed's halo (measured on its frame).
 const float GLOW_GAIN = 0.3;
 
-// The fast method over-relaxes camera and reflection rays (Keinert et al.
-// 2014, "Enhanced Sphere Tracing"): a step longer than the distance, kept
-// only where the next point's unbounding sphere still meets the last one
-// (together they cover the step, so no surface was passed); where they do
-// not, or the point is inside, the march goes back to where the plain step
-// would have ended and steps on from there. The step is RELAXATION times
-// 2 d / (1 + slope), the slope being how fast the distance fell over the
-// last step (for a plane, the longest step whose sphere still meets this
-// one: twice the distance along it, the distance itself straight at it),
-// at most 1.9 d. Plain steps where the distance is under NEAR times the
-// hit tolerance, so that hits land where plain sphere tracing's do. Not
-// where a distance is an estimate (RELAX is 0 for a Mandelbulb or a Glsl
-// node): on the Mandelbulb seen close (hard/warn/close_mandelbulb) it
-// doubled the pixels off the converged picture, the steps trusting an
-// estimate twice. Measured (`marcher bench`, 320x180): mirrors 146.1 to
-// 136.0 evaluations a pixel, blend 92.1 to 88.9, infinite 47.1 to 43.0; a
-// fixed 1.6 with no relaxing after the first overlap failure, as
-// Keinert's listing, saved less and cost the seed 6% more.
+// The relaxed method (RELAX) over-relaxes camera and reflection rays
+// (Keinert et al. 2014, "Enhanced Sphere Tracing"): a step longer than the
+// distance, kept only where the next point's unbounding sphere still meets
+// the last one (together they cover the step, so no surface was passed);
+// where they do not, or the point is inside, the march goes back to where
+// the plain step would have ended and steps on from there. The step is
+// RELAXATION times 2 d / (1 + slope), the slope being how fast the
+// distance fell over the last step (for a plane, the longest step whose
+// sphere still meets this one: twice the distance along it, the distance
+// itself straight at it), at most 1.9 d. Plain steps where the distance
+// is under NEAR times the hit tolerance, so that hits land where plain
+// sphere tracing's do. Not where a distance is an estimate (RELAX is 0 for
+// a Mandelbulb or a Glsl node): on the Mandelbulb seen close
+// (hard/warn/close_mandelbulb) it doubled the pixels off the converged
+// picture, the steps trusting an estimate twice. Measured (`marcher
+// bench`, 320x180): mirrors 146.1 to 136.0 evaluations a pixel, blend 92.1
+// to 88.9, infinite 47.1 to 43.0; a fixed 1.6 with no relaxing after the
+// first overlap failure, as Keinert's listing, saved less and cost the
+// seed 6% more. Not the default: on lavapipe this logic costs about 0.8 ms
+// a step over the seed's 640x360 (a plain step there, distance and glow,
+// about 1.9 ms), and the primary pass took 7-15% longer with it on the
+// seed, mirrors and infinite, evaluations saved and all.
 #define RELAXATION 0.95
 #define NEAR 4.0
 
@@ -144,6 +148,11 @@ March march(vec3 ro, vec3 rd) {
 #if RELAX
     float step_taken = 0.0;
 #endif
+#if GLOW
+    // Divided once, not at every step (lavapipe's divisions cost).
+    float radius = P.glow_radius;
+    float per_radius = 1.0 / radius;
+#endif
     // The ray length is tested in the loop's condition, not by a break
     // after the step: a loop bound made of uniforms alone makes lavapipe
     // (Mesa 22.3) compile a new copy of the shader with the value inlined
@@ -152,10 +161,9 @@ March march(vec3 ro, vec3 rd) {
         vec3 p = ro + rd * m.t;
 #if GLOW
         vec2 s = mapDG(p);
-        float radius = P.glow_radius;
         if (s.y < radius) {
-            float w = 1.0 - s.y / radius;
-            m.glow += GLOW_GAIN * w * w * s.x / radius;
+            float w = 1.0 - s.y * per_radius;
+            m.glow += GLOW_GAIN * w * w * s.x * per_radius;
         }
         float d = s.x;
 #else

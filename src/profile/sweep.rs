@@ -173,7 +173,9 @@ impl Knob {
     pub fn default_values(self, scene: &Scene) -> Vec<Value> {
         let n = |v: &[f64]| v.iter().map(|x| Value::Number(*x)).collect();
         match self {
-            Knob::Method => vec![Value::Method(Method::Plain), Value::Method(Method::Fast)],
+            Knob::Method => [Method::Plain, Method::Fast, Method::Relaxed]
+                .map(Value::Method)
+                .to_vec(),
             Knob::Epsilon => n(&[0.1, 0.03, 0.01, 0.003, 0.001, 0.0003, 0.0001]),
             Knob::RelativeEpsilon => n(&[8.0, 4.0, 2.0, 1.0, 0.5, 0.25]),
             Knob::Steps => n(&[16.0, 32.0, 64.0, 100.0, 200.0, 400.0]),

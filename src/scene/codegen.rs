@@ -89,11 +89,13 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
         // and shadow passes some 15% faster on the seed).
         ("LIGHT_COUNT", scene.lights.len() as u32),
         ("ROBUST", u32::from(scene.march.robust)),
-        // Over-relaxed camera and reflection rays (the fast method), where
-        // every distance is a bound.
+        // Over-relaxed camera and reflection rays (the relaxed method),
+        // where every distance is a bound.
         (
             "RELAX",
-            u32::from(scene.march.method != super::types::Method::Plain && !estimates(&scene.root)),
+            u32::from(
+                scene.march.method == super::types::Method::Relaxed && !estimates(&scene.root),
+            ),
         ),
         // The top-level bounds rays are cut to (the fast method).
         (
@@ -901,7 +903,8 @@ fn material_fn(index: usize, m: &Material) -> String {
 fn spans_fn(regions: &[bounds::Region]) -> String {
     let mut f = String::from(
         "// Each top-level region's stretch of ro + t rd; glowing ones within `glow` more.\n\
-         void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {\n",
+         void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {\n    \
+         vec3 inv = inverseDirection(rd);\n",
     );
     let mut left = String::from(
         "// The least distance / t to the half-spaces sceneSpans drops, over 0 < t <= len.\n\
@@ -910,7 +913,7 @@ fn spans_fn(regions: &[bounds::Region]) -> String {
     for (i, r) in regions.iter().enumerate() {
         let margin = if r.glows() { "margin + glow" } else { "margin" };
         let line = match r {
-            bounds::Region::Box { .. } => format!("boxSpan(P.bounds[{i}], ro, rd, {margin})"),
+            bounds::Region::Box { .. } => format!("boxSpan(P.bounds[{i}], ro, inv, {margin})"),
             bounds::Region::HalfSpace { .. } => {
                 let drop = if r.glows() { "glow == 0.0" } else { "true" };
                 let _ = writeln!(

@@ -547,6 +547,11 @@ pub enum Method {
     /// the last; a ray that meets none costs nothing.
     #[default]
     Fast,
+    /// Fast, with over-relaxed camera and reflection steps (Keinert et al.
+    /// 2014): fewer evaluations where distances fall slowly, more work in
+    /// each step. On lavapipe the steps cost more than they save (README,
+    /// Speed), so it is not the default; sweep `method` to see it on yours.
+    Relaxed,
 }
 
 #[derive(Clone, Debug, Deserialize, PartialEq)]
