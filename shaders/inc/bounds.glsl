@@ -6,8 +6,7 @@
 #define BOUNDS_GLSL
 
 // 1 / rd, a component under 1e-20 taken as 1e-20: computed once a ray for
-// all its boxes (six divisions a box cost lavapipe about 1 ms over the
-// seed's 640x360 primary pass).
+// all its boxes (three divisions, not six a box).
 vec3 inverseDirection(vec3 rd) {
     return 1.0 / vec3(abs(rd.x) < 1e-20 ? 1e-20 : rd.x,
                       abs(rd.y) < 1e-20 ? 1e-20 : rd.y,

@@ -114,8 +114,8 @@ const float GLOW_GAIN = 0.3;
 // first overlap failure, as Keinert's listing, saved less and cost the
 // seed 6% more. Not the default: on lavapipe this logic costs about 0.8 ms
 // a step over the seed's 640x360 (a plain step there, distance and glow,
-// about 1.9 ms), and the primary pass took 7-15% longer with it on the
-// seed, mirrors and infinite, evaluations saved and all.
+// about 1.9 ms), and the primary pass took 8-17% longer with it on the
+// seed, mirrors and infinite (320x180), evaluations saved and all.
 #define RELAXATION 0.95
 #define NEAR 4.0
 
