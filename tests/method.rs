@@ -2,9 +2,9 @@
 //! (over-relaxed steps too) against plain sphere tracing: the gallery's
 //! pictures within 2% of pixels (different first steps land differently on
 //! a fractal's detail and in mirrors), fast never with more evaluations on
-//! any scene, relaxed never with more than 2% over fast's. The hard cases check it against
-//! their truths (`tests/hard.rs`). The evaluations are the measure of work
-//! here; times are `marcher profile`'s, never a test's.
+//! any scene, relaxed never with more than 2% over fast's. The hard cases
+//! check both against their truths (`tests/hard.rs`). The evaluations are
+//! the measure of work here; times are `marcher profile`'s, never a test's.
 
 mod common;
 

@@ -278,8 +278,9 @@ vec3 estimateNormal(vec3 p, float h, vec3 rd, float t, out bool stable) {
     h = max(max(h, P.footprint_epsilon * pixel * t), finest);
     // The first try and up to three closer ones in one loop: lavapipe runs
     // a loop's body at least once for every 8 pixels, even where none of
-    // them enters it (a separate retry loop cost as much as the first
-    // try's four taps), and leaves it once all 8 are done.
+    // them enters it (a separate retry loop cost the seed's primary pass
+    // about 3 ms at 640x360, for pixels that seldom need it), and leaves
+    // it once all 8 are done.
     vec3 g;
     float before = 0.0;
     for (int i = 0; i < 4; i++) {
