@@ -549,8 +549,9 @@ pub enum Method {
     Fast,
     /// Fast, with over-relaxed camera and reflection steps (Keinert et al.
     /// 2014): fewer evaluations where distances fall slowly, more work in
-    /// each step. On lavapipe the steps cost more than they save (README,
-    /// Speed), so it is not the default; sweep `method` to see it on yours.
+    /// each step. On lavapipe the primary pass was slower with it on three
+    /// of four scenes measured (README, Speed), so it is not the default;
+    /// sweep `method` to see it on yours.
     Relaxed,
 }
 
