@@ -41,11 +41,6 @@ vec3 debugColour(GPixel g, vec3 shaded, bool nonfinite) {
 }
 #endif
 
-// Every component finite (finiteValue, params.glsl, tests the bits).
-bool finite(vec3 c) {
-    return finiteValue(c.x) && finiteValue(c.y) && finiteValue(c.z);
-}
-
 void main() {
     uvec2 pixel;
     uint i;
@@ -54,11 +49,7 @@ void main() {
     }
     GPixel g = readGPixel(pixel, i);
     bool hit = g.hit;
-    vec3 c = P.background;
-#if FOG
-    // A miss sees the fog as far as the longest ray.
-    c = mix(P.fog_color, c, exp(-P.fog_density * P.max_distance));
-#endif
+    vec3 c = missColour();
     Surface s = noSurface();
     if (hit) {
         s = mapM(g.pos).s;
@@ -101,23 +92,6 @@ void main() {
 #if DEBUG_VIEW > 0
     c = debugColour(g, c, invalid > 0.5);
 #endif
-    vec4 sum = vec4(clamp(c, 0.0, 1.0), invalid);
-#if AA_SAMPLES > 1
-    // (Only with anti-aliasing: lavapipe runs the code under an `if` for
-    // every pixel, whichever way it goes.)
-    if (PC.sample_index > 0u) {
-        vec4 before = accum[i];
-        sum = vec4(before.rgb + sum.rgb, max(before.a, invalid));
-    }
-    accum[i] = sum;
-#endif
-    if (PC.sample_index + 1u == uint(AA_SAMPLES)) {
-        // (A debug view keeps its colours opaque: the nan view marks them.)
-        float alpha = sum.a > 0.5 && DEBUG_VIEW == 0 ? 0.0 : 1.0;
-        imageStore(out_image, ivec2(pixel), vec4(sum.rgb / float(AA_SAMPLES), alpha));
-        if (sum.a > 0.5) {
-            atomicAdd(tally[TALLY_NONFINITE], 1u);
-        }
-    }
+    writeSample(pixel, i, c, invalid);
     countEvals(i, false);
 }

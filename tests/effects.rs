@@ -56,8 +56,8 @@ fn a_scene_without_shadows_has_no_shadow_march() {
     let without = with.without_effect(EffectKind::Shadows);
     let (a, b) = (passes(&with), passes(&without));
     let names = |p: &[(&'static str, Vec<u32>)]| p.iter().map(|(n, _)| *n).collect::<Vec<&str>>();
-    assert_eq!(names(&a), ["primary", "shadow", "composite"]);
-    assert_eq!(names(&b), ["primary", "composite"]);
+    assert_eq!(names(&a), ["background", "primary", "shadow", "composite"]);
+    assert_eq!(names(&b), ["background", "primary", "composite"]);
     // The shadow march lives in the shadow pass: a loop bounded by a
     // uniform (no optimiser can unroll it away) around an inlined copy of
     // the sponge's own loop, inside the loop over lights. The other passes

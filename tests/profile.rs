@@ -28,7 +28,7 @@ fn profile_json_lists_the_scenes_passes_and_they_add_up() {
         .iter()
         .map(|p| p["name"].as_str().unwrap())
         .collect();
-    assert_eq!(passes, ["primary", "shadow", "composite"]);
+    assert_eq!(passes, ["background", "primary", "shadow", "composite"]);
     let sum: f64 = v["passes"]
         .as_array()
         .unwrap()
@@ -71,7 +71,7 @@ fn a_scene_without_shadows_shows_no_shadow_pass() {
         .iter()
         .map(|p| p["name"].as_str().unwrap())
         .collect();
-    assert_eq!(passes, ["primary", "composite"]);
+    assert_eq!(passes, ["background", "primary", "composite"]);
     // And the table form names the passes too.
     let o = marcher(&[
         "profile",

@@ -469,18 +469,22 @@ fn keys_and_the_mouse_drive_the_viewer() {
     let d = x.display.as_str();
     let window = focused_window(d, &mut child);
 
+    // The panel's times show after the first second of frames, moving what
+    // is below them down: the drag waits for them.
+    std::thread::sleep(Duration::from_millis(1500));
     let before = f12(d, dir.path());
-    // The ambient slider (0.2 of 0..1) sits at y = 302 in the panel; drag
-    // its handle to the right end.
+    // The ambient slider (0.2 of 0..1) sits at y = 320 in the panel, below
+    // the four passes' times (background, primary, shadow, composite) once
+    // they show; drag its handle to the right end.
     // A pause after each step, so that egui sees them in separate frames.
     let pause = || std::thread::sleep(Duration::from_millis(300));
-    xdotool(d, &["mousemove", "--window", &window, "30", "302"]);
+    xdotool(d, &["mousemove", "--window", &window, "30", "320"]);
     pause();
     xdotool(d, &["mousedown", "1"]);
     pause();
-    xdotool(d, &["mousemove", "--window", &window, "70", "302"]);
+    xdotool(d, &["mousemove", "--window", &window, "70", "320"]);
     pause();
-    xdotool(d, &["mousemove", "--window", &window, "120", "302"]);
+    xdotool(d, &["mousemove", "--window", &window, "120", "320"]);
     pause();
     xdotool(d, &["mouseup", "1"]);
     std::thread::sleep(Duration::from_millis(500));
@@ -492,13 +496,14 @@ fn keys_and_the_mouse_drive_the_viewer() {
     );
     assert!(b1 > b0 + 5.0, "ambient up: scene brightness {b0} -> {b1}");
 
-    // The free camera: the panel's "fly" radio, then W held down moves it;
+    // The free camera: the panel's "fly" radio (y = 230, the times shown),
+    // then W held down moves it;
     // R puts the scene's camera back (time is paused, so exactly).
     let scene_part = |a: &image::RgbImage, b: &image::RgbImage| {
         let crop = |i: &image::RgbImage| image::imageops::crop_imm(i, 320, 0, 320, 360).to_image();
         mean_and_p99(&crop(a), &crop(b)).0
     };
-    xdotool(d, &["mousemove", "--window", &window, "125", "212"]);
+    xdotool(d, &["mousemove", "--window", &window, "125", "230"]);
     pause();
     xdotool(d, &["click", "1"]);
     pause();

@@ -40,19 +40,28 @@ layout(set = 0, binding = BINDING_OUTPUT) uniform writeonly image2D out_image;
 #define DEBUG_NORMALS 3
 #define DEBUG_NAN 4
 
+// sample_index: the anti-aliasing sample; tile_first, tile_count: the
+// stretch of the tile list (src/render/tiles.rs) this dispatch covers, one
+// workgroup a tile. Lavapipe runs every line of a shader for every 8
+// pixels, whichever way its branches go, so tiles no ray of which can meet
+// the scene are not dispatched to the passes at all.
 layout(push_constant) uniform Push {
     uint sample_index;
+    uint tile_first;
+    uint tile_count;
 } PC;
 
 bool pixelOf(out uvec2 pixel, out uint index) {
-    pixel = gl_GlobalInvocationID.xy;
+    uint slot = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+    uint tile = slot < PC.tile_count ? tiles[PC.tile_first + slot] : 0u;
+    pixel = uvec2(tile & 0xffffu, tile >> 16) * gl_WorkGroupSize.xy + gl_LocalInvocationID.xy;
     uvec2 extent = uvec2(P.width, P.height);
     index = pixel.y * extent.x + pixel.x;
     // (A poster's last tiles reach past its edge: those pixels are not
     // marched, nor counted.)
     uvec2 whole = pixel + uvec2(P.origin_x, P.origin_y);
-    return pixel.x < extent.x && pixel.y < extent.y && whole.x < P.image_width
-        && whole.y < P.image_height;
+    return slot < PC.tile_count && pixel.x < extent.x && pixel.y < extent.y
+        && whole.x < P.image_width && whole.y < P.image_height;
 }
 
 // The camera ray through this sample of the pixel. Sample 0 is at the
@@ -114,6 +123,45 @@ GPixel readGPixel(uvec2 pixel, uint index) {
     g.normal = g.hit ? octDecode(v.xy) : vec3(0.0);
     g.glow = v.z;
     return g;
+}
+
+// Every component finite (finiteValue, params.glsl, tests the bits).
+bool finite(vec3 c) {
+    return finiteValue(c.x) && finiteValue(c.y) && finiteValue(c.z);
+}
+
+// The colour of a ray that meets nothing: the background, through the fog
+// as far as the longest ray.
+vec3 missColour() {
+    vec3 c = P.background;
+#if FOG
+    c = mix(P.fog_color, c, exp(-P.fog_density * P.max_distance));
+#endif
+    return c;
+}
+
+// Adds a sample's colour to the pixel's (`invalid` 1 where it came out NaN
+// or infinite), and after the last sample writes the mean to the image,
+// alpha 0 where a sample was invalid, counting the pixel.
+void writeSample(uvec2 pixel, uint index, vec3 c, float invalid) {
+    vec4 sum = vec4(clamp(c, 0.0, 1.0), invalid);
+#if AA_SAMPLES > 1
+    // (Only with anti-aliasing: lavapipe runs the code under an `if` for
+    // every pixel, whichever way it goes.)
+    if (PC.sample_index > 0u) {
+        vec4 before = accum[index];
+        sum = vec4(before.rgb + sum.rgb, max(before.a, invalid));
+    }
+    accum[index] = sum;
+#endif
+    if (PC.sample_index + 1u == uint(AA_SAMPLES)) {
+        // (A debug view keeps its colours opaque: the nan view marks them.)
+        float alpha = sum.a > 0.5 && DEBUG_VIEW == 0 ? 0.0 : 1.0;
+        imageStore(out_image, ivec2(pixel), vec4(sum.rgb / float(AA_SAMPLES), alpha));
+        if (sum.a > 0.5) {
+            atomicAdd(tally[TALLY_NONFINITE], 1u);
+        }
+    }
 }
 
 // Adds this pass's distance evaluations to the pixel's count.

@@ -16,6 +16,9 @@ pub enum Kind {
     /// A few counters the shaders add to and the host reads back after
     /// every frame (`TALLY_*` in frame.glsl).
     Tally,
+    /// The frame's workgroup tiles, which the host writes before every
+    /// frame (`render::tiles`): one word each.
+    Tiles,
 }
 
 /// The bindings of set 0, in binding order.
@@ -48,10 +51,14 @@ pub enum Binding {
     /// The centre sample's world-space normal (xyz) and linear depth along
     /// the view (w; -1 for a miss), for compositing.
     Geometry,
+    /// Each workgroup tile a pass is dispatched over, as its x | y << 16
+    /// in tiles (`render::tiles`): those whose rays can meet the scene's
+    /// regions first, then the others.
+    Tiles,
 }
 
 impl Binding {
-    pub const ALL: [Binding; 13] = [
+    pub const ALL: [Binding; 14] = [
         Binding::Output,
         Binding::Params,
         Binding::Counts,
@@ -65,6 +72,7 @@ impl Binding {
         Binding::Tally,
         Binding::Albedo,
         Binding::Geometry,
+        Binding::Tiles,
     ];
 
     /// The binding number.
@@ -95,6 +103,7 @@ impl Binding {
             Binding::Tally => "BINDING_TALLY",
             Binding::Albedo => "BINDING_ALBEDO",
             Binding::Geometry => "BINDING_GEOMETRY",
+            Binding::Tiles => "BINDING_TILES",
         }
     }
 
@@ -114,6 +123,7 @@ impl Binding {
             Binding::Tally => "tally",
             Binding::Albedo => "albedo",
             Binding::Geometry => "geometry",
+            Binding::Tiles => "tiles",
         }
     }
 
@@ -148,6 +158,7 @@ const fn glsl_block(b: Binding) -> Option<&'static str> {
         Binding::Visibility2 => Some("buffer Visibility2 { vec4 visibility2[]; }"),
         Binding::Albedo => Some("writeonly buffer Albedo { vec4 albedo[]; }"),
         Binding::Geometry => Some("writeonly buffer Geometry { vec4 geometry[]; }"),
+        Binding::Tiles => Some("readonly buffer Tiles { uint tiles[]; }"),
     }
 }
 
@@ -206,5 +217,6 @@ const fn kind_of(b: Binding) -> Kind {
         | Binding::Albedo
         | Binding::Geometry => Kind::PerPixel { bytes: 16 },
         Binding::Tally => Kind::Tally,
+        Binding::Tiles => Kind::Tiles,
     }
 }

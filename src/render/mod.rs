@@ -9,6 +9,7 @@ pub mod params;
 mod passes;
 pub mod probe;
 mod renderer;
+pub mod tiles;
 
 pub use params::Params;
 pub use passes::{compile as compile_passes, pass_names, PassShader};
@@ -36,6 +37,9 @@ pub struct CompiledScene {
     /// each pixel's depth (compiled in only then, so that measuring costs
     /// nothing otherwise).
     pub instrumented: bool,
+    /// How many of the uniform block's regions the frame's tiles are sorted
+    /// by (`tiles`): 0 where every tile is marched.
+    pub regions: u32,
     /// Says "same code": equal for two compiles exactly when their SPIR-V
     /// is, so a scene whose change only moves uniforms keeps its pipelines.
     pub key: CodeKey,
@@ -77,6 +81,7 @@ impl CompiledScene {
             passes: passes::compile(scene, instrumented)?,
             samples: scene.samples(),
             instrumented,
+            regions: passes::region_count(scene),
             key: CodeKey::of(scene, instrumented),
         })
     }

@@ -21,6 +21,20 @@ pub struct Pass {
     pub needs: Needs,
     pub reads: &'static [Binding],
     pub writes: &'static [Binding],
+    /// The workgroup tiles it is dispatched over.
+    pub tiles: Tiles,
+}
+
+/// Which of a frame's workgroup tiles a pass runs on (`render::tiles`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tiles {
+    /// Those some camera ray of which can come near the scene's regions:
+    /// every tile where the scene has none (plain sphere tracing).
+    Marched,
+    /// The others, whose pixels are all misses with no glow.
+    Empty,
+    /// All of them.
+    All,
 }
 
 /// What makes a frame dispatch a pass.
@@ -32,6 +46,10 @@ pub enum Needs {
     Effect(EffectKind),
     /// A render that writes passes for compositing (`--aov`).
     Aov,
+    /// A scene whose rays are cut to its regions (`scene::bounds`), so
+    /// that some tiles may meet none, and no debug view, which would draw
+    /// their pixels otherwise.
+    Regions,
 }
 
 impl Needs {
@@ -40,6 +58,7 @@ impl Needs {
             Needs::Always => true,
             Needs::Effect(e) => scene.has_effect(e),
             Needs::Aov => scene.file.aov,
+            Needs::Regions => region_count(scene) > 0,
         }
     }
 }
@@ -48,11 +67,25 @@ impl Needs {
 /// and adds to the evaluation counts where a renderer is instrumented.
 pub const PASSES: &[Pass] = &[
     Pass {
+        name: "background",
+        shader: "background.comp",
+        needs: Needs::Regions,
+        reads: &[],
+        writes: &[
+            Binding::GBuffer,
+            Binding::Depth,
+            Binding::Accum,
+            Binding::Output,
+        ],
+        tiles: Tiles::Empty,
+    },
+    Pass {
         name: "primary",
         shader: "primary.comp",
         needs: Needs::Always,
         reads: &[],
         writes: &[Binding::GBuffer, Binding::Depth],
+        tiles: Tiles::Marched,
     },
     Pass {
         name: "shadow",
@@ -60,6 +93,7 @@ pub const PASSES: &[Pass] = &[
         needs: Needs::Effect(EffectKind::Shadows),
         reads: &[Binding::GBuffer],
         writes: &[Binding::Visibility, Binding::Visibility2],
+        tiles: Tiles::Marched,
     },
     Pass {
         name: "ao",
@@ -67,6 +101,7 @@ pub const PASSES: &[Pass] = &[
         needs: Needs::Effect(EffectKind::AmbientOcclusion),
         reads: &[Binding::GBuffer],
         writes: &[Binding::Occlusion],
+        tiles: Tiles::Marched,
     },
     Pass {
         name: "reflect",
@@ -74,6 +109,7 @@ pub const PASSES: &[Pass] = &[
         needs: Needs::Effect(EffectKind::Reflections),
         reads: &[Binding::GBuffer],
         writes: &[Binding::Reflected],
+        tiles: Tiles::Marched,
     },
     Pass {
         name: "composite",
@@ -87,6 +123,7 @@ pub const PASSES: &[Pass] = &[
             Binding::Reflected,
         ],
         writes: &[Binding::Accum, Binding::Output],
+        tiles: Tiles::Marched,
     },
     Pass {
         name: "aov",
@@ -94,8 +131,18 @@ pub const PASSES: &[Pass] = &[
         needs: Needs::Aov,
         reads: &[Binding::GBuffer],
         writes: &[Binding::Albedo, Binding::Geometry],
+        tiles: Tiles::All,
     },
 ];
+
+/// How many regions the scene's rays are cut to, where its tiles are
+/// sorted by them: 0 for plain sphere tracing, and under a debug view.
+pub fn region_count(scene: &Scene) -> u32 {
+    if scene.file.debug.is_some() {
+        return 0;
+    }
+    crate::scene::bounds::marched_regions(&scene.file).map_or(0, |r| r.len() as u32)
+}
 
 /// The pass of a name.
 pub fn pass(name: &str) -> Option<&'static Pass> {

@@ -10,6 +10,8 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::bindings::{Binding, Kind};
+use super::passes::Tiles;
+use super::tiles::TileList;
 use super::{check_extent, check_workgroup, CompiledScene, Frame, Params, PassTime, Tally};
 use crate::vulkan::{
     Buffer, BufferDesc, Commands, ComputePipeline, DescriptorSet, Device, Image, ImageDesc,
@@ -19,8 +21,13 @@ use crate::vulkan::{
 /// The tally's size: five counters (frame.glsl's `TALLY_*`).
 const TALLY_BYTES: u64 = 28;
 
+/// The push constants (frame.glsl's `Push`): the sample, and the stretch of
+/// the tile list a dispatch covers.
+const PUSH_BYTES: u32 = 12;
+
 struct Pass {
     name: &'static str,
+    tiles: Tiles,
     pipeline: ComputePipeline,
 }
 
@@ -45,6 +52,12 @@ pub struct Renderer {
     per_pixel: Vec<(Binding, Buffer)>,
     /// The frame's counters (`Tally`), zeroed before each frame.
     tally: Buffer,
+    /// The frame's workgroup tiles (`tiles`), sorted before each frame by
+    /// the first `regions` regions of the uniform block.
+    tile_buffer: Buffer,
+    tiles: TileList,
+    regions: u32,
+    workgroup: [u32; 2],
     samples: u32,
     instrumented: bool,
     /// Whether the compositing pass runs (and its buffers are read back).
@@ -85,7 +98,7 @@ impl Renderer {
             .map(|b| match b.kind() {
                 Kind::StorageImage => T::STORAGE_IMAGE,
                 Kind::Uniform => T::UNIFORM_BUFFER,
-                Kind::PerPixel { .. } | Kind::Tally => T::STORAGE_BUFFER,
+                Kind::PerPixel { .. } | Kind::Tally | Kind::Tiles => T::STORAGE_BUFFER,
             })
             .collect();
         let set = DescriptorSet::new(device, "frame set", &types)?;
@@ -97,12 +110,15 @@ impl Renderer {
                     name: p.name,
                     spirv: &p.spirv,
                     set: &set,
-                    push_constants: 4,
+                    push_constants: PUSH_BYTES,
                     workgroup,
                 },
             )?;
             passes.push(Pass {
                 name: p.name,
+                tiles: super::passes::pass(p.name)
+                    .expect("a pass of the table")
+                    .tiles,
                 pipeline,
             });
         }
@@ -115,8 +131,23 @@ impl Renderer {
         let readback = Buffer::new(device, &BufferDesc::readback("readback", pixels * 4))?;
         let mut per_pixel = Vec::new();
         let mut tally = None;
+        let mut tile_buffer = None;
+        let tile_count = u64::from(width.div_ceil(workgroup[0]) * height.div_ceil(workgroup[1]));
         for b in Binding::ALL {
             match b.kind() {
+                Kind::Tiles => {
+                    let buffer = Buffer::new(
+                        device,
+                        &BufferDesc {
+                            name: b.label(),
+                            size: tile_count * 4,
+                            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                            location: MemoryLocation::CpuToGpu,
+                        },
+                    )?;
+                    set.bind_buffer(b.index(), T::STORAGE_BUFFER, buffer.raw);
+                    tile_buffer = Some(buffer);
+                }
                 Kind::Tally => {
                     let buffer = Buffer::new(
                         device,
@@ -167,6 +198,10 @@ impl Renderer {
             readback,
             per_pixel,
             tally: tally.expect("the table has a tally"),
+            tile_buffer: tile_buffer.expect("the table has a tile list"),
+            tiles: TileList::default(),
+            regions: scene.regions,
+            workgroup,
             samples: scene.samples,
             instrumented: scene.instrumented,
             aov: scene.passes.iter().any(|p| p.name == "aov"),
@@ -181,6 +216,12 @@ impl Renderer {
             .find(|(b, _)| *b == binding)
             .expect("every per-pixel binding has a buffer")
             .1
+    }
+
+    /// How many of the last frame's workgroup tiles went to the background
+    /// pass alone, no camera ray of theirs coming near the scene (`tiles`).
+    pub fn empty_tiles(&self) -> u32 {
+        self.tiles.empty()
     }
 
     /// The passes this renderer dispatches, in order.
@@ -243,7 +284,10 @@ impl Renderer {
             params = params.tile([0, 0], [width, height]);
         }
         self.params.write(params.as_bytes());
+        self.tiles = TileList::sorted(&params, self.regions, [width, height], self.workgroup);
         // Host writes before the submission are visible to the frame.
+        self.tile_buffer
+            .write(bytemuck::cast_slice(&self.tiles.tiles));
         self.tally.write(&[0; TALLY_BYTES as usize]);
     }
 
@@ -337,7 +381,6 @@ impl Renderer {
     /// to its completion even where a driver (lavapipe) writes a
     /// BOTTOM_OF_PIPE timestamp as soon as a dispatch is queued.
     fn record_pass(&self, cmd: vk::CommandBuffer, pass: &Pass, sample: u32, stamp: u32) {
-        let vk::Extent2D { width, height } = self.image.extent;
         self.device.begin_label(cmd, pass.name);
         if let Some(t) = self.stamps() {
             // Lavapipe takes a timestamp's time only when the command queue
@@ -360,8 +403,23 @@ impl Renderer {
                 );
             }
         }
-        pass.pipeline
-            .dispatch(cmd, &sample.to_le_bytes(), width, height);
+        // The stretch of the tile list the pass covers, a workgroup a tile
+        // (rows of at most 65535, the least limit a device may have).
+        let all = self.tiles.tiles.len() as u32;
+        let (first, count) = match pass.tiles {
+            Tiles::Marched => (0, self.tiles.marched),
+            Tiles::Empty => (self.tiles.marched, self.tiles.empty()),
+            Tiles::All => (0, all),
+        };
+        if count > 0 {
+            let row = count.min(65535);
+            let push: [u32; 3] = [sample, first, count];
+            pass.pipeline.dispatch_groups(
+                cmd,
+                bytemuck::cast_slice(&push),
+                [row, count.div_ceil(row)],
+            );
+        }
         // Toward the next pass, and toward the copy or blit of the image
         // after the last one.
         let barrier = vk::MemoryBarrier::default()

@@ -121,6 +121,11 @@ impl ComputePipeline {
     /// been bound (`bind_set`) with this or a compatible layout.
     pub fn dispatch(&self, cmd: vk::CommandBuffer, constants: &[u8], width: u32, height: u32) {
         let [wx, wy] = self.workgroup;
+        self.dispatch_groups(cmd, constants, [width.div_ceil(wx), height.div_ceil(wy)]);
+    }
+
+    /// As `dispatch`, with the count of workgroups given.
+    pub fn dispatch_groups(&self, cmd: vk::CommandBuffer, constants: &[u8], groups: [u32; 2]) {
         // SAFETY: cmd is recording; set 0 is bound.
         unsafe {
             let d = &self.device.raw;
@@ -134,7 +139,7 @@ impl ComputePipeline {
                     &constants[..self.push_constants as usize],
                 );
             }
-            d.cmd_dispatch(cmd, width.div_ceil(wx), height.div_ceil(wy), 1);
+            d.cmd_dispatch(cmd, groups[0], groups[1], 1);
         }
     }
 }

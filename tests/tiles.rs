@@ -1,0 +1,109 @@
+//! The workgroup tiles no camera ray of which comes near the scene's
+//! regions (`render::tiles`) go to the background pass alone. Whatever the
+//! scene, the size, the workgroup or the part of a poster, the frame is the
+//! one every tile marched gives, byte for byte, with the same evaluation
+//! counts and depths; and there are such tiles (the seed's sky), so that
+//! the comparison is not between two frames that marched everything.
+
+mod common;
+
+use marcher::render::{CompiledScene, Frame, Params, Renderer, DEFAULT_WORKGROUP};
+use marcher::scene::types::Effect;
+use marcher::scene::Scene;
+
+/// The frame with the tiles sorted and with every tile marched, and how
+/// many tiles were empty in the first.
+fn both(
+    scene: &Scene,
+    size: [u32; 2],
+    workgroup: [u32; 2],
+    params: &Params,
+) -> (Frame, Frame, u32) {
+    let device = common::device();
+    let sorted = CompiledScene::with(scene, true).unwrap();
+    let mut all = sorted.clone();
+    all.regions = 0;
+    let mut r = Renderer::new(&device, &sorted, size, workgroup).unwrap();
+    let a = r.frame(params).unwrap();
+    let empty = r.empty_tiles();
+    let b = Renderer::new(&device, &all, size, workgroup)
+        .unwrap()
+        .frame(params)
+        .unwrap();
+    (a, b, empty)
+}
+
+fn assert_same(what: &str, a: &Frame, b: &Frame) {
+    let off = common::pixels_differing(&a.rgba, &b.rgba, 0);
+    assert_eq!(
+        off, 0,
+        "{what}: {off} pixels differ from every tile marched"
+    );
+    assert_eq!(a.evals, b.evals, "{what}: evaluation counts differ");
+    assert_eq!(a.depth, b.depth, "{what}: depths differ");
+    assert_eq!(a.tally, b.tally, "{what}: tallies differ");
+}
+
+#[test]
+fn every_scene_draws_the_same_with_its_empty_tiles_left_to_the_background() {
+    let device = common::device();
+    common::require_validation(&device);
+    let mut seen = Vec::new();
+    for path in common::scene_files() {
+        let scene = Scene::load(&path).unwrap();
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        let params = Params::from_scene(&scene, 1.0);
+        let (a, b, empty) = both(&scene, [64, 36], DEFAULT_WORKGROUP, &params);
+        assert_same(&name, &a, &b);
+        seen.push((name, empty));
+    }
+    common::assert_no_validation_errors(&device);
+    println!("empty tiles of 40: {seen:?}");
+    // (At this size a tile is an eighth of the width, and the margin rays
+    // keep from a region, which grows with a pixel's footprint, is large:
+    // few tiles are empty, but some are.)
+    let empty: u32 = seen.iter().map(|(_, e)| e).sum();
+    assert!(empty >= 5, "no scene left tiles empty: {seen:?}");
+    // The eye inside a solid sees it everywhere.
+    let inside = seen.iter().find(|(n, _)| n == "camera_inside").unwrap().1;
+    assert_eq!(inside, 0, "{seen:?}");
+}
+
+#[test]
+fn a_poster_part_another_workgroup_and_antialiasing_draw_the_same() {
+    let mut scene = Scene::seed();
+    // Four samples a pixel (the background pass writes each one's share).
+    scene.file.effects.push(Effect::AntiAliasing { samples: 4 });
+    let params = Params::from_scene(&scene, 1.0);
+    let (a, b, empty) = both(&scene, [150, 85], [16, 4], &params);
+    assert_same("150x85 in 16x4 workgroups, 4 samples", &a, &b);
+    assert!(empty >= 20, "{empty} tiles of 240 empty");
+    // A part of a 640x360 poster, from (16, 40), whose rays are the whole
+    // image's: its top in the sky, its bottom on the first sponge.
+    let part = params.tile([16, 40], [640, 360]);
+    let (a, b, empty) = both(&scene, [200, 100], DEFAULT_WORKGROUP, &part);
+    assert_same("a poster's part", &a, &b);
+    assert!(empty >= 20, "{empty} tiles of 325 empty");
+    common::assert_no_validation_errors(&common::device());
+}
+
+#[test]
+fn a_glow_reaches_past_its_shape_into_tiles_that_would_be_empty_without_it() {
+    // A sphere of radius 0.5 seen from 5 away, glowing 0.6 further out:
+    // its glow spans about twice its width, so tiles beside the
+    // sphere see only the glow. Were the glow's reach not counted, those
+    // would be drawn as background.
+    let scene = common::scene(
+        r#"Scene(
+            camera: LookAt(eye: (0, 0, 5), target: (0, 0, 0), fov: 60),
+            materials: {"g": (glow: true)},
+            effects: [Glow(color: (1, 0.5, 0.2), intensity: 1, radius: 0.6)],
+            root: Material(name: "g", of: Sphere(radius: 0.5)),
+        )"#,
+    );
+    let params = Params::from_scene(&scene, 1.0);
+    let (a, b, empty) = both(&scene, [64, 36], DEFAULT_WORKGROUP, &params);
+    assert_same("a glow", &a, &b);
+    assert!((2..=30).contains(&empty), "{empty} tiles of 40 empty");
+    common::assert_no_validation_errors(&common::device());
+}
