@@ -7,6 +7,7 @@
 
 mod common;
 
+use marcher::render::tiles::Sorting;
 use marcher::render::{CompiledScene, Frame, Params, Renderer, DEFAULT_WORKGROUP};
 use marcher::scene::types::Effect;
 use marcher::scene::Scene;
@@ -22,7 +23,7 @@ fn both(
     let device = common::device();
     let sorted = CompiledScene::with(scene, true).unwrap();
     let mut all = sorted.clone();
-    all.regions = 0;
+    all.sorting = Sorting::default();
     let mut r = Renderer::new(&device, &sorted, size, workgroup).unwrap();
     let a = r.frame(params).unwrap();
     let empty = r.empty_tiles();

@@ -37,9 +37,8 @@ pub struct CompiledScene {
     /// each pixel's depth (compiled in only then, so that measuring costs
     /// nothing otherwise).
     pub instrumented: bool,
-    /// How many of the uniform block's regions the frame's tiles are sorted
-    /// by (`tiles`): 0 where every tile is marched.
-    pub regions: u32,
+    /// What sorting the frame's tiles takes (`tiles`).
+    pub sorting: tiles::Sorting,
     /// Says "same code": equal for two compiles exactly when their SPIR-V
     /// is, so a scene whose change only moves uniforms keeps its pipelines.
     pub key: CodeKey,
@@ -81,7 +80,7 @@ impl CompiledScene {
             passes: passes::compile(scene, instrumented)?,
             samples: scene.samples(),
             instrumented,
-            regions: passes::region_count(scene),
+            sorting: passes::sorting(scene),
             key: CodeKey::of(scene, instrumented),
         })
     }

@@ -58,7 +58,8 @@ pub struct MaterialParams {
 
 /// A top-level region a ray is cut to (`scene::bounds::Region`), in the
 /// marching frame. A box: `lo` and `hi` its corners, `lo.w` 0. A
-/// half-space `dot(p, n) <= offset`: `lo` = (n, 1), `hi.x` the offset.
+/// half-space `dot(p, n) <= offset`: `lo` = (n, 1), `hi.x` the offset,
+/// `hi.y` how much of it the nodes above the plane add (`grown`).
 /// `hi.w` 1 where a glowing material reaches it.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
@@ -283,11 +284,16 @@ impl Params {
                     lo: rel(aabb.min).extend(0.0).to_array(),
                     hi: rel(aabb.max).extend(glows).to_array(),
                 },
-                Region::HalfSpace { normal, offset, .. } => BoundParams {
+                Region::HalfSpace {
+                    normal,
+                    offset,
+                    grown,
+                    ..
+                } => BoundParams {
                     lo: normal.extend(1.0).to_array(),
                     hi: [
                         (f64::from(offset) - normal.as_dvec3().dot(anchor)) as f32,
-                        0.0,
+                        grown,
                         0.0,
                         glows,
                     ],

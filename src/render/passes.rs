@@ -23,6 +23,20 @@ pub struct Pass {
     pub writes: &'static [Binding],
     /// The workgroup tiles it is dispatched over.
     pub tiles: Tiles,
+    /// The tiles of those it runs its variant on instead, built without the
+    /// box regions' ray tests (`SPANS_BOXES` 0): tiles whose rays the host
+    /// found to pass every box, for which each test would find nothing.
+    pub variant: Option<Variant>,
+}
+
+/// Which tiles a pass's variant runs on (`render::tiles`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// Those whose camera rays come near no box (only the half-spaces).
+    CameraRaysPassBoxes,
+    /// Those, where also every shadow ray toward every light keeps clear
+    /// of every box.
+    ShadowRaysPassBoxes,
 }
 
 /// Which of a frame's workgroup tiles a pass runs on (`render::tiles`).
@@ -78,6 +92,7 @@ pub const PASSES: &[Pass] = &[
             Binding::Output,
         ],
         tiles: Tiles::Empty,
+        variant: None,
     },
     Pass {
         name: "primary",
@@ -86,6 +101,7 @@ pub const PASSES: &[Pass] = &[
         reads: &[],
         writes: &[Binding::GBuffer, Binding::Depth],
         tiles: Tiles::Marched,
+        variant: Some(Variant::CameraRaysPassBoxes),
     },
     Pass {
         name: "shadow",
@@ -94,6 +110,7 @@ pub const PASSES: &[Pass] = &[
         reads: &[Binding::GBuffer],
         writes: &[Binding::Visibility, Binding::Visibility2],
         tiles: Tiles::Marched,
+        variant: Some(Variant::ShadowRaysPassBoxes),
     },
     Pass {
         name: "ao",
@@ -102,6 +119,7 @@ pub const PASSES: &[Pass] = &[
         reads: &[Binding::GBuffer],
         writes: &[Binding::Occlusion],
         tiles: Tiles::Marched,
+        variant: None,
     },
     Pass {
         name: "reflect",
@@ -110,6 +128,7 @@ pub const PASSES: &[Pass] = &[
         reads: &[Binding::GBuffer],
         writes: &[Binding::Reflected],
         tiles: Tiles::Marched,
+        variant: None,
     },
     Pass {
         name: "composite",
@@ -124,6 +143,7 @@ pub const PASSES: &[Pass] = &[
         ],
         writes: &[Binding::Accum, Binding::Output],
         tiles: Tiles::Marched,
+        variant: None,
     },
     Pass {
         name: "aov",
@@ -132,6 +152,7 @@ pub const PASSES: &[Pass] = &[
         reads: &[Binding::GBuffer],
         writes: &[Binding::Albedo, Binding::Geometry],
         tiles: Tiles::All,
+        variant: None,
     },
 ];
 
@@ -144,16 +165,46 @@ pub fn region_count(scene: &Scene) -> u32 {
     crate::scene::bounds::marched_regions(&scene.file).map_or(0, |r| r.len() as u32)
 }
 
+/// What sorting a scene's frames' tiles takes.
+pub fn sorting(scene: &Scene) -> super::tiles::Sorting {
+    use crate::scene::types::{Effect, Shadows};
+    let shadows = scene.file.effects.iter().find_map(|e| match e {
+        Effect::Shadows(s) => Some(*s),
+        _ => None,
+    });
+    super::tiles::Sorting {
+        regions: region_count(scene),
+        shadow_lights: shadows.map_or(0, |_| scene.file.lights.len() as u32),
+        soft_shadows: matches!(
+            shadows,
+            Some(Shadows::Soft { .. } | Shadows::Improved { .. })
+        ),
+    }
+}
+
 /// The pass of a name.
 pub fn pass(name: &str) -> Option<&'static Pass> {
     PASSES.iter().find(|p| p.name == name)
 }
 
-/// One pass's SPIR-V.
+/// One pass's SPIR-V, and its variant's where the scene has one.
 #[derive(Clone, Debug)]
 pub struct PassShader {
     pub name: &'static str,
     pub spirv: Vec<u32>,
+    pub variant: Option<Vec<u32>>,
+}
+
+/// Whether a scene's passes have their variants: where its tiles are
+/// sorted and it has both boxes and half-spaces, so that a tile may see a
+/// half-space and no box.
+fn has_variants(scene: &Scene) -> bool {
+    use crate::scene::bounds::Region;
+    region_count(scene) > 0
+        && crate::scene::bounds::marched_regions(&scene.file).is_some_and(|r| {
+            r.iter().any(|r| matches!(r, Region::Box { .. }))
+                && r.iter().any(|r| matches!(r, Region::HalfSpace { .. }))
+        })
 }
 
 /// The passes a scene needs, in dispatch order: the primary march and the
@@ -176,14 +227,27 @@ pub fn compile(scene: &Scene, instrumented: bool) -> Result<Vec<PassShader>> {
         &[]
     };
     let names = pass_names(scene);
+    let variants = has_variants(scene);
     let results: Vec<_> = std::thread::scope(|s| {
         let handles: Vec<_> = names
             .iter()
             .map(|name| {
                 s.spawn(move || {
-                    scene
-                        .compile(pass(name).expect("a pass of the table").shader, defines)
-                        .map(|spirv| PassShader { name, spirv })
+                    let def = pass(name).expect("a pass of the table");
+                    let spirv = scene.compile(def.shader, defines)?;
+                    let variant = match def.variant {
+                        Some(_) if variants => {
+                            let mut d = defines.to_vec();
+                            d.push(("SPANS_BOXES", "0"));
+                            Some(scene.compile(def.shader, &d)?)
+                        }
+                        _ => None,
+                    };
+                    Ok::<_, crate::scene::CompileError>(PassShader {
+                        name,
+                        spirv,
+                        variant,
+                    })
                 })
             })
             .collect();

@@ -10,8 +10,8 @@ use ash::vk;
 use gpu_allocator::MemoryLocation;
 
 use super::bindings::{Binding, Kind};
-use super::passes::Tiles;
-use super::tiles::TileList;
+use super::passes::{Tiles, Variant};
+use super::tiles::{Sorting, TileList};
 use super::{check_extent, check_workgroup, CompiledScene, Frame, Params, PassTime, Tally};
 use crate::vulkan::{
     Buffer, BufferDesc, Commands, ComputePipeline, DescriptorSet, Device, Image, ImageDesc,
@@ -29,6 +29,8 @@ struct Pass {
     name: &'static str,
     tiles: Tiles,
     pipeline: ComputePipeline,
+    /// The variant, and which of the pass's tiles it takes.
+    variant: Option<(ComputePipeline, Variant)>,
 }
 
 /// An image of the renderer's size that a frame's composite pass writes in
@@ -52,11 +54,10 @@ pub struct Renderer {
     per_pixel: Vec<(Binding, Buffer)>,
     /// The frame's counters (`Tally`), zeroed before each frame.
     tally: Buffer,
-    /// The frame's workgroup tiles (`tiles`), sorted before each frame by
-    /// the first `regions` regions of the uniform block.
+    /// The frame's workgroup tiles (`tiles`), sorted before each frame.
     tile_buffer: Buffer,
     tiles: TileList,
-    regions: u32,
+    sorting: Sorting,
     workgroup: [u32; 2],
     samples: u32,
     instrumented: bool,
@@ -104,22 +105,28 @@ impl Renderer {
         let set = DescriptorSet::new(device, "frame set", &types)?;
         let mut passes = Vec::new();
         for p in &scene.passes {
-            let pipeline = ComputePipeline::new(
-                device,
-                &PipelineDesc {
-                    name: p.name,
-                    spirv: &p.spirv,
-                    set: &set,
-                    push_constants: PUSH_BYTES,
-                    workgroup,
-                },
-            )?;
+            let def = super::passes::pass(p.name).expect("a pass of the table");
+            let pipeline = |spirv: &[u32]| {
+                ComputePipeline::new(
+                    device,
+                    &PipelineDesc {
+                        name: p.name,
+                        spirv,
+                        set: &set,
+                        push_constants: PUSH_BYTES,
+                        workgroup,
+                    },
+                )
+            };
+            let variant = match (&p.variant, def.variant) {
+                (Some(spirv), Some(v)) => Some((pipeline(spirv)?, v)),
+                _ => None,
+            };
             passes.push(Pass {
                 name: p.name,
-                tiles: super::passes::pass(p.name)
-                    .expect("a pass of the table")
-                    .tiles,
-                pipeline,
+                tiles: def.tiles,
+                pipeline: pipeline(&p.spirv)?,
+                variant,
             });
         }
 
@@ -200,7 +207,7 @@ impl Renderer {
             tally: tally.expect("the table has a tally"),
             tile_buffer: tile_buffer.expect("the table has a tile list"),
             tiles: TileList::default(),
-            regions: scene.regions,
+            sorting: scene.sorting,
             workgroup,
             samples: scene.samples,
             instrumented: scene.instrumented,
@@ -284,7 +291,7 @@ impl Renderer {
             params = params.tile([0, 0], [width, height]);
         }
         self.params.write(params.as_bytes());
-        self.tiles = TileList::sorted(&params, self.regions, [width, height], self.workgroup);
+        self.tiles = TileList::sorted(&params, self.sorting, [width, height], self.workgroup);
         // Host writes before the submission are visible to the frame.
         self.tile_buffer
             .write(bytemuck::cast_slice(&self.tiles.tiles));
@@ -411,14 +418,29 @@ impl Renderer {
             Tiles::Empty => (self.tiles.marched, self.tiles.empty()),
             Tiles::All => (0, all),
         };
-        if count > 0 {
-            let row = count.min(65535);
-            let push: [u32; 3] = [sample, first, count];
-            pass.pipeline.dispatch_groups(
-                cmd,
-                bytemuck::cast_slice(&push),
-                [row, count.div_ceil(row)],
-            );
+        // The variant takes the part of them the host found it serves.
+        let split = match pass.variant {
+            Some((_, Variant::CameraRaysPassBoxes)) => self.tiles.boxes.clamp(first, first + count),
+            Some((_, Variant::ShadowRaysPassBoxes)) => {
+                self.tiles.shadowed.clamp(first, first + count)
+            }
+            None => first + count,
+        };
+        let dispatch = |pipeline: &ComputePipeline, from: u32, to: u32| {
+            let count = to - from;
+            if count > 0 {
+                let row = count.min(65535);
+                let push: [u32; 3] = [sample, from, count];
+                pipeline.dispatch_groups(
+                    cmd,
+                    bytemuck::cast_slice(&push),
+                    [row, count.div_ceil(row)],
+                );
+            }
+        };
+        dispatch(&pass.pipeline, first, split);
+        if let Some((variant, _)) = &pass.variant {
+            dispatch(variant, split, first + count);
         }
         // Toward the next pass, and toward the copy or blit of the image
         // after the last one.

@@ -1,65 +1,111 @@
-//! Which of a frame's workgroup tiles can see the scene at all. With the
-//! fast method a camera ray is marched only where it comes within a margin
-//! of one of the scene's regions (`scene::bounds`, `inc/bounds.glsl`), so a
-//! tile none of whose rays comes that near is all misses with no glow. A
-//! GPU skips such pixels' work by branching; lavapipe runs every line of a
+//! Which of a frame's workgroup tiles can see what. With the fast method a
+//! ray is marched only where it comes within a margin of one of the
+//! scene's regions (`scene::bounds`, `inc/bounds.glsl`). A GPU skips a
+//! pixel's needless work by branching; lavapipe runs every line of a
 //! shader for every 8 pixels whichever way its branches go (README, "What
-//! lavapipe runs"), so there a pass costs such a tile as much as any other.
-//! The host therefore sorts the tiles before each frame, those that may
-//! meet a region first: the passes are dispatched over those, and the
-//! background pass over the rest, writing what the passes would have.
+//! lavapipe runs"), so there only what is not dispatched is saved. The
+//! host therefore sorts the tiles before each frame (`TileList::sorted`):
 //!
-//! The test is conservative: a tile is empty only where the convex hull of
-//! its rays (the eye and its pixels' corner rays carried past the longest
-//! ray's length) is separated from every region grown by more than the
-//! shaders' margin: on one of a box's axes or of the hull's faces, or, for
-//! a half-space, lying wholly outside it.
+//! - a tile none of whose camera rays comes near a region is all misses
+//!   with no glow: only the background pass runs on it, writing what the
+//!   passes would have;
+//! - a tile whose camera rays come near half-spaces only (a floor) gets
+//!   the primary pass's variant, built without the boxes' ray tests, which
+//!   would find nothing there;
+//! - and where also every shadow ray from where those rays can stop passes
+//!   every box, the shadow pass's variant, built the same way.
+//!
+//! Each test is conservative, so a variant runs only where the full pass
+//! would have computed the same, to the bit. Camera rays: the convex hull
+//! of a tile's rays (the eye and its pixels' corner rays carried past the
+//! longest ray's length) must be separated from a region grown by more than
+//! the shaders' margin, on one of a box's axes or of the hull's faces, or
+//! for a half-space lie wholly outside it. Shadow rays: the tile's hits lie
+//! in that hull within a hit's tolerance of a half-space's plane; from a
+//! point light the directions to them and to a box (grown by the shadow
+//! march's margin) must not overlap, seen from the light (from a
+//! directional light, along its direction).
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use super::params::{BoundParams, Params};
 
+/// What the host needs of a scene to sort a frame's tiles.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Sorting {
+    /// How many of the uniform block's regions rays are cut to: 0 where
+    /// every tile is marched (plain sphere tracing, a debug view).
+    pub regions: u32,
+    /// How many lights the shadow pass marches toward: 0 where there is no
+    /// shadow pass.
+    pub shadow_lights: u32,
+    /// Whether the shadows are soft (their rays kept farther from a box,
+    /// by the penumbra's reach).
+    pub soft_shadows: bool,
+}
+
 /// A frame's workgroup tiles, as `x | y << 16` in tiles of the dispatched
-/// extent: those that may meet a region, then the empty ones.
+/// extent, in four runs: camera rays that may meet a box; that meet only
+/// half-spaces, with shadow rays that may meet a box; that meet only
+/// half-spaces, with shadow rays that meet none; that meet nothing.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct TileList {
     pub tiles: Vec<u32>,
-    /// How many of `tiles` come first, the ones the passes march.
+    /// Where the first run ends.
+    pub boxes: u32,
+    /// Where the second ends.
+    pub shadowed: u32,
+    /// Where the third ends: the tiles before are the ones marched.
     pub marched: u32,
 }
 
+/// What a tile's rays may come near, in the order of `TileList`'s runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Seen {
+    Boxes,
+    HalfSpaces,
+    HalfSpacesUnshadowed,
+    Nothing,
+}
+
 impl TileList {
-    /// The tiles of an extent, sorted by the first `regions` of the
-    /// uniform block's (all marched where there are none).
-    pub fn sorted(params: &Params, regions: u32, extent: [u32; 2], workgroup: [u32; 2]) -> Self {
+    /// The tiles of an extent, sorted (every one marched, in the first run,
+    /// where `sorting` has no regions).
+    pub fn sorted(
+        params: &Params,
+        sorting: Sorting,
+        extent: [u32; 2],
+        workgroup: [u32; 2],
+    ) -> Self {
         let [gx, gy] = [
             extent[0].div_ceil(workgroup[0]),
             extent[1].div_ceil(workgroup[1]),
         ];
-        let bounds = &params.bounds[..(regions as usize).min(params.bounds.len())];
-        let mut marched = Vec::with_capacity((gx * gy) as usize);
-        let mut empty = Vec::new();
-        let rays = (!bounds.is_empty()).then(|| Rays::of(params));
+        let bounds = &params.bounds[..(sorting.regions as usize).min(params.bounds.len())];
+        let mut runs: [Vec<u32>; 4] = Default::default();
+        let rays = (!bounds.is_empty()).then(|| Rays::of(params, sorting));
         for y in 0..gy {
             for x in 0..gx {
-                let tile = x | y << 16;
-                let meets = rays.as_ref().is_none_or(|r| {
+                let seen = rays.as_ref().map_or(Seen::Boxes, |r| {
                     let lo = [x * workgroup[0], y * workgroup[1]];
                     let hi = [lo[0] + workgroup[0], lo[1] + workgroup[1]];
-                    r.tile_meets(lo, hi, bounds)
+                    r.tile_sees(lo, hi, bounds)
                 });
-                if meets {
-                    marched.push(tile);
-                } else {
-                    empty.push(tile);
-                }
+                runs[seen as usize].push(x | y << 16);
             }
         }
-        let count = marched.len() as u32;
-        marched.extend(empty);
+        let ends: Vec<u32> = runs
+            .iter()
+            .scan(0, |end, run| {
+                *end += run.len() as u32;
+                Some(*end)
+            })
+            .collect();
         Self {
-            tiles: marched,
-            marched: count,
+            tiles: runs.concat(),
+            boxes: ends[0],
+            shadowed: ends[1],
+            marched: ends[2],
         }
     }
 
@@ -69,9 +115,17 @@ impl TileList {
     }
 }
 
+/// A light as the shadow pass marches toward it (`toLight`, frame.glsl).
+enum Light {
+    At(DVec3),
+    /// The unit direction toward it.
+    Along(DVec3),
+}
+
 /// The camera's rays as the shaders make them (`cameraRay`, frame.glsl),
-/// and how near a region must come for a ray to be marched there (the
-/// primary march's margin, `march`, march.glsl, made larger).
+/// how near a region must come for a ray to be marched there (the primary
+/// march's margin, `march`, march.glsl, made larger), and what the shadow
+/// rays' margin takes (`shadow`, march.glsl).
 struct Rays {
     eye: DVec3,
     forward: DVec3,
@@ -80,15 +134,33 @@ struct Rays {
     tan_half_fov: f64,
     origin: [f64; 2],
     image: [f64; 2],
+    /// The longest ray.
+    max_t: f64,
     /// How far the hull reaches: past the longest ray by the slack.
     length: f64,
     /// The margin every region is grown by, and a glowing one's more.
     margin: f64,
     glow: f64,
+    /// How far above a plane a ray can stop as a hit (a tolerance at the
+    /// ray's end, or an exhausted ray's two pixel widths).
+    hit_band: f64,
+    lights: Vec<Light>,
+    shadow_epsilon: f64,
+    /// Soft shadows' penumbra factor (none for hard shadows).
+    penumbra_k: Option<f64>,
+    /// A shadow ray's start is the hit moved this far along the normal.
+    shadow_offset: f64,
+    reach: f64,
+    /// Room for float32's rounding in the shaders' arithmetic, a hundred
+    /// times what it can be, against f64 here.
+    slack: f64,
 }
 
+/// float32's spacing at 1 (`spacingAt`, march.glsl).
+const SPACING: f64 = f32::EPSILON as f64;
+
 impl Rays {
-    fn of(p: &Params) -> Self {
+    fn of(p: &Params, sorting: Sorting) -> Self {
         let v = |a: [f32; 3]| DVec3::from(a.map(f64::from));
         let eye = v(p.eye);
         let max_t = f64::from(p.max_distance);
@@ -97,18 +169,34 @@ impl Rays {
         let tan_half_fov = f64::from(p.tan_half_fov);
         // The shaders' margin: two hit tolerances at the ray's end and four
         // float spacings there (`spacingAt`, whose point is at most this far
-        // out); then room for float32's rounding in their ray and span
-        // arithmetic, a hundred times what it can be, against f64 here.
+        // out).
         let far = eye.abs().max_element() + max_t + reach;
-        let footprint = f64::from(p.footprint_epsilon) * 2.0 * tan_half_fov / width;
-        let shader = 2.0 * f64::from(p.hit_epsilon).max(footprint * max_t)
-            + 4.0 * far * f64::from(f32::EPSILON);
+        let pixel = 2.0 * tan_half_fov / width;
+        let footprint = f64::from(p.footprint_epsilon) * pixel;
+        let hit_epsilon = f64::from(p.hit_epsilon);
+        let shader = 2.0 * hit_epsilon.max(footprint * max_t) + 4.0 * far * SPACING;
         let largest = p
             .bounds
             .iter()
             .flat_map(|b| b.lo[..3].iter().chain(&b.hi[..3]))
+            .chain(p.lights.iter().flat_map(|l| &l.position))
             .fold(0.0f64, |m, c| m.max(f64::from(*c).abs()));
         let slack = 1e-5 * (1.0 + far + largest);
+        let hit_band = hit_epsilon
+            .max(footprint * max_t)
+            .max(far * SPACING)
+            .max(2.0 * pixel * max_t);
+        let shadow_epsilon = f64::from(p.shadow_epsilon);
+        let lights = p.lights[..(sorting.shadow_lights as usize).min(p.lights.len())]
+            .iter()
+            .map(|l| {
+                if l.directional > 0.5 {
+                    Light::Along(-v(l.position).normalize_or_zero())
+                } else {
+                    Light::At(v(l.position))
+                }
+            })
+            .collect();
         Self {
             eye,
             forward: v(p.forward),
@@ -117,9 +205,19 @@ impl Rays {
             tan_half_fov,
             origin: [f64::from(p.origin_x), f64::from(p.origin_y)],
             image: [width, f64::from(p.image_height)],
+            max_t,
             length: max_t * (1.0 + 1e-5) + slack,
             margin: shader * 1.01 + slack,
             glow: f64::from(p.glow_radius.max(0.0)),
+            hit_band: hit_band * 1.01 + slack,
+            lights,
+            shadow_epsilon,
+            penumbra_k: sorting
+                .soft_shadows
+                .then(|| f64::from(p.shadow_k).max(1e-6)),
+            shadow_offset: 4.0 * hit_epsilon.max(shadow_epsilon).max(2.0 * far * SPACING),
+            reach,
+            slack,
         }
     }
 
@@ -132,9 +230,9 @@ impl Rays {
         self.forward + self.tan_half_fov * (u * self.right + v * self.up)
     }
 
-    /// Whether a ray through the pixels from `lo` to `hi` (any sample
-    /// within them) may come within the margin of one of `bounds`.
-    fn tile_meets(&self, lo: [u32; 2], hi: [u32; 2], bounds: &[BoundParams]) -> bool {
+    /// What the rays through the pixels from `lo` to `hi` (any sample
+    /// within them) may come within the margin of.
+    fn tile_sees(&self, lo: [u32; 2], hi: [u32; 2], bounds: &[BoundParams]) -> Seen {
         let [x0, y0, x1, y1] = [lo[0], lo[1], hi[0], hi[1]].map(f64::from);
         let corners = [
             self.direction(x0, y0),
@@ -154,7 +252,7 @@ impl Rays {
             .fold(f64::INFINITY, f64::min);
         // (NaN anywhere: marched, as everything it cannot rule out.)
         if least.is_nan() || least <= 1e-3 || !self.eye.is_finite() {
-            return true;
+            return Seen::Boxes;
         }
         let scale = self.length / least;
         let hull = [
@@ -171,35 +269,244 @@ impl Rays {
             corners[3].cross(corners[0]),
             forward,
         ];
-        bounds.iter().any(|b| {
+        let meets = |b: &BoundParams| {
             let grow = self.margin + if b.hi[3] > 0.5 { self.glow } else { 0.0 };
-            let xyz = |v: [f32; 4]| DVec3::new(v[0].into(), v[1].into(), v[2].into());
-            let (lo, hi) = (xyz(b.lo), xyz(b.hi));
-            if b.lo[3] > 0.5 {
-                // The half-space dot(p, n) <= offset: the hull meets it
-                // grown where its lowest corner does.
-                let lowest = hull.iter().map(|p| p.dot(lo)).fold(f64::INFINITY, f64::min);
-                return lowest.is_nan() || lowest <= f64::from(b.hi[0]) + grow;
+            if let Some((n, offset)) = half_space(b) {
+                // dot(p, n) <= offset: the hull meets it grown where its
+                // lowest corner does.
+                let lowest = hull.iter().map(|p| p.dot(n)).fold(f64::INFINITY, f64::min);
+                return lowest.is_nan() || lowest <= offset + grow;
             }
-            let centre = (lo + hi) * 0.5;
-            let half = (hi - lo) * 0.5 + DVec3::splat(grow);
-            let separated = |axis: DVec3| {
-                let (near, far) =
-                    hull.iter()
-                        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
-                            let d = p.dot(axis);
-                            (a.min(d), b.max(d))
-                        });
-                let c = centre.dot(axis);
-                let r = half.dot(axis.abs());
-                far < c - r || near > c + r
+            let (centre, half) = box_of(b, grow);
+            !(separated(&hull, centre, half, DVec3::X)
+                || separated(&hull, centre, half, DVec3::Y)
+                || separated(&hull, centre, half, DVec3::Z)
+                || faces.iter().any(|f| separated(&hull, centre, half, *f)))
+        };
+        if bounds.iter().any(|b| half_space(b).is_none() && meets(b)) {
+            return Seen::Boxes;
+        }
+        let planes: Vec<&BoundParams> = bounds
+            .iter()
+            .filter(|b| half_space(b).is_some() && meets(b))
+            .collect();
+        if planes.is_empty() {
+            return Seen::Nothing;
+        }
+        match self.hits_near(&hull, &planes) {
+            Some(hits) if self.shadows_pass_boxes(&hits, bounds) => Seen::HalfSpacesUnshadowed,
+            _ => Seen::HalfSpaces,
+        }
+    }
+
+    /// Points whose hull holds every hit of rays within `hull` that meet
+    /// only these half-spaces: each plane's surface lies within twice what
+    /// the nodes above it add below its offset, and a ray stops as a hit
+    /// within `hit_band` above it, coming down to it from the eye. `None`
+    /// where the eye is not above them all.
+    fn hits_near(&self, hull: &[DVec3; 5], planes: &[&BoundParams]) -> Option<Vec<DVec3>> {
+        let edges = [
+            (0, 1),
+            (0, 2),
+            (0, 3),
+            (0, 4),
+            (1, 2),
+            (2, 3),
+            (3, 4),
+            (4, 1),
+        ];
+        let mut points = Vec::new();
+        for b in planes {
+            let (n, offset) = half_space(b)?;
+            let top = offset + self.hit_band;
+            let bottom = offset - 2.0 * f64::from(b.hi[1]).max(0.0) - self.hit_band;
+            let eye = self.eye.dot(n);
+            if eye.is_nan() || eye <= top {
+                return None;
+            }
+            let d: Vec<f64> = hull.iter().map(|p| p.dot(n)).collect();
+            for (k, p) in hull.iter().enumerate() {
+                if d[k] >= bottom && d[k] <= top {
+                    points.push(*p);
+                }
+            }
+            for &(i, j) in &edges {
+                for level in [bottom, top] {
+                    if (d[i] - level) * (d[j] - level) < 0.0 {
+                        let f = (level - d[i]) / (d[j] - d[i]);
+                        points.push(hull[i] + (hull[j] - hull[i]) * f);
+                    }
+                }
+            }
+        }
+        Some(points)
+    }
+
+    /// Whether every shadow ray from these points (their hull) toward each
+    /// light keeps clear of every box by more than the shadow march's
+    /// margin.
+    fn shadows_pass_boxes(&self, hits: &[DVec3], bounds: &[BoundParams]) -> bool {
+        if hits.is_empty() {
+            return true;
+        }
+        if hits.iter().any(|p| !p.is_finite()) {
+            return false;
+        }
+        let widest = hits
+            .iter()
+            .map(|p| p.abs().max_element())
+            .fold(0.0, f64::max);
+        self.lights.iter().all(|light| {
+            // The shadow ray's length, and where it ends (for the float
+            // spacing there).
+            let (length, end) = match light {
+                Light::At(l) => (
+                    hits.iter().map(|p| (*l - *p).length()).fold(0.0, f64::max),
+                    l.abs().max_element().max(widest),
+                ),
+                Light::Along(_) => (self.max_t, widest + self.max_t),
             };
-            !(separated(DVec3::X)
-                || separated(DVec3::Y)
-                || separated(DVec3::Z)
-                || faces.iter().any(|f| separated(*f)))
+            let penumbra = self.penumbra_k.map_or(0.0, |k| length / k);
+            let margin = (2.0 * self.shadow_epsilon.max((end + self.reach) * SPACING) + penumbra)
+                * 1.01
+                + self.shadow_offset
+                + self.slack;
+            bounds.iter().filter(|b| half_space(b).is_none()).all(|b| {
+                let (centre, half) = box_of(b, margin);
+                apart_from_light(light, hits, centre, half)
+            })
         })
     }
+}
+
+/// A region's half-space, `dot(p, n) <= offset`, where it is one.
+fn half_space(b: &BoundParams) -> Option<(DVec3, f64)> {
+    (b.lo[3] > 0.5).then(|| {
+        (
+            DVec3::new(b.lo[0].into(), b.lo[1].into(), b.lo[2].into()),
+            f64::from(b.hi[0]),
+        )
+    })
+}
+
+/// A box region's centre and half-size, grown by `grow`.
+fn box_of(b: &BoundParams, grow: f64) -> (DVec3, DVec3) {
+    let xyz = |v: [f32; 4]| DVec3::new(v[0].into(), v[1].into(), v[2].into());
+    let (lo, hi) = (xyz(b.lo), xyz(b.hi));
+    ((lo + hi) * 0.5, (hi - lo) * 0.5 + DVec3::splat(grow))
+}
+
+/// Whether the points' hull and the box lie apart along `axis`.
+fn separated(points: &[DVec3], centre: DVec3, half: DVec3, axis: DVec3) -> bool {
+    let (near, far) = points
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            let d = p.dot(axis);
+            (a.min(d), b.max(d))
+        });
+    let c = centre.dot(axis);
+    let r = half.dot(axis.abs());
+    far < c - r || near > c + r
+}
+
+/// Whether no segment from one of the points' hull toward the light (a
+/// point, or along a direction) passes through the box: seen from the
+/// light (or along its direction), the points and the box's corners must
+/// cover parts of the view that do not overlap.
+fn apart_from_light(light: &Light, points: &[DVec3], centre: DVec3, half: DVec3) -> bool {
+    let corners: Vec<DVec3> = (0..8)
+        .map(|k| {
+            let s = DVec3::new(
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            );
+            centre + half * s
+        })
+        .collect();
+    let (axis, apex) = match light {
+        Light::At(l) => {
+            let mean = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+            (mean - *l, Some(*l))
+        }
+        Light::Along(d) => (*d, None),
+    };
+    let axis = axis.normalize_or_zero();
+    if axis == DVec3::ZERO {
+        return false;
+    }
+    let e1 = axis.any_orthonormal_vector();
+    let e2 = axis.cross(e1);
+    let project = |x: &DVec3| -> Option<DVec2> {
+        match apex {
+            Some(l) => {
+                let r = *x - l;
+                let z = r.dot(axis);
+                // Beside or behind the light: no plane shows both.
+                (z > 1e-9 * r.length().max(1e-30)).then(|| DVec2::new(r.dot(e1), r.dot(e2)) / z)
+            }
+            None => Some(DVec2::new(x.dot(e1), x.dot(e2))),
+        }
+    };
+    let a: Option<Vec<DVec2>> = points.iter().map(project).collect();
+    let b: Option<Vec<DVec2>> = corners.iter().map(project).collect();
+    match (a, b) {
+        (Some(a), Some(b)) => polygons_apart(&convex_hull(a), &convex_hull(b)),
+        _ => false,
+    }
+}
+
+/// The convex hull of points in the plane, counter-clockwise (Andrew's
+/// monotone chain).
+fn convex_hull(mut p: Vec<DVec2>) -> Vec<DVec2> {
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let turn = |o: DVec2, a: DVec2, b: DVec2| (a - o).perp_dot(b - o);
+    let mut h: Vec<DVec2> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = h.len();
+        let order: Box<dyn Iterator<Item = &DVec2>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
+        for &q in order {
+            while h.len() >= start + 2 && turn(h[h.len() - 2], h[h.len() - 1], q) <= 0.0 {
+                h.pop();
+            }
+            h.push(q);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// Whether two convex polygons (counter-clockwise hulls; a point or a
+/// segment too) lie apart along the normal of one of their edges.
+fn polygons_apart(a: &[DVec2], b: &[DVec2]) -> bool {
+    if a.is_empty() || b.is_empty() {
+        return true;
+    }
+    let apart_along = |axis: DVec2| {
+        let range = |p: &[DVec2]| {
+            p.iter()
+                .map(|q| q.dot(axis))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), d| {
+                    (lo.min(d), hi.max(d))
+                })
+        };
+        let ((a0, a1), (b0, b1)) = (range(a), range(b));
+        a1 < b0 || b1 < a0
+    };
+    [a, b].iter().any(|poly| {
+        (0..poly.len()).any(|i| {
+            let edge = poly[(i + 1) % poly.len()] - poly[i];
+            edge != DVec2::ZERO && (apart_along(edge.perp()) || apart_along(edge))
+        })
+    })
 }
 
 #[cfg(test)]
@@ -238,7 +545,15 @@ mod tests {
     }
 
     fn sorted(p: &Params) -> TileList {
-        TileList::sorted(p, 1, [64, 64], [8, 8])
+        TileList::sorted(
+            p,
+            Sorting {
+                regions: 1,
+                ..Default::default()
+            },
+            [64, 64],
+            [8, 8],
+        )
     }
 
     /// The marched tiles as (x, y).
@@ -304,9 +619,76 @@ mod tests {
         assert!(l.empty() >= 32);
     }
 
+    /// A floor (y <= -1) and a cube of side 1 standing on it 5 ahead, a
+    /// light 4 above the cube, rays 10 long (so that an exhausted ray's
+    /// two pixel widths at its end, 0.6, keep the eye above the floor's
+    /// hits): how many tiles fall in each run.
+    fn floor_and_cube(change: impl FnOnce(&mut Params, &mut Sorting)) -> TileList {
+        let mut p = params(cube([0.0, -0.5, -5.0], 0.5, false));
+        p.bounds[1] = BoundParams {
+            lo: [0.0, 1.0, 0.0, 1.0],
+            hi: [-1.0, 0.0, 0.0, 0.0],
+        };
+        p.lights[0].position = [0.0, 4.0, -5.0];
+        let mut sorting = Sorting {
+            regions: 2,
+            shadow_lights: 1,
+            soft_shadows: false,
+        };
+        change(&mut p, &mut sorting);
+        TileList::sorted(&p, sorting, [64, 64], [8, 8])
+    }
+
+    #[test]
+    fn floor_tiles_whose_shadow_rays_pass_the_cube_are_told_apart() {
+        let l = floor_and_cube(|_, _| ());
+        let (boxes, shadowed, unshadowed) = (l.boxes, l.shadowed - l.boxes, l.marched - l.shadowed);
+        assert!(boxes > 0 && shadowed > 0 && unshadowed > 0, "{l:?}");
+        // The floor just below the eye, far from the cube's shadow, is
+        // lit; the floor behind the cube, where its shadow falls, not.
+        let run = |x: u32, y: u32| {
+            let k = l.tiles.iter().position(|&t| t == (x | y << 16)).unwrap() as u32;
+            if k < l.boxes {
+                "box"
+            } else if k < l.shadowed {
+                "shadowed"
+            } else if k < l.marched {
+                "unshadowed"
+            } else {
+                "empty"
+            }
+        };
+        assert_eq!(run(0, 7), "unshadowed");
+        assert_eq!(run(7, 7), "unshadowed");
+        // A wide penumbra keeps more tiles' shadow rays marched; so does a
+        // second light low on the other side.
+        let soft = floor_and_cube(|p, s| {
+            s.soft_shadows = true;
+            p.shadow_k = 4.0;
+        });
+        assert!(soft.marched - soft.shadowed < unshadowed, "{soft:?}");
+        let two = floor_and_cube(|p, s| {
+            s.shadow_lights = 2;
+            p.lights[1].position = [0.0, -0.5, -30.0];
+        });
+        assert!(two.marched - two.shadowed < unshadowed, "{two:?}");
+        // With no shadow pass, no floor tile is shadowed.
+        let none = floor_and_cube(|_, s| s.shadow_lights = 0);
+        assert_eq!(none.shadowed, none.boxes, "{none:?}");
+        // The eye below the floor, inside it: every ray hits where it
+        // starts, and no tile's shadow rays are taken for clear.
+        let below = floor_and_cube(|p, _| p.eye = [0.0, -2.0, 0.0]);
+        assert_eq!(below.marched, below.shadowed, "{below:?}");
+    }
+
     #[test]
     fn without_regions_every_tile_is_marched() {
-        let l = TileList::sorted(&params(BoundParams::default()), 0, [20, 9], [8, 8]);
+        let l = TileList::sorted(
+            &params(BoundParams::default()),
+            Sorting::default(),
+            [20, 9],
+            [8, 8],
+        );
         assert_eq!(l.tiles, vec![0, 1, 2, 1 << 16, 1 | 1 << 16, 2 | 1 << 16]);
         assert_eq!(l.marched, 6);
     }

@@ -266,10 +266,14 @@ pub fn copies_needed(period: [f32; 3], child: Option<Aabb>) -> Option<[[i32; 2];
 pub enum Region {
     /// Inside a box.
     Box { aabb: Aabb, glows: bool },
-    /// Where `dot(p, normal) <= offset` (a plane's solid side).
+    /// Where `dot(p, normal) <= offset` (a plane's solid side). `grown`:
+    /// how much of the offset the nodes above add (rounding, a shell, a
+    /// smooth union's blend), so that the plane's surface, where no other
+    /// shape is near, lies within `2 grown` below the offset.
     HalfSpace {
         normal: Vec3,
         offset: f32,
+        grown: f32,
         glows: bool,
     },
 }
@@ -390,6 +394,7 @@ fn collect(
             out.push(Region::HalfSpace {
                 normal: n,
                 offset: mn.length() * offset + n.dot(at.by) + grow,
+                grown: grow,
                 glows: glows || contains_glow(node, glowing),
             });
         }
@@ -483,6 +488,7 @@ mod tests {
             Region::HalfSpace {
                 normal: Vec3::Y,
                 offset: -3.0,
+                grown: 0.0,
                 glows: false
             }
         );

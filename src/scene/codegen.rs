@@ -902,7 +902,8 @@ fn material_fn(index: usize, m: &Material) -> String {
 /// shadow.
 fn spans_fn(regions: &[bounds::Region]) -> String {
     let mut f = String::from(
-        "// Each top-level region's stretch of ro + t rd; glowing ones within `glow` more.\n\
+        "#ifndef SPANS_BOXES\n#define SPANS_BOXES 1\n#endif\n\n\
+         // Each top-level region's stretch of ro + t rd; glowing ones within `glow` more.\n\
          void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {\n    \
          vec3 inv = inverseDirection(rd);\n",
     );
@@ -913,7 +914,16 @@ fn spans_fn(regions: &[bounds::Region]) -> String {
     for (i, r) in regions.iter().enumerate() {
         let margin = if r.glows() { "margin + glow" } else { "margin" };
         let line = match r {
-            bounds::Region::Box { .. } => format!("boxSpan(P.bounds[{i}], ro, inv, {margin})"),
+            // (None in a pass's variant for tiles whose rays are known on
+            // the host to pass every box: render::tiles.)
+            bounds::Region::Box { .. } => {
+                let _ = writeln!(
+                    f,
+                    "#if SPANS_BOXES\n    spans[{i}] = boxSpan(P.bounds[{i}], ro, inv, {margin});\n\
+                     #else\n    spans[{i}] = vec2(1.0, 0.0);\n#endif"
+                );
+                continue;
+            }
             bounds::Region::HalfSpace { .. } => {
                 let drop = if r.glows() { "glow == 0.0" } else { "true" };
                 let _ = writeln!(
