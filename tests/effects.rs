@@ -62,11 +62,15 @@ fn a_scene_without_shadows_has_no_shadow_march() {
     // uniform (no optimiser can unroll it away) around an inlined copy of
     // the sponge's own loop, inside the loop over lights. The other passes
     // have the same loops either way: no shadow march hides in them.
-    assert!(loops(&a[1].1) >= 2);
-    assert_eq!(loops(&a[0].1), loops(&b[0].1));
-    assert_eq!(loops(&a[2].1), loops(&b[1].1));
+    let of = |p: &[(&'static str, Vec<u32>)], name: &str| -> Vec<u32> {
+        p.iter().find(|(n, _)| *n == name).unwrap().1.clone()
+    };
+    assert!(loops(&of(&a, "shadow")) >= 2);
+    for pass in ["background", "primary", "composite"] {
+        assert_eq!(loops(&of(&a, pass)), loops(&of(&b, pass)), "{pass}");
+    }
     // The primary pass is the very same code.
-    assert_eq!(a[0].1, b[0].1);
+    assert_eq!(of(&a, "primary"), of(&b, "primary"));
 }
 
 #[test]
