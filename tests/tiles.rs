@@ -54,17 +54,14 @@ fn every_scene_draws_the_same_with_its_empty_tiles_left_to_the_background() {
         let scene = Scene::load(&path).unwrap();
         let name = path.file_stem().unwrap().to_string_lossy().into_owned();
         let params = Params::from_scene(&scene, 1.0);
-        let (a, b, empty) = both(&scene, [64, 36], DEFAULT_WORKGROUP, &params);
+        let (a, b, empty) = both(&scene, [160, 90], DEFAULT_WORKGROUP, &params);
         assert_same(&name, &a, &b);
         seen.push((name, empty));
     }
     common::assert_no_validation_errors(&device);
-    println!("empty tiles of 40: {seen:?}");
-    // (At this size a tile is an eighth of the width, and the margin rays
-    // keep from a region, which grows with a pixel's footprint, is large:
-    // few tiles are empty, but some are.)
+    println!("empty tiles of 240: {seen:?}");
     let empty: u32 = seen.iter().map(|(_, e)| e).sum();
-    assert!(empty >= 5, "no scene left tiles empty: {seen:?}");
+    assert!(empty >= 240, "few scenes left tiles empty: {seen:?}");
     // The eye inside a solid sees it everywhere.
     let inside = seen.iter().find(|(n, _)| n == "camera_inside").unwrap().1;
     assert_eq!(inside, 0, "{seen:?}");

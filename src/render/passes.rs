@@ -23,9 +23,9 @@ pub struct Pass {
     pub writes: &'static [Binding],
     /// The workgroup tiles it is dispatched over.
     pub tiles: Tiles,
-    /// The tiles of those it runs its variant on instead, built without the
-    /// box regions' ray tests (`SPANS_BOXES` 0): tiles whose rays the host
-    /// found to pass every box, for which each test would find nothing.
+    /// Which of its tiles run its variant instead: the pass built without
+    /// the box regions' ray tests (`SPANS_BOXES` 0), for tiles whose rays
+    /// the host found pass every box, where each test would find nothing.
     pub variant: Option<Variant>,
 }
 
