@@ -105,3 +105,33 @@ fn a_glow_reaches_past_its_shape_into_tiles_that_would_be_empty_without_it() {
     assert!((2..=30).contains(&empty), "{empty} tiles of 40 empty");
     common::assert_no_validation_errors(&common::device());
 }
+
+#[test]
+fn the_environment_turns_the_sorting_on_and_off() {
+    // (Lavapipe, a CPU device, sorts them by default: tests/profile.rs.)
+    // Sorted, a frame has a background pass; unsorted, none, and the same
+    // evaluations.
+    let passes = |sort: &str| {
+        let o = common::marcher_env(
+            &[
+                "profile", "--width", "64", "--height", "36", "--frames", "1", "--warmup", "0",
+                "--json",
+            ],
+            &[("MARCHER_SORT_TILES", sort)],
+        );
+        assert!(o.status.success(), "{}", common::stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let names: Vec<String> = v["passes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["name"].as_str().unwrap().to_string())
+            .collect();
+        (names, v["evals_per_pixel_mean"].as_f64().unwrap())
+    };
+    let (sorted, evals) = passes("1");
+    let (unsorted, same) = passes("0");
+    assert_eq!(sorted, ["background", "primary", "shadow", "composite"]);
+    assert_eq!(unsorted, ["primary", "shadow", "composite"]);
+    assert_eq!(evals, same);
+}

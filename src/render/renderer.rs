@@ -104,8 +104,18 @@ impl Renderer {
             .collect();
         let set = DescriptorSet::new(device, "frame set", &types)?;
         let mut passes = Vec::new();
+        let sorting = if super::tiles::sorted_on(device.adapter.kind) {
+            scene.sorting
+        } else {
+            Sorting::default()
+        };
+        // Unsorted, every tile is marched: no background pass, no variants.
+        let sorted = sorting.regions > 0;
         for p in &scene.passes {
             let def = super::passes::pass(p.name).expect("a pass of the table");
+            if def.tiles == Tiles::Empty && !sorted {
+                continue;
+            }
             let pipeline = |spirv: &[u32]| {
                 ComputePipeline::new(
                     device,
@@ -119,7 +129,7 @@ impl Renderer {
                 )
             };
             let variant = match (&p.variant, def.variant) {
-                (Some(spirv), Some(v)) => Some((pipeline(spirv)?, v)),
+                (Some(spirv), Some(v)) if sorted => Some((pipeline(spirv)?, v)),
                 _ => None,
             };
             passes.push(Pass {
@@ -207,7 +217,7 @@ impl Renderer {
             tally: tally.expect("the table has a tally"),
             tile_buffer: tile_buffer.expect("the table has a tile list"),
             tiles: TileList::default(),
-            sorting: scene.sorting,
+            sorting,
             workgroup,
             samples: scene.samples,
             instrumented: scene.instrumented,

@@ -68,6 +68,20 @@ enum Seen {
     Nothing,
 }
 
+/// Whether a device's frames have their tiles sorted: on a CPU
+/// implementation (lavapipe), where a tile not dispatched is the only work
+/// saved; not on a GPU, whose branches skip most of that work anyway, and
+/// for which the host's sorting (about 1.5 ms for a 640x360 frame, 7 ms
+/// for 1920x1080 on 2 cores) is not measured to pay. `MARCHER_SORT_TILES=1`
+/// or `=0` decides instead.
+pub fn sorted_on(kind: ash::vk::PhysicalDeviceType) -> bool {
+    match std::env::var("MARCHER_SORT_TILES").as_deref() {
+        Ok("1") | Ok("on") | Ok("true") => true,
+        Ok("0") | Ok("off") | Ok("false") => false,
+        _ => kind == ash::vk::PhysicalDeviceType::CPU,
+    }
+}
+
 impl TileList {
     /// The tiles of an extent, sorted (every one marched, in the first run,
     /// where `sorting` has no regions).
@@ -83,15 +97,52 @@ impl TileList {
         ];
         let bounds = &params.bounds[..(sorting.regions as usize).min(params.bounds.len())];
         let mut runs: [Vec<u32>; 4] = Default::default();
-        let rays = (!bounds.is_empty()).then(|| Rays::of(params, sorting));
-        for y in 0..gy {
-            for x in 0..gx {
-                let seen = rays.as_ref().map_or(Seen::Boxes, |r| {
-                    let lo = [x * workgroup[0], y * workgroup[1]];
-                    let hi = [lo[0] + workgroup[0], lo[1] + workgroup[1]];
-                    r.tile_sees(lo, hi, bounds)
-                });
-                runs[seen as usize].push(x | y << 16);
+        match (!bounds.is_empty()).then(|| Rays::of(params, sorting)) {
+            None => runs[Seen::Boxes as usize]
+                .extend((0..gy).flat_map(|y| (0..gx).map(move |x| x | y << 16))),
+            Some(rays) => {
+                let sort = Sort {
+                    rays: &rays,
+                    bounds,
+                    grid: [gx, gy],
+                    workgroup,
+                };
+                // Rows of blocks dealt out to threads in turn where there
+                // are many (a 3840x2160 frame has 130,000 tiles; the sky's
+                // rows cost less than the floor's); each thread's runs
+                // joined in order.
+                let rows = gy.div_ceil(BLOCK);
+                let threads = if gx * gy < 8192 {
+                    1
+                } else {
+                    std::thread::available_parallelism().map_or(1, |n| n.get().min(8)) as u32
+                };
+                let band = |b: u32| {
+                    let mut runs: [Vec<u32>; 4] = Default::default();
+                    for row in (b..rows).step_by(threads as usize) {
+                        for x in (0..gx).step_by(BLOCK as usize) {
+                            sort.block([x, row * BLOCK], BLOCK, None, &mut runs);
+                        }
+                    }
+                    runs
+                };
+                let bands: Vec<[Vec<u32>; 4]> = if threads == 1 {
+                    vec![band(0)]
+                } else {
+                    std::thread::scope(|s| {
+                        let handles: Vec<_> =
+                            (0..threads).map(|b| s.spawn(move || band(b))).collect();
+                        handles
+                            .into_iter()
+                            .map(|h| h.join().expect("a tile-sorting thread panicked"))
+                            .collect()
+                    })
+                };
+                for b in bands {
+                    for (run, part) in runs.iter_mut().zip(b) {
+                        run.extend(part);
+                    }
+                }
             }
         }
         let ends: Vec<u32> = runs
@@ -112,6 +163,72 @@ impl TileList {
     /// How many tiles are empty.
     pub fn empty(&self) -> u32 {
         self.tiles.len() as u32 - self.marched
+    }
+}
+
+/// Tiles are sorted a block of BLOCK x BLOCK at a time, each block tested
+/// whole first and split in four only where that leaves its tiles'
+/// sorting open: what a block's rays cannot see, none of its tiles' can.
+const BLOCK: u32 = 8;
+
+/// The least block (in tiles across) whose shadow rays are tested on their
+/// own: below it, a block whose larger block's shadow rays may meet a box
+/// is taken to as well (the test costs the host more than it saves the
+/// device on such small pieces).
+/// (4: on the seed at 640x360, 911 floor tiles' shadow rays found clear for
+/// 0.5 ms of the host's time; tested down to single tiles, 1052 for 2.4 ms.)
+const SHADOW_BLOCK: u32 = 4;
+
+/// What a block's shadow rays are taken to do.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Shadows {
+    /// To be tested.
+    Test,
+    /// To pass every box (a larger block's do).
+    Clear,
+    /// To be marched, untested.
+    Marched,
+}
+
+/// A frame's sorting under way.
+struct Sort<'a> {
+    rays: &'a Rays,
+    bounds: &'a [BoundParams],
+    grid: [u32; 2],
+    workgroup: [u32; 2],
+}
+
+impl Sort<'_> {
+    /// Sorts the tiles of the block of `size` from tile `at` into `runs`,
+    /// `outer` being what the block around it was found to see.
+    fn block(&self, at: [u32; 2], size: u32, outer: Option<Seen>, runs: &mut [Vec<u32>; 4]) {
+        let end = [
+            (at[0] + size).min(self.grid[0]),
+            (at[1] + size).min(self.grid[1]),
+        ];
+        if at[0] >= end[0] || at[1] >= end[1] {
+            return;
+        }
+        let [wx, wy] = self.workgroup;
+        let lo = [at[0] * wx, at[1] * wy];
+        let hi = [end[0] * wx, end[1] * wy];
+        let shadows = match outer {
+            Some(Seen::HalfSpacesUnshadowed) => Shadows::Clear,
+            Some(Seen::HalfSpaces) if size < SHADOW_BLOCK => Shadows::Marched,
+            _ => Shadows::Test,
+        };
+        let seen = self.rays.tile_sees(lo, hi, self.bounds, shadows);
+        if seen == Seen::Nothing || size == 1 || end[0] - at[0] == 1 && end[1] - at[1] == 1 {
+            let run = &mut runs[seen as usize];
+            for y in at[1]..end[1] {
+                run.extend((at[0]..end[0]).map(|x| x | y << 16));
+            }
+            return;
+        }
+        let h = size / 2;
+        for [dx, dy] in [[0, 0], [h, 0], [0, h], [h, h]] {
+            self.block([at[0] + dx, at[1] + dy], h, Some(seen), runs);
+        }
     }
 }
 
@@ -231,8 +348,15 @@ impl Rays {
     }
 
     /// What the rays through the pixels from `lo` to `hi` (any sample
-    /// within them) may come within the margin of.
-    fn tile_sees(&self, lo: [u32; 2], hi: [u32; 2], bounds: &[BoundParams]) -> Seen {
+    /// within them) may come within the margin of, the shadow rays from
+    /// their hits tested or taken as `shadows` says.
+    fn tile_sees(
+        &self,
+        lo: [u32; 2],
+        hi: [u32; 2],
+        bounds: &[BoundParams],
+        shadows: Shadows,
+    ) -> Seen {
         let [x0, y0, x1, y1] = [lo[0], lo[1], hi[0], hi[1]].map(f64::from);
         let corners = [
             self.direction(x0, y0),
@@ -292,6 +416,11 @@ impl Rays {
             .collect();
         if planes.is_empty() {
             return Seen::Nothing;
+        }
+        match shadows {
+            Shadows::Clear => return Seen::HalfSpacesUnshadowed,
+            Shadows::Marched => return Seen::HalfSpaces,
+            Shadows::Test => {}
         }
         match self.hits_near(&hull, &planes) {
             Some(hits) if self.shadows_pass_boxes(&hits, bounds) => Seen::HalfSpacesUnshadowed,
@@ -371,9 +500,12 @@ impl Rays {
                 * 1.01
                 + self.shadow_offset
                 + self.slack;
+            let Some(view) = LightView::of(light, hits) else {
+                return false;
+            };
             bounds.iter().filter(|b| half_space(b).is_none()).all(|b| {
                 let (centre, half) = box_of(b, margin);
-                apart_from_light(light, hits, centre, half)
+                view.apart_from(centre, half)
             })
         })
     }
@@ -409,50 +541,92 @@ fn separated(points: &[DVec3], centre: DVec3, half: DVec3, axis: DVec3) -> bool 
     far < c - r || near > c + r
 }
 
-/// Whether no segment from one of the points' hull toward the light (a
-/// point, or along a direction) passes through the box: seen from the
-/// light (or along its direction), the points and the box's corners must
-/// cover parts of the view that do not overlap.
-fn apart_from_light(light: &Light, points: &[DVec3], centre: DVec3, half: DVec3) -> bool {
-    let corners: Vec<DVec3> = (0..8)
-        .map(|k| {
+/// Points seen from a light (a point, or along a direction): each through
+/// the light onto a plane across the view (or along the direction onto a
+/// plane across it), and their outline there.
+struct LightView {
+    apex: Option<DVec3>,
+    axis: DVec3,
+    e1: DVec3,
+    e2: DVec3,
+    outline: Vec<DVec2>,
+    /// The outline's bounding rectangle.
+    bounds: (DVec2, DVec2),
+}
+
+impl LightView {
+    /// `None` where no such plane shows all the points.
+    fn of(light: &Light, points: &[DVec3]) -> Option<Self> {
+        let (axis, apex) = match light {
+            Light::At(l) => {
+                let mean = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+                (mean - *l, Some(*l))
+            }
+            Light::Along(d) => (*d, None),
+        };
+        let axis = axis.normalize_or_zero();
+        if axis == DVec3::ZERO {
+            return None;
+        }
+        let e1 = axis.any_orthonormal_vector();
+        let mut view = Self {
+            apex,
+            axis,
+            e1,
+            e2: axis.cross(e1),
+            outline: Vec::new(),
+            bounds: (DVec2::INFINITY, DVec2::NEG_INFINITY),
+        };
+        let seen: Option<Vec<DVec2>> = points.iter().map(|p| view.project(*p)).collect();
+        view.outline = convex_hull(seen?);
+        view.bounds = view
+            .outline
+            .iter()
+            .fold(view.bounds, |(a, b), c| (a.min(*c), b.max(*c)));
+        Some(view)
+    }
+
+    fn project(&self, x: DVec3) -> Option<DVec2> {
+        match self.apex {
+            Some(l) => {
+                let r = x - l;
+                let z = r.dot(self.axis);
+                // Beside or behind the light: no plane shows both.
+                (z > 1e-9 * r.length().max(1e-30))
+                    .then(|| DVec2::new(r.dot(self.e1), r.dot(self.e2)) / z)
+            }
+            None => Some(DVec2::new(x.dot(self.e1), x.dot(self.e2))),
+        }
+    }
+
+    /// Whether no segment from the points' hull toward the light passes
+    /// through the box: the box's corners, seen the same way, must cover a
+    /// part of the view apart from the points'.
+    fn apart_from(&self, centre: DVec3, half: DVec3) -> bool {
+        let mut corners = Vec::with_capacity(8);
+        for k in 0..8 {
             let s = DVec3::new(
                 if k & 1 == 0 { -1.0 } else { 1.0 },
                 if k & 2 == 0 { -1.0 } else { 1.0 },
                 if k & 4 == 0 { -1.0 } else { 1.0 },
             );
-            centre + half * s
-        })
-        .collect();
-    let (axis, apex) = match light {
-        Light::At(l) => {
-            let mean = points.iter().copied().sum::<DVec3>() / points.len() as f64;
-            (mean - *l, Some(*l))
-        }
-        Light::Along(d) => (*d, None),
-    };
-    let axis = axis.normalize_or_zero();
-    if axis == DVec3::ZERO {
-        return false;
-    }
-    let e1 = axis.any_orthonormal_vector();
-    let e2 = axis.cross(e1);
-    let project = |x: &DVec3| -> Option<DVec2> {
-        match apex {
-            Some(l) => {
-                let r = *x - l;
-                let z = r.dot(axis);
-                // Beside or behind the light: no plane shows both.
-                (z > 1e-9 * r.length().max(1e-30)).then(|| DVec2::new(r.dot(e1), r.dot(e2)) / z)
+            match self.project(centre + half * s) {
+                Some(c) => corners.push(c),
+                None => return false,
             }
-            None => Some(DVec2::new(x.dot(e1), x.dot(e2))),
         }
-    };
-    let a: Option<Vec<DVec2>> = points.iter().map(project).collect();
-    let b: Option<Vec<DVec2>> = corners.iter().map(project).collect();
-    match (a, b) {
-        (Some(a), Some(b)) => polygons_apart(&convex_hull(a), &convex_hull(b)),
-        _ => false,
+        // Most boxes are seen far from a tile's hits: their bounding
+        // rectangles settle it before the outlines are compared.
+        let (lo, hi) = (self.bounds.0, self.bounds.1);
+        let (clo, chi) = corners
+            .iter()
+            .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(a, b), c| {
+                (a.min(*c), b.max(*c))
+            });
+        if chi.x < lo.x || chi.y < lo.y || clo.x > hi.x || clo.y > hi.y {
+            return true;
+        }
+        polygons_apart(&self.outline, &convex_hull(corners))
     }
 }
 
