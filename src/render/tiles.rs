@@ -71,8 +71,9 @@ enum Seen {
 /// Whether a device's frames have their tiles sorted: on a CPU
 /// implementation (lavapipe), where a tile not dispatched is the only work
 /// saved; not on a GPU, whose branches skip most of that work anyway, and
-/// for which the host's sorting (about 1.5 ms for a 640x360 frame, 7 ms
-/// for 1920x1080 on 2 cores) is not measured to pay. `MARCHER_SORT_TILES=1`
+/// for which the host's sorting (the seed's: 0.9 ms for a 640x360 frame,
+/// 5.3 ms for 1920x1080 on 2 cores, `examples/sort_tiles.rs`) is not
+/// measured to pay. `MARCHER_SORT_TILES=1`
 /// or `=0` decides instead.
 pub fn sorted_on(kind: ash::vk::PhysicalDeviceType) -> bool {
     match std::env::var("MARCHER_SORT_TILES").as_deref() {
@@ -173,10 +174,10 @@ const BLOCK: u32 = 8;
 
 /// The least block (in tiles across) whose shadow rays are tested on their
 /// own: below it, a block whose larger block's shadow rays may meet a box
-/// is taken to as well (the test costs the host more than it saves the
-/// device on such small pieces).
-/// (4: on the seed at 640x360, 911 floor tiles' shadow rays found clear for
-/// 0.5 ms of the host's time; tested down to single tiles, 1052 for 2.4 ms.)
+/// is taken to as well, the test costing the host more than it saves the
+/// device on such small pieces (on the seed at 640x360, 911 floor tiles'
+/// shadow rays found clear for 0.5 ms of the host's time; tested down to
+/// single tiles, 1052 for 2.4 ms).
 const SHADOW_BLOCK: u32 = 4;
 
 /// What a block's shadow rays are taken to do.
