@@ -200,7 +200,7 @@ pub struct PassShader {
 /// half-space and no box.
 fn has_variants(scene: &Scene) -> bool {
     use crate::scene::bounds::Region;
-    region_count(scene) > 0
+    scene.file.debug.is_none()
         && crate::scene::bounds::marched_regions(&scene.file).is_some_and(|r| {
             r.iter().any(|r| matches!(r, Region::Box { .. }))
                 && r.iter().any(|r| matches!(r, Region::HalfSpace { .. }))

@@ -150,55 +150,39 @@ impl Renderer {
         let mut tally = None;
         let mut tile_buffer = None;
         let tile_count = u64::from(width.div_ceil(workgroup[0]) * height.div_ceil(workgroup[1]));
+        // A storage buffer for a binding, bound.
+        let storage = |b: Binding, size: u64, location: MemoryLocation| -> Result<Buffer> {
+            let buffer = Buffer::new(
+                device,
+                &BufferDesc {
+                    name: b.label(),
+                    size,
+                    usage: vk::BufferUsageFlags::STORAGE_BUFFER,
+                    location,
+                },
+            )?;
+            set.bind_buffer(b.index(), T::STORAGE_BUFFER, buffer.raw);
+            Ok(buffer)
+        };
         for b in Binding::ALL {
             match b.kind() {
                 Kind::Tiles => {
-                    let buffer = Buffer::new(
-                        device,
-                        &BufferDesc {
-                            name: b.label(),
-                            size: tile_count * 4,
-                            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-                            location: MemoryLocation::CpuToGpu,
-                        },
-                    )?;
-                    set.bind_buffer(b.index(), T::STORAGE_BUFFER, buffer.raw);
-                    tile_buffer = Some(buffer);
+                    tile_buffer = Some(storage(b, tile_count * 4, MemoryLocation::CpuToGpu)?)
                 }
-                Kind::Tally => {
-                    let buffer = Buffer::new(
-                        device,
-                        &BufferDesc {
-                            name: b.label(),
-                            size: TALLY_BYTES,
-                            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-                            location: MemoryLocation::GpuToCpu,
-                        },
-                    )?;
-                    set.bind_buffer(b.index(), T::STORAGE_BUFFER, buffer.raw);
-                    tally = Some(buffer);
-                }
+                Kind::Tally => tally = Some(storage(b, TALLY_BYTES, MemoryLocation::GpuToCpu)?),
                 Kind::StorageImage => set.bind_storage_image(b.index(), image.view),
                 Kind::Uniform => set.bind_buffer(b.index(), T::UNIFORM_BUFFER, params.raw),
                 Kind::PerPixel { bytes } => {
                     // A buffer the frame's passes do not use still has to
                     // be bound: it gets one word. The instrumentation's are
                     // read back.
-                    let buffer = Buffer::new(
-                        device,
-                        &BufferDesc {
-                            name: b.label(),
-                            size: if used(b) { pixels * bytes } else { 16 },
-                            usage: vk::BufferUsageFlags::STORAGE_BUFFER,
-                            location: if b.read_back() {
-                                MemoryLocation::GpuToCpu
-                            } else {
-                                MemoryLocation::GpuOnly
-                            },
-                        },
-                    )?;
-                    set.bind_buffer(b.index(), T::STORAGE_BUFFER, buffer.raw);
-                    per_pixel.push((b, buffer));
+                    let size = if used(b) { pixels * bytes } else { 16 };
+                    let location = if b.read_back() {
+                        MemoryLocation::GpuToCpu
+                    } else {
+                        MemoryLocation::GpuOnly
+                    };
+                    per_pixel.push((b, storage(b, size, location)?));
                 }
             }
         }
@@ -301,10 +285,13 @@ impl Renderer {
             params = params.tile([0, 0], [width, height]);
         }
         self.params.write(params.as_bytes());
-        self.tiles = TileList::sorted(&params, self.sorting, [width, height], self.workgroup);
         // Host writes before the submission are visible to the frame.
-        self.tile_buffer
-            .write(bytemuck::cast_slice(&self.tiles.tiles));
+        // (Unsorted, the list is every tile in order, written once.)
+        if self.sorting.regions > 0 || self.tiles.tiles.is_empty() {
+            self.tiles = TileList::sorted(&params, self.sorting, [width, height], self.workgroup);
+            self.tile_buffer
+                .write(bytemuck::cast_slice(&self.tiles.tiles));
+        }
         self.tally.write(&[0; TALLY_BYTES as usize]);
     }
 

@@ -913,27 +913,23 @@ fn spans_fn(regions: &[bounds::Region]) -> String {
     );
     for (i, r) in regions.iter().enumerate() {
         let margin = if r.glows() { "margin + glow" } else { "margin" };
-        let line = match r {
+        let span = match r {
             // (None in a pass's variant for tiles whose rays are known on
             // the host to pass every box: render::tiles.)
-            bounds::Region::Box { .. } => {
-                let _ = writeln!(
-                    f,
-                    "#if SPANS_BOXES\n    spans[{i}] = boxSpan(P.bounds[{i}], ro, inv, {margin});\n\
-                     #else\n    spans[{i}] = vec2(1.0, 0.0);\n#endif"
-                );
-                continue;
-            }
+            bounds::Region::Box { .. } => format!(
+                "#if SPANS_BOXES\n    spans[{i}] = boxSpan(P.bounds[{i}], ro, inv, {margin});\n\
+                 #else\n    spans[{i}] = vec2(1.0, 0.0);\n#endif"
+            ),
             bounds::Region::HalfSpace { .. } => {
                 let drop = if r.glows() { "glow == 0.0" } else { "true" };
                 let _ = writeln!(
                     left,
                     "    least = min(least, leftPenumbra(P.bounds[{i}], ro, rd, len));"
                 );
-                format!("halfSpaceSpan(P.bounds[{i}], ro, rd, {margin}, {drop})")
+                format!("    spans[{i}] = halfSpaceSpan(P.bounds[{i}], ro, rd, {margin}, {drop});")
             }
         };
-        let _ = writeln!(f, "    spans[{i}] = {line};");
+        let _ = writeln!(f, "{span}");
     }
     f.push_str("}\n\n");
     left.push_str("    return least;\n}\n\n");
