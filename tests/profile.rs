@@ -1,6 +1,7 @@
-//! The profiler and the sweep: per-pass times that add up, the reference
-//! that has no error against itself, coarse settings that show their error,
-//! an evaluation counter that agrees with the CPU, and outputs that parse.
+//! The profiler, the sweep and the bench: per-pass times that add up, the
+//! reference that has no error against itself, coarse settings that show
+//! their error, an evaluation counter that agrees with the CPU, ratios that
+//! follow from what they divide, and outputs that parse.
 
 mod common;
 
@@ -45,6 +46,79 @@ fn profile_json_lists_the_scenes_passes_and_they_add_up() {
     );
     assert!(v["evals_per_pixel_mean"].as_f64().unwrap() > 1.0);
     assert!(v["primary_rays_per_second"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn bench_sets_plain_beside_fast_and_its_ratios_follow_from_them() {
+    let o = marcher(&[
+        "bench",
+        "scenes/seed.ron",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--rounds",
+        "2",
+        "--frames",
+        "1",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(!v["device"].as_str().unwrap().is_empty());
+    let sc = &v["scenes"][0];
+    let (plain, fast) = (&sc["plain"], &sc["fast"]);
+    assert_eq!(plain["method"], "Plain");
+    assert_eq!(fast["method"], "Fast");
+    let names = |run: &serde_json::Value| -> Vec<String> {
+        run["passes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p[0].as_str().unwrap().to_string())
+            .collect()
+    };
+    // Only the fast method cuts rays to bounds, and so has empty tiles.
+    assert_eq!(names(plain), ["primary", "shadow", "composite"]);
+    assert_eq!(
+        names(fast),
+        ["background", "primary", "shadow", "composite"]
+    );
+    let total = |run: &serde_json::Value| run["total_ms"]["median"].as_f64().unwrap();
+    let evals = |run: &serde_json::Value| run["evals_per_pixel"].as_f64().unwrap();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+    assert!(close(
+        sc["time_ratio"].as_f64().unwrap(),
+        total(fast) / total(plain)
+    ));
+    assert!(close(
+        sc["evals_ratio"].as_f64().unwrap(),
+        evals(fast) / evals(plain)
+    ));
+    // The floor: the passes no marching method changes (here the
+    // background and the composite), over plain's total.
+    let unmarched: f64 = fast["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| matches!(p[0].as_str(), Some("background" | "composite")))
+        .map(|p| p[1].as_f64().unwrap())
+        .sum();
+    let floor = sc["time_ratio_floor"].as_f64().unwrap();
+    assert!(close(floor, unmarched / total(plain)), "{floor}");
+    assert!(floor > 0.0 && floor < sc["time_ratio"].as_f64().unwrap());
+    // The seed's rays cut to its bounds: under a third of plain's
+    // evaluations, at plain's accuracy.
+    assert!(
+        evals(fast) < evals(plain) / 3.0,
+        "{} {}",
+        evals(fast),
+        evals(plain)
+    );
+    let psnr = |run: &serde_json::Value| run["error"]["psnr_db"].as_f64().unwrap();
+    let hit_miss = |run: &serde_json::Value| run["error"]["hit_miss"].as_f64().unwrap();
+    assert!(psnr(plain) > 20.0 && psnr(fast) >= psnr(plain) - 0.1);
+    assert!(hit_miss(fast) <= hit_miss(plain) + 1e-3);
 }
 
 #[test]

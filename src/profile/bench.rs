@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use super::metrics::{compare, ErrorMetrics};
 use super::{counted_frame, mean_evals, sweep, Stats, Timings};
+use crate::render::passes::pass;
 use crate::render::{CompiledScene, Frame, Params, Renderer};
 use crate::scene::types::Method;
 use crate::scene::Scene;
@@ -46,6 +47,11 @@ pub struct SceneBench {
     pub fast: MethodRun,
     pub time_ratio: f64,
     pub evals_ratio: f64,
+    /// The time ratio fast would have were its marching free: its passes
+    /// that march no ray (`Pass::marches`: the background, occlusion,
+    /// lighting), which no marching method changes, over plain's total.
+    /// No speed-up of the marching takes the time ratio below it.
+    pub time_ratio_floor: f64,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -121,9 +127,16 @@ pub fn bench_scene(
     }
     let fast = runs.pop().expect("two runs");
     let plain = runs.pop().expect("two runs");
+    let unmarched: f64 = fast
+        .passes
+        .iter()
+        .filter(|(name, _)| pass(name).is_some_and(|p| !p.marches))
+        .map(|(_, ms)| ms)
+        .sum();
     Ok(SceneBench {
         scene: scene.path.display().to_string(),
         time_ratio: fast.total_ms.median / plain.total_ms.median,
+        time_ratio_floor: unmarched / plain.total_ms.median,
         evals_ratio: fast.evals_per_pixel / plain.evals_per_pixel.max(1e-9),
         plain,
         fast,
@@ -142,15 +155,22 @@ pub fn table(b: &Bench) -> String {
         b.frames
     );
     s.push_str(
-        "| scene | method | total ms | passes (median ms) | evals/px | PSNR dB | hit/miss | time fast/plain | evals fast/plain |\n\
-         |---|---|---:|---|---:|---:|---:|---:|---:|\n",
+        "(time floor: fast's passes that march no ray over plain's total, the time \
+         ratio were fast's marching free)\n\n",
+    );
+    s.push_str(
+        "| scene | method | total ms | passes (median ms) | evals/px | PSNR dB | hit/miss | time fast/plain | evals fast/plain | time floor |\n\
+         |---|---|---:|---|---:|---:|---:|---:|---:|---:|\n",
     );
     for sc in &b.scenes {
         for (run, ratios) in [
-            (&sc.plain, String::from(" | |")),
+            (&sc.plain, String::from(" | | |")),
             (
                 &sc.fast,
-                format!(" | {:.2} | {:.2} |", sc.time_ratio, sc.evals_ratio),
+                format!(
+                    " | {:.2} | {:.2} | {:.2} |",
+                    sc.time_ratio, sc.evals_ratio, sc.time_ratio_floor
+                ),
             ),
         ] {
             let passes: Vec<String> = run

@@ -6,7 +6,7 @@
 pub mod aov;
 pub mod bindings;
 pub mod params;
-mod passes;
+pub mod passes;
 pub mod probe;
 mod renderer;
 pub mod tiles;

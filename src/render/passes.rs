@@ -27,6 +27,10 @@ pub struct Pass {
     /// the box regions' ray tests (`SPANS_BOXES` 0), for tiles whose rays
     /// the host found pass every box, where each test would find nothing.
     pub variant: Option<Variant>,
+    /// Whether it marches rays (camera, shadow, reflected): the passes a
+    /// marching method changes. The others (the background, occlusion's
+    /// few taps, lighting) do the same work a pixel under any method.
+    pub marches: bool,
 }
 
 /// Which tiles a pass's variant runs on (`render::tiles`).
@@ -93,6 +97,7 @@ pub const PASSES: &[Pass] = &[
         ],
         tiles: Tiles::Empty,
         variant: None,
+        marches: false,
     },
     Pass {
         name: "primary",
@@ -102,6 +107,7 @@ pub const PASSES: &[Pass] = &[
         writes: &[Binding::GBuffer, Binding::Depth],
         tiles: Tiles::Marched,
         variant: Some(Variant::CameraRaysPassBoxes),
+        marches: true,
     },
     Pass {
         name: "shadow",
@@ -111,6 +117,7 @@ pub const PASSES: &[Pass] = &[
         writes: &[Binding::Visibility, Binding::Visibility2],
         tiles: Tiles::Marched,
         variant: Some(Variant::ShadowRaysPassBoxes),
+        marches: true,
     },
     Pass {
         name: "ao",
@@ -120,6 +127,7 @@ pub const PASSES: &[Pass] = &[
         writes: &[Binding::Occlusion],
         tiles: Tiles::Marched,
         variant: None,
+        marches: false,
     },
     Pass {
         name: "reflect",
@@ -129,6 +137,7 @@ pub const PASSES: &[Pass] = &[
         writes: &[Binding::Reflected],
         tiles: Tiles::Marched,
         variant: None,
+        marches: true,
     },
     Pass {
         name: "composite",
@@ -144,6 +153,7 @@ pub const PASSES: &[Pass] = &[
         writes: &[Binding::Accum, Binding::Output],
         tiles: Tiles::Marched,
         variant: None,
+        marches: false,
     },
     Pass {
         name: "aov",
@@ -153,6 +163,7 @@ pub const PASSES: &[Pass] = &[
         writes: &[Binding::Albedo, Binding::Geometry],
         tiles: Tiles::All,
         variant: None,
+        marches: false,
     },
 ];
 
