@@ -68,6 +68,44 @@ fn every_scene_draws_the_same_with_its_empty_tiles_left_to_the_background() {
 }
 
 #[test]
+fn tiles_that_see_only_the_floor_draw_the_same_without_the_boxes_members() {
+    // Shapes standing on the floor and just above it, seen low and close
+    // (floor hits next to them, rays grazing past them); a twisted column,
+    // whose distance is divided by its stretch and may fall below its
+    // box's, is kept in the floor tiles' code. And the seed relaxed, whose
+    // relaxed steps are held back by the glow's distance (kept whole).
+    let low = common::scene(
+        "Scene(
+            camera: Orbit(target: (0, 0.3, 0), distance: 4, pitch: 0.12, speed: 0.3, fov: 70),
+            lights: [Point(position: Static((3, 5, 2)))],
+            effects: [Shadows(Soft(k: 16))],
+            march: (max_steps: 200, shadow_steps: 128),
+            root: Union([
+                Plane(normal: (0, 1, 0), offset: 0),
+                Translate(by: (0, 0.5, 0), of: Box(size: (0.5, 0.5, 0.5))),
+                Translate(by: (1.3, 0.305, 0.4), of: Sphere(radius: 0.3)),
+                Translate(by: (-1.2, 0.204, 0.6), of: RoundBox(size: (0.3, 0.2, 0.3), radius: 0.05)),
+                Translate(by: (-0.6, 0.8, -1.2), of: Twist(rate: 120, of: Box(size: (0.2, 0.8, 0.2)))),
+            ]),
+        )",
+    );
+    let mut relaxed = Scene::seed();
+    relaxed.file.march.method = marcher::scene::types::Method::Relaxed;
+    for (what, scene, left_out) in [("low", &low, 3), ("relaxed seed", &relaxed, 1)] {
+        assert_eq!(
+            marcher::scene::bounds::left_out_of_half_space_tiles(&scene.file).len(),
+            left_out,
+            "{what}"
+        );
+        for t in [0.0, 1.0, 2.5] {
+            let params = Params::from_scene(scene, t);
+            let (a, b, _) = both(scene, [160, 90], DEFAULT_WORKGROUP, &params);
+            assert_same(&format!("{what} at t = {t}"), &a, &b);
+        }
+    }
+}
+
+#[test]
 fn a_poster_part_another_workgroup_and_antialiasing_draw_the_same() {
     let mut scene = Scene::seed();
     // Four samples a pixel (the background pass writes each one's share).

@@ -23,9 +23,11 @@ pub struct Pass {
     pub writes: &'static [Binding],
     /// The workgroup tiles it is dispatched over.
     pub tiles: Tiles,
-    /// Which of its tiles run its variant instead: the pass built without
-    /// the box regions' ray tests (`SPANS_BOXES` 0), for tiles whose rays
-    /// the host found pass every box, where each test would find nothing.
+    /// Which of its tiles run its variant instead: the pass built for
+    /// tiles whose rays the host found pass every box (`SEES_BOXES` 0),
+    /// without the box regions' ray tests, which would find nothing there,
+    /// and without the members within boxes whose distance the scene's
+    /// code may leave out there (`bounds::left_out_of_half_space_tiles`).
     pub variant: Option<Variant>,
     /// Whether it marches rays (camera, shadow, reflected): the passes a
     /// marching method changes. The others (the background, occlusion's
@@ -152,7 +154,7 @@ pub const PASSES: &[Pass] = &[
         ],
         writes: &[Binding::Accum, Binding::Output],
         tiles: Tiles::Marched,
-        variant: None,
+        variant: Some(Variant::CameraRaysPassBoxes),
         marches: false,
     },
     Pass {
@@ -239,6 +241,8 @@ pub fn compile(scene: &Scene, instrumented: bool) -> Result<Vec<PassShader>> {
     };
     let names = pass_names(scene);
     let variants = has_variants(scene);
+    let leaves_members_out =
+        !crate::scene::bounds::left_out_of_half_space_tiles(&scene.file).is_empty();
     let results: Vec<_> = std::thread::scope(|s| {
         let handles: Vec<_> = names
             .iter()
@@ -246,10 +250,12 @@ pub fn compile(scene: &Scene, instrumented: bool) -> Result<Vec<PassShader>> {
                 s.spawn(move || {
                     let def = pass(name).expect("a pass of the table");
                     let spirv = scene.compile(def.shader, defines)?;
+                    // A pass that marches leaves out the boxes' ray tests,
+                    // one that does not only the members left out.
                     let variant = match def.variant {
-                        Some(_) if variants => {
+                        Some(_) if variants && (def.marches || leaves_members_out) => {
                             let mut d = defines.to_vec();
-                            d.push(("SPANS_BOXES", "0"));
+                            d.push(("SEES_BOXES", "0"));
                             Some(scene.compile(def.shader, &d)?)
                         }
                         _ => None,

@@ -10,8 +10,13 @@
 //!   with no glow: only the background pass runs on it, writing what the
 //!   passes would have;
 //! - a tile whose camera rays come near half-spaces only (a floor) gets
-//!   the primary pass's variant, built without the boxes' ray tests, which
-//!   would find nothing there;
+//!   the primary and composite passes' variants, built without the boxes'
+//!   ray tests, which would find nothing there, and without the members
+//!   within boxes whose distance holds outside them
+//!   (`scene::bounds::left_out_of_half_space_tiles`): every point those
+//!   passes evaluate there, a march step, a normal's tap or a hit, is
+//!   nearer a half-space than the margin, and such a member farther, so the
+//!   least distance and the surface are a half-space's either way;
 //! - and where also every shadow ray from where those rays can stop passes
 //!   every box, the shadow pass's variant, built the same way.
 //!
@@ -293,6 +298,16 @@ impl Rays {
         let footprint = f64::from(p.footprint_epsilon) * pixel;
         let hit_epsilon = f64::from(p.hit_epsilon);
         let shader = 2.0 * hit_epsilon.max(footprint * max_t) + 4.0 * far * SPACING;
+        // And the normal's taps (`estimateNormal`, march.glsl), at most h
+        // sqrt 3 from a hit, h the normal epsilon, the footprint's at the
+        // ray's end or two float spacings there: on a tile whose variant
+        // leaves out the members within boxes (codegen), every tap must
+        // still be nearer a half-space than any of them, so the boxes are
+        // kept a hit's tolerance and twice that reach farther.
+        let normal = f64::from(p.normal_epsilon)
+            .max(footprint * max_t)
+            .max(2.0 * far * SPACING);
+        let shader = shader + 2.0 * 3f64.sqrt() * normal;
         let largest = p
             .bounds
             .iter()
@@ -765,6 +780,30 @@ mod tests {
         assert_eq!(sorted(&p).marched, 0);
         p.max_distance = 16.0;
         assert!(sorted(&p).marched > 0);
+    }
+
+    #[test]
+    fn the_margin_keeps_every_normal_tap_nearer_a_half_space_than_a_box() {
+        // A hit within its tolerance of a floor, on a tile whose rays pass
+        // every box by the margin: a tap h sqrt 3 away (tetrahedral) is
+        // within tolerance + h sqrt 3 of the floor and more than margin -
+        // h sqrt 3 from any box, so where codegen leaves the boxes'
+        // members out the least distance is still the floor's.
+        for (hit, normal, relative) in [(1e-3, 1e-3, 0.0), (1e-3, 2e-2, 0.0), (1e-4, 1e-4, 1.0)] {
+            let mut p = params(cube([0.0, 0.0, -5.0], 0.25, false));
+            p.hit_epsilon = hit;
+            p.normal_epsilon = normal;
+            p.footprint_epsilon = relative;
+            let rays = Rays::of(&p, Sorting::default());
+            let footprint = f64::from(relative) * 2.0 / 64.0 * 10.0;
+            let tolerance = f64::from(hit).max(footprint);
+            let h = f64::from(normal).max(footprint);
+            assert!(
+                rays.margin >= tolerance + 2.0 * 3f64.sqrt() * h,
+                "{hit} {normal} {relative}: margin {}",
+                rays.margin
+            );
+        }
     }
 
     #[test]

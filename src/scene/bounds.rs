@@ -424,6 +424,111 @@ fn collect(
     Some(())
 }
 
+/// Whether a node's distance is at least the distance to its bounds
+/// wherever it is outside them: so at a point farther than `m` from its
+/// bounds it is more than `m` (exact distances, and the operators that
+/// keep that; not the estimates, the deformations divided by their
+/// stretch, nor the smooth and blended combinations, whose distances may
+/// fall below it). `false` where that is not known.
+pub fn exact_outside(node: &Node) -> bool {
+    match node {
+        // Exact distances (sdf.glsl), the Menger sponge's exact outside
+        // its box.
+        Node::Sphere { .. }
+        | Node::Box { .. }
+        | Node::RoundBox { .. }
+        | Node::BoxFrame { .. }
+        | Node::Torus { .. }
+        | Node::CappedTorus { .. }
+        | Node::CappedCylinder { .. }
+        | Node::Capsule { .. }
+        | Node::Cone { .. }
+        | Node::Octahedron { .. }
+        | Node::HexPrism { .. }
+        | Node::Menger { .. } => true,
+        // Bounds of unknown looseness, or none.
+        Node::Ellipsoid { .. }
+        | Node::Mandelbulb { .. }
+        | Node::Glsl { .. }
+        | Node::Ref(_)
+        | Node::Plane { .. }
+        | Node::Cylinder { .. } => false,
+        // The least of the members, each above its own bounds, so above
+        // their union's; a pick is one member a cell.
+        Node::Union(v) | Node::Pick(v) => v.iter().all(exact_outside),
+        // At least the first, whose bounds are the node's.
+        Node::Subtraction(v) => v.first().is_some_and(exact_outside),
+        // The child less the amount, the bounds grown by it (growing a
+        // box by r brings no point more than r nearer); a shell is at
+        // least its child less its thickness.
+        Node::Round { of, .. } | Node::Onion { of, .. } => exact_outside(of),
+        // Distances kept (or scaled with the bounds), and the bounds moved
+        // or turned with the shape (a turned box's box holds it); a bounded
+        // repetition's copy is at least as far as the nearest copy's box,
+        // and a mirrored point as far from the child's box as the point
+        // from the mirrored box.
+        Node::Translate { of, .. }
+        | Node::Rotate { of, .. }
+        | Node::Scale { of, .. }
+        | Node::RepeatBounded { of, .. }
+        | Node::Mirror { of, .. }
+        | Node::Material { of, .. }
+        | Node::Color { of, .. } => exact_outside(of),
+        // An intersection's bounds are the members' boxes' overlap, which
+        // can be farther than either member; the rest are divided by a
+        // stretch, blended, or not bounded.
+        Node::Intersection(_)
+        | Node::SmoothUnion { .. }
+        | Node::SmoothIntersection { .. }
+        | Node::SmoothSubtraction { .. }
+        | Node::Blend { .. }
+        | Node::Stretch { .. }
+        | Node::Twist { .. }
+        | Node::Bend { .. }
+        | Node::Displace { .. }
+        | Node::Repeat { .. }
+        | Node::Elongate { .. }
+        | Node::Polar { .. }
+        | Node::CellScale { .. } => false,
+    }
+}
+
+/// The members of the root's union that the passes' variants for tiles
+/// whose rays come near no box (`render::tiles`) leave out of their
+/// distance functions: those within boxes whose distance is exact outside
+/// them. On such a tile the march stays within a half-space's margin and
+/// every such member is beyond the box's, so the least distance is a
+/// half-space's, the same with or without them. None where a half-space
+/// glows (its glow is gathered beyond the margin), where the scene's rays
+/// are not cut to regions, or where no half-space would be left.
+pub fn left_out_of_half_space_tiles(scene: &SceneFile) -> Vec<&Node> {
+    let Some(regions) = marched_regions(scene) else {
+        return Vec::new();
+    };
+    if regions
+        .iter()
+        .any(|r| matches!(r, Region::HalfSpace { glows: true, .. }))
+    {
+        return Vec::new();
+    }
+    let Node::Union(members) = &scene.root else {
+        return Vec::new();
+    };
+    let boxed =
+        |n: &Node| regions_of(n).is_some_and(|r| r.iter().all(|r| matches!(r, Region::Box { .. })));
+    let (out, kept): (Vec<&Node>, Vec<&Node>) =
+        members.iter().partition(|n| boxed(n) && exact_outside(n));
+    if kept.is_empty() {
+        return Vec::new();
+    }
+    out
+}
+
+/// A member's regions, glowing or not.
+fn regions_of(node: &Node) -> Option<Vec<Region>> {
+    regions(node, &|_| false)
+}
+
 /// Whether a glowing material is anywhere in the subtree.
 fn contains_glow(node: &Node, glowing: &dyn Fn(&str) -> bool) -> bool {
     node.any(&mut |n| matches!(n, Node::Material { name, .. } if glowing(name)))
@@ -476,6 +581,42 @@ mod tests {
         );
         // Ten cells long: more than is worth unrolling.
         assert_eq!(copies_needed([1.0, 0.0, 0.0], bounds(&sphere(5.0))), None);
+    }
+
+    #[test]
+    fn floor_tiles_leave_out_the_members_whose_distance_holds_outside_their_boxes() {
+        let mut seed = crate::scene::Scene::seed().file;
+        let out = left_out_of_half_space_tiles(&seed);
+        assert_eq!(out.len(), 1);
+        assert!(matches!(out[0], Node::Material { name, .. } if name == "sponge"));
+        // Twisted, its distance divided by its stretch: kept.
+        let Node::Union(members) = &mut seed.root else {
+            panic!("the seed's root is a union")
+        };
+        let sponge = members.pop().unwrap();
+        members.push(Node::Twist {
+            rate: 90.0,
+            of: Box::new(sponge.clone()),
+        });
+        assert!(left_out_of_half_space_tiles(&seed).is_empty());
+        // A glowing floor's glow reaches past the margin; plain sphere
+        // tracing cuts no rays.
+        let Node::Union(members) = &mut seed.root else {
+            unreachable!()
+        };
+        members.pop();
+        members.push(sponge);
+        seed.materials.get_mut("ground").unwrap().glow = true;
+        assert!(left_out_of_half_space_tiles(&seed).is_empty());
+        seed.materials.get_mut("ground").unwrap().glow = false;
+        assert_eq!(left_out_of_half_space_tiles(&seed).len(), 1);
+        seed.march.method = Method::Plain;
+        assert!(left_out_of_half_space_tiles(&seed).is_empty());
+        assert!(!exact_outside(&Node::Intersection(vec![sphere(1.0)])));
+        assert!(exact_outside(&Node::Round {
+            radius: 0.1,
+            of: Box::new(sphere(1.0))
+        }));
     }
 
     #[test]

@@ -141,6 +141,8 @@ struct Gen<'a> {
     /// The cell index (a vec3 expression) of the nearest repetition above
     /// the node being emitted, for `Pick`.
     cell: Option<String>,
+    /// Members of the root's union left out (`left_out_of_half_space_tiles`).
+    leave_out: &'a [&'a Node],
 }
 
 impl Gen<'_> {
@@ -753,8 +755,12 @@ impl Gen<'_> {
         inherited: Glow,
         op: Fold,
     ) -> (usize, Option<String>) {
-        let kids: Vec<(usize, Option<String>)> =
-            v.iter().map(|n| self.node(n, p, inherited)).collect();
+        let leave_out = self.leave_out;
+        let kids: Vec<(usize, Option<String>)> = v
+            .iter()
+            .filter(|n| !leave_out.iter().any(|l| std::ptr::eq(*l, *n)))
+            .map(|n| self.node(n, p, inherited))
+            .collect();
         self.fold_kids(k, &kids, op)
     }
 
@@ -814,8 +820,12 @@ impl Gen<'_> {
         op: &str,
         radius: f32,
     ) -> (usize, Option<String>) {
-        let kids: Vec<(usize, Option<String>)> =
-            v.iter().map(|n| self.node(n, p, inherited)).collect();
+        let leave_out = self.leave_out;
+        let kids: Vec<(usize, Option<String>)> = v
+            .iter()
+            .filter(|n| !leave_out.iter().any(|l| std::ptr::eq(*l, *n)))
+            .map(|n| self.node(n, p, inherited))
+            .collect();
         let (first, _) = kids[0];
         self.line(&format!("float d{k} = d{first};"));
         if self.surfaces {
@@ -902,7 +912,7 @@ fn material_fn(index: usize, m: &Material) -> String {
 /// shadow.
 fn spans_fn(regions: &[bounds::Region]) -> String {
     let mut f = String::from(
-        "#ifndef SPANS_BOXES\n#define SPANS_BOXES 1\n#endif\n\n\
+        "#ifndef SEES_BOXES\n#define SEES_BOXES 1\n#endif\n\n\
          // Each top-level region's stretch of ro + t rd; glowing ones within `glow` more.\n\
          void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {\n    \
          vec3 inv = inverseDirection(rd);\n",
@@ -917,7 +927,7 @@ fn spans_fn(regions: &[bounds::Region]) -> String {
             // (None in a pass's variant for tiles whose rays are known on
             // the host to pass every box: render::tiles.)
             bounds::Region::Box { .. } => format!(
-                "#if SPANS_BOXES\n    spans[{i}] = boxSpan(P.bounds[{i}], ro, inv, {margin});\n\
+                "#if SEES_BOXES\n    spans[{i}] = boxSpan(P.bounds[{i}], ro, inv, {margin});\n\
                  #else\n    spans[{i}] = vec2(1.0, 0.0);\n#endif"
             ),
             bounds::Region::HalfSpace { .. } => {
@@ -971,7 +981,7 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
 
     let root_glow = Glow::None;
     let frame = Frame::of(&scene.root);
-    let body = |surfaces: bool, glow: bool| {
+    let body = |surfaces: bool, glow: bool, leave_out: &[&Node]| {
         let mut g = Gen {
             inputs,
             frame: &frame,
@@ -982,29 +992,49 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
             surfaces,
             glow,
             cell: None,
+            leave_out,
         };
         let (k, gl) = g.node(&scene.root, "p0", root_glow);
         (g.out, k, gl)
     };
-
-    let (code, k, _) = body(false, false);
-    let _ = write!(
-        src,
-        "float mapD(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return d{k};\n}}\n\n"
-    );
-
-    let (code, k, gl) = body(false, true);
-    let glow = gl.unwrap_or_else(|| "1e30".into());
-    let _ = write!(
-        src,
-        "// (distance, distance to glowing surfaces)\nvec2 mapDG(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return vec2(d{k}, {glow});\n}}\n\n"
-    );
-
-    let (code, k, _) = body(true, false);
-    let _ = write!(
-        src,
-        "SceneHit mapM(vec3 p0) {{\n    EVAL_COUNT();\n    vec3 pw0 = p0 + P.anchor;\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? noSurface() : s{k});\n}}\n\n#endif\n"
-    );
+    let map_d = |leave_out: &[&Node]| {
+        let (code, k, _) = body(false, false, leave_out);
+        format!("float mapD(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return d{k};\n}}\n\n")
+    };
+    let map_dg = |leave_out: &[&Node]| {
+        let (code, k, gl) = body(false, true, leave_out);
+        let glow = gl.unwrap_or_else(|| "1e30".into());
+        format!(
+            "// (distance, distance to glowing surfaces)\nvec2 mapDG(vec3 p0) {{\n    EVAL_COUNT();\n{code}    return vec2(d{k}, {glow});\n}}\n\n"
+        )
+    };
+    let map_m = |leave_out: &[&Node]| {
+        let (code, k, _) = body(true, false, leave_out);
+        format!(
+            "SceneHit mapM(vec3 p0) {{\n    EVAL_COUNT();\n    vec3 pw0 = p0 + P.anchor;\n{code}    return SceneHit(d{k}, t{k}, s{k}.id < 0.0 ? noSurface() : s{k});\n}}\n\n"
+        )
+    };
+    let left_out = bounds::left_out_of_half_space_tiles(scene);
+    let whole = [map_d(&[]), map_dg(&[]), map_m(&[])].concat();
+    if left_out.is_empty() {
+        src.push_str(&whole);
+    } else {
+        // A relaxed step is held back short of a glow by the glowing
+        // surfaces' distance, which the members left out would give.
+        let _ = write!(
+            src,
+            "// On tiles whose rays come near no box (the passes' variants,\n\
+             // SEES_BOXES 0: render::tiles), the members within boxes are left out:\n\
+             // there the least distance is a half-space's with them or without\n\
+             // (scene::bounds::left_out_of_half_space_tiles).\n\
+             #if SEES_BOXES\n{whole}#else\n{}#if RELAX && GLOW\n{}#else\n{}#endif\n{}#endif\n",
+            map_d(&left_out),
+            map_dg(&[]),
+            map_dg(&left_out),
+            map_m(&left_out),
+        );
+    }
+    src.push_str("#endif\n");
     Generated {
         source: src,
         user_files,
