@@ -465,13 +465,16 @@ pub fn exact_outside(node: &Node) -> bool {
         // Distances kept (or scaled with the bounds), and the bounds moved
         // or turned with the shape (a turned box's box holds it); a bounded
         // repetition's copy is at least as far as the nearest copy's box,
-        // and a mirrored point as far from the child's box as the point
-        // from the mirrored box.
+        // a mirrored point as far from the child's box as the point from
+        // the mirrored box, and a point turned into its sector as far from
+        // the child's box as the point from that copy's, which the
+        // cylinder of every copy holds.
         Node::Translate { of, .. }
         | Node::Rotate { of, .. }
         | Node::Scale { of, .. }
         | Node::RepeatBounded { of, .. }
         | Node::Mirror { of, .. }
+        | Node::Polar { of, .. }
         | Node::Material { of, .. }
         | Node::Color { of, .. } => exact_outside(of),
         // An intersection's bounds are the members' boxes' overlap, which
@@ -488,7 +491,6 @@ pub fn exact_outside(node: &Node) -> bool {
         | Node::Displace { .. }
         | Node::Repeat { .. }
         | Node::Elongate { .. }
-        | Node::Polar { .. }
         | Node::CellScale { .. } => false,
     }
 }
@@ -616,6 +618,16 @@ mod tests {
         assert!(exact_outside(&Node::Round {
             radius: 0.1,
             of: Box::new(sphere(1.0))
+        }));
+        assert!(exact_outside(&Node::Polar {
+            count: 5,
+            of: Box::new(sphere(1.0))
+        }));
+        assert!(!exact_outside(&Node::Polar {
+            count: 5,
+            of: Box::new(Node::Ellipsoid {
+                radii: [1.0, 2.0, 1.0]
+            })
         }));
     }
 
