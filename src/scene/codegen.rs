@@ -747,6 +747,15 @@ impl Gen<'_> {
         (k, any_glow.then(|| format!("g{k}")))
     }
 
+    /// Emits the children of a combination, less those left out.
+    fn kids(&mut self, v: &[Node], p: &str, inherited: Glow) -> Vec<(usize, Option<String>)> {
+        let leave_out = self.leave_out;
+        v.iter()
+            .filter(|n| !leave_out.iter().any(|l| std::ptr::eq(*l, *n)))
+            .map(|n| self.node(n, p, inherited))
+            .collect()
+    }
+
     fn fold(
         &mut self,
         k: usize,
@@ -755,12 +764,7 @@ impl Gen<'_> {
         inherited: Glow,
         op: Fold,
     ) -> (usize, Option<String>) {
-        let leave_out = self.leave_out;
-        let kids: Vec<(usize, Option<String>)> = v
-            .iter()
-            .filter(|n| !leave_out.iter().any(|l| std::ptr::eq(*l, *n)))
-            .map(|n| self.node(n, p, inherited))
-            .collect();
+        let kids = self.kids(v, p, inherited);
         self.fold_kids(k, &kids, op)
     }
 
@@ -820,12 +824,7 @@ impl Gen<'_> {
         op: &str,
         radius: f32,
     ) -> (usize, Option<String>) {
-        let leave_out = self.leave_out;
-        let kids: Vec<(usize, Option<String>)> = v
-            .iter()
-            .filter(|n| !leave_out.iter().any(|l| std::ptr::eq(*l, *n)))
-            .map(|n| self.node(n, p, inherited))
-            .collect();
+        let kids = self.kids(v, p, inherited);
         let (first, _) = kids[0];
         self.line(&format!("float d{k} = d{first};"));
         if self.surfaces {
