@@ -38,6 +38,11 @@ impl Xvfb {
                 screen,
                 "-nolisten",
                 "tcp",
+                // No reset when the last client leaves: the xdotool calls
+                // that look for the window each connect and go, and a
+                // viewer connecting while the server reset after one found
+                // no display (once in a full run, on two loaded cores).
+                "-noreset",
             ])
             .stdout(Stdio::piped())
             .stderr(Stdio::null())
