@@ -14,7 +14,7 @@ cargo build --release -q
 bin=$PWD/target/release/marcher
 if [ -z "${DISPLAY:-}" ] && [ -z "${WAYLAND_DISPLAY:-}" ]; then
   export DISPLAY=:97
-  Xvfb "$DISPLAY" -screen 0 "$((w + 64))x$((h + 64))x24" >/dev/null 2>&1 &
+  Xvfb "$DISPLAY" -screen 0 "$((w + 64))x$((h + 64))x24" -noreset >/dev/null 2>&1 &
   xvfb=$!
   trap 'kill $xvfb' EXIT
   sleep 1
