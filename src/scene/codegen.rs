@@ -1014,7 +1014,8 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
         )
     };
     let left_out = bounds::left_out_of_half_space_tiles(scene);
-    let whole = [map_d(&[]), map_dg(&[]), map_m(&[])].concat();
+    let whole_dg = map_dg(&[]);
+    let whole = [map_d(&[]), whole_dg.clone(), map_m(&[])].concat();
     if left_out.is_empty() {
         src.push_str(&whole);
     } else {
@@ -1028,7 +1029,7 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
              // (scene::bounds::left_out_of_half_space_tiles).\n\
              #if SEES_BOXES\n{whole}#else\n{}#if RELAX && GLOW\n{}#else\n{}#endif\n{}#endif\n",
             map_d(&left_out),
-            map_dg(&[]),
+            whole_dg,
             map_dg(&left_out),
             map_m(&left_out),
         );
