@@ -3,6 +3,7 @@
 //! fall in each run. `cargo run --release --example sort_tiles`.
 
 use marcher::render::tiles::TileList;
+use marcher::render::FromScene;
 use marcher::render::{CompiledScene, Params, DEFAULT_WORKGROUP};
 use marcher::scene::Scene;
 

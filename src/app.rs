@@ -1,5 +1,6 @@
 //! The commands, run on a parsed and validated configuration.
 
+use crate::render::FromScene;
 use crate::render::Params;
 use anyhow::{Context as _, Result};
 
@@ -254,16 +255,16 @@ fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> 
         scene = scene.without_effect(*effect);
     }
     let device = Device::open(selector)?;
-    check_extent(&device, opts.width, opts.height).map_err(bad_input)?;
+    check_extent(&device, opts.at.width, opts.at.height).map_err(bad_input)?;
     for wg in &opts.workgroup {
         check_workgroup(&device, *wg).map_err(bad_input)?;
     }
     let mut profiles = Vec::new();
     for wg in &opts.workgroup {
         let cfg = crate::profile::ProfileConfig {
-            width: opts.width,
-            height: opts.height,
-            time: opts.time,
+            width: opts.at.width,
+            height: opts.at.height,
+            time: opts.at.time,
             frames: opts.frames,
             warmup: opts.warmup,
             workgroup: *wg,
@@ -378,16 +379,16 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
             output::check_writable(f, opts.force)?;
         }
     }
-    let device = timed_device(selector, opts.width, opts.height, "a sweep")?;
+    let device = timed_device(selector, opts.at.width, opts.at.height, "a sweep")?;
     std::fs::create_dir_all(&opts.out)
         .with_context(|| format!("making the folder `{}`", opts.out.display()))?;
     // Ctrl-C finishes the row at hand and keeps the rows done.
     crate::interrupt::install();
 
     let cfg = sweep::SweepConfig {
-        width: opts.width,
-        height: opts.height,
-        time: opts.time,
+        width: opts.at.width,
+        height: opts.at.height,
+        time: opts.at.time,
         frames: opts.frames,
         knobs,
     };
@@ -437,8 +438,8 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
     let title = format!(
         "{}: GPU time against error, {}x{} on {}",
         scene.path.display(),
-        opts.width,
-        opts.height,
+        opts.at.width,
+        opts.at.height,
         device.adapter.name
     );
     write_text(&files[0], &sweep::csv(&rows), opts.force)?;

@@ -15,6 +15,7 @@
 //! - `stability`: the eye moved by 1e-4 of its distance to what it looks at
 //!   changes the hit or miss of few pixels.
 
+use crate::render::FromScene;
 use std::sync::Arc;
 
 use anyhow::Result;

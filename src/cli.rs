@@ -7,8 +7,9 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 
 use crate::error::bad_input;
+use crate::job::{RenderConfig, Shard};
 use crate::output;
-use crate::profile::sweep::{Kind, Knob, Value};
+use crate::profile::knob::{Knob, Value};
 use crate::view::PresentPath;
 use crate::vulkan::DeviceSelector;
 
@@ -36,7 +37,7 @@ pub enum Command {
     Join(JoinOpts),
     /// List the Vulkan devices with their type, API version and timestamp support.
     Devices,
-    /// Render every scene in a folder to a thumbnail each (the README's gallery).
+    /// Render every scene in a folder to a thumbnail each (docs/gallery.md).
     Gallery(GalleryOpts),
     /// Open a scene in a window with a control panel (borderless fullscreen unless --windowed).
     View(ViewOpts),
@@ -56,13 +57,8 @@ pub enum Command {
 pub struct CheckOpts {
     /// Scene file (RON); the built-in seed scene when absent.
     pub scene: Option<PathBuf>,
-    #[arg(long, default_value_t = 320, allow_negative_numbers = true)]
-    pub width: u32,
-    #[arg(long, default_value_t = 180, allow_negative_numbers = true)]
-    pub height: u32,
-    /// Scene time in seconds.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub time: f32,
+    #[command(flatten)]
+    pub at: At<320, 180>,
     /// Print JSON instead of lines.
     #[arg(long)]
     pub json: bool,
@@ -70,11 +66,11 @@ pub struct CheckOpts {
 
 impl CheckOpts {
     pub fn config(&self) -> Result<crate::check::CheckConfig> {
-        size_and_time(self.width, self.height, self.time)?;
+        self.at.check()?;
         Ok(crate::check::CheckConfig {
-            width: self.width,
-            height: self.height,
-            time: self.time,
+            width: self.at.width,
+            height: self.at.height,
+            time: self.at.time,
         })
     }
 }
@@ -207,13 +203,8 @@ impl ViewOpts {
 pub struct ProfileOpts {
     /// Scene file (RON); the built-in seed scene when absent.
     pub scene: Option<PathBuf>,
-    #[arg(long, default_value_t = 640, allow_negative_numbers = true)]
-    pub width: u32,
-    #[arg(long, default_value_t = 360, allow_negative_numbers = true)]
-    pub height: u32,
-    /// Scene time in seconds (every frame renders the same instant).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub time: f32,
+    #[command(flatten)]
+    pub at: At<640, 360>,
     /// Timed frames.
     #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
     pub frames: u32,
@@ -235,12 +226,8 @@ pub struct ProfileOpts {
 pub struct BenchOpts {
     /// Scene files (RON); the seed and scenes/{blend,fractal,infinite,mirrors}.ron when absent.
     pub scenes: Vec<PathBuf>,
-    #[arg(long, default_value_t = 640, allow_negative_numbers = true)]
-    pub width: u32,
-    #[arg(long, default_value_t = 360, allow_negative_numbers = true)]
-    pub height: u32,
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub time: f32,
+    #[command(flatten)]
+    pub at: At<640, 360>,
     /// Timed frames per method in each round.
     #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub frames: u32,
@@ -254,15 +241,15 @@ pub struct BenchOpts {
 
 impl BenchOpts {
     pub fn config(&self) -> Result<crate::profile::bench::BenchConfig> {
-        size_and_time(self.width, self.height, self.time)?;
+        self.at.check()?;
         if self.frames == 0 || self.rounds == 0 {
             return Err(bad_input("--frames and --rounds must be at least 1"));
         }
         at_most_timed("--frames", u64::from(self.frames) * u64::from(self.rounds))?;
         Ok(crate::profile::bench::BenchConfig {
-            width: self.width,
-            height: self.height,
-            time: self.time,
+            width: self.at.width,
+            height: self.at.height,
+            time: self.at.time,
             frames: self.frames,
             rounds: self.rounds,
             workgroup: crate::render::DEFAULT_WORKGROUP,
@@ -277,12 +264,8 @@ pub struct SweepOpts {
     /// Folder for sweep.csv, sweep.md and sweep.png (made if missing).
     #[arg(short, long, default_value = "sweep")]
     pub out: PathBuf,
-    #[arg(long, default_value_t = 320, allow_negative_numbers = true)]
-    pub width: u32,
-    #[arg(long, default_value_t = 180, allow_negative_numbers = true)]
-    pub height: u32,
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub time: f32,
+    #[command(flatten)]
+    pub at: At<320, 180>,
     /// Timed frames per setting (the median is reported).
     #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub frames: u32,
@@ -308,13 +291,8 @@ pub struct GalleryOpts {
     /// Folder the thumbnails go to, as NAME.png.
     #[arg(short, long, default_value = "docs/gallery")]
     pub out: PathBuf,
-    #[arg(long, default_value_t = 320, allow_negative_numbers = true)]
-    pub width: u32,
-    #[arg(long, default_value_t = 180, allow_negative_numbers = true)]
-    pub height: u32,
-    /// Scene time in seconds.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub time: f32,
+    #[command(flatten)]
+    pub at: At<320, 180>,
     /// Overwrite existing thumbnails.
     #[arg(long)]
     pub force: bool,
@@ -332,7 +310,7 @@ pub struct GalleryConfig {
 
 impl GalleryOpts {
     pub fn into_config(self) -> Result<GalleryConfig> {
-        size_and_time(self.width, self.height, self.time)?;
+        self.at.check()?;
         let entries = std::fs::read_dir(&self.scenes).map_err(|e| {
             bad_input(format!(
                 "cannot read the scene folder `{}`: {e}",
@@ -362,9 +340,9 @@ impl GalleryOpts {
             jobs.push((scene, out));
         }
         Ok(GalleryConfig {
-            width: self.width,
-            height: self.height,
-            time: self.time,
+            width: self.at.width,
+            height: self.at.height,
+            time: self.at.time,
             force: self.force,
             jobs,
         })
@@ -379,15 +357,8 @@ pub struct RenderOpts {
     /// ...), or a clip: .gif (encoded here), .mp4 or .webm (through ffmpeg).
     #[arg(short, long, default_value = "frame.png")]
     pub output: PathBuf,
-    /// Image width in pixels.
-    #[arg(long, default_value_t = 1280, allow_negative_numbers = true)]
-    pub width: u32,
-    /// Image height in pixels.
-    #[arg(long, default_value_t = 720, allow_negative_numbers = true)]
-    pub height: u32,
-    /// Scene time in seconds (of the first frame, with a sequence).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub time: f32,
+    #[command(flatten)]
+    pub at: At<1280, 720>,
     /// Render a sequence of this many frames.
     #[arg(long, allow_negative_numbers = true, conflicts_with_all = ["seconds", "looped"])]
     pub frames: Option<u32>,
@@ -420,7 +391,7 @@ pub struct RenderOpts {
     /// `depth` (linear depth along the view, inf where rays miss), `normal` (world-space unit
     /// normal, 0 where they miss), `albedo` (base colour, alpha 0 where they miss).
     #[arg(long, value_delimiter = ',', value_enum)]
-    pub aov: Vec<crate::render::aov::Aov>,
+    pub aov: Vec<crate::aov::Aov>,
     /// Compute workgroup size, WIDTHxHEIGHT.
     #[arg(long, default_value = "8x8", value_parser = parse_workgroup)]
     pub workgroup: [u32; 2],
@@ -432,18 +403,6 @@ pub struct RenderOpts {
 }
 
 /// Frames whose index is `index` modulo `count`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Shard {
-    pub index: u32,
-    pub count: u32,
-}
-
-impl Shard {
-    pub fn takes(self, frame: u32) -> bool {
-        frame % self.count == self.index
-    }
-}
-
 fn parse_shard(s: &str) -> Result<Shard, String> {
     let bad = || format!("`{s}` is not a shard; write I/N with 0 <= I < N, such as 3/8");
     let (i, n) = s.split_once('/').ok_or_else(bad)?;
@@ -509,81 +468,12 @@ fn parse_workgroup(s: &str) -> Result<[u32; 2], String> {
     Ok([x, y])
 }
 
-/// A render job, checked as far as it can be without a device.
-#[derive(Clone, Debug)]
-pub struct RenderConfig {
-    pub width: u32,
-    pub height: u32,
-    pub workgroup: [u32; 2],
-    pub force: bool,
-    /// The output file, or the base name of a sequence's files.
-    pub output: PathBuf,
-    pub format: crate::clip::Format,
-    /// The first frame's time.
-    pub time: f32,
-    /// The time from one frame to the next (1/fps, or a period over the
-    /// frames of a loop).
-    pub step: f64,
-    /// A sequence (PNG files, or a clip) of this many frames; one frame at
-    /// `output` when `None`.
-    pub sequence: Option<u32>,
-    pub resume: bool,
-    pub shard: Option<Shard>,
-    pub tile: Option<u32>,
-    pub aov: Vec<crate::render::aov::Aov>,
-    pub debug: Option<crate::scene::types::DebugView>,
-    /// The frames of this job whose files are there already (found by the
-    /// early check; a resumed sequence keeps the whole ones).
-    pub existing: Vec<u32>,
-}
-
-impl RenderConfig {
-    /// How many frames the whole sequence has (a shard renders some).
-    pub fn frame_count(&self) -> u32 {
-        self.sequence.unwrap_or(1)
-    }
-
-    /// The frames this job renders, in order: all, or its shard's.
-    pub fn frames(&self) -> impl Iterator<Item = u32> + '_ {
-        let (first, step) = self.shard.map_or((0, 1), |s| (s.index, s.count));
-        (first..self.frame_count()).step_by(step as usize)
-    }
-
-    /// How many frames `frames` gives.
-    pub fn frames_in_job(&self) -> u32 {
-        let (first, step) = self.shard.map_or((0, 1), |s| (s.index, s.count));
-        self.frame_count().saturating_sub(first).div_ceil(step)
-    }
-
-    /// The clip's frames a second.
-    pub fn fps(&self) -> f64 {
-        1.0 / self.step
-    }
-
-    /// Frame `i`'s time and file (computed as they are needed: a sequence
-    /// of billions of frames allocates nothing up front). A clip's frames
-    /// all go to the one file.
-    pub fn frame(&self, i: u32) -> (f32, PathBuf) {
-        match self.sequence {
-            None => (self.time, self.output.clone()),
-            Some(_) => (
-                (f64::from(self.time) + f64::from(i) * self.step) as f32,
-                if self.format.is_clip() {
-                    self.output.clone()
-                } else {
-                    output::sequence_path(&self.output, i)
-                },
-            ),
-        }
-    }
-}
-
 impl RenderOpts {
     /// Checks the flags against each other and the scene (whose period a
     /// loop needs), and that the output can be written.
     pub fn into_config(self, scene: &crate::scene::Scene) -> Result<RenderConfig> {
         use crate::clip::Format;
-        size_and_time(self.width, self.height, self.time)?;
+        self.at.check()?;
         if !(self.fps.is_finite() && self.fps > 0.0) {
             return Err(bad_input(format!(
                 "--fps {} must be a positive number",
@@ -662,13 +552,13 @@ impl RenderOpts {
             ));
         }
         let mut config = RenderConfig {
-            width: self.width,
-            height: self.height,
+            width: self.at.width,
+            height: self.at.height,
             workgroup: self.workgroup,
             force: self.force,
             output: self.output,
             format,
-            time: self.time,
+            time: self.at.time,
             step,
             sequence,
             resume: self.resume,
@@ -728,6 +618,28 @@ fn at_most_timed(flag: &str, n: u64) -> Result<()> {
     Ok(())
 }
 
+/// The image size and the scene time a command renders at, with the
+/// command's own default size.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct At<const W: u32, const H: u32> {
+    /// Image width in pixels.
+    #[arg(long, default_value_t = W, allow_negative_numbers = true)]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = H, allow_negative_numbers = true)]
+    pub height: u32,
+    /// Scene time in seconds (of the first frame, with a sequence).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub time: f32,
+}
+
+impl<const W: u32, const H: u32> At<W, H> {
+    /// Refuses an empty image or a time that is not a number.
+    pub fn check(&self) -> Result<()> {
+        size_and_time(self.width, self.height, self.time)
+    }
+}
+
 fn size_and_time(width: u32, height: u32, time: f32) -> Result<()> {
     if width == 0 || height == 0 {
         return Err(bad_input(format!(
@@ -742,7 +654,7 @@ fn size_and_time(width: u32, height: u32, time: f32) -> Result<()> {
 
 impl ProfileOpts {
     pub fn check(&self) -> Result<()> {
-        size_and_time(self.width, self.height, self.time)?;
+        self.at.check()?;
         if self.frames == 0 {
             return Err(bad_input("--frames must be at least 1"));
         }
@@ -755,188 +667,16 @@ impl ProfileOpts {
     }
 }
 
-/// The knob named, or a list of the valid names.
-fn knob_named(name: &str) -> Result<Knob> {
-    Knob::named(name).ok_or_else(|| {
-        let names: Vec<&str> = Knob::ALL.iter().map(|k| k.name()).collect();
-        bad_input(format!(
-            "there is no knob `{}`; the knobs are {}",
-            crate::scene::source::shown(name),
-            names.join(", ")
-        ))
-    })
-}
-
-fn parse_number(knob: Knob, s: &str) -> Result<f64> {
-    let knob = knob.name();
-    let v: f64 = s
-        .trim()
-        .parse()
-        .map_err(|_| bad_input(format!("`{s}` is not a number (for {knob})")))?;
-    if !v.is_finite() || v <= 0.0 {
-        return Err(bad_input(format!("{knob}: {s} must be a positive number")));
-    }
-    Ok(v)
-}
-
-/// `KNOB=...` split, with the knob checked.
-fn knob_arg<'a>(arg: &'a str, flag: &str) -> Result<(Knob, &'a str)> {
-    let (k, v) = arg
-        .split_once('=')
-        .ok_or_else(|| bad_input(format!("{flag} `{arg}`: write KNOB=...")))?;
-    Ok((knob_named(k.trim())?, v))
-}
-
-/// One of a named value's names (`Forward`, `Hard`, ...), or the list.
-fn named_value<T: clap::ValueEnum + std::fmt::Debug>(
-    knob: Knob,
-    item: &str,
-    what: &str,
-) -> Result<T> {
-    T::from_str(item, false).map_err(|_| {
-        let names: Vec<String> = T::value_variants()
-            .iter()
-            .map(|v| format!("{v:?}"))
-            .collect();
-        bad_input(format!(
-            "{}: `{}` is not {what}; they are {}",
-            knob.name(),
-            crate::scene::source::shown(item),
-            names.join(", ")
-        ))
-    })
-}
-
-/// The values a `--values` argument names (numbers, or the names of a
-/// normal estimator or shadow method).
-pub fn parse_values(arg: &str) -> Result<(Knob, Vec<Value>)> {
-    let (knob, list) = knob_arg(arg, "--values")?;
-    let mut out = Vec::new();
-    for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        out.push(match knob.kind() {
-            Kind::NormalEstimator => Value::Normal(named_value(knob, item, "an estimator")?),
-            Kind::ShadowMethod => Value::Shadow(named_value(knob, item, "a method")?),
-            Kind::MarchMethod => Value::Method(named_value(knob, item, "a march method")?),
-            // Checked (whole numbers for counts) with the scene.
-            Kind::Number | Kind::Count => Value::Number(parse_number(knob, item)?),
-        });
-    }
-    if out.is_empty() {
-        return Err(bad_input(format!("--values {arg}: the list is empty")));
-    }
-    Ok((knob, out))
-}
-
-/// A `--range KNOB=LOW..HIGH`: six values spaced evenly on a log scale.
-pub fn parse_range(arg: &str) -> Result<(Knob, Vec<Value>)> {
-    let (knob, range) = knob_arg(arg, "--range")?;
-    let count = match knob.kind() {
-        Kind::NormalEstimator | Kind::ShadowMethod | Kind::MarchMethod => {
-            return Err(bad_input(format!(
-                "{} has no range; name its values with --values",
-                knob.name()
-            )))
-        }
-        Kind::Number => false,
-        Kind::Count => true,
-    };
-    let (lo, hi) = range
-        .split_once("..")
-        .ok_or_else(|| bad_input(format!("--range {arg}: write KNOB=LOW..HIGH")))?;
-    let (lo, hi) = (parse_number(knob, lo)?, parse_number(knob, hi)?);
-    if lo >= hi {
-        return Err(bad_input(format!(
-            "--range {arg}: the range is {} (LOW must be below HIGH)",
-            if lo == hi { "empty" } else { "inverted" }
-        )));
-    }
-    let mut v: Vec<f64> = (0..6)
-        .map(|i| lo * (hi / lo).powf(f64::from(i) / 5.0))
-        .collect();
-    if count {
-        v = v.iter().map(|x| x.round()).collect();
-        v.dedup();
-    }
-    Ok((knob, v.into_iter().map(Value::Number).collect()))
-}
-
 impl SweepOpts {
     /// The knobs and their values, checked against the scene.
     pub fn knobs(&self, scene: &crate::scene::Scene) -> Result<Vec<(Knob, Vec<Value>)>> {
-        size_and_time(self.width, self.height, self.time)?;
+        self.at.check()?;
         if self.frames == 0 {
             return Err(bad_input("--frames must be at least 1"));
         }
         at_most_timed("--frames", u64::from(self.frames))?;
-        let mut chosen: Vec<(Knob, Vec<Value>)> = Vec::new();
-        let mut explicit: Vec<Knob> = self.knobs.clone();
-        for a in &self.values {
-            let (k, v) = parse_values(a)?;
-            explicit.push(k);
-            chosen.push((k, v));
-        }
-        for a in &self.range {
-            let (k, v) = parse_range(a)?;
-            explicit.push(k);
-            chosen.push((k, v));
-        }
-        for k in &explicit {
-            if !k.applies(scene) {
-                return Err(bad_input(format!(
-                    "{} changes nothing in {} (it lists no effect or node that uses it)",
-                    k.name(),
-                    scene.path.display()
-                )));
-            }
-        }
-        let names: Vec<Knob> = if explicit.is_empty() {
-            Knob::ALL.into_iter().filter(|k| k.applies(scene)).collect()
-        } else {
-            let mut v: Vec<Knob> = Vec::new();
-            for k in explicit {
-                if !v.contains(&k) {
-                    v.push(k);
-                }
-            }
-            v
-        };
-        let knobs: Vec<(Knob, Vec<Value>)> = names
-            .into_iter()
-            .map(|k| {
-                let values = chosen
-                    .iter()
-                    .rev()
-                    .find(|(n, _)| *n == k)
-                    .map(|(_, v)| v.clone())
-                    .unwrap_or_else(|| k.default_values(scene));
-                (k, values)
-            })
-            .collect();
-        // Every value passes the checks a scene file's value passes.
-        for (k, values) in &knobs {
-            for v in values {
-                check_knob_value(scene, *k, v)?;
-            }
-        }
-        Ok(knobs)
+        crate::profile::knob::choose(scene, &self.knobs, &self.values, &self.range)
     }
-}
-
-/// A sweep value is refused as the same value in a scene file would be
-/// (and a count must be a whole number).
-fn check_knob_value(scene: &crate::scene::Scene, knob: Knob, value: &Value) -> Result<()> {
-    if let (Kind::Count, Value::Number(n)) = (knob.kind(), value) {
-        if n.fract() != 0.0 || !n.is_finite() {
-            let k = knob.name();
-            return Err(bad_input(format!(
-                "{k}={n}: {k} is a count; give a whole number"
-            )));
-        }
-    }
-    let applied = knob.apply(scene, *value);
-    crate::scene::validate::validate(&applied.file, "", &scene.path)
-        .map(|_| ())
-        .map_err(|e| bad_input(format!("{}={value}: {}", knob.name(), e.message)))
 }
 
 #[cfg(test)]

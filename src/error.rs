@@ -15,6 +15,8 @@ pub fn bad_input(message: impl Into<String>) -> anyhow::Error {
 pub fn is_bad_input(error: &anyhow::Error) -> bool {
     error.chain().any(|e| {
         e.is::<BadInput>()
+            || e.downcast_ref::<crate::scene::CompileError>()
+                .is_some_and(|c| c.in_user_file)
             || matches!(
                 e.downcast_ref::<crate::vulkan::VkError>(),
                 Some(crate::vulkan::VkError::NoSuchDevice(_))

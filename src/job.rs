@@ -4,20 +4,103 @@
 //! compositing passes beside them, a progress bar, and Ctrl-C honoured
 //! between frames and tiles.
 
+use crate::render::FromScene;
 use std::collections::BTreeSet;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context as _, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::cli::RenderConfig;
+use crate::aov::Buffers;
 use crate::clip::Clip;
 use crate::error::bad_input;
 use crate::output;
-use crate::render::aov::Buffers;
 use crate::render::params::Params;
 use crate::render::{Renderer, Tally};
 use crate::scene::Scene;
+
+/// Shard `index` of `count`: frames index, index + count, ... of a
+/// sequence (`render --shard I/N`, a farm's job array).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: u32,
+    pub count: u32,
+}
+
+impl Shard {
+    pub fn takes(self, frame: u32) -> bool {
+        frame % self.count == self.index
+    }
+}
+
+/// A render job, checked as far as it can be without a device.
+#[derive(Clone, Debug)]
+pub struct RenderConfig {
+    pub width: u32,
+    pub height: u32,
+    pub workgroup: [u32; 2],
+    pub force: bool,
+    /// The output file, or the base name of a sequence's files.
+    pub output: PathBuf,
+    pub format: crate::clip::Format,
+    /// The first frame's time.
+    pub time: f32,
+    /// The time from one frame to the next (1/fps, or a period over the
+    /// frames of a loop).
+    pub step: f64,
+    /// A sequence (PNG files, or a clip) of this many frames; one frame at
+    /// `output` when `None`.
+    pub sequence: Option<u32>,
+    pub resume: bool,
+    pub shard: Option<Shard>,
+    pub tile: Option<u32>,
+    pub aov: Vec<crate::aov::Aov>,
+    pub debug: Option<crate::scene::types::DebugView>,
+    /// The frames of this job whose files are there already (found by the
+    /// early check; a resumed sequence keeps the whole ones).
+    pub existing: Vec<u32>,
+}
+
+impl RenderConfig {
+    /// How many frames the whole sequence has (a shard renders some).
+    pub fn frame_count(&self) -> u32 {
+        self.sequence.unwrap_or(1)
+    }
+
+    /// The frames this job renders, in order: all, or its shard's.
+    pub fn frames(&self) -> impl Iterator<Item = u32> + '_ {
+        let (first, step) = self.shard.map_or((0, 1), |s| (s.index, s.count));
+        (first..self.frame_count()).step_by(step as usize)
+    }
+
+    /// How many frames `frames` gives.
+    pub fn frames_in_job(&self) -> u32 {
+        let (first, step) = self.shard.map_or((0, 1), |s| (s.index, s.count));
+        self.frame_count().saturating_sub(first).div_ceil(step)
+    }
+
+    /// The clip's frames a second.
+    pub fn fps(&self) -> f64 {
+        1.0 / self.step
+    }
+
+    /// Frame `i`'s time and file (computed as they are needed: a sequence
+    /// of billions of frames allocates nothing up front). A clip's frames
+    /// all go to the one file.
+    pub fn frame(&self, i: u32) -> (f32, PathBuf) {
+        match self.sequence {
+            None => (self.time, self.output.clone()),
+            Some(_) => (
+                (f64::from(self.time) + f64::from(i) * self.step) as f32,
+                if self.format.is_clip() {
+                    self.output.clone()
+                } else {
+                    crate::output::sequence_path(&self.output, i)
+                },
+            ),
+        }
+    }
+}
 
 /// What a job's frames added up to.
 #[derive(Default)]

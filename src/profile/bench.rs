@@ -4,6 +4,7 @@
 //! per pass and in total, the distance evaluations per pixel, the error
 //! against the sweep's reference render, and the ratios fast / plain.
 
+use crate::render::FromScene;
 use std::sync::Arc;
 
 use anyhow::Result;

@@ -2,10 +2,12 @@
 //! each accuracy setting costs in time and leaves in error (`sweep`).
 
 pub mod bench;
+pub mod knob;
 pub mod metrics;
 pub mod plot;
 pub mod sweep;
 
+use crate::render::FromScene;
 use crate::render::Params;
 use std::sync::Arc;
 

@@ -3,15 +3,21 @@
 //! the renderer's passes write their image, which `present` blits to the
 //! swapchain under the egui panel.
 
+mod builds;
 mod camera;
 mod input;
 mod panel;
 mod present;
 mod reload;
+mod report;
+
+use crate::render::FromScene;
+use builds::{compile_if_changed, take_builds, watch_files, Builds};
+use report::{rss_kib, FrameTiming, Record, TIMING_SKIP, WARMUP_FRAMES};
 
 use crate::render::Params;
 use std::path::PathBuf;
-use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::mpsc::channel;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -25,7 +31,7 @@ use winit::raw_window_handle::HasDisplayHandle;
 use winit::window::{Fullscreen, Window, WindowId};
 
 use crate::error::bad_input;
-use crate::render::{CodeKey, CompiledScene, Renderer};
+use crate::render::{CompiledScene, Renderer};
 use crate::scene::Scene;
 use crate::vulkan::{Device, DeviceSelector, Instance, InstanceDesc, Surface};
 pub use camera::Mode as CameraMode;
@@ -101,13 +107,6 @@ struct App {
     error: Option<anyhow::Error>,
 }
 
-/// What a background compile (or reload) hands back.
-enum Built {
-    Code(std::result::Result<CompiledScene, String>),
-    Reloaded(Box<Scene>, CompiledScene),
-    ReloadFailed(String),
-}
-
 struct Running {
     // Drop order matters: everything on the device before the device, the
     // surface (inside the presenter) before the window.
@@ -138,52 +137,12 @@ struct Screen {
     screenshot_requested: bool,
 }
 
-/// The code on screen and what is being built in the background: the
-/// panel's recompiles and the file watcher's reloads.
-struct Builds {
-    compiled: CompiledScene,
-    /// A compile or reload is running in the background.
-    compiling: bool,
-    tx: Sender<Built>,
-    rx: Receiver<Built>,
-    file_changes: Option<Receiver<()>>,
-    _watcher: Option<reload::Watcher>,
-    /// The last compile's or reload's error, shown in the panel.
-    error: Option<String>,
-    reloads: u32,
-    frames_since_reload: u32,
-}
-
 /// The camera and what drives it: keys held, the mouse dragged.
 struct Steering {
     camera: Camera,
     held: std::collections::HashSet<KeyCode>,
     dragging: bool,
     last_cursor: Option<(f64, f64)>,
-}
-
-/// What the frames took: the panel's statistics, `--report`'s timings and
-/// memory, the last view.
-struct Record {
-    stats: Stats,
-    /// Whether slow frames were said on stderr (once a run).
-    said_slow: bool,
-    last_instant: Instant,
-    frame: u64,
-    rss_after_warmup: Option<u64>,
-    /// With `--report`: what each frame after the first few took.
-    timings: Vec<FrameTiming>,
-    /// The view of the last frame drawn.
-    last_view: Option<crate::scene::motion::View>,
-}
-
-/// Milliseconds of one frame, for `--report`.
-struct FrameTiming {
-    /// From this frame's start to the next's: what the frame rate counts.
-    interval: f64,
-    render: f64,
-    blit: Option<f64>,
-    direct: bool,
 }
 
 /// The size to render a window at: `scale` of it, but no more pixels than
@@ -480,7 +439,7 @@ impl ApplicationHandler for App {
             // However the viewer ends (--frames, Esc, the window closed),
             // but not when it failed.
             if self.cfg.report && self.error.is_none() {
-                report(r);
+                report::print(r);
             }
             let _ = r.device.wait_idle();
         }
@@ -499,18 +458,6 @@ fn surface_lost(e: &anyhow::Error) -> bool {
     })
 }
 
-/// Resident memory of this process, in KiB (Linux).
-fn rss_kib() -> Option<u64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmRSS:"))?;
-    line.split_whitespace().nth(1)?.parse().ok()
-}
-
-/// Frames after which resident memory counts as warmed up.
-const WARMUP_FRAMES: u64 = 300;
-/// Frames left out of `--report`'s times (first compiles, window setup).
-const TIMING_SKIP: u64 = 30;
-
 /// One frame; `false` when the viewer is done.
 fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     let dt = r.record.tick();
@@ -522,20 +469,6 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     let scene_view = advance(r, dt);
     let ui = run_panel(r, panel)?;
     draw(r, cfg, &scene_view, ui)
-}
-
-impl Record {
-    /// Starts a frame: the time since the last one (for `--report`), and
-    /// the time step, at most a quarter second.
-    fn tick(&mut self) -> f32 {
-        let now = Instant::now();
-        let interval = (now - self.last_instant).as_secs_f64();
-        self.last_instant = now;
-        if let Some(last) = self.timings.last_mut() {
-            last.interval = interval * 1e3;
-        }
-        (interval as f32).min(0.25)
-    }
 }
 
 /// Follows the window's size (and `--resize-at`); `false` while the window
@@ -557,20 +490,6 @@ fn fit_to_window(r: &mut Running, cfg: &ViewConfig) -> Result<bool> {
         remake_renderer(r)?;
     }
     Ok(true)
-}
-
-/// Starts a reload when the scene's files changed.
-fn watch_files(r: &mut Running) {
-    if let Some(rx) = &r.builds.file_changes {
-        if rx.try_iter().count() > 0 {
-            reload::rebuild(
-                r.controls.scene.path.clone(),
-                r.controls.scene.file.debug,
-                r.builds.tx.clone(),
-            );
-            r.builds.compiling = true;
-        }
-    }
 }
 
 /// Moves the scene's time and the camera on by `dt`; the scene's own view
@@ -715,46 +634,6 @@ fn draw(
     Ok(!last)
 }
 
-/// `--report`: medians of the frame times after the first few, and
-/// resident memory after warm-up and now.
-fn report(r: &Running) {
-    fn median(mut v: Vec<f64>) -> Option<f64> {
-        v.retain(|x| x.is_finite());
-        v.sort_by(f64::total_cmp);
-        (!v.is_empty()).then(|| v[v.len() / 2])
-    }
-    let show = |v: Option<f64>| v.map_or("-".into(), |ms| format!("{ms:.3} ms"));
-    let t = &r.record.timings;
-    let direct = t.iter().filter(|f| f.direct).count();
-    let path = match direct {
-        _ if t.is_empty() => "-",
-        0 => "blit",
-        n if n == t.len() => "direct",
-        _ => "blit and direct",
-    };
-    println!(
-        "frames: {} timed of {}, presented by {path}: median frame {}, render {} (wall), blit {} (GPU)",
-        t.len(),
-        r.record.frame,
-        show(median(t.iter().map(|f| f.interval).collect())),
-        show(median(t.iter().map(|f| f.render).collect())),
-        show(median(t.iter().filter_map(|f| f.blit).collect())),
-    );
-    println!(
-        "resident memory: {} KiB after {WARMUP_FRAMES} frames, {} KiB after {} frames",
-        r.record
-            .rss_after_warmup
-            .map_or("-".into(), |v| v.to_string()),
-        rss_kib().map_or("-".into(), |v| v.to_string()),
-        r.record.frame
-    );
-    if let Some(v) = r.record.last_view {
-        let [ex, ey, ez] = v.eye.to_array();
-        let [fx, fy, fz] = v.forward.to_array();
-        println!("camera: eye ({ex}, {ey}, {ez}), looking along ({fx}, {fy}, {fz})");
-    }
-}
-
 /// A new renderer at the window's render size, from the compiled passes.
 fn remake_renderer(r: &mut Running) -> Result<()> {
     let ((rw, rh), limited) = render_size(&r.device, r.window.inner_size(), r.controls.scale);
@@ -769,54 +648,6 @@ fn remake_renderer(r: &mut Running) -> Result<()> {
         r.screen.extent,
         crate::render::DEFAULT_WORKGROUP,
     )?;
-    Ok(())
-}
-
-/// Compiles the panel's scene in the background where its code changed;
-/// the old pipelines keep drawing until it is done.
-fn compile_if_changed(r: &mut Running) {
-    if r.builds.compiling || CodeKey::of(&r.controls.scene, false) == r.builds.compiled.key {
-        return;
-    }
-    r.builds.compiling = true;
-    let scene = r.controls.scene.clone();
-    let tx = r.builds.tx.clone();
-    std::thread::spawn(move || {
-        let result = CompiledScene::new(&scene).map_err(|e| format!("{e:#}"));
-        let _ = tx.send(Built::Code(result));
-    });
-}
-
-/// Swaps in what background compiles and reloads finished.
-fn take_builds(r: &mut Running) -> Result<()> {
-    while let Ok(built) = r.builds.rx.try_recv() {
-        r.builds.compiling = false;
-        match built {
-            Built::Code(Ok(compiled)) => {
-                r.builds.compiled = compiled;
-                r.builds.error = None;
-                remake_renderer(r)?;
-            }
-            Built::Code(Err(e)) => r.builds.error = Some(e),
-            Built::Reloaded(scene, compiled) => {
-                log::info!("reloaded {}", scene.path.display());
-                r.controls.scene = *scene;
-                r.controls.restock();
-                r.builds.compiled = compiled;
-                r.builds.error = None;
-                r.builds.reloads += 1;
-                r.builds.frames_since_reload = 0;
-                remake_renderer(r)?;
-            }
-            Built::ReloadFailed(e) => {
-                // The last good scene stays on screen.
-                eprintln!("marcher: reload failed: {e}");
-                r.builds.error = Some(e);
-            }
-        }
-        // An edit made while compiling may need another compile.
-        compile_if_changed(r);
-    }
     Ok(())
 }
 

@@ -10,7 +10,7 @@ use anyhow::{Context as _, Result};
 use notify::RecursiveMode;
 use notify_debouncer_full::{new_debouncer, DebounceEventResult};
 
-use super::Built;
+use super::builds::Built;
 use crate::render::CompiledScene;
 use crate::scene::types::DebugView;
 use crate::scene::Scene;

@@ -1,0 +1,62 @@
+// Where a ray passes near a top-level region (render::params::BoundParams,
+// scene::bounds::Region): the stretch [x, y] of ro + t rd (t >= 0) within
+// `margin` of it, y < x where there is none. The scene's code calls one
+// per region in sceneSpans (scene::codegen), its kind known there.
+#ifndef BOUNDS_GLSL
+#define BOUNDS_GLSL
+
+// 1 / rd, a component under 1e-20 taken as 1e-20: computed once a ray for
+// all its boxes (three divisions, not six a box).
+vec3 inverseDirection(vec3 rd) {
+    return 1.0 / vec3(abs(rd.x) < 1e-20 ? 1e-20 : rd.x,
+                      abs(rd.y) < 1e-20 ? 1e-20 : rd.y,
+                      abs(rd.z) < 1e-20 ? 1e-20 : rd.z);
+}
+
+// A box from b.lo to b.hi: where the slabs overlap (inv: inverseDirection
+// of the ray's direction).
+vec2 boxSpan(BoundParams b, vec3 ro, vec3 inv, float margin) {
+    vec3 t0 = (b.lo.xyz - margin - ro) * inv;
+    vec3 t1 = (b.hi.xyz + margin - ro) * inv;
+    vec3 near = min(t0, t1);
+    vec3 far = max(t0, t1);
+    return vec2(max(max(near.x, near.y), max(near.z, 0.0)), min(far.x, min(far.y, far.z)));
+}
+
+// Whether the ray starts outside the half-space dot(p, b.lo.xyz) <= b.hi.x
+// (on its surface or above) and moves away from it: then it never comes
+// nearer to anything within it. A shadow or reflection ray leaving the
+// ground is the common case: marched, it would creep up from the floor in
+// steps as small as its height (about 6 evaluations a pixel on the seed's
+// floor) to learn that the floor does not shadow itself.
+bool leavesHalfSpace(BoundParams b, vec3 ro, vec3 rd) {
+    return dot(rd, b.lo.xyz) > 0.0 && dot(ro, b.lo.xyz) >= b.hi.x;
+}
+
+// The half-space dot(p, b.lo.xyz) <= b.hi.x: where the plane's distance is
+// at most the margin; nothing where `drop_left` and the ray leaves it.
+vec2 halfSpaceSpan(BoundParams b, vec3 ro, vec3 rd, float margin, bool drop_left) {
+    if (drop_left && leavesHalfSpace(b, ro, rd)) {
+        return vec2(1.0, 0.0);
+    }
+    float a = dot(ro, b.lo.xyz) - b.hi.x - margin;
+    float s = dot(rd, b.lo.xyz);
+    if (abs(s) < 1e-20) {
+        return a <= 0.0 ? vec2(0.0, FAR) : vec2(1.0, 0.0);
+    }
+    float t = -a / s;
+    return s < 0.0 ? vec2(max(t, 0.0), FAR) : vec2(0.0, t);
+}
+
+// The least distance / t over 0 < t <= len from a ray leaving the
+// half-space to it (FAR where the ray does not leave it): its distance
+// grows as a + t s, so the least is at the far end, a / len + s. A soft
+// shadow's penumbra from the half-spaces the ray was not marched through.
+float leftPenumbra(BoundParams b, vec3 ro, vec3 rd, float len) {
+    if (!leavesHalfSpace(b, ro, rd)) {
+        return FAR;
+    }
+    return (dot(ro, b.lo.xyz) - b.hi.x) / len + dot(rd, b.lo.xyz);
+}
+
+#endif

@@ -1,0 +1,54 @@
+//! Every limit on a scene, in one place. Those that size GPU arrays reach
+//! the shaders as `#define`s (`shader_compile` passes them to every
+//! compile, at build time and at run time), so GLSL never writes them.
+
+/// More nodes than this would make a `map()` too slow to be useful and
+/// too long to compile quickly.
+pub const MAX_NODES: usize = 2048;
+pub const MAX_DEPTH: usize = 64;
+pub const MAX_LIGHTS: usize = 8;
+pub const MAX_MATERIALS: usize = 16;
+pub const MAX_LEVEL_COLORS: usize = 6;
+/// Nodes that take the camera-relative point into their own frame through
+/// an offset (`scene::frame`); past these, a node uses the world point.
+pub const MAX_ANCHORS: usize = 32;
+/// Top-level bounds a ray is cut to (`scene::regions::regions`); a scene
+/// with more is marched plainly.
+pub const MAX_BOUNDS: usize = 16;
+pub const MAX_MENGER_ITERATIONS: u32 = 8;
+pub const MAX_MANDELBULB_ITERATIONS: u32 = 64;
+pub const MAX_BOUNCES: u32 = 8;
+pub const MAX_AA_SAMPLES: u32 = 64;
+pub const MAX_AO_SAMPLES: u32 = 32;
+pub const MAX_REPEAT_LIMIT: u32 = 1000;
+pub const MAX_POLAR_COUNT: u32 = 1024;
+/// The most steps a ray (camera or shadow) may be given.
+pub const MAX_STEPS: u32 = 100_000;
+/// The Mandelbulb's powers, least and most.
+pub const MANDELBULB_POWERS: (f32, f32) = (2.0, 16.0);
+/// The most a deformation may divide its distance by: beyond, each step
+/// is less than a thousandth of the way, and a hit is taken that many hit
+/// epsilons short of the surface.
+pub const MAX_STRETCH: f32 = 1000.0;
+/// The largest scene file read.
+pub const MAX_SCENE_BYTES: u64 = 4 << 20;
+/// The largest `Glsl` file read.
+pub const MAX_GLSL_BYTES: u64 = 1 << 20;
+
+/// A distance farther than any in a scene (`FAR` in the shaders, and in
+/// the code generated for them): no surface, no stretch left, a child that
+/// does not glow.
+pub const FAR: f32 = 1e30;
+
+/// The limits the shaders size arrays by, as `#define`s.
+pub fn shader_defines() -> [(&'static str, String); 6] {
+    [
+        // `1e30` as GLSL writes it, so the constant folds as before.
+        ("FAR", format!("{FAR:e}")),
+        ("MAX_BOUNDS", MAX_BOUNDS.to_string()),
+        ("MAX_ANCHORS", MAX_ANCHORS.to_string()),
+        ("MAX_LIGHTS", MAX_LIGHTS.to_string()),
+        ("MAX_MATERIALS", MAX_MATERIALS.to_string()),
+        ("MAX_LEVEL_COLORS", MAX_LEVEL_COLORS.to_string()),
+    ]
+}

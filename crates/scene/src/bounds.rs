@@ -1,0 +1,311 @@
+//! Conservative axis-aligned bounds of a node's shape, in the node's own
+//! frame: every point where its distance is negative lies inside. `None`
+//! where the shape is unbounded (a plane, an infinite cylinder, endless
+//! repetition) or unknown (a user's `Glsl` function).
+//!
+//! The code generator uses them to know whether a repeated child stays in
+//! its cell; `marcher check` to report the ones that do not, and the scene's
+//! size against its epsilons; `regions` to find where the fast method
+//! marches.
+
+use glam::{Mat3, Vec3};
+
+use super::types::Node;
+
+/// A box from `min` to `max`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Aabb {
+    pub min: Vec3,
+    pub max: Vec3,
+}
+
+impl Aabb {
+    /// The box from `-h` to `h`.
+    pub fn centred(h: Vec3) -> Self {
+        Self { min: -h, max: h }
+    }
+
+    pub(crate) fn union(self, o: Self) -> Self {
+        Self {
+            min: self.min.min(o.min),
+            max: self.max.max(o.max),
+        }
+    }
+
+    pub(crate) fn intersection(self, o: Self) -> Self {
+        Self {
+            min: self.min.max(o.min),
+            max: self.max.min(o.max).max(self.min.max(o.min)),
+        }
+    }
+
+    pub(crate) fn grown(self, r: f32) -> Self {
+        let r = Vec3::splat(r.max(0.0));
+        Self {
+            min: self.min - r,
+            max: self.max + r,
+        }
+    }
+
+    pub(crate) fn moved(self, by: Vec3) -> Self {
+        Self {
+            min: self.min + by,
+            max: self.max + by,
+        }
+    }
+
+    /// The box around this one turned by `m`.
+    pub(crate) fn turned(self, m: Mat3) -> Self {
+        let centre = (self.min + self.max) * 0.5;
+        let half = (self.max - self.min) * 0.5;
+        let abs = Mat3::from_cols(m.x_axis.abs(), m.y_axis.abs(), m.z_axis.abs());
+        let c = m * centre;
+        let h = abs * half;
+        Self {
+            min: c - h,
+            max: c + h,
+        }
+    }
+
+    /// The largest distance of the box from the origin along each axis.
+    pub fn reach(&self) -> Vec3 {
+        self.min.abs().max(self.max.abs())
+    }
+
+    /// The length of its longest side.
+    pub fn size(&self) -> f32 {
+        (self.max - self.min).max_element()
+    }
+}
+
+/// The bounds of `node`'s shape in its own frame.
+pub fn bounds(node: &Node) -> Option<Aabb> {
+    let v = |a: [f32; 3]| Vec3::from(a);
+    let c = Aabb::centred;
+    Some(match node {
+        Node::Sphere { radius } => c(Vec3::splat(*radius)),
+        Node::Box { size } | Node::RoundBox { size, .. } | Node::BoxFrame { size, .. } => {
+            c(v(*size))
+        }
+        Node::Torus { major, minor } => c(Vec3::new(major + minor, *minor, major + minor)),
+        // In the XY plane.
+        Node::CappedTorus { major, minor, .. } => {
+            c(Vec3::new(major + minor, major + minor, *minor))
+        }
+        Node::CappedCylinder { radius, height } => c(Vec3::new(*radius, *height, *radius)),
+        Node::Capsule { a, b, radius } => Aabb {
+            min: v(*a).min(v(*b)),
+            max: v(*a).max(v(*b)),
+        }
+        .grown(*radius),
+        Node::Cone {
+            bottom,
+            top,
+            height,
+        } => {
+            let r = bottom.abs().max(top.abs());
+            c(Vec3::new(r, *height, r))
+        }
+        Node::Octahedron { size } => c(Vec3::splat(*size)),
+        // A side at `radius`, so a corner at radius / cos 30°.
+        Node::HexPrism { radius, height } => {
+            let r = radius / 30f32.to_radians().cos();
+            c(Vec3::new(r, r, *height))
+        }
+        Node::Ellipsoid { radii } => c(v(*radii).abs()),
+        Node::Menger { size, .. } => c(Vec3::splat(*size)),
+        // Its distance estimate is the distance to this sphere outside it.
+        Node::Mandelbulb { .. } => c(Vec3::splat(1.25)),
+        Node::Plane { .. } | Node::Cylinder { .. } | Node::Glsl { .. } | Node::Ref(_) => {
+            return None
+        }
+        Node::Union(v) | Node::Pick(v) => all(v)?,
+        Node::SmoothUnion { radius, of } => all(of)?.grown(*radius),
+        // Inside every member: a member's bounds are enough.
+        Node::Intersection(v) | Node::SmoothIntersection { of: v, .. } => {
+            v.iter().filter_map(bounds).reduce(Aabb::intersection)?
+        }
+        Node::Subtraction(v) | Node::SmoothSubtraction { of: v, .. } => bounds(v.first()?)?,
+        Node::Round { radius, of } => bounds(of)?.grown(*radius),
+        Node::Onion { thickness, of } => bounds(of)?.grown(*thickness),
+        // Negative only where one of the two is.
+        Node::Blend { a, b, .. } => bounds(a)?.union(bounds(b)?),
+        Node::Translate { by, of } => bounds(of)?.moved(v(*by)),
+        Node::Rotate { axis, degrees, of } => {
+            let axis = v(*axis).try_normalize()?;
+            bounds(of)?.turned(Mat3::from_axis_angle(axis, degrees.to_radians()))
+        }
+        Node::Stretch { by, of } => {
+            let b = bounds(of)?;
+            let f = v(*by);
+            Aabb {
+                min: b.min * f,
+                max: b.max * f,
+            }
+        }
+        Node::Scale { factor, of } => {
+            let b = bounds(of)?;
+            let f = factor.abs();
+            Aabb {
+                min: b.min * f,
+                max: b.max * f,
+            }
+        }
+        // Endless on the axes it repeats along.
+        Node::Repeat { period, of } if period.iter().all(|p| *p == 0.0) => bounds(of)?,
+        Node::Repeat { .. } => return None,
+        Node::RepeatBounded { period, limit, of } => {
+            let b = bounds(of)?;
+            let spread =
+                v(*period).abs() * Vec3::new(limit[0] as f32, limit[1] as f32, limit[2] as f32);
+            Aabb {
+                min: b.min - spread,
+                max: b.max + spread,
+            }
+        }
+        Node::Mirror { axes, of } => {
+            let mut b = bounds(of)?;
+            for a in axes {
+                let i = a.index();
+                let r = b.max[i].max(-b.min[i]).max(0.0);
+                b.min[i] = -r;
+                b.max[i] = r;
+            }
+            b
+        }
+        Node::Elongate { by, of } => {
+            let b = bounds(of)?;
+            let h = v(*by).abs();
+            Aabb {
+                min: b.min - h,
+                max: b.max + h,
+            }
+        }
+        // Turned about Y: within the cylinder the child reaches.
+        Node::Polar { of, .. } | Node::Twist { of, .. } => {
+            let b = bounds(of)?;
+            let xz = axial_reach(&b);
+            Aabb {
+                min: Vec3::new(-xz, b.min.y, -xz),
+                max: Vec3::new(xz, b.max.y, xz),
+            }
+        }
+        // Each copy between its bounds times min and times max.
+        Node::CellScale { min, max, of } => {
+            let b = bounds(of)?;
+            Aabb {
+                min: (b.min * *min).min(b.min * *max),
+                max: (b.max * *min).max(b.max * *max),
+            }
+        }
+        // Turned about Z: within the cylinder along Z the child reaches.
+        Node::Bend { of, .. } => {
+            let b = bounds(of)?;
+            let xy = z_reach(&b);
+            Aabb {
+                min: Vec3::new(-xy, -xy, b.min.z),
+                max: Vec3::new(xy, xy, b.max.z),
+            }
+        }
+        Node::Displace { amount, of, .. } => bounds(of)?.grown(amount.abs()),
+        Node::Material { of, .. } | Node::Color { of, .. } => bounds(of)?,
+    })
+}
+
+/// How far from the Y axis a box reaches.
+pub fn axial_reach(b: &Aabb) -> f32 {
+    let r = b.reach();
+    r.x.hypot(r.z)
+}
+
+/// How far from the Z axis a box reaches.
+pub fn z_reach(b: &Aabb) -> f32 {
+    let r = b.reach();
+    r.x.hypot(r.y)
+}
+
+/// The bounds of all of `v`, when each has some.
+fn all(v: &[Node]) -> Option<Aabb> {
+    let mut it = v.iter().map(bounds);
+    let first = it.next()??;
+    it.try_fold(first, |acc, b| Some(acc.union(b?)))
+}
+
+/// Which copies of a repeated child a point in a cell must see, on each
+/// axis: the cell offsets `j` whose copy's bounds reach into the cell or
+/// the half cell around it. `[0, 0]` where the child stays inside its cell
+/// (the classic repetition, one copy); `None` where the child's bounds are
+/// unknown or it spans more than `MAX_REACH` cells either way.
+pub fn copies_needed(period: [f32; 3], child: Option<Aabb>) -> Option<[[i32; 2]; 3]> {
+    const MAX_REACH: i32 = 3;
+    let b = child?;
+    let mut out = [[0, 0]; 3];
+    for a in 0..3 {
+        let p = period[a].abs();
+        if p == 0.0 {
+            continue;
+        }
+        if b.min[a] >= -p / 2.0 && b.max[a] <= p / 2.0 {
+            continue;
+        }
+        // Copy j spans [min + j p, max + j p]; it is needed where that
+        // meets [-p, p].
+        let lo = ((-p - b.max[a]) / p).ceil() as i32;
+        let hi = ((p - b.min[a]) / p).floor() as i32;
+        if lo < -MAX_REACH || hi > MAX_REACH {
+            return None;
+        }
+        out[a] = [lo.min(0), hi.max(0)];
+    }
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sphere(r: f32) -> Node {
+        Node::Sphere { radius: r }
+    }
+
+    #[test]
+    fn transforms_move_and_turn_the_box() {
+        let moved = Node::Translate {
+            by: [1.0, 0.0, 0.0],
+            of: Box::new(sphere(0.5)),
+        };
+        let b = bounds(&moved).unwrap();
+        assert_eq!(b.min, Vec3::new(0.5, -0.5, -0.5));
+        let turned = Node::Rotate {
+            axis: [0.0, 1.0, 0.0],
+            degrees: 45.0,
+            of: Box::new(Node::Box {
+                size: [1.0, 1.0, 1.0],
+            }),
+        };
+        let b = bounds(&turned).unwrap();
+        assert!((b.max.x - 2f32.sqrt()).abs() < 1e-5, "{b:?}");
+        assert!(bounds(&Node::Plane {
+            normal: [0.0, 1.0, 0.0],
+            offset: 0.0
+        })
+        .is_none());
+    }
+
+    #[test]
+    fn a_child_inside_its_cell_needs_one_copy_and_one_across_the_wall_its_neighbours() {
+        let inside = bounds(&sphere(0.4));
+        assert_eq!(copies_needed([1.0, 0.0, 0.0], inside), Some([[0, 0]; 3]));
+        // Offset by 0.3: it reaches 0.7, past the wall at 0.5.
+        let offset = bounds(&Node::Translate {
+            by: [0.3, 0.0, 0.0],
+            of: Box::new(sphere(0.4)),
+        });
+        assert_eq!(
+            copies_needed([1.0, 0.0, 0.0], offset),
+            Some([[-1, 1], [0, 0], [0, 0]])
+        );
+        // Ten cells long: more than is worth unrolling.
+        assert_eq!(copies_needed([1.0, 0.0, 0.0], bounds(&sphere(5.0))), None);
+    }
+}

@@ -1,0 +1,311 @@
+//! Scenes: read from a RON file (`source`, `parse`, into `types`), checked
+//! (`validate`), lowered (`lower`: definitions and colours in place) and
+//! turned into GLSL (`codegen`, with the deformations' Lipschitz bounds from
+//! `lipschitz`); `bounds` gives each node's box, `regions` the fast method's
+//! top-level regions, `frame` the camera-relative marching frame, `motion`
+//! where what moves is at a time. Nothing here knows of the GPU but the
+//! interface it shares with the shaders (`marcher_interface`).
+
+pub mod bounds;
+pub mod codegen;
+pub mod error;
+pub mod frame;
+pub mod lipschitz;
+pub mod lower;
+pub mod motion;
+pub mod parse;
+pub mod regions;
+pub mod source;
+pub mod types;
+pub mod user_glsl;
+pub mod validate;
+
+use std::path::{Path, PathBuf};
+
+pub use error::SceneError;
+pub use types::SceneFile;
+
+use marcher_interface::shaders as shader;
+use types::{Effect, EffectKind};
+
+/// The seed scene, also the default of every command.
+pub const SEED_SOURCE: &str = include_str!("../../../scenes/seed.ron");
+
+/// A shader that did not compile for a scene. An error inside a user's
+/// `Glsl` file is the user's to fix; any other is marcher's own bug.
+#[derive(Debug, Clone)]
+pub struct CompileError {
+    pub message: String,
+    pub in_user_file: bool,
+}
+
+impl std::fmt::Display for CompileError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl std::error::Error for CompileError {}
+
+/// A parsed, checked scene with the sources its shaders need.
+#[derive(Clone, Debug)]
+pub struct Scene {
+    pub file: SceneFile,
+    /// Where it was read from (`<seed>` for the built-in one).
+    pub path: PathBuf,
+    /// The `Glsl` nodes' files, each once however many nodes use it.
+    pub user_files: Vec<UserFile>,
+    /// For each `Glsl` node in pre-order, its file's index in `user_files`.
+    pub user_nodes: Vec<usize>,
+    /// What validation found valid but worth saying, each at its node
+    /// (`render` and `view` print them as warnings).
+    pub notes: Vec<SceneError>,
+}
+
+/// A `Glsl` file as the scene uses it.
+#[derive(Clone, Debug)]
+pub struct UserFile {
+    /// The path as the scene file writes it.
+    pub written: PathBuf,
+    /// Where it was read from.
+    pub resolved: PathBuf,
+    /// Its text as read.
+    pub source: String,
+    /// Its text confined and renamed for its index (`user_glsl`).
+    pub confined: String,
+}
+
+impl Scene {
+    /// The built-in seed scene.
+    pub fn seed() -> Self {
+        Self::from_source(SEED_SOURCE, Path::new("scenes/seed.ron"))
+            .expect("the built-in seed scene is valid")
+    }
+
+    /// The scene a command names, or the seed scene.
+    pub fn load_or_seed(path: Option<&Path>) -> Result<Self, SceneError> {
+        match path {
+            None => Ok(Self::seed()),
+            Some(p) => Self::load(p),
+        }
+    }
+
+    /// Reads and checks a scene file.
+    pub fn load(path: &Path) -> Result<Self, SceneError> {
+        let source =
+            source::read_text(path, "scene file", source::MAX_SCENE_BYTES).map_err(|e| {
+                SceneError {
+                    file: path.to_path_buf(),
+                    line: e.line,
+                    col: e.col,
+                    message: e.message,
+                }
+            })?;
+        Self::from_source(&source, path)
+    }
+
+    /// Parses and checks scene text; `path` names it in errors and is where
+    /// `Glsl` files are looked up from.
+    pub fn from_source(source: &str, path: &Path) -> Result<Self, SceneError> {
+        let mut file = parse::parse(source, path)?;
+        let notes = validate::validate(&file, source, path)?;
+        lower::expand_refs(&mut file, source, path)?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let mut user_files: Vec<UserFile> = Vec::new();
+        let mut user_nodes = Vec::new();
+        let mut error = None;
+        file.root.walk(&mut |node| {
+            let types::Node::Glsl { file: f, .. } = node else {
+                return;
+            };
+            if error.is_some() {
+                return;
+            }
+            match user_file(source, path, dir, f, &user_files) {
+                Ok(Known(i)) => user_nodes.push(i),
+                Ok(New(u)) => {
+                    user_nodes.push(user_files.len());
+                    user_files.push(*u);
+                }
+                Err(e) => error = Some(e),
+            }
+        });
+        if let Some(e) = error {
+            return Err(e);
+        }
+        Ok(Self {
+            file,
+            path: path.to_path_buf(),
+            user_files,
+            user_nodes,
+            notes,
+        })
+    }
+
+    fn material_index(&self, name: &str) -> usize {
+        self.file
+            .materials
+            .keys()
+            .position(|k| k == name)
+            .expect("validated: every material name exists")
+    }
+
+    /// The generated `scene.glsl` and the user files it includes.
+    pub fn generate(&self) -> codegen::Generated {
+        let sources: Vec<String> = self.user_files.iter().map(|u| u.confined.clone()).collect();
+        codegen::generate(&codegen::Inputs {
+            scene: &self.file,
+            material_index: &|n| self.material_index(n),
+            user_sources: &sources,
+            user_nodes: &self.user_nodes,
+        })
+    }
+
+    /// Compiles one of the scene-dependent shaders (a pass's `.comp`, or
+    /// `probe.comp`) for this scene. A compile error inside a user's file
+    /// is reported against that file and line.
+    pub fn compile(
+        &self,
+        shader_name: &str,
+        defines: &[(&str, &str)],
+    ) -> Result<Vec<u32>, CompileError> {
+        let generated = self.generate();
+        let mut extra = generated.user_files.clone();
+        extra.push(("scene.glsl".into(), generated.source));
+        let source = shader::source(shader_name).ok_or_else(|| CompileError {
+            message: format!("no shader named {shader_name}"),
+            in_user_file: false,
+        })?;
+        shader::compile(shader_name, source, &extra, defines).map_err(|message| {
+            // The user's files were checked on their own, so an error in
+            // one is unexpected; it is still reported in the user's terms.
+            for (i, u) in self.user_files.iter().enumerate() {
+                let tag = format!("{}:", user_glsl::include_name(i));
+                if message.contains(&tag) {
+                    let e = user_glsl::located(&u.source, &message, i);
+                    return CompileError {
+                        message: format!(
+                            "{}:{}:{}: {}",
+                            u.resolved.display(),
+                            e.line,
+                            e.col,
+                            e.message
+                        ),
+                        in_user_file: true,
+                    };
+                }
+            }
+            CompileError {
+                message: message.trim().replace('\n', "; "),
+                in_user_file: false,
+            }
+        })
+    }
+
+    /// Anti-aliasing samples per pixel (1 without the effect).
+    pub fn samples(&self) -> u32 {
+        self.file
+            .effects
+            .iter()
+            .find_map(|e| match e {
+                Effect::AntiAliasing { samples } => Some(*samples),
+                _ => None,
+            })
+            .unwrap_or(1)
+    }
+
+    /// Gives every material some reflectivity where none has any, so that
+    /// switching reflections on shows them (the viewer's panel does this).
+    pub fn make_reflective(&mut self) {
+        let materials = &mut self.file.materials;
+        if materials.values().all(|m| m.reflectivity == 0.0) {
+            for m in materials.values_mut() {
+                m.reflectivity = 0.3;
+            }
+        }
+    }
+
+    /// Whether the scene lists an effect.
+    pub fn has_effect(&self, kind: EffectKind) -> bool {
+        self.file.effects.iter().any(|e| e.kind() == kind)
+    }
+
+    /// The same scene without an effect.
+    pub fn without_effect(&self, kind: EffectKind) -> Self {
+        let mut s = self.clone();
+        s.file.effects.retain(|e| e.kind() != kind);
+        s
+    }
+
+    /// The camera's view at time `t`.
+    pub fn view(&self, t: f32) -> motion::View {
+        motion::view(&self.file.camera, t)
+    }
+}
+
+/// A `Glsl` node's file: one the scene already uses, or a new one.
+enum Found {
+    Known(usize),
+    New(Box<UserFile>),
+}
+use Found::{Known, New};
+
+/// Reads, confines and checks the file a `Glsl` node names (`written`,
+/// relative to `dir`), unless the scene already uses it. Errors inside the
+/// file are located in it; errors about the whole file, at its name in
+/// the scene text.
+fn user_file(
+    scene_text: &str,
+    scene_path: &Path,
+    dir: &Path,
+    written: &Path,
+    known: &[UserFile],
+) -> Result<Found, SceneError> {
+    let resolved = dir.join(written);
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => a == b,
+    };
+    if let Some(i) = known.iter().position(|u| same(&u.resolved, &resolved)) {
+        return Ok(Known(i));
+    }
+    let index = known.len();
+    let read = source::read_text(&resolved, "Glsl file", source::MAX_GLSL_BYTES)
+        .and_then(|text| match source::non_ascii(&text) {
+            Some(e) => Err(e),
+            None => Ok(text),
+        })
+        .and_then(|text| {
+            let confined = user_glsl::confine(&text, index)?;
+            user_glsl::check(&text, &confined, index)?;
+            Ok((text, confined))
+        });
+    match read {
+        Ok((text, confined)) => Ok(New(Box::new(UserFile {
+            written: written.to_path_buf(),
+            resolved,
+            source: text,
+            confined: confined.text,
+        }))),
+        Err(e) if e.line > 0 => Err(SceneError {
+            file: resolved,
+            line: e.line,
+            col: e.col,
+            message: e.message,
+        }),
+        Err(e) => {
+            let (line, col) =
+                parse::string_position(scene_text, &written.to_string_lossy(), 0).unwrap_or((1, 1));
+            Err(SceneError {
+                file: scene_path.to_path_buf(),
+                line,
+                col,
+                message: format!(
+                    "Glsl: `{}`: {}",
+                    source::shown(&resolved.display().to_string()),
+                    e.message
+                ),
+            })
+        }
+    }
+}

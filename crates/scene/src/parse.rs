@@ -1,0 +1,234 @@
+//! Reading a scene file: RON syntax and type errors come back with the
+//! file, line and column, what was expected and the offending text.
+
+use std::path::Path;
+
+use super::error::SceneError;
+use super::source::line_col;
+
+use super::types::SceneFile;
+
+/// How deep RON may nest. A tree level takes two to four RON levels
+/// (`Union([...])`, `SmoothUnion(radius: .., of: [...])`), so this leaves
+/// room for the deepest tree of every kind of node, and the validator's
+/// count of tree levels is the one limit a user meets.
+const RON_RECURSION_LIMIT: usize = 6 * marcher_interface::limits::MAX_DEPTH + 16;
+
+/// Parses scene text; `file` names it in errors.
+pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
+    // Optional fields are written plainly (`shininess: 8`, not `Some(8)`).
+    ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        // Room for the deepest tree validation allows (a few levels of
+        // RON per node); what is deeper is reported in the same words.
+        .with_recursion_limit(RON_RECURSION_LIMIT)
+        .from_str::<SceneFile>(source)
+        .map_err(|e| {
+            let start = e.span.start;
+            let found = offending_text(source, &e.span);
+            let mut message = match e.code {
+                ron::Error::ExceededRecursionLimit => format!(
+                    "the scene is nested deeper than {} levels",
+                    marcher_interface::limits::MAX_DEPTH
+                ),
+                code => quoted_shown(&code.to_string()),
+            };
+            if !found.is_empty() && !message.contains(&found) {
+                message.push_str(&format!(", found `{found}`"));
+            }
+            let (before, after) = source.split_at(byte_at(source, &start));
+            if let Some(hint) = hint(&message, after.trim_start().chars().next(), before) {
+                message.push_str("; ");
+                message.push_str(hint);
+            }
+            SceneError {
+                file: file.to_path_buf(),
+                line: start.line,
+                col: start.col,
+                message,
+            }
+        })
+}
+
+/// What a newcomer most likely meant, for the RON errors a scene written
+/// from other tools' habits runs into; `before` is the text before the
+/// error, `next` the first character from it on.
+fn hint(message: &str, next: Option<char>, before: &str) -> Option<&'static str> {
+    let field = before
+        .trim_end()
+        .strip_suffix(':')
+        .map(|b| b.trim_end())
+        .and_then(|b| {
+            b.rsplit(|c: char| !(c.is_alphanumeric() || c == '_'))
+                .next()
+        });
+    if next == Some('[') && message.contains("Expected opening `(`") {
+        return Some("vectors and colours are written in parentheses: (x, y, z)");
+    }
+    if next == Some('(') && message.contains("Expected float") {
+        return Some(match field {
+            Some("factor") => {
+                "`Scale` takes one number (a uniform scale, whose distance is exact); for a \
+                 factor on each axis use `Stretch(by: (x, y, z), of: ...)`"
+            }
+            _ => "this is one number, not a vector",
+        });
+    }
+    None
+}
+
+/// The byte offset of a RON position (1-based line, column in characters).
+fn byte_at(source: &str, at: &ron::error::Position) -> usize {
+    let mut offset = 0;
+    for (i, line) in source.split_inclusive('\n').enumerate() {
+        if i + 1 == at.line {
+            return offset + char_to_byte(line, at.col.saturating_sub(1));
+        }
+        offset += line.len();
+    }
+    source.len()
+}
+
+/// A RON message with the names it quotes (`...`) escaped and shortened,
+/// so a 100 kB field name does not make a 100 kB error.
+fn quoted_shown(message: &str) -> String {
+    message
+        .split('`')
+        .enumerate()
+        .map(|(i, part)| {
+            if i % 2 == 1 {
+                super::source::shown(part)
+            } else {
+                part.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("`")
+}
+
+/// The source between a span's ends (at most one line of it), or the word
+/// at its start.
+fn offending_text(source: &str, span: &ron::error::Span) -> String {
+    let Some(line) = source.lines().nth(span.start.line.saturating_sub(1)) else {
+        return String::new();
+    };
+    let start = char_to_byte(line, span.start.col.saturating_sub(1));
+    let text = if span.end.line == span.start.line && span.end.col > span.start.col {
+        let end = char_to_byte(line, span.end.col.saturating_sub(1));
+        &line[start..end.max(start)]
+    } else {
+        let rest = &line[start..];
+        let end = rest
+            .find(|c: char| !(c.is_alphanumeric() || c == '_' || c == '.' || c == '-'))
+            .unwrap_or(rest.len());
+        &rest[..end]
+    };
+    super::source::shown(text.trim())
+}
+
+fn char_to_byte(line: &str, chars: usize) -> usize {
+    line.char_indices()
+        .nth(chars)
+        .map(|(i, _)| i)
+        .unwrap_or(line.len())
+}
+
+/// Where each node of the tree under `root:` starts, in the order the file
+/// writes them: (variant name, line, column). RON writes a tree in pre-order,
+/// so this lines up with a pre-order walk of the parsed nodes, which lets
+/// checks made after parsing point at the node they are about.
+pub fn node_positions(source: &str) -> Vec<(String, usize, usize)> {
+    field_node_positions(source, "root")
+}
+
+/// As `node_positions`, for the trees under another field (`defs:`).
+pub fn field_node_positions(source: &str, field: &str) -> Vec<(String, usize, usize)> {
+    let mut out = Vec::new();
+    let Some(root) = find_field(source, field) else {
+        return out;
+    };
+    let bytes = source.as_bytes();
+    let mut i = root;
+    let mut depth = 0i32;
+    let mut started = false;
+    while i < bytes.len() {
+        let c = bytes[i];
+        match c {
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                while i < bytes.len() && bytes[i] != b'\n' {
+                    i += 1;
+                }
+                continue;
+            }
+            b'/' if bytes.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i + 1 < bytes.len() && !(bytes[i] == b'*' && bytes[i + 1] == b'/') {
+                    i += 1;
+                }
+                i += 2;
+                continue;
+            }
+            b'"' => {
+                i += 1;
+                while i < bytes.len() && bytes[i] != b'"' {
+                    if bytes[i] == b'\\' {
+                        i += 1;
+                    }
+                    i += 1;
+                }
+            }
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                started = true;
+            }
+            b')' | b']' | b'}' => {
+                depth -= 1;
+                if started && depth <= 0 {
+                    break;
+                }
+            }
+            c if c.is_ascii_uppercase() => {
+                let start = i;
+                while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
+                    i += 1;
+                }
+                let name = &source[start..i];
+                let mut j = i;
+                while j < bytes.len() && bytes[j].is_ascii_whitespace() {
+                    j += 1;
+                }
+                if bytes.get(j) == Some(&b'(') {
+                    let (line, col) = line_col(source.as_bytes(), start);
+                    out.push((name.to_string(), line, col));
+                }
+                continue;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    out
+}
+
+/// Byte offset just after `name:` at the top level of the scene struct.
+pub fn find_field(source: &str, name: &str) -> Option<usize> {
+    let mut from = 0;
+    while let Some(i) = source[from..].find(name) {
+        let at = from + i;
+        let before = source[..at].chars().next_back();
+        let after = source[at + name.len()..].trim_start();
+        if !before.is_some_and(|c| c.is_alphanumeric() || c == '_') && after.starts_with(':') {
+            return Some(at + name.len());
+        }
+        from = at + name.len();
+    }
+    None
+}
+
+/// Line and column of the first `"text"` string literal after `after`
+/// (a byte offset), for errors about a name the file refers to.
+pub fn string_position(source: &str, text: &str, after: usize) -> Option<(usize, usize)> {
+    let quoted = format!("{text:?}");
+    let i = source.get(after..)?.find(&quoted)? + after;
+    Some(line_col(source.as_bytes(), i))
+}

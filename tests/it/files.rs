@@ -1,0 +1,239 @@
+//! What marcher guarantees about the files it writes, end to end: a full
+//! disk is an error with nothing left behind, an interrupted sequence
+//! leaves no temporary file (and a killed one's leftovers are removed by
+//! the next run), `--force` replaces only regular files, and new files
+//! follow the umask.
+
+use crate::common;
+
+use std::os::unix::fs::PermissionsExt as _;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::Duration;
+
+fn marcher() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_marcher"));
+    c.env("RUST_LOG", "warn").env("MARCHER_VALIDATION", "0");
+    c
+}
+
+use common::{files_in as names, stderr};
+
+fn temporaries(dir: &Path) -> Vec<String> {
+    names(dir)
+        .into_iter()
+        .filter(|n| n.starts_with(".marcher-"))
+        .collect()
+}
+
+fn render(args: &[&str], out: &Path) -> Output {
+    marcher()
+        .arg("render")
+        .args(args)
+        .arg("-o")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+/// A small tmpfs of our own, unmounted on drop. Mounting needs root (CI
+/// runs as root); elsewhere the test fails saying so rather than passing.
+struct SmallDisk {
+    dir: tempfile::TempDir,
+}
+
+impl SmallDisk {
+    fn new(size: &str) -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        let o = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(dir.path())
+            .output()
+            .expect("mount (util-linux)");
+        assert!(
+            o.status.success(),
+            "the full-disk test mounts a small tmpfs, which needs root: {}",
+            stderr(&o)
+        );
+        Self { dir }
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(self.dir.path()).status();
+    }
+}
+
+/// A PNG that does not fit: exit 1 with one line naming the file and the
+/// cause, nothing under the final name, no temporary file; a sequence
+/// keeps the frames that fitted, each whole.
+#[test]
+fn a_full_disk_is_an_error_and_leaves_nothing_half_written() {
+    let disk = SmallDisk::new("48k");
+    let out = disk.path().join("big.png");
+    let o = render(&["--width", "640", "--height", "360"], &out);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("big.png") && err.contains("No space left"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert_eq!(names(disk.path()), Vec::<String>::new());
+
+    let base = disk.path().join("seq.png");
+    let o = render(
+        &["--width", "200", "--height", "112", "--frames", "6"],
+        &base,
+    );
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("No space left"), "{err}");
+    let left = names(disk.path());
+    assert!(temporaries(disk.path()).is_empty(), "{left:?}");
+    assert!(!left.is_empty() && left.len() < 6, "{left:?}");
+    for n in &left {
+        let img = image::open(disk.path().join(n)).unwrap_or_else(|e| panic!("{n}: {e}"));
+        assert_eq!((img.width(), img.height()), (200, 112), "{n}");
+    }
+}
+
+fn spawn_sequence(base: &Path, frames: u32) -> Child {
+    marcher()
+        .args(["render", "--width", "32", "--height", "18", "--frames"])
+        .arg(frames.to_string())
+        .arg("-o")
+        .arg(base)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+/// Ctrl-C at many points of a sequence: every run stops with exit 130 and
+/// one line, every file left is a whole frame, and no temporary is left.
+#[test]
+fn interrupted_sequences_leave_no_temporary_files() {
+    let dir = tempfile::tempdir().unwrap();
+    for round in 0..12u64 {
+        let base = dir.path().join(format!("r{round}.png"));
+        let child = spawn_sequence(&base, 100_000);
+        common::wait_for(&dir.path().join(format!("r{round}_0000.png")));
+        // Vary where in a frame the signal lands.
+        std::thread::sleep(Duration::from_micros(round * 1700));
+        common::signal(child.id(), "-INT");
+        let o = child.wait_with_output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(130), "round {round}: {err}");
+        assert!(err.contains("interrupted: wrote"), "{err}");
+        // One error line (after warnings about the frames done, if any).
+        let errors = err.lines().filter(|l| !l.starts_with("marcher: warning:"));
+        assert_eq!(errors.count(), 1, "{err}");
+        assert!(
+            temporaries(dir.path()).is_empty(),
+            "round {round}: {:?}",
+            names(dir.path())
+        );
+        for n in names(dir.path()) {
+            assert!(image::open(dir.path().join(&n)).is_ok(), "{n} is not whole");
+            std::fs::remove_file(dir.path().join(n)).unwrap();
+        }
+    }
+}
+
+/// SIGKILL cannot be caught, so a killed run may leave its temporary
+/// file; the next run over the same folder recognises and removes it.
+#[test]
+fn a_killed_runs_leftovers_are_removed_by_the_next_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("k.png");
+    // A leftover as a killed run leaves it (no process has this id), and
+    // a few real kills at varying points.
+    std::fs::write(dir.path().join(".marcher-4000000000-x1y2z3.part"), b"half").unwrap();
+    for round in 0..4u64 {
+        let child = spawn_sequence(&base, 100_000);
+        common::wait_for(&dir.path().join("k_0000.png"));
+        std::thread::sleep(Duration::from_micros(round * 2300));
+        common::signal(child.id(), "-KILL");
+        let _ = child.wait_with_output().unwrap();
+        for n in names(dir.path())
+            .into_iter()
+            .filter(|n| n.ends_with(".png"))
+        {
+            std::fs::remove_file(dir.path().join(n)).unwrap();
+        }
+    }
+    let o = render(
+        &["--width", "16", "--height", "16"],
+        &dir.path().join("next.png"),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(names(dir.path()), ["next.png"]);
+}
+
+/// `--force` replaces a regular file, and nothing else: a symbolic link,
+/// a FIFO or a device stays what it was, with one line and exit 2.
+#[test]
+fn force_replaces_only_regular_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let target = dir.path().join("target.txt");
+    std::fs::write(&target, b"kept").unwrap();
+    let link = dir.path().join("link.png");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let fifo = dir.path().join("fifo.png");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let cases: [(PathBuf, &str); 3] = [
+        (link.clone(), "symbolic link"),
+        (fifo.clone(), "not a regular file"),
+        (PathBuf::from("/dev/null"), "not a regular file"),
+    ];
+    for (path, why) in cases {
+        let o = render(&["--width", "8", "--height", "8", "--force"], &path);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{}: {err}", path.display());
+        assert!(err.contains(why) && err.contains("--force"), "{err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert_eq!(std::fs::read(&target).unwrap(), b"kept");
+    use std::os::unix::fs::FileTypeExt as _;
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    assert!(temporaries(dir.path()).is_empty());
+}
+
+/// New files get 0666 less the umask, like any other tool's.
+#[test]
+fn new_files_follow_the_umask() {
+    let dir = tempfile::tempdir().unwrap();
+    for (umask, want) in [("022", 0o644), ("002", 0o664), ("077", 0o600)] {
+        let out = dir.path().join(format!("u{umask}.png"));
+        let o = Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "umask {umask}; exec \"$0\" render --width 8 --height 8 -o \"$1\""
+            ))
+            .arg(env!("CARGO_BIN_EXE_marcher"))
+            .arg(&out)
+            .env("MARCHER_VALIDATION", "0")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let mode = std::fs::metadata(&out).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, want, "umask {umask}: mode {mode:o}");
+    }
+}

@@ -1,0 +1,689 @@
+//! The viewer in a real window, under Xvfb, on lavapipe: it opens, renders,
+//! survives resizes (one to a tiny size), takes a screenshot that matches a
+//! headless render, reloads an edited scene (and keeps the last good one
+//! through a broken edit), and runs thousands of frames in flat memory.
+
+use crate::common;
+
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// An Xvfb server of our own, on a display number it picks itself (so no
+/// two tests, and no stale lock of an earlier run, can collide).
+struct Xvfb {
+    child: Child,
+    display: String,
+    /// Kept open while the server runs: were it closed, a later write of
+    /// the server's to it would end the server with SIGPIPE.
+    _stdout: std::io::BufReader<std::process::ChildStdout>,
+}
+
+impl Xvfb {
+    fn start() -> Self {
+        Self::with_screen("1024x768x24")
+    }
+
+    fn with_screen(screen: &str) -> Self {
+        use std::io::BufRead;
+        let _one_at_a_time = XVFB_STARTS_AND_STOPS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        let mut child = Command::new("Xvfb")
+            .args([
+                "-displayfd",
+                "1",
+                "-screen",
+                "0",
+                screen,
+                "-nolisten",
+                "tcp",
+                // No reset when the last client leaves: the xdotool calls
+                // that look for the window each connect and go, and a
+                // viewer connecting while the server reset after one found
+                // no display (once in a full run, on two loaded cores).
+                "-noreset",
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("Xvfb (Debian package xvfb; scripts/setup.sh installs it)");
+        // Xvfb writes its display number once it accepts connections.
+        let mut line = String::new();
+        let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
+        stdout.read_line(&mut line).unwrap();
+        let n: u32 = line.trim().parse().unwrap_or_else(|_| {
+            let _ = child.kill();
+            panic!("Xvfb did not start: {line:?}")
+        });
+        Self {
+            child,
+            display: format!(":{n}"),
+            _stdout: stdout,
+        }
+    }
+
+    fn view(&self, args: &[&str], env: &[(&str, &str)]) -> Child {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
+        cmd.arg("view")
+            .args(args)
+            .env("DISPLAY", &self.display)
+            .env_remove("WAYLAND_DISPLAY")
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        for (k, v) in env {
+            cmd.env(k, v);
+        }
+        cmd.spawn().unwrap()
+    }
+}
+
+/// Held while a server starts and while one stops. A server stopping
+/// removes its lock file before its socket: one starting meanwhile could
+/// take the freed display number and lose its fresh socket to the other's
+/// cleanup, and its viewer then finds no display (seen three times in a
+/// day of runs, tests starting as others ended).
+static XVFB_STARTS_AND_STOPS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _one_at_a_time = XVFB_STARTS_AND_STOPS
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        // SIGTERM, so that Xvfb removes its lock and socket (a kill would
+        // leave them for a later run to trip over).
+        let _ = Command::new("kill")
+            .arg(self.child.id().to_string())
+            .status();
+        let _ = self.child.wait();
+    }
+}
+
+fn finish(child: Child) -> Output {
+    child.wait_with_output().unwrap()
+}
+
+fn text(b: &[u8]) -> String {
+    String::from_utf8_lossy(b).into_owned()
+}
+
+/// The per-pixel error between two RGB images (see common::mean_and_p99).
+fn mean_and_p99(a: &image::RgbImage, b: &image::RgbImage) -> (f32, f32) {
+    common::mean_and_p99(a.pixels().map(|p| p.0), b.pixels().map(|p| p.0))
+}
+
+/// Both ways to the window: the compute pass writing the swapchain image
+/// (lavapipe's X11 swapchain allows storage), and the blit.
+#[test]
+fn the_viewer_renders_resizes_and_matches_a_headless_render() {
+    let x = Xvfb::start();
+    let dir = tempfile::tempdir().unwrap();
+    let headless = dir.path().join("headless.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render",
+            "--width",
+            "320",
+            "--height",
+            "180",
+            "--time",
+            "1",
+            "-o",
+            headless.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let rendered = image::open(&headless).unwrap().to_rgb8();
+    for path in ["direct", "blit"] {
+        let shot = dir.path().join(format!("{path}.png"));
+        let o = finish(x.view(
+            &[
+                "--present",
+                path,
+                "--report",
+                "--windowed",
+                "320x180",
+                "--frames",
+                "90",
+                "--time",
+                "1",
+                "--paused",
+                "--no-panel",
+                "--resize-at",
+                "20:200x120",
+                "--resize-at",
+                "40:1x1",
+                "--resize-at",
+                "60:320x180",
+                "--screenshot",
+                shot.to_str().unwrap(),
+            ],
+            &[("MARCHER_VALIDATION", "1")],
+        ));
+        let err = text(&o.stderr);
+        assert!(o.status.success(), "{path}: {err}");
+        assert!(
+            !err.to_lowercase().contains("vulkan"),
+            "{path}: validation messages: {err}"
+        );
+        let out = text(&o.stdout);
+        assert!(
+            out.contains(&format!("presented by {path}:")),
+            "{path}: {out}"
+        );
+        let viewed = image::open(&shot).unwrap().to_rgb8();
+        assert_eq!(viewed.dimensions(), (320, 180));
+        // The same passes at the same size and time, written or blitted
+        // 1:1: identical on lavapipe; the tolerance leaves room for a
+        // driver's blit.
+        let (mean, p99) = mean_and_p99(&viewed, &rendered);
+        assert!(
+            mean <= 0.5 && p99 <= 4.0,
+            "{path}: viewer against headless: mean {mean}, p99 {p99}"
+        );
+        // And it is the seed scene, not a blank window.
+        assert!(viewed.pixels().filter(|p| p[0] > 150 && p[1] < 60).count() > 500);
+    }
+}
+
+#[test]
+fn direct_presentation_cannot_scale() {
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args(["view", "--present", "direct", "--scale", "0.5"])
+        .output()
+        .unwrap();
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("--present direct") && err.contains("--scale 0.5"),
+        "{err}"
+    );
+}
+
+#[test]
+fn the_panel_draws_over_the_image() {
+    let x = Xvfb::start();
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("panel.png");
+    let o = finish(x.view(
+        &[
+            "--windowed",
+            "640x360",
+            "--frames",
+            "30",
+            "--time",
+            "1",
+            "--paused",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ],
+        &[],
+    ));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let img = image::open(&shot).unwrap().to_rgb8();
+    // egui's dark panel on the left: grey pixels where the seed's sky and
+    // ground would be, and its text in lighter grey.
+    let grey = (0..200)
+        .flat_map(|x| (40..300).map(move |y| (x, y)))
+        .filter(|&(x, y)| {
+            let p = img.get_pixel(x, y);
+            p[0] == p[1] && p[1] == p[2] && (20..=40).contains(&p[0])
+        });
+    assert!(grey.count() > 10_000, "no panel in the screenshot");
+}
+
+#[test]
+fn an_edited_scene_is_reloaded_and_a_broken_edit_keeps_the_last_good_one() {
+    let x = Xvfb::start();
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("live.ron");
+    let write = |color: &str| {
+        std::fs::write(
+            &scene,
+            format!(
+                "Scene(camera: LookAt(eye: (0, 0, 3), target: (0, 0, 0), fov: 60),\n\
+                 materials: {{ \"m\": (color: {color}, emission: 1) }},\n\
+                 root: Material(name: \"m\", of: Sphere(radius: 1)))\n"
+            ),
+        )
+        .unwrap()
+    };
+    write("(1, 0, 0)");
+    let shot = dir.path().join("after.png");
+    let child = x.view(
+        &[
+            scene.to_str().unwrap(),
+            "--windowed",
+            "160x90",
+            "--no-panel",
+            "--exit-after-reloads",
+            "1",
+            "--screenshot",
+            shot.to_str().unwrap(),
+        ],
+        &[],
+    );
+    std::thread::sleep(Duration::from_secs(3));
+    std::fs::write(&scene, "Scene(\n  root: Sphere(radius: -1),\n)\n").unwrap();
+    std::thread::sleep(Duration::from_secs(2));
+    write("(0, 1, 0)");
+    let start = Instant::now();
+    let mut child = child;
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if start.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("the viewer did not pick up the edit");
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let o = finish(child);
+    let err = text(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("reload failed") && err.contains("live.ron:2:9: Sphere: radius"),
+        "{err}"
+    );
+    let img = image::open(&shot).unwrap().to_rgb8();
+    let centre = img.get_pixel(80, 45);
+    assert!(
+        centre[1] > 150 && centre[0] < 80,
+        "the new (green) scene is not on screen: {centre:?}"
+    );
+}
+
+/// 3000 frames with the panel shown (so with egui and the timestamp
+/// queries), on each path to the window: resident memory after the first
+/// 300 may grow by less than 2 MB. Measured on lavapipe under Xvfb: 20 KB
+/// (123228 -> 123248 KiB) written directly, about as little blitted.
+#[test]
+fn thousands_of_frames_in_flat_memory() {
+    let x = Xvfb::start();
+    for path in ["direct", "blit"] {
+        let o = finish(x.view(
+            &[
+                "--present",
+                path,
+                "--windowed",
+                "96x54",
+                "--frames",
+                "3000",
+                "--vsync",
+                "off",
+                "--report",
+            ],
+            &[("MARCHER_VALIDATION", "0")],
+        ));
+        let out = text(&o.stdout);
+        assert!(o.status.success(), "{path}: {}", text(&o.stderr));
+        // "resident memory: A KiB after 300 frames, B KiB after 3000 frames"
+        let memory = out
+            .lines()
+            .find(|l| l.starts_with("resident memory"))
+            .unwrap_or_else(|| panic!("{path}: no memory report: {out}"));
+        let nums: Vec<u64> = memory
+            .split(|c: char| !c.is_ascii_digit())
+            .filter_map(|s| s.parse().ok())
+            .collect();
+        let (a, b) = (nums[0], nums[2]);
+        println!("{path}: resident memory after warm-up {a} KiB, after 3000 frames {b} KiB");
+        assert!(b < a + 2048, "{path}: grew from {a} KiB to {b} KiB: {out}");
+    }
+}
+
+/// A frame that runs past the frame timeout in the viewer: one clear line,
+/// exit code 1, promptly (no wait on the abandoned device, no hang).
+#[test]
+fn a_frame_past_the_timeout_ends_the_viewer_with_one_line() {
+    let x = Xvfb::start();
+    let start = Instant::now();
+    let o = finish(x.view(
+        &["--windowed", "1000x700", "--frames", "30", "--no-panel"],
+        &[
+            ("MARCHER_FRAME_TIMEOUT", "0.1"),
+            ("MARCHER_VALIDATION", "0"),
+        ],
+    ));
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("did not finish a frame within 0.1 s"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        start.elapsed() < Duration::from_secs(30),
+        "{:?}",
+        start.elapsed()
+    );
+}
+
+/// The viewer's window once it shows, focused for the keys to come. With
+/// the whole suite running on two cores a start can take a while; a viewer
+/// that ended instead fails at once, with what it said.
+fn focused_window(display: &str, viewer: &mut Child) -> String {
+    let start = Instant::now();
+    let window = loop {
+        let found = xdotool(display, &["search", "--name", "marcher"]);
+        if let Some(id) = found.split_whitespace().next() {
+            break id.to_string();
+        }
+        if let Ok(Some(status)) = viewer.try_wait() {
+            let mut err = String::new();
+            if let Some(mut e) = viewer.stderr.take() {
+                let _ = std::io::Read::read_to_string(&mut e, &mut err);
+            }
+            panic!("the viewer ended ({status}) before its window showed: {err}");
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no window after {:?}",
+            start.elapsed()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    };
+    xdotool(display, &["windowfocus", "--sync", &window]);
+    std::thread::sleep(Duration::from_millis(500));
+    window
+}
+
+/// xdotool, typing and dragging into the window through XTEST.
+fn xdotool(display: &str, args: &[&str]) -> String {
+    let o = Command::new("xdotool")
+        .args(args)
+        .env("DISPLAY", display)
+        .output()
+        .expect("xdotool (Debian package xdotool; scripts/setup.sh installs it)");
+    text(&o.stdout)
+}
+
+/// Presses F12 and waits for the screenshot it writes into `dir`.
+fn f12(display: &str, dir: &Path) -> image::RgbImage {
+    let count = || {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter(|e| {
+                let name = e.as_ref().unwrap().file_name();
+                let name = name.to_string_lossy();
+                name.starts_with("screenshot-") && name.ends_with(".png")
+            })
+            .count()
+    };
+    let before = count();
+    xdotool(display, &["key", "F12"]);
+    let start = Instant::now();
+    while count() == before {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "F12 wrote nothing"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let mut newest: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().contains("screenshot-"))
+        .collect();
+    newest.sort_by_key(|p| std::fs::metadata(p).unwrap().modified().unwrap());
+    image::open(newest.last().unwrap()).unwrap().to_rgb8()
+}
+
+/// Mean brightness of a rectangle.
+fn brightness(img: &image::RgbImage, x0: u32, x1: u32) -> f32 {
+    let mut sum = 0.0;
+    let mut n = 0.0;
+    for y in 0..img.height() {
+        for x in x0..x1 {
+            let p = img.get_pixel(x, y);
+            sum += f32::from(p[0]) + f32::from(p[1]) + f32::from(p[2]);
+            n += 3.0;
+        }
+    }
+    sum / n
+}
+
+/// The controls a person uses, driven by xdotool: a drag on the panel's
+/// ambient slider brightens the scene, the fly camera moves with W and R
+/// brings the scene's camera back, F12 writes a screenshot into the
+/// working folder, Tab hides the panel, Space starts time (the picture then
+/// moves, where paused it did not), and Esc quits.
+#[test]
+fn keys_and_the_mouse_drive_the_viewer() {
+    let x = Xvfb::start();
+    let dir = tempfile::tempdir().unwrap();
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
+    cmd.current_dir(dir.path())
+        .arg("view")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron"))
+        .args([
+            "--windowed",
+            "640x360",
+            "--frames",
+            "1000000",
+            "--time",
+            "1",
+            "--paused",
+        ])
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("MARCHER_VALIDATION", "0")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let mut child = cmd.spawn().unwrap();
+    let d = x.display.as_str();
+    let window = focused_window(d, &mut child);
+
+    // The panel's times show after the first second of frames, moving what
+    // is below them down: the drag waits for them.
+    std::thread::sleep(Duration::from_millis(1500));
+    let before = f12(d, dir.path());
+    // The ambient slider (0.2 of 0..1) sits at y = 320 in the panel, below
+    // the four passes' times (background, primary, shadow, composite) once
+    // they show; drag its handle to the right end.
+    // A pause after each step, so that egui sees them in separate frames.
+    let pause = || std::thread::sleep(Duration::from_millis(300));
+    xdotool(d, &["mousemove", "--window", &window, "30", "320"]);
+    pause();
+    xdotool(d, &["mousedown", "1"]);
+    pause();
+    xdotool(d, &["mousemove", "--window", &window, "70", "320"]);
+    pause();
+    xdotool(d, &["mousemove", "--window", &window, "120", "320"]);
+    pause();
+    xdotool(d, &["mouseup", "1"]);
+    std::thread::sleep(Duration::from_millis(500));
+    let brighter = f12(d, dir.path());
+    // The scene, right of the panel.
+    let (b0, b1) = (
+        brightness(&before, 320, 640),
+        brightness(&brighter, 320, 640),
+    );
+    assert!(b1 > b0 + 5.0, "ambient up: scene brightness {b0} -> {b1}");
+
+    // The free camera: the panel's "fly" radio (y = 230, the times shown),
+    // then W held down moves it;
+    // R puts the scene's camera back (time is paused, so exactly).
+    let scene_part = |a: &image::RgbImage, b: &image::RgbImage| {
+        let crop = |i: &image::RgbImage| image::imageops::crop_imm(i, 320, 0, 320, 360).to_image();
+        mean_and_p99(&crop(a), &crop(b)).0
+    };
+    xdotool(d, &["mousemove", "--window", &window, "125", "230"]);
+    pause();
+    xdotool(d, &["click", "1"]);
+    pause();
+    xdotool(d, &["keydown", "w"]);
+    std::thread::sleep(Duration::from_millis(800));
+    xdotool(d, &["keyup", "w"]);
+    pause();
+    let flown = f12(d, dir.path());
+    let moved = scene_part(&brighter, &flown);
+    assert!(
+        moved > 1.0,
+        "W in fly mode did not move the camera: {moved}"
+    );
+    xdotool(d, &["key", "r"]);
+    pause();
+    let back = f12(d, dir.path());
+    let off = scene_part(&brighter, &back);
+    assert!(off < 0.01, "R did not restore the scene's camera: {off}");
+
+    xdotool(d, &["key", "Tab"]);
+    std::thread::sleep(Duration::from_millis(500));
+    let hidden = f12(d, dir.path());
+    let grey = |img: &image::RgbImage| {
+        (0..200)
+            .flat_map(|x| (40..300).map(move |y| (x, y)))
+            .filter(|&(x, y)| {
+                let p = img.get_pixel(x, y);
+                p[0] == p[1] && p[1] == p[2] && (20..=40).contains(&p[0])
+            })
+            .count()
+    };
+    assert!(grey(&brighter) > 10_000, "no panel before Tab");
+    assert!(grey(&hidden) < 1_000, "the panel still shows after Tab");
+    let still = f12(d, dir.path());
+    let (mean, _) = mean_and_p99(&hidden, &still);
+    assert!(mean < 0.01, "paused, yet the picture moved: {mean}");
+
+    xdotool(d, &["key", "space"]);
+    std::thread::sleep(Duration::from_millis(1500));
+    let moved = f12(d, dir.path());
+    let (mean, _) = mean_and_p99(&still, &moved);
+    assert!(
+        mean > 1.0,
+        "time started, yet the picture did not move: {mean}"
+    );
+
+    xdotool(d, &["key", "Escape"]);
+    let start = Instant::now();
+    let o = finish(child);
+    assert!(start.elapsed() < Duration::from_secs(30));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    assert!(!text(&o.stderr).contains("panicked"), "{}", text(&o.stderr));
+}
+
+/// W in the fly camera moves the eye along the view direction, not only
+/// somewhere: `--report` prints where the eye ended up, to compare with
+/// where the scene's camera was (time is paused, so it stays put).
+#[test]
+fn w_flies_the_eye_forward_along_the_view() {
+    let x = Xvfb::start();
+    let mut child = x.view(
+        &[
+            "--windowed",
+            "320x180",
+            "--camera",
+            "fly",
+            "--time",
+            "1",
+            "--paused",
+            "--no-panel",
+            "--report",
+        ],
+        &[("MARCHER_VALIDATION", "0")],
+    );
+    let d = x.display.as_str();
+    focused_window(d, &mut child);
+    xdotool(d, &["keydown", "w"]);
+    std::thread::sleep(Duration::from_millis(800));
+    xdotool(d, &["keyup", "w"]);
+    std::thread::sleep(Duration::from_millis(300));
+    xdotool(d, &["key", "Escape"]);
+    let o = finish(child);
+    let out = text(&o.stdout);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    // "camera: eye (x, y, z), looking along (x, y, z)"
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("camera: eye"))
+        .unwrap_or_else(|| panic!("no camera in the report: {out}"));
+    let nums: Vec<f32> = line
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-' || c == 'e'))
+        .filter_map(|s| s.parse().ok())
+        .collect();
+    assert_eq!(nums.len(), 6, "{line}");
+    let eye = glam::Vec3::from_slice(&nums[0..3]);
+    let forward = glam::Vec3::from_slice(&nums[3..6]);
+    let start = marcher::scene::Scene::seed().view(1.0);
+    assert!(
+        (forward - start.forward).length() < 1e-4,
+        "the view turned: {line}"
+    );
+    let moved = eye - start.eye.as_vec3();
+    assert!(moved.length() > 0.5, "W moved the eye by only {moved:?}");
+    assert!(
+        moved.normalize().dot(start.forward) > 0.999,
+        "W moved the eye by {moved:?}, not along the view {:?}",
+        start.forward
+    );
+}
+
+/// The last frame of a short fullscreen run (no --windowed) on an Xvfb
+/// screen of this size.
+fn fullscreen_shot(screen: &str, args: &[&str]) -> image::RgbImage {
+    let x = Xvfb::with_screen(screen);
+    let dir = tempfile::tempdir().unwrap();
+    let shot = dir.path().join("full.png");
+    let mut all = vec!["--frames", "3", "--screenshot", shot.to_str().unwrap()];
+    all.extend_from_slice(args);
+    let o = finish(x.view(&all, &[("MARCHER_VALIDATION", "0")]));
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    image::open(&shot).unwrap().to_rgb8()
+}
+
+/// Without --windowed the viewer covers the screen (with no window manager
+/// under Xvfb, fullscreen is only a request, so the window is also made
+/// the monitor's size).
+#[test]
+fn fullscreen_by_default_covers_the_screen() {
+    let img = fullscreen_shot(
+        "1024x768x24",
+        &["--scale", "0.25", "--time", "1", "--paused", "--no-panel"],
+    );
+    assert_eq!(img.dimensions(), (1024, 768));
+    // What is on screen is the scene: the headless render at the render
+    // size (a quarter of the screen), scaled up the same way.
+    let dir = tempfile::tempdir().unwrap();
+    let headless = dir.path().join("headless.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render", "--width", "256", "--height", "192", "--time", "1", "-o",
+        ])
+        .arg(&headless)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let small = image::open(&headless).unwrap().to_rgb8();
+    let up = image::imageops::resize(&small, 1024, 768, image::imageops::FilterType::Triangle);
+    let (mean, p99) = mean_and_p99(&img, &up);
+    assert!(
+        mean <= 2.0 && p99 <= 24.0,
+        "the screen against the scaled-up headless render: mean {mean}, p99 {p99}"
+    );
+}
+
+/// A screen with more pixels than lavapipe has buffers for (4096x2304 is
+/// 9.4 million; its largest storage buffer holds 8.4 at 16 bytes each): the
+/// viewer renders at the largest size that fits and scales it up, where it
+/// would otherwise refuse to start.
+#[test]
+fn a_screen_beyond_the_devices_buffers_renders_smaller() {
+    let img = fullscreen_shot("4096x2304x24", &["--no-panel"]);
+    assert_eq!(img.dimensions(), (4096, 2304));
+    assert!(img.pixels().filter(|p| p[0] > 150 && p[1] < 60).count() > 5000);
+}
+
+#[test]
+fn no_display_is_one_clear_line() {
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args(["view", "--windowed", "64x36", "--frames", "1"])
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap();
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("no display"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
