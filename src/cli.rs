@@ -58,7 +58,7 @@ pub struct CheckOpts {
     /// Scene file (RON); the built-in seed scene when absent.
     pub scene: Option<PathBuf>,
     #[command(flatten)]
-    pub at: At<320, 180>,
+    pub at: At320x180,
     /// Print JSON instead of lines.
     #[arg(long)]
     pub json: bool,
@@ -204,7 +204,7 @@ pub struct ProfileOpts {
     /// Scene file (RON); the built-in seed scene when absent.
     pub scene: Option<PathBuf>,
     #[command(flatten)]
-    pub at: At<640, 360>,
+    pub at: At640x360,
     /// Timed frames.
     #[arg(long, default_value_t = 20, allow_negative_numbers = true)]
     pub frames: u32,
@@ -227,7 +227,7 @@ pub struct BenchOpts {
     /// Scene files (RON); the seed and scenes/{blend,fractal,infinite,mirrors}.ron when absent.
     pub scenes: Vec<PathBuf>,
     #[command(flatten)]
-    pub at: At<640, 360>,
+    pub at: At640x360,
     /// Timed frames per method in each round.
     #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub frames: u32,
@@ -265,7 +265,7 @@ pub struct SweepOpts {
     #[arg(short, long, default_value = "sweep")]
     pub out: PathBuf,
     #[command(flatten)]
-    pub at: At<320, 180>,
+    pub at: At320x180,
     /// Timed frames per setting (the median is reported).
     #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
     pub frames: u32,
@@ -292,7 +292,7 @@ pub struct GalleryOpts {
     #[arg(short, long, default_value = "docs/gallery")]
     pub out: PathBuf,
     #[command(flatten)]
-    pub at: At<320, 180>,
+    pub at: At320x180,
     /// Overwrite existing thumbnails.
     #[arg(long)]
     pub force: bool,
@@ -358,7 +358,7 @@ pub struct RenderOpts {
     #[arg(short, long, default_value = "frame.png")]
     pub output: PathBuf,
     #[command(flatten)]
-    pub at: At<1280, 720>,
+    pub at: At1280x720,
     /// Render a sequence of this many frames.
     #[arg(long, allow_negative_numbers = true, conflicts_with_all = ["seconds", "looped"])]
     pub frames: Option<u32>,
@@ -618,26 +618,38 @@ fn at_most_timed(flag: &str, n: u64) -> Result<()> {
     Ok(())
 }
 
-/// The image size and the scene time a command renders at, with the
-/// command's own default size.
-#[derive(clap::Args, Debug, Clone, Copy)]
-pub struct At<const W: u32, const H: u32> {
-    /// Image width in pixels.
-    #[arg(long, default_value_t = W, allow_negative_numbers = true)]
-    pub width: u32,
-    /// Image height in pixels.
-    #[arg(long, default_value_t = H, allow_negative_numbers = true)]
-    pub height: u32,
-    /// Scene time in seconds (of the first frame, with a sequence).
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub time: f32,
+/// Options for the image size and the scene time a command renders at,
+/// as a type per default size (`At320x180` and so on): a default written
+/// on one shared struct would be every command's, and clap keeps one
+/// default for all the instances of a generic one.
+macro_rules! at_options {
+    ($($name:ident: $w:literal x $h:literal),* $(,)?) => {$(
+        #[derive(clap::Args, Debug, Clone, Copy)]
+        pub struct $name {
+            /// Image width in pixels.
+            #[arg(long, default_value_t = $w, allow_negative_numbers = true)]
+            pub width: u32,
+            /// Image height in pixels.
+            #[arg(long, default_value_t = $h, allow_negative_numbers = true)]
+            pub height: u32,
+            /// Scene time in seconds (of the first frame, with a sequence).
+            #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+            pub time: f32,
+        }
+
+        impl $name {
+            /// Refuses an empty image or a time that is not a number.
+            pub fn check(&self) -> Result<()> {
+                size_and_time(self.width, self.height, self.time)
+            }
+        }
+    )*};
 }
 
-impl<const W: u32, const H: u32> At<W, H> {
-    /// Refuses an empty image or a time that is not a number.
-    pub fn check(&self) -> Result<()> {
-        size_and_time(self.width, self.height, self.time)
-    }
+at_options! {
+    At320x180: 320 x 180,
+    At640x360: 640 x 360,
+    At1280x720: 1280 x 720,
 }
 
 fn size_and_time(width: u32, height: u32, time: f32) -> Result<()> {
@@ -682,6 +694,33 @@ impl SweepOpts {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each command renders at its own default size (a generic options
+    /// struct once gave every command render's 1280x720).
+    #[test]
+    fn each_command_has_its_own_default_size() {
+        let at = |args: &[&str]| -> [u32; 2] {
+            let opts = Opts::try_parse_from([&["marcher"], args].concat()).unwrap();
+            let (w, h, t) = match opts.command {
+                Command::Render(o) => (o.at.width, o.at.height, o.at.time),
+                Command::Gallery(o) => (o.at.width, o.at.height, o.at.time),
+                Command::Profile(o) => (o.at.width, o.at.height, o.at.time),
+                Command::Sweep(o) => (o.at.width, o.at.height, o.at.time),
+                Command::Bench(o) => (o.at.width, o.at.height, o.at.time),
+                Command::Check(o) => (o.at.width, o.at.height, o.at.time),
+                c => panic!("{c:?} has no size"),
+            };
+            assert!(t == 1.0 || args.contains(&"--time"));
+            [w, h]
+        };
+        assert_eq!(at(&["render"]), [1280, 720]);
+        assert_eq!(at(&["gallery"]), [320, 180]);
+        assert_eq!(at(&["profile"]), [640, 360]);
+        assert_eq!(at(&["bench"]), [640, 360]);
+        assert_eq!(at(&["sweep"]), [320, 180]);
+        assert_eq!(at(&["check"]), [320, 180]);
+        assert_eq!(at(&["check", "--width", "7", "--time", "2"]), [7, 180]);
+    }
 
     #[test]
     fn workgroups_parse_and_reject_nonsense() {
