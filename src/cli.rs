@@ -145,6 +145,20 @@ fn parse_size(s: &str) -> Result<[u32; 2], String> {
     if w == 0 || h == 0 {
         return Err(format!("the size `{s}` is empty"));
     }
+    use crate::interface::limits::{MAX_WINDOW_PIXELS, MAX_WINDOW_SIDE};
+    if w > MAX_WINDOW_SIDE || h > MAX_WINDOW_SIDE {
+        return Err(format!(
+            "the window size `{s}` has a side over {MAX_WINDOW_SIDE} pixels, more than windows \
+             and Vulkan images are made with"
+        ));
+    }
+    if u64::from(w) * u64::from(h) > MAX_WINDOW_PIXELS {
+        return Err(format!(
+            "the window size `{s}` is {} million pixels; at most {} million (an 8K screen is 33)",
+            u64::from(w) * u64::from(h) / 1_000_000,
+            MAX_WINDOW_PIXELS / 1_000_000
+        ));
+    }
     Ok([w, h])
 }
 

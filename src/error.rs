@@ -1,5 +1,6 @@
 //! How an error ends the program: the one line it prints, and the exit
-//! code (2 for the user's input, 130 for an interruption, 1 for the system).
+//! code (2 for the user's input, 128 plus the signal for an interruption:
+//! 130 for Ctrl-C, 143 for SIGTERM, 129 for SIGHUP; 1 for the system).
 
 /// A mistake in what the user asked for: a flag, a path, a size.
 #[derive(Debug, thiserror::Error)]
@@ -39,7 +40,7 @@ pub fn gave_up_the_device(error: &anyhow::Error) -> bool {
 /// The exit code for an error that ends the program.
 pub fn exit_code(error: &anyhow::Error) -> u8 {
     if error.is::<crate::interrupt::Interrupted>() {
-        130
+        (128 + crate::interrupt::signal()) as u8
     } else if is_bad_input(error) {
         2
     } else {

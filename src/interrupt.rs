@@ -1,35 +1,57 @@
-//! Ctrl-C (SIGINT) for the commands that write files: once the handler is
-//! installed, an interruption no longer kills the process mid-write; the
-//! command finishes the file at hand and stops between files, leaving no
-//! temporary file behind.
+//! Interruptions for the commands that write files: Ctrl-C (SIGINT), and
+//! SIGTERM and SIGHUP, which `timeout`, Slurm's `scancel`, Kubernetes and a
+//! closed terminal send. Once the handler is installed, none of them kills
+//! the process mid-write; the command finishes the file at hand and stops
+//! between files, leaving no temporary file behind, and exits as a shell
+//! reports a process the signal killed (128 + its number: 130, 143, 129).
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Once;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 
-static STOP: AtomicBool = AtomicBool::new(false);
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 
-/// Catches Ctrl-C from now on (idempotent).
+/// The signals caught.
+const CAUGHT: [i32; 3] = [SIGINT, SIGTERM, SIGHUP];
+
+/// The last signal caught, 0 for none.
+fn last() -> &'static Arc<AtomicUsize> {
+    static LAST: OnceLock<Arc<AtomicUsize>> = OnceLock::new();
+    LAST.get_or_init(|| Arc::new(AtomicUsize::new(0)))
+}
+
+/// Catches the signals from now on (idempotent).
 pub fn install() {
-    static ONCE: Once = Once::new();
+    static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
-        if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
-            log::warn!("cannot catch Ctrl-C: {e}");
+        for sig in CAUGHT {
+            if let Err(e) = signal_hook::flag::register_usize(sig, last().clone(), sig as usize) {
+                log::warn!("cannot catch signal {sig}: {e}");
+            }
         }
     });
 }
 
-/// Whether Ctrl-C was pressed since `install`.
+/// Whether one of the signals came since `install`.
 pub fn requested() -> bool {
-    STOP.load(Ordering::SeqCst)
+    last().load(Ordering::SeqCst) != 0
 }
 
-/// The flag itself, for loops that take one.
-pub fn flag() -> &'static AtomicBool {
-    &STOP
+/// The flag itself, for loops that take one (non-zero: stop).
+pub fn flag() -> &'static AtomicUsize {
+    last()
 }
 
-/// The error a command stopped by Ctrl-C ends with (exit code 130, as a
-/// shell reports a process killed by SIGINT).
+/// The signal that stopped the command (SIGINT where none did: an
+/// `Interrupted` made without one is taken as Ctrl-C).
+pub fn signal() -> i32 {
+    match last().load(Ordering::SeqCst) {
+        0 => SIGINT,
+        n => n as i32,
+    }
+}
+
+/// The error a command stopped by a signal ends with (exit code 128 plus
+/// the signal's number).
 #[derive(Debug, thiserror::Error)]
 #[error("interrupted: {0}")]
 pub struct Interrupted(pub String);

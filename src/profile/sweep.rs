@@ -6,7 +6,7 @@
 use crate::render::FromScene;
 use crate::render::Params;
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use anyhow::Result;
@@ -126,7 +126,8 @@ fn accuracy(renderers: &mut Renderers<'_>, scene: &Scene, cfg: &SweepConfig) -> 
 pub const ROUNDS: u32 = 3;
 
 /// Runs the study; `on_row` sees each row as it is done (for progress), and
-/// the loop stops early, keeping the rows done, once `stop` is set. The
+/// the loop stops early, keeping the rows done, once `stop` is
+/// not 0 (a signal's number). The
 /// errors come first, one setting at a time; then the timing, `frames`
 /// per setting (rounded up to a multiple of `ROUNDS`) spread over `ROUNDS`
 /// interleaved rounds; the rows are done in the last round.
@@ -134,7 +135,7 @@ pub fn sweep(
     device: &Arc<Device>,
     scene: &Scene,
     cfg: &SweepConfig,
-    stop: &AtomicBool,
+    stop: &AtomicUsize,
     on_row: &mut dyn FnMut(&Row),
 ) -> Result<Vec<Row>> {
     let mut renderers = Renderers {
@@ -158,7 +159,7 @@ pub fn sweep(
     }
     let mut measured = Vec::new();
     for (_, _, s) in &settings {
-        if stop.load(Ordering::Relaxed) {
+        if stop.load(Ordering::Relaxed) != 0 {
             return Ok(Vec::new());
         }
         measured.push(accuracy(&mut renderers, s, cfg)?);
@@ -191,7 +192,7 @@ pub fn sweep(
     for round in 0..ROUNDS {
         let n = frames.div_ceil(ROUNDS);
         for k in 1..settings.len() {
-            if stop.load(Ordering::Relaxed) {
+            if stop.load(Ordering::Relaxed) != 0 {
                 return Ok(rows);
             }
             time(&mut renderers, &mut timings[k], &settings[k].2, n)?;

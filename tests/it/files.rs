@@ -146,6 +146,34 @@ fn interrupted_sequences_leave_no_temporary_files() {
     }
 }
 
+/// SIGTERM (what `timeout`, Slurm's `scancel` and Kubernetes send) and
+/// SIGHUP (a closed terminal) stop a sequence as Ctrl-C does: one line,
+/// only whole frames, no temporary; the exit code is the one a shell
+/// reports for a process that signal killed (143, 129).
+#[test]
+fn termination_signals_stop_a_sequence_as_ctrl_c_does() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, code) in [("-TERM", 143), ("-HUP", 129)] {
+        let base = dir.path().join(format!("s{code}.png"));
+        let child = spawn_sequence(&base, 100_000);
+        common::wait_for(&dir.path().join(format!("s{code}_0000.png")));
+        common::signal(child.id(), name);
+        let o = child.wait_with_output().unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(code), "{name}: {err}");
+        assert!(err.contains("interrupted: wrote"), "{name}: {err}");
+        assert!(
+            temporaries(dir.path()).is_empty(),
+            "{name}: {:?}",
+            names(dir.path())
+        );
+        for n in names(dir.path()) {
+            assert!(image::open(dir.path().join(&n)).is_ok(), "{n} is not whole");
+            std::fs::remove_file(dir.path().join(n)).unwrap();
+        }
+    }
+}
+
 /// SIGKILL cannot be caught, so a killed run may leave its temporary
 /// file; the next run over the same folder recognises and removes it.
 #[test]

@@ -465,6 +465,39 @@ fn glsl_compile_errors_point_into_the_users_file() {
     assert!(e.contains("does not define `float sdf(vec3 p)`"), "{e}");
 }
 
+/// The scene the README's first five minutes write is valid and shows
+/// what the README says: a red ball (the picture's centre) on a lit floor
+/// (its bottom row, bright and grey), with no ray out of steps at the size
+/// `check` uses.
+#[test]
+fn the_readmes_first_scene_shows_a_red_ball_on_a_floor() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let code = readme
+        .split("```ron")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("the README writes a scene in a ```ron block");
+    let scene = Scene::from_source(code, Path::new("my.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let device = common::device();
+    let frame = common::render(&device, &scene, 160, 90, 1.0);
+    let [r, g, b] = common::mean_rgb(&frame, 80.0, 45.0, 2);
+    assert!(
+        r > 120.0 && r > 3.0 * g && r > 3.0 * b,
+        "the centre is not red: {r} {g} {b}"
+    );
+    let floor: Vec<f32> = (0..160)
+        .map(|x| common::luminance(common::rgb(&frame, x, 89)))
+        .collect();
+    let bright = floor.iter().filter(|&&l| l > 120.0).count();
+    assert!(
+        bright > 40 && bright < 120,
+        "the floor's checks: {bright} of 160 bright"
+    );
+    assert_eq!(frame.tally.exhausted_misses + frame.tally.exhausted_hits, 0);
+    common::assert_no_validation_errors(&device);
+}
+
 /// Every node example in docs/scenes.md is a valid scene root, so the
 /// documentation cannot drift from the format.
 #[test]
@@ -533,6 +566,65 @@ fn render_cli(dir: &Path, scene: &Path) -> (Option<i32>, String, bool) {
         String::from_utf8_lossy(&o.stderr).into_owned(),
         made,
     )
+}
+
+/// What the shader compiler cannot be trusted with is refused at its place,
+/// exit 2, one line: a sum of 3000 terms overflowed glslang's stack and
+/// ended the process (exit 134); brackets nested too deep, too many
+/// functions, an array too large likewise. Just under each limit renders.
+#[test]
+fn glsl_files_past_the_compilers_limits_are_refused_where_they_are() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.ron");
+    std::fs::write(&scene, "Scene(root: Glsl(file: \"f.glsl\", lipschitz: 1))").unwrap();
+    let sum = |terms: usize| {
+        format!(
+            "float sdf(vec3 p) {{\n    return length(p) - 1.0{};\n}}\n",
+            " + 0.0".repeat(terms)
+        )
+    };
+    let nested = |depth: usize| {
+        format!(
+            "float sdf(vec3 p) {{\n    return {}length(p) - 1.0{};\n}}\n",
+            "(".repeat(depth),
+            ")".repeat(depth)
+        )
+    };
+    let functions = |n: usize| {
+        let mut f: String = (0..n)
+            .map(|i| format!("float f{i}(float x) {{ return x; }}\n"))
+            .collect();
+        f.push_str("float sdf(vec3 p) { return f0(length(p)) - 1.0; }\n");
+        f
+    };
+    let array = |n: usize| {
+        format!(
+            "const float a[{n}] = float[{n}]({});\nfloat sdf(vec3 p) {{ return length(p) - a[0]; }}\n",
+            vec!["1.0"; n.min(2000)].join(",")
+        )
+    };
+    for (body, want) in [
+        (sum(3000), "f.glsl:2:"),
+        (sum(100_000), "a statement of more than 2000 tokens"),
+        (nested(70), "brackets nested more than 64 deep"),
+        (functions(300), "more than 256 functions"),
+        (array(5000), "an array of 5000 elements"),
+    ] {
+        std::fs::write(dir.path().join("f.glsl"), &body).unwrap();
+        let (code, err, made) = render_cli(dir.path(), &scene);
+        let err = err.trim();
+        assert_eq!(code, Some(2), "{want}: {err}");
+        assert!(!made);
+        assert_eq!(err.lines().count(), 1, "{want}: {err}");
+        assert!(err.contains(want), "expected `{want}` in {err}");
+        assert!(err.len() < 400, "{err}");
+    }
+    for body in [sum(990), nested(60), functions(250), array(600)] {
+        std::fs::write(dir.path().join("f.glsl"), &body).unwrap();
+        let (code, err, made) = render_cli(dir.path(), &scene);
+        assert_eq!(code, Some(0), "{err}");
+        assert!(made);
+    }
 }
 
 /// Every way a `Glsl` file can try to reach outside its node is refused at

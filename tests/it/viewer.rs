@@ -687,3 +687,35 @@ fn no_display_is_one_clear_line() {
     assert!(err.contains("no display"), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "{err}");
 }
+
+/// A window no screen or device makes (a side past 16384, or past 67
+/// million pixels) is bad input: exit 2, one line, before any window or
+/// display is looked for (there is none here). Once it panicked or ran out
+/// of device memory.
+#[test]
+fn an_impossible_window_size_is_refused_before_any_window() {
+    for (size, needle) in [
+        ("65536x36", "a side over 16384"),
+        ("32768x32768", "a side over 16384"),
+        ("16384x16384", "at most 67 million"),
+        ("0x36", "empty"),
+    ] {
+        for flag in ["--windowed", "--resize-at"] {
+            let value = if flag == "--resize-at" {
+                format!("3:{size}")
+            } else {
+                size.to_string()
+            };
+            let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+                .args(["view", flag, &value, "--frames", "1"])
+                .env_remove("DISPLAY")
+                .env_remove("WAYLAND_DISPLAY")
+                .output()
+                .unwrap();
+            let err = text(&o.stderr);
+            assert_eq!(o.status.code(), Some(2), "{flag} {size}: {err}");
+            assert!(err.contains(needle), "{flag} {size}: {err}");
+            assert!(!err.contains("display"), "{flag} {size}: {err}");
+        }
+    }
+}

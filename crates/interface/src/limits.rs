@@ -30,10 +30,26 @@ pub const MANDELBULB_POWERS: (f32, f32) = (2.0, 16.0);
 /// is less than a thousandth of the way, and a hit is taken that many hit
 /// epsilons short of the surface.
 pub const MAX_STRETCH: f32 = 1000.0;
+/// The viewer's largest window side: what Vulkan devices commonly make
+/// images up to (`maxImageDimension2D`, 16384 on lavapipe and most GPUs),
+/// and within X11's 16-bit sizes.
+pub const MAX_WINDOW_SIDE: u32 = 16384;
+/// The viewer's largest window, in pixels (its swapchain holds three).
+pub const MAX_WINDOW_PIXELS: u64 = 1 << 26;
 /// The largest scene file read.
 pub const MAX_SCENE_BYTES: u64 = 4 << 20;
 /// The largest `Glsl` file read.
 pub const MAX_GLSL_BYTES: u64 = 1 << 20;
+/// What a `Glsl` file may give the shader compiler, which recurses on the
+/// expression tree (3000 terms in one sum overflowed its stack): brackets
+/// nested at most this deep,
+pub const MAX_GLSL_NESTING: usize = 64;
+/// at most this many tokens in one statement (a sum of 1000 terms),
+pub const MAX_GLSL_STATEMENT_TOKENS: usize = 2000;
+/// at most this many functions,
+pub const MAX_GLSL_FUNCTIONS: usize = 256;
+/// and arrays of at most this many elements.
+pub const MAX_GLSL_ARRAY: u64 = 1024;
 
 /// A distance farther than any in a scene (`FAR` in the shaders, and in
 /// the code generated for them): no surface, no stretch left, a child that

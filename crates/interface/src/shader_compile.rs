@@ -14,12 +14,33 @@ pub struct CompileRequest<'a> {
     pub optimize: bool,
 }
 
+/// The stack a compile runs on. glslang recurses on the expression tree
+/// (and a 2 MiB thread's stack overflowed on a long sum, ending the
+/// process); the scene crate also bounds what a `Glsl` file may give it.
+const COMPILE_STACK: usize = 64 << 20;
+
 /// Compiles a compute shader. `includes` maps include names (relative to the
 /// shader root, e.g. `inc/sdf.glsl`) to their sources. On failure the error is
-/// shaderc's message, which names file and line.
+/// shaderc's message, which names file and line. It runs on a thread of its
+/// own with a deep stack.
 pub fn compile_compute(
     req: &CompileRequest<'_>,
-    includes: &dyn Fn(&str) -> Option<String>,
+    includes: &(dyn Fn(&str) -> Option<String> + Sync),
+) -> Result<Vec<u32>, String> {
+    std::thread::scope(|s| {
+        std::thread::Builder::new()
+            .name("shader compile".into())
+            .stack_size(COMPILE_STACK)
+            .spawn_scoped(s, || compile_here(req, includes))
+            .map_err(|e| format!("could not start a thread for the shader compiler: {e}"))?
+            .join()
+            .map_err(|_| "the shader compiler's thread panicked".to_string())?
+    })
+}
+
+fn compile_here(
+    req: &CompileRequest<'_>,
+    includes: &(dyn Fn(&str) -> Option<String> + Sync),
 ) -> Result<Vec<u32>, String> {
     let compiler = compiler()?;
     let mut options = shaderc::CompileOptions::new()

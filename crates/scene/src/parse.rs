@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::error::SceneError;
-use super::source::line_col;
+use super::source::{line_col, LineCursor};
 
 use super::types::SceneFile;
 
@@ -148,6 +148,7 @@ pub fn field_node_positions(source: &str, field: &str) -> Vec<(String, usize, us
         return out;
     };
     let bytes = source.as_bytes();
+    let mut lines = LineCursor::new(bytes);
     let mut i = root;
     let mut depth = 0i32;
     let mut started = false;
@@ -198,7 +199,7 @@ pub fn field_node_positions(source: &str, field: &str) -> Vec<(String, usize, us
                     j += 1;
                 }
                 if bytes.get(j) == Some(&b'(') {
-                    let (line, col) = line_col(source.as_bytes(), start);
+                    let (line, col) = lines.line_col(start);
                     out.push((name.to_string(), line, col));
                 }
                 continue;

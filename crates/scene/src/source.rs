@@ -49,14 +49,49 @@ pub fn shown(text: &str) -> String {
 /// The line and column (from 1, in characters) of a byte offset: the
 /// one place a position in a file is counted.
 pub fn line_col(bytes: &[u8], offset: usize) -> (usize, usize) {
-    let before = &bytes[..offset.min(bytes.len())];
-    let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
-    let start = before
-        .iter()
-        .rposition(|&b| b == b'\n')
-        .map_or(0, |i| i + 1);
-    let col = String::from_utf8_lossy(&before[start..]).chars().count() + 1;
-    (line, col)
+    LineCursor::new(bytes).line_col(offset)
+}
+
+/// Lines and columns of offsets asked for in increasing order, each
+/// counted on from the last: a scan that asks for every node of a file
+/// pays for the file's length once, not once a node.
+pub struct LineCursor<'a> {
+    bytes: &'a [u8],
+    at: usize,
+    line: usize,
+    col: usize,
+}
+
+impl<'a> LineCursor<'a> {
+    pub fn new(bytes: &'a [u8]) -> Self {
+        Self {
+            bytes,
+            at: 0,
+            line: 1,
+            col: 1,
+        }
+    }
+
+    /// The line and column of `offset` (counted again from the start when
+    /// it is before the last one asked for).
+    pub fn line_col(&mut self, offset: usize) -> (usize, usize) {
+        let offset = offset.min(self.bytes.len());
+        if offset < self.at {
+            *self = Self::new(self.bytes);
+        }
+        for &b in &self.bytes[self.at..offset] {
+            if b == b'\n' {
+                self.line += 1;
+                self.col = 1;
+            } else if b & 0xC0 != 0x80 {
+                // A character starts at each byte that is not a UTF-8
+                // continuation byte.
+                self.col += 1;
+            }
+        }
+        self.at = offset;
+        (self.line, self.col)
+    }
 }
 
 /// Reads a text file of at most `limit` bytes; `what` says what it is for
@@ -145,6 +180,23 @@ pub fn non_ascii(text: &str) -> Option<SourceError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Lines and columns in characters, asked for forwards, backwards and
+    /// at the end, through one cursor as through fresh counts.
+    #[test]
+    fn the_cursor_counts_lines_and_characters() {
+        let text = "ab\nçé x\n\n  Z(".as_bytes();
+        let mut cursor = LineCursor::new(text);
+        assert_eq!(cursor.line_col(0), (1, 1));
+        assert_eq!(cursor.line_col(2), (1, 3));
+        assert_eq!(cursor.line_col(3), (2, 1));
+        // After `çé ` (five bytes, three characters).
+        assert_eq!(cursor.line_col(8), (2, 4));
+        assert_eq!(cursor.line_col(1), (1, 2));
+        assert_eq!(cursor.line_col(text.len() - 2), (4, 3));
+        assert_eq!(cursor.line_col(usize::MAX), (4, 5));
+        assert_eq!(line_col(text, 8), (2, 4));
+    }
 
     fn file_with(bytes: &[u8]) -> tempfile::NamedTempFile {
         let f = tempfile::NamedTempFile::new().unwrap();

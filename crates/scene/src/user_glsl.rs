@@ -350,6 +350,7 @@ pub fn confine(text: &str, file: usize) -> Result<Confined, SourceError> {
         return Err(e);
     }
     let tokens = lex(text)?;
+    within_limits(text, &tokens)?;
     let builtins: HashSet<&str> = BUILTINS.iter().copied().collect();
     let keywords: HashSet<&str> = KEYWORDS.iter().copied().collect();
     for t in &tokens {
@@ -398,6 +399,85 @@ pub fn confine(text: &str, file: usize) -> Result<Confined, SourceError> {
     }
     out.push_str(&text[last..]);
     Ok(Confined { text: out })
+}
+
+/// Refuses what the shader compiler cannot be trusted with: brackets
+/// nested too deep, a statement too long (the compiler recurses on the
+/// expression tree, and a deep one overflows its stack), too many
+/// functions, an array too large.
+fn within_limits(text: &str, tokens: &[Token<'_>]) -> Result<(), SourceError> {
+    use marcher_interface::limits::{
+        MAX_GLSL_ARRAY, MAX_GLSL_FUNCTIONS, MAX_GLSL_NESTING, MAX_GLSL_STATEMENT_TOKENS,
+    };
+    let mut depth = 0usize;
+    let mut statement = 0usize;
+    let mut functions = 0usize;
+    for (k, t) in tokens.iter().enumerate() {
+        match t.text {
+            "(" | "[" | "{" => {
+                depth += 1;
+                if depth > MAX_GLSL_NESTING {
+                    return Err(error_at(
+                        text,
+                        t.at,
+                        format!("brackets nested more than {MAX_GLSL_NESTING} deep"),
+                    ));
+                }
+            }
+            ")" | "]" | "}" => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        statement = if matches!(t.text, ";" | "{" | "}") {
+            0
+        } else {
+            statement + 1
+        };
+        if statement > MAX_GLSL_STATEMENT_TOKENS {
+            return Err(error_at(
+                text,
+                t.at,
+                format!(
+                    "a statement of more than {MAX_GLSL_STATEMENT_TOKENS} tokens; split it \
+                     (a long sum into partial sums, say)"
+                ),
+            ));
+        }
+        // A function: a word followed by `(` at the top level, whose `)`
+        // is followed by `{` (a definition).
+        if depth == 1 && t.text == "(" && k > 0 && tokens[k - 1].kind == Kind::Word {
+            let close = (k..tokens.len()).find(|&j| tokens[j].text == ")");
+            if close.is_some_and(|j| tokens.get(j + 1).is_some_and(|n| n.text == "{")) {
+                functions += 1;
+                if functions > MAX_GLSL_FUNCTIONS {
+                    return Err(error_at(
+                        text,
+                        tokens[k - 1].at,
+                        format!("more than {MAX_GLSL_FUNCTIONS} functions"),
+                    ));
+                }
+            }
+        }
+        if t.text == "[" {
+            if let Some(n) = tokens.get(k + 1).filter(|n| n.kind == Kind::Number) {
+                let size = n
+                    .text
+                    .trim_end_matches(['u', 'U'])
+                    .parse::<u64>()
+                    .unwrap_or(u64::MAX);
+                if size > MAX_GLSL_ARRAY && tokens.get(k + 2).is_some_and(|c| c.text == "]") {
+                    return Err(error_at(
+                        text,
+                        n.at,
+                        format!(
+                            "an array of {} elements; at most {MAX_GLSL_ARRAY}",
+                            shown(n.text)
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Checks the file's top level: functions and `const` values only, no

@@ -1,7 +1,12 @@
-//! The renderer: a frame is a sequence of compute passes (primary march,
-//! shadows, ambient occlusion, reflections, composite), only those the
-//! scene needs, each dispatched and timed on its own; the image is read
-//! back with the GPU time of every pass.
+//! Rendering a scene: a frame is a sequence of compute passes (`passes`:
+//! background, primary march, shadows, ambient occlusion, reflections,
+//! compositing passes, composite), only those the scene needs, each
+//! dispatched over the workgroup tiles it runs on (`tiles`) and timed on its
+//! own; the image is read back with the GPU time of every pass, the tally
+//! and, where asked for, counts, depths and the compositing buffers
+//! (`Frame`, `aov`). `params` makes the uniform block of a scene,
+//! `CompiledScene` holds the passes' SPIR-V, `Renderer` runs them, and the
+//! `probe` evaluates a scene's distance at given points, for tests.
 
 pub mod aov;
 pub use marcher_interface::bindings;

@@ -1,6 +1,8 @@
-//! The renderer: the passes' pipelines on one descriptor set, the G-buffer
-//! they share, the output image and its readback. `frame` records every
-//! pass through `record_pass`, which brackets the dispatch with
+//! The renderer: the passes' pipelines (and their floor tiles' variants)
+//! on one descriptor set built from the interface's binding table, the
+//! per-pixel buffers they share, the tally, the tile list it sorts before
+//! each frame, the output image and its readback. `frame` records every
+//! pass through `record_pass`, which brackets its dispatches with
 //! timestamps, so no pass goes untimed.
 
 use std::sync::Arc;
