@@ -159,6 +159,29 @@ fn join(opts: &crate::cli::JoinOpts) -> Result<()> {
             ))
             .into());
         }
+        // The size from the header, before a frame is decoded.
+        let (fw, fh) = crate::output::image_size(path).map_err(bad_input)?;
+        use crate::interface::limits::{MAX_JOIN_PIXELS, MAX_JOIN_SIDE};
+        if fw > MAX_JOIN_SIDE
+            || fh > MAX_JOIN_SIDE
+            || u64::from(fw) * u64::from(fh) > MAX_JOIN_PIXELS
+        {
+            return Err(bad_input(format!(
+                "`{}` is {fw}x{fh}; a clip's frames are at most {MAX_JOIN_SIDE} a side and {} \
+                 million pixels",
+                path.display(),
+                MAX_JOIN_PIXELS / 1_000_000
+            )));
+        }
+        if let Some((_, (w, h))) = &clip {
+            if (fw, fh) != (*w, *h) {
+                return Err(bad_input(format!(
+                    "`{}` is {fw}x{fh}, but the first frame is {w}x{h}: a clip's frames have one \
+                     size",
+                    path.display()
+                )));
+            }
+        }
         let frame = image::open(path)
             .map_err(|e| bad_input(format!("`{}`: {e}", path.display())))?
             .to_rgba8();

@@ -385,7 +385,7 @@ pub struct RenderOpts {
     pub looped: bool,
     /// Frames per second of the sequence (its time step is 1/fps).
     #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
-    pub fps: f32,
+    pub fps: f64,
     /// Overwrite existing files.
     #[arg(long)]
     pub force: bool,
@@ -458,15 +458,29 @@ impl JoinOpts {
                 self.output.display()
             )));
         }
-        if !(self.fps.is_finite() && self.fps > 0.0) {
-            return Err(bad_input(format!(
-                "--fps {} must be a positive number",
-                self.fps
-            )));
-        }
+        check_fps(self.fps)?;
         output::check_writable(&self.output, self.force)?;
         Ok(format)
     }
+}
+
+/// A frame rate a clip can hold: from `MIN_FPS` (a GIF's longest delay is
+/// 655 s) to `MAX_FPS`, said as written (1e-300 is not called 0).
+fn check_fps(fps: f64) -> Result<()> {
+    use crate::interface::limits::{MAX_FPS, MIN_FPS};
+    if !(fps.is_finite() && (MIN_FPS..=MAX_FPS).contains(&fps)) {
+        // Very large or small numbers with an exponent (1e-300, not 300
+        // digits).
+        let shown = if fps != 0.0 && !(1e-3..1e6).contains(&fps.abs()) {
+            format!("{fps:e}")
+        } else {
+            format!("{fps}")
+        };
+        return Err(bad_input(format!(
+            "--fps {shown} must be from {MIN_FPS} to {MAX_FPS} frames a second"
+        )));
+    }
+    Ok(())
 }
 
 fn parse_workgroup(s: &str) -> Result<[u32; 2], String> {
@@ -488,14 +502,9 @@ impl RenderOpts {
     pub fn into_config(self, scene: &crate::scene::Scene) -> Result<RenderConfig> {
         use crate::clip::Format;
         self.at.check()?;
-        if !(self.fps.is_finite() && self.fps > 0.0) {
-            return Err(bad_input(format!(
-                "--fps {} must be a positive number",
-                self.fps
-            )));
-        }
+        check_fps(self.fps)?;
         let format = Format::of(&self.output)?;
-        let fps = f64::from(self.fps);
+        let fps = self.fps;
         let mut step = 1.0 / fps;
         let sequence = match (self.frames, self.seconds, self.looped) {
             (Some(0), ..) => return Err(bad_input("--frames must be at least 1")),
@@ -540,6 +549,13 @@ impl RenderOpts {
                 return Err(bad_input(format!(
                     "--shard {}/{} splits a PNG sequence (give --frames, --seconds or --loop and \
                      -o NAME.png); join the frames into a clip with `marcher join`",
+                    shard.index, shard.count
+                )));
+            }
+            if let Some(n) = sequence.filter(|&n| shard.index >= n) {
+                return Err(bad_input(format!(
+                    "--shard {}/{} takes no frame of a sequence of {n} (shard I takes frames I, \
+                     I + N, ...); use at most {n} shards",
                     shard.index, shard.count
                 )));
             }
@@ -608,12 +624,33 @@ impl RenderOpts {
             }
             _ => output::check_writable(&config.output, config.force)?,
         }
-        // A single image's passes are checked now; a sequence's, as each
-        // frame's are written.
-        if config.sequence.is_none() {
-            for aov in &config.aov {
-                output::check_writable(&aov.path_beside(&config.output), config.force)?;
+        // Every frame's compositing passes are checked now too, as its
+        // PNG is: a frame is its PNG and its passes.
+        // (`--aov depth,depth` asks for one depth pass.)
+        let mut asked = Vec::new();
+        config.aov.retain(|a| {
+            let first = !asked.contains(a);
+            asked.push(*a);
+            first
+        });
+        match config.sequence {
+            None => {
+                for aov in &config.aov {
+                    output::check_writable(&aov.path_beside(&config.output), config.force)?;
+                }
             }
+            Some(n) if !config.format.is_clip() => {
+                let shard = config.shard;
+                for aov in &config.aov {
+                    output::check_frames_writable(
+                        |i| aov.path_beside(&output::sequence_path(&config.output, i)),
+                        n,
+                        |i| shard.is_none_or(|s| s.takes(i)),
+                        config.force || config.resume,
+                    )?;
+                }
+            }
+            Some(_) => {}
         }
         Ok(config)
     }
@@ -646,7 +683,8 @@ macro_rules! at_options {
             /// Image height in pixels.
             #[arg(long, default_value_t = $h, allow_negative_numbers = true)]
             pub height: u32,
-            /// Scene time in seconds (of the first frame, with a sequence).
+            /// Scene time in seconds (every frame `profile` and `bench` time is of this
+            /// instant; `render`'s sequences start at it).
             #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
             pub time: f32,
         }

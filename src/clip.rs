@@ -209,8 +209,32 @@ pub fn quantize(rgba: &[u8], width: usize, height: usize) -> (Vec<u8>, Vec<u8>) 
 pub struct VideoClip {
     child: Child,
     stdin: Option<ChildStdin>,
+    /// What ffmpeg says on stderr, read as it says it (an unread pipe that
+    /// fills blocks ffmpeg, and marcher with it): its last `SAID_KEPT`
+    /// bytes.
+    said: Option<std::thread::JoinHandle<String>>,
     /// Taken by `finish`.
     pending: Option<Pending>,
+}
+
+/// How much of what ffmpeg says is kept for an error.
+const SAID_KEPT: usize = 4096;
+
+/// Reads all of `from`, keeping its last `SAID_KEPT` bytes.
+fn drain(mut from: impl std::io::Read) -> String {
+    let mut kept: Vec<u8> = Vec::new();
+    let mut buf = [0u8; 8192];
+    while let Ok(n) = from.read(&mut buf) {
+        if n == 0 {
+            break;
+        }
+        kept.extend_from_slice(&buf[..n]);
+        if kept.len() > 2 * SAID_KEPT {
+            kept.drain(..kept.len() - SAID_KEPT);
+        }
+    }
+    let start = kept.len().saturating_sub(SAID_KEPT);
+    String::from_utf8_lossy(&kept[start..]).into_owned()
 }
 
 /// How to get ffmpeg, said when it is missing.
@@ -273,33 +297,43 @@ impl VideoClip {
             r => r.context("starting ffmpeg")?,
         };
         let stdin = child.stdin.take();
+        let said = child
+            .stderr
+            .take()
+            .map(|err| std::thread::spawn(move || drain(err)));
         Ok(Self {
             child,
             stdin,
+            said,
             pending: Some(pending),
         })
     }
 
     fn push(&mut self, rgba: &[u8]) -> Result<()> {
         let stdin = self.stdin.as_mut().context("ffmpeg's input is closed")?;
-        if let Err(e) = stdin.write_all(rgba) {
-            // ffmpeg stopped reading: what it said is the error.
+        if stdin.write_all(rgba).is_err() {
+            // ffmpeg stopped reading: why is what it said and how it ended.
             self.stdin = None;
-            let said = self.wait_output().unwrap_or_default();
-            anyhow::bail!("ffmpeg stopped taking frames ({e}): {said}");
+            let why = match self.wait_output() {
+                Err(e) => format!("{e:#}"),
+                Ok(said) => format!("it exited early, saying: {}", last_line(&said)),
+            };
+            anyhow::bail!("ffmpeg stopped taking frames: {why}");
         }
         Ok(())
     }
 
-    /// Waits for ffmpeg and returns what it wrote on stderr.
+    /// Waits for ffmpeg and returns what it wrote on stderr; an error
+    /// that says how it ended and its last line where it failed.
     fn wait_output(&mut self) -> Result<String> {
-        let mut said = String::new();
-        if let Some(mut err) = self.child.stderr.take() {
-            let _ = std::io::Read::read_to_string(&mut err, &mut said);
-        }
         let status = self.child.wait().context("waiting for ffmpeg")?;
+        let said = self
+            .said
+            .take()
+            .and_then(|h| h.join().ok())
+            .unwrap_or_default();
         if !status.success() {
-            anyhow::bail!("ffmpeg failed ({status}): {}", said.trim());
+            anyhow::bail!("ffmpeg failed ({status}): {}", last_line(&said));
         }
         Ok(said)
     }
@@ -308,8 +342,33 @@ impl VideoClip {
         // Closing its input ends ffmpeg's stream.
         self.stdin = None;
         let pending = self.pending.take().context("a clip finished twice")?;
-        self.wait_output().with_context(|| pending.writing())?;
+        let said = self.wait_output().with_context(|| pending.writing())?;
+        let written = std::fs::metadata(pending.temp_path()).map_or(0, |m| m.len());
+        if written == 0 {
+            anyhow::bail!(
+                "{}: ffmpeg exited as if it had, but wrote nothing{}",
+                pending.writing(),
+                match last_line(&said) {
+                    "" => String::new(),
+                    l => format!(" (it said: {l})"),
+                }
+            );
+        }
         pending.commit()
+    }
+}
+
+/// The last line a program said, cut to one short line.
+fn last_line(said: &str) -> &str {
+    let line = said
+        .lines()
+        .rev()
+        .find(|l| !l.trim().is_empty())
+        .unwrap_or("")
+        .trim();
+    match line.char_indices().nth(300) {
+        Some((i, _)) => &line[..i],
+        None => line,
     }
 }
 
@@ -320,6 +379,9 @@ impl Drop for VideoClip {
         if self.stdin.take().is_some() {
             let _ = self.child.kill();
             let _ = self.child.wait();
+        }
+        if let Some(h) = self.said.take() {
+            let _ = h.join();
         }
     }
 }

@@ -24,11 +24,27 @@ pub fn install() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         for sig in CAUGHT {
+            // A signal the caller ignores stays ignored (`nohup`, a
+            // `trap '' TERM`): catching it would end what they meant to
+            // keep running.
+            if ignored(sig) {
+                continue;
+            }
             if let Err(e) = signal_hook::flag::register_usize(sig, last().clone(), sig as usize) {
                 log::warn!("cannot catch signal {sig}: {e}");
             }
         }
     });
+}
+
+/// Whether `sig`'s disposition is to be ignored.
+fn ignored(sig: i32) -> bool {
+    // SAFETY: sigaction with a null new action only reads the current one
+    // into `old`, a plain C struct that may be all zeros.
+    unsafe {
+        let mut old: libc::sigaction = std::mem::zeroed();
+        libc::sigaction(sig, std::ptr::null(), &mut old) == 0 && old.sa_sigaction == libc::SIG_IGN
+    }
 }
 
 /// Whether one of the signals came since `install`.

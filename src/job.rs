@@ -133,9 +133,12 @@ fn kept_frames(config: &RenderConfig) -> Result<BTreeSet<u32>> {
     for &i in &config.existing {
         let (_, path) = config.frame(i);
         match output::complete_png(&path, config.width, config.height) {
-            Ok(true) => {
+            // A frame is its PNG and its compositing passes: one whose
+            // passes are not all there is rendered again, whole.
+            Ok(true) if config.aov.iter().all(|a| a.path_beside(&path).is_file()) => {
                 kept.insert(i);
             }
+            Ok(true) => {}
             Ok(false) | Err(_) if config.force => {}
             Ok(false) => {}
             Err(why) => {
@@ -270,28 +273,32 @@ pub fn run(
                 }
             }
         };
-        done.pixels += u64::from(config.width) * u64::from(config.height);
-        match clip.as_mut() {
-            Some(c) => c.push(&rendered.rgba)?,
-            None if config.tile.is_none() => output::write_png(
-                &path,
-                config.width,
-                config.height,
-                &rendered.rgba,
-                config.force,
-            )?,
-            None => {}
+        if config.tile.is_none() {
+            done.pixels += u64::from(config.width) * u64::from(config.height);
         }
+        // A resumed frame rendered again replaces what of it is there (the
+        // early check found those files to be this sequence's).
+        let replace = config.force || (config.resume && config.existing.contains(&i));
+        // The compositing passes first, the PNG last: a frame whose PNG is
+        // there has its passes, so `--resume` never keeps half a frame.
         if let Some(buffers) = &rendered.aov {
             for aov in &config.aov {
+                let exr = aov.path_beside(&path);
                 aov.write(
-                    &aov.path_beside(&path),
+                    &exr,
                     config.width,
                     config.height,
                     buffers,
-                    config.force,
+                    replace || (config.resume && exr.is_file()),
                 )?;
             }
+        }
+        match clip.as_mut() {
+            Some(c) => c.push(&rendered.rgba)?,
+            None if config.tile.is_none() => {
+                output::write_png(&path, config.width, config.height, &rendered.rgba, replace)?
+            }
+            None => {}
         }
         done.rendered += 1;
         let what = match &clip {
@@ -384,11 +391,14 @@ fn render_tiled(
                 .frame(&params.tile([x0, y0], [w, h]))
                 .with_context(|| format!("rendering the tile at ({x0}, {y0})"))?;
             done.tally.add(&frame.tally);
+            let cols = tw.min(w - x0) as usize;
+            // The pixels the tally counted over: the tile's own (an
+            // interrupted poster's shares are of what was rendered).
+            done.pixels += (cols * rows) as u64;
             match frame.gpu_ms {
                 Some(ms) => gpu_ms += ms,
                 None => timed = false,
             }
-            let cols = tw.min(w - x0) as usize;
             for r in 0..rows {
                 let from = r * tw as usize * 4;
                 let to = (r * w as usize + x0 as usize) * 4;

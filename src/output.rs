@@ -3,8 +3,11 @@
 //! temporary file in the same folder that is written, flushed and synced
 //! before it is renamed into place, so a failure (a full disk, an
 //! interruption, a crash) leaves no partial PNG under the final name.
-//! Temporary files carry the writing process's id, so that those of a
-//! killed run are recognised and removed by the next run over the folder.
+//! A temporary file is locked (`flock`) by the process writing it for as
+//! long as it writes, so the next run over the folder removes the ones
+//! nobody holds (a killed run's) and never a live one, whatever PID
+//! namespace or host the writer is in (a container, a pod sharing a
+//! volume, another machine on a shared folder).
 
 use std::fs::Permissions;
 use std::io::Write as _;
@@ -15,9 +18,17 @@ use anyhow::{Context as _, Result};
 
 use crate::error::bad_input;
 
-/// Temporary files are `.marcher-PID-RANDOM.part`.
+/// Temporary files are `.marcher-PID-RANDOM.part` (the PID for a person
+/// looking; the lock says whether the writer lives).
 const TEMP_PREFIX: &str = ".marcher-";
 const TEMP_SUFFIX: &str = ".part";
+/// A temporary file's first name, before its lock is taken: renamed to
+/// the `.part` name once locked, so no `.part` file is ever unlocked
+/// while its writer lives.
+const UNLOCKED_PREFIX: &str = ".marcher-new-";
+/// How old an unlocked first name must be to count as left over (it
+/// lives microseconds).
+const UNLOCKED_STALE: std::time::Duration = std::time::Duration::from_secs(60);
 
 /// Where frame `index` of a sequence goes: `dir/name.png` becomes
 /// `dir/name_0007.png`.
@@ -91,20 +102,47 @@ fn check_target(path: &Path, force: bool) -> Result<()> {
 /// exists, it is not a folder or other non-regular file, and it does not
 /// exist unless `force`.
 pub fn check_writable(path: &Path, force: bool) -> Result<()> {
-    if path.file_name().is_none() {
+    names_a_file(path)?;
+    let folder = folder_of(path);
+    match std::fs::metadata(folder) {
+        Ok(m) if m.is_dir() => {}
+        Ok(_) => {
+            return Err(bad_input(format!(
+                "the output `{}` is inside `{}`, which is a file, not a folder",
+                path.display(),
+                folder.display()
+            )))
+        }
+        Err(_) => {
+            return Err(bad_input(format!(
+                "the output folder `{}` does not exist",
+                folder.display()
+            )))
+        }
+    }
+    check_target(path, force)
+}
+
+/// Refuses an output that names a folder rather than a file: one that
+/// ends in `/` (or `/.`, `..`), or names nothing.
+fn names_a_file(path: &Path) -> Result<()> {
+    use std::os::unix::ffi::OsStrExt as _;
+    let bytes = path.as_os_str().as_bytes();
+    let folder_like = bytes.ends_with(b"/") || bytes.ends_with(b"/.") || bytes == b".";
+    if folder_like || path.file_name().is_none() {
+        let base = path.to_string_lossy();
+        let base = base.trim_end_matches(['/', '.']);
+        let example = if base.is_empty() {
+            "frame.png".to_string()
+        } else {
+            format!("{base}/frame.png")
+        };
         return Err(bad_input(format!(
-            "the output `{}` names no file",
+            "the output `{}` names a folder, not a file; give a file name such as `{example}`",
             path.display()
         )));
     }
-    let folder = folder_of(path);
-    if !folder.is_dir() {
-        return Err(bad_input(format!(
-            "the output folder `{}` does not exist",
-            folder.display()
-        )));
-    }
-    check_target(path, force)
+    Ok(())
 }
 
 /// The early check of a sequence of `count` frames named after `base`, of
@@ -120,9 +158,22 @@ pub fn check_sequence_writable(
     takes: impl Fn(u32) -> bool,
     force: bool,
 ) -> Result<Vec<u32>> {
-    let first = sequence_path(base, 0);
+    names_a_file(base)?;
+    check_frames_writable(|i| sequence_path(base, i), count, takes, force)
+}
+
+/// As `check_sequence_writable`, for the files `name_of` gives each frame
+/// (a frame's PNG, or one of its compositing passes, `NAME_0007.depth.exr`):
+/// each must hold its index as `_0000` does in frame 0's.
+pub fn check_frames_writable(
+    name_of: impl Fn(u32) -> PathBuf,
+    count: u32,
+    takes: impl Fn(u32) -> bool,
+    force: bool,
+) -> Result<Vec<u32>> {
+    let first = name_of(0);
     check_writable(&first, force || !takes(0))?;
-    let folder = folder_of(base);
+    let folder = folder_of(&first);
     let name0 = first
         .file_name()
         .and_then(|n| n.to_str())
@@ -155,7 +206,7 @@ pub fn check_sequence_writable(
         if let Ok(i) = digits.parse::<u64>() {
             if i < u64::from(count)
                 && takes(i as u32)
-                && sequence_path(base, i as u32).file_name() == Some(e.file_name().as_os_str())
+                && name_of(i as u32).file_name() == Some(e.file_name().as_os_str())
             {
                 found.push((i as u32, e.path()));
             }
@@ -168,13 +219,25 @@ pub fn check_sequence_writable(
     Ok(found.into_iter().map(|(i, _)| i).collect())
 }
 
-/// Whether a process with this id is running (on Linux, through /proc).
-fn process_alive(pid: u32) -> bool {
-    Path::new("/proc").join(pid.to_string()).exists()
+/// Whether a temporary file is left over: nobody holds its lock (its
+/// writer is gone, in whatever namespace or host it ran), or it is a first
+/// name older than a minute.
+fn left_over(path: &Path, name: &str) -> bool {
+    if name.starts_with(UNLOCKED_PREFIX) {
+        return std::fs::metadata(path)
+            .and_then(|m| m.modified())
+            .is_ok_and(|t| t.elapsed().is_ok_and(|age| age > UNLOCKED_STALE));
+    }
+    // Opening does not wait (the file is regular: checked by the caller);
+    // the lock is tried, not waited for, and let go when `file` closes.
+    let Ok(file) = std::fs::File::open(path) else {
+        return false;
+    };
+    file.try_lock().is_ok()
 }
 
 /// Removes the temporary files that runs killed before they could clean
-/// up left in `folder` (those whose process is gone), and says how many.
+/// up left in `folder` (those whose lock nobody holds), and says how many.
 pub fn remove_stale_temporaries(folder: &Path) -> usize {
     let Ok(entries) = std::fs::read_dir(folder) else {
         return 0;
@@ -183,17 +246,11 @@ pub fn remove_stale_temporaries(folder: &Path) -> usize {
     for e in entries.flatten() {
         let name = e.file_name();
         let Some(name) = name.to_str() else { continue };
-        let Some(rest) = name
-            .strip_prefix(TEMP_PREFIX)
-            .filter(|_| name.ends_with(TEMP_SUFFIX))
-        else {
+        if !(name.starts_with(TEMP_PREFIX) && name.ends_with(TEMP_SUFFIX)) {
             continue;
-        };
-        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
-            continue;
-        };
+        }
         let regular = e.file_type().is_ok_and(|t| t.is_file());
-        if regular && pid != std::process::id() && !process_alive(pid) {
+        if regular && left_over(&e.path(), name) {
             match std::fs::remove_file(e.path()) {
                 Ok(()) => removed += 1,
                 Err(err) => {
@@ -226,13 +283,29 @@ impl Pending {
     pub fn new(path: &Path, force: bool) -> Result<Self> {
         check_target(path, force)?;
         let folder = folder_of(path);
-        let temp = tempfile::Builder::new()
-            .prefix(&format!("{TEMP_PREFIX}{}-", std::process::id()))
+        let creating = || format!("creating a temporary file in `{}`", folder.display());
+        let fresh = tempfile::Builder::new()
+            .prefix(UNLOCKED_PREFIX)
             .suffix(TEMP_SUFFIX)
             // The mode any other tool gives a new file: 0666 less the umask.
             .permissions(Permissions::from_mode(0o666))
             .tempfile_in(folder)
-            .with_context(|| format!("creating a temporary file in `{}`", folder.display()))?;
+            .with_context(creating)?;
+        // Locked for as long as this process writes it (the lock goes with
+        // the file's last descriptor), then given its `.part` name.
+        fresh.as_file().try_lock().with_context(creating)?;
+        let named = tempfile::Builder::new()
+            .prefix(&format!("{TEMP_PREFIX}{}-", std::process::id()))
+            .suffix(TEMP_SUFFIX)
+            .make_in(folder, |name| {
+                // Never over another file: a link, then the first name gone.
+                std::fs::hard_link(fresh.path(), name)
+            })
+            .with_context(creating)?;
+        let (file, first) = fresh.into_parts();
+        drop(first); // removes the first name; the `.part` one stays
+        let (_, part) = named.into_parts();
+        let temp = tempfile::NamedTempFile::from_parts(file, part);
         Ok(Self {
             path: path.to_path_buf(),
             force,
@@ -312,17 +385,26 @@ pub fn complete_png(path: &Path, width: u32, height: u32) -> Result<bool, String
     if !path.exists() {
         return Ok(false);
     }
-    let image =
-        image::open(path).map_err(|e| format!("`{}` is not a whole PNG: {e}", path.display()))?;
-    if (image.width(), image.height()) != (width, height) {
+    // The size from the header first: a frame of another size is refused
+    // without decoding what it claims.
+    let (w, h) = image_size(path)?;
+    if (w, h) != (width, height) {
         return Err(format!(
-            "`{}` is {}x{}, not {width}x{height}",
-            path.display(),
-            image.width(),
-            image.height()
+            "`{}` is {w}x{h}, not {width}x{height}",
+            path.display()
         ));
     }
+    image::open(path).map_err(|e| format!("`{}` is not a whole PNG: {e}", path.display()))?;
     Ok(true)
+}
+
+/// An image's size, read from its header alone.
+pub fn image_size(path: &Path) -> Result<(u32, u32), String> {
+    image::ImageReader::open(path)
+        .and_then(|r| r.with_guessed_format())
+        .map_err(|e| format!("`{}`: {e}", path.display()))?
+        .into_dimensions()
+        .map_err(|e| format!("`{}` is not a whole PNG: {e}", path.display()))
 }
 
 /// Encodes RGBA8 pixels as PNG and moves the file into place.
@@ -388,19 +470,51 @@ mod tests {
         assert!(check_writable(&link, true).is_err());
     }
 
+    /// Liveness is the lock, not the PID in the name: a locked file stays
+    /// whatever PID it names (a writer in another PID namespace or host),
+    /// unlocked ones go even when they name a live PID (1, as a container
+    /// runs marcher), and a first name stays while it is young.
     #[test]
-    fn stale_temporaries_of_dead_processes_go_and_live_ones_stay() {
+    fn temporaries_nobody_holds_go_and_held_ones_stay() {
         let dir = tempfile::tempdir().unwrap();
-        // No process has id 4000000000 (above Linux's pid_max).
-        let dead = dir.path().join(".marcher-4000000000-abc.png.part");
-        let live = dir
-            .path()
-            .join(format!(".marcher-{}-abc.png.part", std::process::id()));
-        let other = dir.path().join(".marcher-notes.txt");
-        for p in [&dead, &live, &other] {
+        let path = |n: &str| dir.path().join(n);
+        let dead = path(".marcher-4000000000-abc.png.part");
+        let pid1 = path(".marcher-1-abc.png.part");
+        let held = path(".marcher-4000000001-abc.png.part");
+        let young = path(".marcher-new-abc.part");
+        let other = path(".marcher-notes.txt");
+        for p in [&dead, &pid1, &held, &young, &other] {
             std::fs::write(p, b"x").unwrap();
         }
+        let holder = std::fs::File::open(&held).unwrap();
+        holder.lock().unwrap();
+        assert_eq!(remove_stale_temporaries(dir.path()), 2);
+        assert!(!dead.exists() && !pid1.exists());
+        assert!(held.exists() && young.exists() && other.exists());
+        drop(holder);
         assert_eq!(remove_stale_temporaries(dir.path()), 1);
-        assert!(!dead.exists() && live.exists() && other.exists());
+        assert!(!held.exists());
+    }
+
+    /// A file being written is locked under its `.part` name from the
+    /// start, and nothing else is left beside it.
+    #[test]
+    fn a_pending_file_is_locked_under_its_part_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let pending = Pending::new(&dir.path().join("f.png"), false).unwrap();
+        let names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names.len(), 1, "{names:?}");
+        assert!(names[0].starts_with(".marcher-") && names[0].ends_with(".part"));
+        assert!(!names[0].starts_with(".marcher-new-"));
+        let other = std::fs::File::open(pending.temp_path()).unwrap();
+        assert!(other.try_lock().is_err(), "not locked");
+        assert_eq!(remove_stale_temporaries(dir.path()), 0);
+        let mut f = pending.file();
+        f.write_all(b"data").unwrap();
+        pending.commit().unwrap();
+        assert_eq!(std::fs::read(dir.path().join("f.png")).unwrap(), b"data");
     }
 }

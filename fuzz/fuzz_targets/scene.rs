@@ -1,5 +1,5 @@
 //! Any bytes as a scene file: parsed, checked and, when valid, turned into
-//! GLSL, without a panic (the CPU half of what `tests/fuzz.rs` does with
+//! GLSL, without a panic (the CPU half of what `tests/it/fuzz.rs` does with
 //! mutants of the gallery's scenes). Run from the repository root:
 //! `cargo +nightly fuzz run scene -s none /tmp/corpus scenes scenes/hard --
 //! -max_total_time=60` (new inputs go to the first folder; the others,

@@ -214,6 +214,59 @@ fn a_missing_output_folder_is_named() {
     assert_fails(&o, 2, "/nonexistent/marcher");
 }
 
+/// Output names that are folders, or inside a file, are found before
+/// anything renders: exit 2, words that say which, and nothing written
+/// anywhere (`-o out/` once wrote `./out_0000.png` beside the folder).
+#[test]
+fn folder_like_outputs_are_refused_before_rendering() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("out")).unwrap();
+    std::fs::write(dir.path().join("afile"), b"kept").unwrap();
+    for (args, needle) in [
+        (
+            &["--frames", "2", "-o", "out/"][..],
+            "names a folder, not a file",
+        ),
+        (&["-o", "out/"][..], "names a folder, not a file"),
+        (&["-o", "newdir/"][..], "names a folder, not a file"),
+        (
+            &["--frames", "2", "-o", "newdir/."][..],
+            "names a folder, not a file",
+        ),
+        (&["-o", "out"][..], "is a folder"),
+        (
+            &["-o", "afile/x.png"][..],
+            "`afile`, which is a file, not a folder",
+        ),
+        (
+            &["--frames", "2", "-o", "afile/x.png"][..],
+            "which is a file, not a folder",
+        ),
+        (
+            &["-o", "missing/x.png"][..],
+            "the output folder `missing` does not exist",
+        ),
+    ] {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_marcher"))
+            .arg("render")
+            .args(["--width", "8", "--height", "8"])
+            .args(args)
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected `{needle}` in {err}"
+        );
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        let mut all = files_in(dir.path());
+        all.extend(files_in(&dir.path().join("out")));
+        assert_eq!(all, ["afile", "out"], "{args:?}");
+    }
+}
+
 #[test]
 fn an_unknown_device_lists_the_real_ones() {
     // `devices` too: a device named that does not exist is an error.
@@ -361,10 +414,42 @@ fn a_file_made_during_a_sequence_is_not_clobbered() {
 /// the argument parser as the value it is, not as an unknown argument).
 #[test]
 fn absurd_numbers_are_refused_in_one_line() {
-    let cases: [(&[&str], &str); 8] = [
+    let cases: [(&[&str], &str); 12] = [
         (
-            &["render", "--fps", "1e-45", "--frames", "3"],
+            &[
+                "render",
+                "--time",
+                "3.4028234e38",
+                "--fps",
+                "0.01",
+                "--frames",
+                "3",
+            ],
             "beyond what a scene's time can be",
+        ),
+        (
+            &["render", "--fps", "1e-300", "--frames", "3"],
+            "--fps 1e-300 must be from 0.01 to 1000",
+        ),
+        (
+            &["render", "--fps", "1e9", "--frames", "3"],
+            "must be from 0.01 to 1000",
+        ),
+        (
+            &["join", "--fps", "1e-300", "-o", "/tmp/x.gif", "/tmp/x.png"],
+            "--fps 1e-300 must be from 0.01 to 1000",
+        ),
+        (
+            &[
+                "render",
+                "--frames",
+                "4",
+                "--shard",
+                "5/8",
+                "-o",
+                "/tmp/x.png",
+            ],
+            "--shard 5/8 takes no frame of a sequence of 4",
         ),
         (&["profile", "--frames", "4294967295"], "at most 100000"),
         (&["profile", "--warmup", "4294967295"], "at most 100000"),

@@ -200,6 +200,24 @@ fn the_compositing_passes_hold_depth_normal_and_albedo() {
         depth[0].1[centre]
     );
     assert!(depth[0].1[0].is_infinite(), "a miss is infinitely far");
+    // Off the centre the depth is along the view, not along the ray; there
+    // the two differ by a percent (the centre alone cannot tell them).
+    let (x, y) = (22usize, 16usize);
+    let tan = 20f64.to_radians().tan();
+    let u = (2.0 * (x as f64 + 0.5) - 33.0) / 33.0;
+    let v = -(2.0 * (y as f64 + 0.5) - 33.0) / 33.0;
+    let len = (tan * tan * (u * u + v * v) + 1.0).sqrt();
+    let dz = -1.0 / len;
+    // The ray from (0, 0, 5) meets the unit ball at t.
+    let b = 5.0 * dz;
+    let t = -b - (b * b - 24.0).sqrt();
+    let along_view = t * -dz;
+    let got = f64::from(depth[0].1[y * 33 + x]);
+    assert!(
+        (got - along_view).abs() < 2e-3,
+        "{got} against {along_view}"
+    );
+    assert!(t - along_view > 0.02, "the pixel cannot tell the two apart");
     let normal = read("normal");
     let n: Vec<f32> = ["B", "G", "R"]
         .iter()
@@ -214,6 +232,87 @@ fn the_compositing_passes_hold_depth_normal_and_albedo() {
     let get = |c: &str, i: usize| albedo.iter().find(|(k, _)| k == c).unwrap().1[i];
     assert!((get("R", centre) - 0.8).abs() < 1e-6 && (get("G", centre) - 0.4).abs() < 1e-6);
     assert_eq!((get("A", centre), get("A", 0)), (1.0, 0.0));
+}
+
+/// A frame is its PNG and its compositing passes, all or none: a later
+/// frame's pass already there stops the run before its first frame (once
+/// it wrote part of frame 1, then stopped); `--aov depth,depth` is one
+/// pass; `--resume` renders again, whole, a frame made without its pass
+/// and one whose pass is there but not its PNG (once counted done).
+#[test]
+fn a_frame_is_its_png_and_its_passes() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = dir.path().join("s.png");
+    let run = |aov: &str, extra: &[&str]| {
+        let mut a = vec![
+            "render", "--width", "24", "--height", "16", "--frames", "3", "-o",
+        ];
+        a.push(s(&base));
+        if !aov.is_empty() {
+            a.extend(["--aov", aov]);
+        }
+        a.extend_from_slice(extra);
+        marcher(&a)
+    };
+    let pass = |i: u32| dir.path().join(format!("s_{i:04}.depth.exr"));
+    let png = |i: u32| dir.path().join(format!("s_{i:04}.png"));
+    std::fs::write(pass(1), b"someone's").unwrap();
+    refused(&run("depth", &[]), "s_0001.depth.exr` exists");
+    assert_eq!(files_in(dir.path()), ["s_0001.depth.exr"]);
+    std::fs::remove_file(pass(1)).unwrap();
+
+    ok(&run("depth,depth", &[]));
+    let all = [
+        "s_0000.depth.exr",
+        "s_0000.png",
+        "s_0001.depth.exr",
+        "s_0001.png",
+        "s_0002.depth.exr",
+        "s_0002.png",
+    ];
+    assert_eq!(files_in(dir.path()), all);
+    let before: Vec<Vec<u8>> = (0..3)
+        .flat_map(|i| {
+            [
+                std::fs::read(png(i)).unwrap(),
+                std::fs::read(pass(i)).unwrap(),
+            ]
+        })
+        .collect();
+
+    // Frames made without their passes are rendered again with them.
+    for i in 0..3 {
+        std::fs::remove_file(pass(i)).unwrap();
+    }
+    let said = ok(&run("depth", &["--resume"]));
+    assert_eq!(
+        said.lines().filter(|l| l.starts_with("wrote")).count(),
+        3,
+        "{said}"
+    );
+    assert_eq!(files_in(dir.path()), all);
+    // Half frames: a pass without its PNG, a PNG without its pass.
+    std::fs::remove_file(png(1)).unwrap();
+    std::fs::remove_file(pass(2)).unwrap();
+    let said = ok(&run("depth", &["--resume"]));
+    assert_eq!(
+        said.lines().filter(|l| l.starts_with("wrote")).count(),
+        2,
+        "{said}"
+    );
+    assert_eq!(files_in(dir.path()), all);
+    let after: Vec<Vec<u8>> = (0..3)
+        .flat_map(|i| {
+            [
+                std::fs::read(png(i)).unwrap(),
+                std::fs::read(pass(i)).unwrap(),
+            ]
+        })
+        .collect();
+    assert!(
+        before == after,
+        "a frame rendered again is not the same frame"
+    );
 }
 
 /// Shards 0/3, 1/3 and 2/3 write exactly the frames of the whole sequence
@@ -303,13 +402,61 @@ fn a_sequence_resumes_where_it_stopped() {
     // All there: nothing to do.
     let said = ok(&marcher(&resume));
     assert_eq!(said.lines().filter(|l| l.starts_with("wrote")).count(), 0);
-    // A frame of another size is not this sequence's.
-    let small = image::RgbaImage::new(4, 4);
-    small.save(frame(2)).unwrap();
-    refused(&marcher(&resume), "--resume");
+    // A frame of another size is not this sequence's: another width,
+    // another height, or both.
+    for (w, h) in [(4, 4), (32, 17), (31, 18)] {
+        image::RgbaImage::new(w, h).save(frame(2)).unwrap();
+        let o = marcher(&resume);
+        refused(&o, "--resume");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains(&format!("is {w}x{h}, not 32x18")),
+            "{w}x{h}"
+        );
+    }
     // Nor is a file that is not a whole PNG.
     std::fs::write(frame(2), b"\x89PNG half").unwrap();
     refused(&marcher(&resume), "--resume");
+    // A header that claims 20000x20000 is refused from the header, without
+    // decoding (once 518 MB for a 389 KB file).
+    huge_png_header(&frame(2));
+    let o = marcher(&resume);
+    refused(&o, "is 20000x20000, not 32x18");
+}
+
+/// A PNG whose header claims 20000x20000 RGBA and whose data stops short.
+fn huge_png_header(path: &Path) {
+    let file = std::fs::File::create(path).unwrap();
+    let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), 20000, 20000);
+    encoder.set_color(png::ColorType::Rgba);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().unwrap();
+    writer
+        .write_chunk(png::chunk::IDAT, &[0x78, 0x9c, 0x03, 0x00])
+        .unwrap();
+    writer.finish().unwrap();
+}
+
+/// `join` reads each frame's size from its header before decoding it: a
+/// frame that claims 20000x20000 (once 2 GB and over a minute) is refused,
+/// and so is a later frame of another size, each in one line, exit 2.
+#[test]
+fn join_checks_a_frames_size_before_decoding_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let huge = dir.path().join("huge.png");
+    huge_png_header(&huge);
+    let small = dir.path().join("small.png");
+    image::RgbaImage::new(8, 8).save(&small).unwrap();
+    let other = dir.path().join("other.png");
+    image::RgbaImage::new(8, 9).save(&other).unwrap();
+    let out = dir.path().join("c.gif");
+    let o = marcher(&["join", "-o", s(&out), s(&huge)]);
+    refused(
+        &o,
+        "is 20000x20000; a clip's frames are at most 16384 a side",
+    );
+    let o = marcher(&["join", "-o", s(&out), s(&small), s(&other)]);
+    refused(&o, "is 8x9, but the first frame is 8x8");
+    assert!(!out.exists());
 }
 
 /// A GIF of three frames: three frames of the right size, each close to
@@ -505,6 +652,80 @@ fn videos_pipe_raw_frames_to_ffmpeg() {
     );
     refused(&o, "apt-get install ffmpeg");
     assert!(!dir.path().join("w.webm").exists());
+}
+
+/// ffmpeg as it misbehaves: one that says 200 KB on stderr before it reads
+/// a frame (an unread pipe once blocked it and marcher for good), one that
+/// dies on its first frames (its own reason is the error, not "Broken
+/// pipe"), one that exits 0 having written nothing (once a 0-byte clip
+/// and "wrote"). The first ends in a clip, the others in exit 1 with
+/// ffmpeg's words and no file.
+#[test]
+fn a_misbehaving_ffmpeg_is_read_and_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let stand_in = |name: &str, script: &str| {
+        let bin = dir.path().join(name);
+        std::fs::create_dir(&bin).unwrap();
+        let exe = bin.join("ffmpeg");
+        std::fs::write(&exe, format!("#!/bin/sh\nfor last; do :; done\n{script}")).unwrap();
+        std::fs::set_permissions(&exe, std::os::unix::fs::PermissionsExt::from_mode(0o755))
+            .unwrap();
+        format!("{}:/usr/bin:/bin", bin.display())
+    };
+    let chatty = stand_in(
+        "chatty",
+        "head -c 200000 /dev/zero | tr '\\0' x >&2\ncat > /dev/null\necho video > \"$last\"\n",
+    );
+    let dies = stand_in(
+        "dies",
+        "head -c 100 > /dev/null\necho \"Unknown encoder 'libx264'\" >&2\nexit 1\n",
+    );
+    let silent = stand_in("silent", "cat > /dev/null\nexit 0\n");
+    let run = |path: &str, out: &Path| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_marcher"))
+            .args([
+                "render", "--width", "64", "--height", "36", "--frames", "30", "-o",
+            ])
+            .arg(out)
+            .env("PATH", path)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let start = std::time::Instant::now();
+        while child.try_wait().unwrap().is_none() {
+            if start.elapsed() > std::time::Duration::from_secs(120) {
+                let _ = child.kill();
+                panic!("marcher and ffmpeg are stuck on {}", out.display());
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        child.wait_with_output().unwrap()
+    };
+    let out = dir.path().join("chatty.mp4");
+    let o = run(&chatty, &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "video\n");
+    for (path, name, said) in [
+        (&dies, "dies.mp4", "Unknown encoder 'libx264'"),
+        (&silent, "silent.mp4", "wrote nothing"),
+    ] {
+        let out = dir.path().join(name);
+        let o = run(path, &out);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+        assert!(err.contains(said), "{name}: {err}");
+        assert!(!err.contains("Broken pipe"), "{name}: {err}");
+        let errors = err.lines().filter(|l| !l.starts_with("marcher: warning:"));
+        assert_eq!(errors.count(), 1, "{name}: {err}");
+        assert!(!out.exists(), "{name}");
+        let left: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".part"))
+            .collect();
+        assert!(left.is_empty(), "{name}: a temporary is left");
+    }
 }
 
 /// Ctrl-C in a clip: no clip, no temporary file.

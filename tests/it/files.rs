@@ -174,6 +174,44 @@ fn termination_signals_stop_a_sequence_as_ctrl_c_does() {
     }
 }
 
+/// A poster stopped part way says its warnings as shares of the pixels it
+/// rendered (it once said 46097 pixels were 4609700.00% of them), and
+/// writes nothing.
+#[test]
+fn an_interrupted_posters_shares_are_of_what_it_rendered() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("poster.png");
+    let child = marcher()
+        .args([
+            "render", "--width", "4096", "--height", "4096", "--tile", "512", "-o",
+        ])
+        .arg(&out)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_secs(4));
+    common::signal(child.id(), "-INT");
+    let o = child.wait_with_output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("was not written (a poster is written whole)"),
+        "{err}"
+    );
+    // The seed's shadow rays out of steps, as a share of the tiles done.
+    let shares: Vec<f64> = err
+        .lines()
+        .filter(|l| l.starts_with("marcher: warning:"))
+        .filter_map(|l| l.split_once('(')?.1.split_once('%')?.0.parse().ok())
+        .collect();
+    assert!(!shares.is_empty(), "no warning to read: {err}");
+    for share in shares {
+        assert!(share <= 100.0, "{share}%: {err}");
+    }
+    assert!(names(dir.path()).is_empty(), "{:?}", names(dir.path()));
+}
+
 /// SIGKILL cannot be caught, so a killed run may leave its temporary
 /// file; the next run over the same folder recognises and removes it.
 #[test]
@@ -201,7 +239,69 @@ fn a_killed_runs_leftovers_are_removed_by_the_next_run() {
         &dir.path().join("next.png"),
     );
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(names(dir.path()), ["next.png"]);
+    // (A run killed in the microseconds between making a temporary and
+    // locking it leaves its first name, `.marcher-new-*`, for a minute.)
+    let left: Vec<String> = names(dir.path())
+        .into_iter()
+        .filter(|n| !n.starts_with(".marcher-new-"))
+        .collect();
+    assert_eq!(left, ["next.png"]);
+}
+
+/// A run in another PID namespace (a container, a pod sharing the volume)
+/// writes a clip, whose temporary lives the whole run, as a PID that means
+/// nothing here; a second run over the folder from here leaves it alone
+/// (it once took a missing /proc entry for a dead writer, deleted it, and
+/// the first run failed at its end), and the first run finishes. Needs
+/// root, for `unshare --pid --mount-proc` (CI runs as root).
+#[test]
+fn a_run_in_another_pid_namespace_keeps_its_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let clip = dir.path().join("clip.gif");
+    // The writer's PID in its namespace: one past ns_last_pid, high so
+    // that no process here is likely to have it.
+    let script = "echo 30000 > /proc/sys/kernel/ns_last_pid && \"$0\" \"$@\"; exit $?";
+    let child = Command::new("unshare")
+        .args(["--pid", "--fork", "--mount-proc", "sh", "-c", script])
+        .arg(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render", "--width", "32", "--height", "18", "--frames", "600", "-o",
+        ])
+        .arg(&clip)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("unshare (util-linux)");
+    let start = std::time::Instant::now();
+    let part = loop {
+        let found = temporaries(dir.path())
+            .into_iter()
+            .find(|n| n.starts_with(".marcher-30001-"));
+        if let Some(n) = found {
+            break n;
+        }
+        if start.elapsed() > Duration::from_secs(60) {
+            let o = child.wait_with_output().unwrap();
+            panic!(
+                "no temporary of PID 30001 appeared (unshare needs root): {}",
+                stderr(&o)
+            );
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    assert!(
+        !Path::new("/proc/30001").exists(),
+        "PID 30001 runs here too; the test cannot tell"
+    );
+    let o = render(
+        &["--width", "8", "--height", "8"],
+        &dir.path().join("other.png"),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "the first run: {}", stderr(&o));
+    assert!(!dir.path().join(&part).exists());
+    assert_eq!(names(dir.path()), ["clip.gif", "other.png"]);
 }
 
 /// `--force` replaces a regular file, and nothing else: a symbolic link,

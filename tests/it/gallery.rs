@@ -116,7 +116,7 @@ fn an_infinite_pixel_is_caught() {
     );
 }
 
-/// The empty-ball check of `tests/sdf.rs`, on whole scenes around what
+/// The empty-ball check of `tests/it/sdf.rs`, on whole scenes around what
 /// their cameras look at.
 #[test]
 fn no_gallery_distance_reaches_past_a_surface() {

@@ -19,7 +19,7 @@
 //!
 //! To refresh the goldens after an intended change of look, render them
 //! again and look at every one before committing:
-//! `MARCHER_UPDATE_GOLDEN=1 cargo test --test golden`. A scene without a
+//! `MARCHER_UPDATE_GOLDEN=1 cargo test --test it golden::`. A scene without a
 //! golden fails until one is made this way.
 
 use crate::common;
@@ -104,7 +104,7 @@ fn read_golden(case: &Case) -> image::RgbaImage {
         .unwrap_or_else(|e| {
             panic!(
                 "{}: no golden ({e}); make it with MARCHER_UPDATE_GOLDEN=1 cargo test --test \
-                 golden, and look at it",
+                 it golden::, and look at it",
                 path.display()
             )
         })

@@ -5,7 +5,7 @@
 //! setting (`march.robust: false`: no float-spacing floors, rays out of
 //! steps as background, one copy per cell, the plain shadow budget; or the
 //! seed's own epsilon or 64 shadow steps), so the suite proves it can fail.
-//! `tests/check.rs` runs `marcher check` on every one of them.
+//! `tests/it/check.rs` runs `marcher check` on every one of them.
 
 use crate::common;
 
@@ -251,7 +251,7 @@ fn an_eye_inside_a_solid_and_a_glow_gives_a_defined_picture() {
 }
 
 /// Not solved: a shell thinner than the normal's taps shades in rings
-/// (`check` fails `normals` on it: tests/check.rs). The smaller normal
+/// (`check` fails `normals` on it: tests/it/check.rs). The smaller normal
 /// epsilon `check` points to renders it as the plain ball.
 #[test]
 fn a_thin_shell_needs_the_normal_epsilon_check_asks_for() {

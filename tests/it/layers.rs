@@ -141,8 +141,27 @@ fn floor_of_module(module: &str) -> Option<usize> {
 /// line it is on, that lies on a floor above `floor`.
 fn upward_names(text: &str, floor: usize) -> Vec<(usize, String)> {
     let mut found = Vec::new();
+    // Comments left out, and a `use` that rustfmt wraps over lines read as
+    // one line (at its first).
+    let mut lines: Vec<(usize, String)> = Vec::new();
+    let mut open = false;
     for (n, line) in text.lines().enumerate() {
-        let code = line.split("//").next().unwrap_or("");
+        let code = line.split("//").next().unwrap_or("").to_string();
+        match lines.last_mut() {
+            Some((_, joined)) if open => joined.push_str(&code),
+            _ => lines.push((n, code.clone())),
+        }
+        if !open {
+            open =
+                code.trim_start().starts_with("use ") || code.trim_start().starts_with("pub use ");
+        }
+        if code.contains(';') {
+            open = false;
+        }
+    }
+    for (n, code) in &lines {
+        let n = *n;
+        let code = code.as_str();
         let mut rest = code;
         while let Some(i) = rest.find("crate::") {
             rest = &rest[i + "crate::".len()..];

@@ -3,7 +3,7 @@
 //! pictures within 2% of pixels (different first steps land differently on
 //! a fractal's detail and in mirrors), fast never with more evaluations on
 //! any scene, relaxed never with more than 2% over fast's. The hard cases
-//! check both against their truths (`tests/hard.rs`). The evaluations are
+//! check both against their truths (`tests/it/hard.rs`). The evaluations are
 //! the measure of work here; times are `marcher profile`'s, never a test's.
 
 use crate::common;

@@ -31,6 +31,34 @@ fn assert_error(text: &str, at: &str, needles: &[&str]) {
     }
 }
 
+/// Scales multiply: two of 1e30, each valid alone, make a shape 1e60 times
+/// larger, past float32, which rendered an empty picture with no warning
+/// and passed `check`. Refused at the inner one, or at the root where a
+/// definition's scale meets a written one; 1e30 in all is still a scene.
+#[test]
+fn nested_scales_are_checked_as_the_product_they_are() {
+    assert_error(
+        "Scene(root: Scale(factor: 1e30, of:\n  Scale(factor: 1e30, of: Sphere(radius: 1))))",
+        "2:3",
+        &["Scale", "scaled by 1.0e60", "between 1e-30 and 1e30"],
+    );
+    assert_error(
+        "Scene(root: Scale(factor: 1e-20, of:\n  Scale(factor: 1e-20, of: Sphere(radius: 1))))",
+        "2:3",
+        &["scaled by 1.0e-40"],
+    );
+    assert_error(
+        "Scene(\n  defs: {\"big\": Scale(factor: 1e20, of: Sphere(radius: 1))},\n  root: Scale(factor: 1e20, of: Ref(\"big\")),\n)",
+        "3",
+        &["with its definitions in place", "scaled by 1.0e40"],
+    );
+    Scene::from_source(
+        "Scene(root: Scale(factor: 1e15, of: Scale(factor: 1e15, of: Sphere(radius: 1))))",
+        Path::new("scene.ron"),
+    )
+    .unwrap();
+}
+
 #[test]
 fn syntax_errors_say_where_and_what_was_expected() {
     assert_error(
@@ -467,8 +495,8 @@ fn glsl_compile_errors_point_into_the_users_file() {
 
 /// The scene the README's first five minutes write is valid and shows
 /// what the README says: a red ball (the picture's centre) on a lit floor
-/// (its bottom row, bright and grey), with no ray out of steps at the size
-/// `check` uses.
+/// (its bottom row, checks bright and dark), with no ray out of steps at
+/// 160x90.
 #[test]
 fn the_readmes_first_scene_shows_a_red_ball_on_a_floor() {
     let readme =
@@ -568,10 +596,92 @@ fn render_cli(dir: &Path, scene: &Path) -> (Option<i32>, String, bool) {
     )
 }
 
+/// A scene from someone else reads nothing outside its own folder, and
+/// nothing there but `.glsl` files: `..`, an absolute path, another kind of
+/// file and a symbolic link out are each refused at the name in the scene,
+/// exit 2, one line that quotes none of the file; a file in a subfolder, and
+/// a link that stays inside, are read.
+#[test]
+fn glsl_files_are_read_only_inside_the_scenes_folder() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("scene");
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let sphere = "float sdf(vec3 p) { return length(p) - 1.0; }\n";
+    // Outside the folder, a file that would compile, and a secret.
+    std::fs::write(root.path().join("outside.glsl"), sphere).unwrap();
+    std::fs::write(root.path().join("secret.env"), "TOKEN_hunter2\n").unwrap();
+    std::fs::write(dir.join("secret.env"), "TOKEN_hunter2\n").unwrap();
+    std::fs::write(dir.join("sub/in.glsl"), sphere).unwrap();
+    std::os::unix::fs::symlink(root.path().join("outside.glsl"), dir.join("out.glsl")).unwrap();
+    std::os::unix::fs::symlink(dir.join("sub/in.glsl"), dir.join("in.glsl")).unwrap();
+    let outside = root.path().join("outside.glsl");
+    let scene = dir.join("s.ron");
+    for (file, want) in [
+        ("../outside.glsl", "without `..`"),
+        ("sub/../../secret.env", "without `..`"),
+        (outside.to_str().unwrap(), "not by an absolute path"),
+        ("/etc/fstab", "not by an absolute path"),
+        ("secret.env", "a `.glsl` file"),
+        (
+            "out.glsl",
+            "a symbolic link leads out of the scene's folder",
+        ),
+    ] {
+        std::fs::write(
+            &scene,
+            format!("Scene(root: Glsl(file: {file:?}, lipschitz: 1))"),
+        )
+        .unwrap();
+        let (code, err, made) = render_cli(&dir, &scene);
+        let err = err.trim();
+        assert_eq!(code, Some(2), "{file}: {err}");
+        assert!(!made, "{file}");
+        assert_eq!(err.lines().count(), 1, "{file}: {err}");
+        assert!(err.contains("s.ron:1:"), "{file}: {err}");
+        assert!(err.contains(want), "{file}: expected `{want}` in {err}");
+        assert!(
+            !err.contains("hunter2") && !err.contains("TOKEN"),
+            "{file}: {err}"
+        );
+    }
+    for file in ["sub/in.glsl", "in.glsl", "./sub/in.glsl"] {
+        std::fs::write(
+            &scene,
+            format!("Scene(root: Glsl(file: {file:?}, lipschitz: 1))"),
+        )
+        .unwrap();
+        let (code, err, made) = render_cli(&dir, &scene);
+        assert_eq!(code, Some(0), "{file}: {err}");
+        assert!(made, "{file}");
+    }
+}
+
+/// A name the compiler echoes is cut like every echoed name: an undeclared
+/// identifier of 300 characters is shown as its first 48.
+#[test]
+fn compiler_messages_cut_the_names_they_echo() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("s.ron");
+    std::fs::write(&scene, "Scene(root: Glsl(file: \"f.glsl\", lipschitz: 1))").unwrap();
+    let name = "q".repeat(300);
+    std::fs::write(
+        dir.path().join("f.glsl"),
+        format!("float sdf(vec3 p) {{\n    return {name};\n}}\n"),
+    )
+    .unwrap();
+    let (code, err, _) = render_cli(dir.path(), &scene);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(err.contains("f.glsl:2:12:"), "{err}");
+    assert!(err.contains("(300 characters)"), "{err}");
+    assert!(!err.contains(&"q".repeat(49)), "{err}");
+    assert!(err.len() < 300, "{err}");
+}
+
 /// What the shader compiler cannot be trusted with is refused at its place,
 /// exit 2, one line: a sum of 3000 terms overflowed glslang's stack and
 /// ended the process (exit 134); brackets nested too deep, too many
-/// functions, an array too large likewise. Just under each limit renders.
+/// functions, an array too large (hexadecimal too) likewise. Just under
+/// each limit renders.
 #[test]
 fn glsl_files_past_the_compilers_limits_are_refused_where_they_are() {
     let dir = tempfile::tempdir().unwrap();
@@ -603,12 +713,34 @@ fn glsl_files_past_the_compilers_limits_are_refused_where_they_are() {
             vec!["1.0"; n.min(2000)].join(",")
         )
     };
+    let recursive = "float f(float x) { return x < 1.0 ? x : f(x - 1.0); }\nfloat sdf(vec3 p) { return f(length(p)) - 1.0; }\n".to_string();
+    let index = |i: &str| {
+        format!(
+            "float sdf(vec3 p) {{\n    vec4 v = vec4(1.0);\n    return length(p) - v[{i}];\n}}\n"
+        )
+    };
     for (body, want) in [
         (sum(3000), "f.glsl:2:"),
-        (sum(100_000), "a statement of more than 2000 tokens"),
+        (sum(100_000), "a statement of more than 4096 tokens"),
         (nested(70), "brackets nested more than 64 deep"),
         (functions(300), "more than 256 functions"),
-        (array(5000), "an array of 5000 elements"),
+        (array(5000), "an array size or index of 5000"),
+        (index("2000"), "f.glsl:3:"),
+        (recursive, "a function calls itself"),
+        (
+            "const float a[0x1000] = float[0x1000](1.0);\nfloat sdf(vec3 p) { return 0.0; }\n"
+                .into(),
+            "an array size or index of 0x1000",
+        ),
+        // A parameter list never closed, many times over: refused in one
+        // pass, not one scan of the file for each `(`.
+        (
+            format!(
+                "float sdf(vec3 p) {{ return 0.0; }}\n{}",
+                "a(];\n".repeat(50_000)
+            ),
+            "f.glsl:2:",
+        ),
     ] {
         std::fs::write(dir.path().join("f.glsl"), &body).unwrap();
         let (code, err, made) = render_cli(dir.path(), &scene);
@@ -619,7 +751,13 @@ fn glsl_files_past_the_compilers_limits_are_refused_where_they_are() {
         assert!(err.contains(want), "expected `{want}` in {err}");
         assert!(err.len() < 400, "{err}");
     }
-    for body in [sum(990), nested(60), functions(250), array(600)] {
+    for body in [
+        sum(2000),
+        nested(60),
+        functions(250),
+        array(1024),
+        index("0x2"),
+    ] {
         std::fs::write(dir.path().join("f.glsl"), &body).unwrap();
         let (code, err, made) = render_cli(dir.path(), &scene);
         assert_eq!(code, Some(0), "{err}");

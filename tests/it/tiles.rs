@@ -147,7 +147,7 @@ fn a_glow_reaches_past_its_shape_into_tiles_that_would_be_empty_without_it() {
 
 #[test]
 fn the_environment_turns_the_sorting_on_and_off() {
-    // (Lavapipe, a CPU device, sorts them by default: tests/profile.rs.)
+    // (Lavapipe, a CPU device, sorts them by default: tests/it/profile.rs.)
     // Sorted, a frame has a background pass; unsorted, none, and the same
     // evaluations.
     let passes = |sort: &str| {

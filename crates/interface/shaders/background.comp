@@ -1,6 +1,6 @@
 #version 460
 // The background pass (the fast method): the tiles no camera ray of which
-// comes near any of the scene's regions (src/render/tiles.rs), which the
+// comes near any of the scene's regions (crates/gpu/src/render/tiles.rs), which the
 // other passes are not dispatched to. Each pixel gets what the primary and
 // composite passes would have given it, a miss that gathered no glow: a
 // miss in the G-buffer (for the passes that read it whole: --aov's), no

@@ -138,9 +138,9 @@ impl Binding {
     }
 }
 
-/// The GLSL block a per-pixel buffer is declared as (the output image,
-/// the uniform block and the tally are declared by hand, in frame.glsl and
-/// params.glsl, where their types are).
+/// The GLSL block a per-pixel buffer is declared as (the output image is
+/// declared in frame.glsl; the uniform block and the tally are generated
+/// from their Rust structs, `blocks`).
 const fn glsl_block(b: Binding) -> Option<&'static str> {
     match b {
         Binding::Output | Binding::Params | Binding::Tally => None,

@@ -55,7 +55,7 @@ pub trait GlslType {
 }
 
 macro_rules! glsl_types {
-    (scalars: $($s:ty => $sg:literal),*; vectors: $($v:ty => $vg:literal),* $(,)?) => {
+    (single: $($s:ty => $sg:literal),*; arrays_too: $($v:ty => $vg:literal),* $(,)?) => {
         $(
             impl GlslType for $s {
                 fn declare(name: &str) -> String {
@@ -63,8 +63,8 @@ macro_rules! glsl_types {
                 }
             }
         )*
-        // Arrays of vectors only: std140 gives an array of scalars a stride
-        // of 16, which a Rust array of them does not have.
+        // Arrays of 16-byte vectors only: std140 gives an array of anything
+        // smaller a stride of 16, which a Rust array of it does not have.
         $(
             impl GlslType for $v {
                 fn declare(name: &str) -> String {
@@ -81,8 +81,8 @@ macro_rules! glsl_types {
 }
 
 glsl_types! {
-    scalars: f32 => "float", u32 => "uint", i32 => "int";
-    vectors: [f32; 2] => "vec2", [f32; 3] => "vec3", [f32; 4] => "vec4", [u32; 4] => "uvec4",
+    single: f32 => "float", u32 => "uint", i32 => "int", [f32; 2] => "vec2", [f32; 3] => "vec3";
+    arrays_too: [f32; 4] => "vec4", [u32; 4] => "uvec4",
 }
 
 /// The first line of a doc comment, trimmed (`""` for none).
@@ -162,8 +162,7 @@ mod tests {
         #[repr(C)]
         #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
         pub struct Outer {
-            pub count: u32,
-            pub pad: [f32; 3],
+            pub count: [u32; 4],
             /// Each inner.
             pub inners: [Inner; 2],
         }
@@ -173,9 +172,10 @@ mod tests {
     fn members_carry_offsets_declarations_and_docs() {
         let m = Outer::members();
         let names: Vec<_> = m.iter().map(|m| (m.name, m.offset)).collect();
-        assert_eq!(names, [("count", 0), ("pad", 4), ("inners", 16)]);
-        assert_eq!(m[2].declaration, "Inner inners[2]");
-        assert_eq!(m[2].size, 32);
+        assert_eq!(names, [("count", 0), ("inners", 16)]);
+        assert_eq!(m[0].declaration, "uvec4 count");
+        assert_eq!(m[1].declaration, "Inner inners[2]");
+        assert_eq!(m[1].size, 32);
         assert_eq!(Inner::members()[0].doc, "A position.");
         assert_eq!(
             Inner::glsl_struct(),

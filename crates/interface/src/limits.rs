@@ -36,6 +36,17 @@ pub const MAX_STRETCH: f32 = 1000.0;
 pub const MAX_WINDOW_SIDE: u32 = 16384;
 /// The viewer's largest window, in pixels (its swapchain holds three).
 pub const MAX_WINDOW_PIXELS: u64 = 1 << 26;
+/// The largest frames `join` takes: a side, and pixels (a frame's size
+/// is read from its header before it is decoded).
+pub const MAX_JOIN_SIDE: u32 = 16384;
+pub const MAX_JOIN_PIXELS: u64 = 1 << 26;
+/// Frame rates of sequences and clips: a GIF holds a frame at most 655.35
+/// s, and a frame every millisecond is more than any player shows.
+pub const MIN_FPS: f64 = 0.01;
+pub const MAX_FPS: f64 = 1000.0;
+/// How far the scales around a node may together scale it, up or down
+/// (`Scale` inside `Scale` multiplies).
+pub const MAX_COMPOSED_SCALE: f32 = 1e30;
 /// The largest scene file read.
 pub const MAX_SCENE_BYTES: u64 = 4 << 20;
 /// The largest `Glsl` file read.
@@ -44,11 +55,13 @@ pub const MAX_GLSL_BYTES: u64 = 1 << 20;
 /// expression tree (3000 terms in one sum overflowed its stack): brackets
 /// nested at most this deep,
 pub const MAX_GLSL_NESTING: usize = 64;
-/// at most this many tokens in one statement (a sum of 1000 terms),
-pub const MAX_GLSL_STATEMENT_TOKENS: usize = 2000;
+/// at most this many tokens in one statement (a sum of 2000 terms, or a
+/// `const` array of the most elements written out),
+pub const MAX_GLSL_STATEMENT_TOKENS: usize = 4096;
 /// at most this many functions,
 pub const MAX_GLSL_FUNCTIONS: usize = 256;
-/// and arrays of at most this many elements.
+/// and arrays of at most this many elements (a size written as a number;
+/// one written as a constant expression is the compiler's to refuse).
 pub const MAX_GLSL_ARRAY: u64 = 1024;
 
 /// A distance farther than any in a scene (`FAR` in the shaders, and in

@@ -261,7 +261,20 @@ fn user_file(
     written: &Path,
     known: &[UserFile],
 ) -> Result<Found, SceneError> {
-    let resolved = dir.join(written);
+    let at_name = |message: String| {
+        let (line, col) =
+            parse::string_position(scene_text, &written.to_string_lossy(), 0).unwrap_or((1, 1));
+        SceneError {
+            file: scene_path.to_path_buf(),
+            line,
+            col,
+            message: format!(
+                "Glsl: `{}`: {message}",
+                source::shown(&written.display().to_string())
+            ),
+        }
+    };
+    let resolved = confined_path(dir, written).map_err(at_name)?;
     let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
         (Ok(a), Ok(b)) => a == b,
         _ => a == b,
@@ -293,19 +306,52 @@ fn user_file(
             col: e.col,
             message: e.message,
         }),
-        Err(e) => {
-            let (line, col) =
-                parse::string_position(scene_text, &written.to_string_lossy(), 0).unwrap_or((1, 1));
-            Err(SceneError {
-                file: scene_path.to_path_buf(),
-                line,
-                col,
-                message: format!(
-                    "Glsl: `{}`: {}",
-                    source::shown(&resolved.display().to_string()),
-                    e.message
-                ),
-            })
+        Err(e) => Err(at_name(e.message)),
+    }
+}
+
+/// Where a `Glsl` node's file is: `written` inside the scene's folder
+/// `dir`. A scene from someone else may not read outside its own folder,
+/// nor anything there but GLSL: the name is relative, has no `..`, ends in
+/// `.glsl`, and does not lead out of the folder through a symbolic link.
+fn confined_path(dir: &Path, written: &Path) -> Result<PathBuf, String> {
+    use std::path::Component;
+    if written.as_os_str().is_empty() {
+        return Err("the file's name is empty".into());
+    }
+    for part in written.components() {
+        match part {
+            Component::Normal(_) | Component::CurDir => {}
+            Component::ParentDir => {
+                return Err(
+                    "a Glsl file is named inside the scene's folder, without `..`: a scene \
+                     may not read outside its own folder"
+                        .into(),
+                )
+            }
+            Component::RootDir | Component::Prefix(_) => {
+                return Err(
+                    "a Glsl file is named relative to the scene's folder, not by an absolute \
+                     path: a scene may not read outside its own folder"
+                        .into(),
+                )
+            }
         }
     }
+    if written.extension().is_none_or(|e| e != "glsl") {
+        return Err("a Glsl node's file is a `.glsl` file".into());
+    }
+    let resolved = dir.join(written);
+    // Through symbolic links: where the file really is must be inside
+    // where the folder really is (a missing file is said by the read).
+    if let (Ok(real), Ok(folder)) = (resolved.canonicalize(), dir.canonicalize()) {
+        if !real.starts_with(&folder) {
+            return Err(
+                "a symbolic link leads out of the scene's folder: a scene may not read outside \
+                 its own folder"
+                    .into(),
+            );
+        }
+    }
+    Ok(resolved)
 }

@@ -64,6 +64,15 @@ pub fn expand_refs(scene: &mut SceneFile, source: &str, file: &Path) -> Result<(
         let mut count = 0;
         let mut root = scene.root.clone();
         expand(&mut root, &scene.defs, &mut count, 1).map_err(at_root)?;
+        // Scales through definitions multiply as well as written ones.
+        fn scales(node: &Node, outer: f64) -> Result<(), String> {
+            let inner = super::validate::composed_scale(outer, node)
+                .map_err(|e| format!("{} (with its definitions in place): {e}", node.name()))?;
+            node.children()
+                .into_iter()
+                .try_for_each(|c| scales(c, inner))
+        }
+        scales(&root, 1.0).map_err(at_root)?;
         let mut refused = None;
         root.walk(&mut |n| {
             if refused.is_some() || !matches!(n, Node::Twist { .. } | Node::Bend { .. }) {

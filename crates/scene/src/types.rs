@@ -453,8 +453,12 @@ impl Effect {
 
 /// How shadows are marched, without their parameter: one numbering from
 /// the scene file to the shaders' `SHADOW_MODE`, the sweep and the panel.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
-#[value(rename_all = "PascalCase")]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "clap",
+    derive(clap::ValueEnum),
+    value(rename_all = "PascalCase")
+)]
 pub enum ShadowMethod {
     Hard,
     Soft,
@@ -527,8 +531,12 @@ impl Default for Lighting {
     }
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, clap::ValueEnum)]
-#[value(rename_all = "PascalCase")]
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "clap",
+    derive(clap::ValueEnum),
+    value(rename_all = "PascalCase")
+)]
 pub enum NormalEstimator {
     /// Three extra evaluations, one-sided.
     Forward,
@@ -540,8 +548,12 @@ pub enum NormalEstimator {
 }
 
 /// How the march finds its way.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq, clap::ValueEnum)]
-#[value(rename_all = "PascalCase")]
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[cfg_attr(
+    feature = "clap",
+    derive(clap::ValueEnum),
+    value(rename_all = "PascalCase")
+)]
 pub enum Method {
     /// Plain sphere tracing, the seed's: every step at the distance, from
     /// the eye to the ray's length. The yardstick of `marcher bench`.

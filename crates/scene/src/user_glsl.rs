@@ -404,11 +404,20 @@ pub fn confine(text: &str, file: usize) -> Result<Confined, SourceError> {
 /// Refuses what the shader compiler cannot be trusted with: brackets
 /// nested too deep, a statement too long (the compiler recurses on the
 /// expression tree, and a deep one overflows its stack), too many
-/// functions, an array too large.
+/// functions, an array size past the limit. One pass over the tokens.
 fn within_limits(text: &str, tokens: &[Token<'_>]) -> Result<(), SourceError> {
     use marcher_interface::limits::{
         MAX_GLSL_ARRAY, MAX_GLSL_FUNCTIONS, MAX_GLSL_NESTING, MAX_GLSL_STATEMENT_TOKENS,
     };
+    // For each token, the next `)`, `;`, `{` or `}` from it on: where a
+    // parameter list ends (one pass from the back).
+    let mut next_stop = vec![tokens.len(); tokens.len() + 1];
+    for k in (0..tokens.len()).rev() {
+        next_stop[k] = match tokens[k].text {
+            ")" | ";" | "{" | "}" => k,
+            _ => next_stop[k + 1],
+        };
+    }
     let mut depth = 0usize;
     let mut statement = 0usize;
     let mut functions = 0usize;
@@ -442,11 +451,13 @@ fn within_limits(text: &str, tokens: &[Token<'_>]) -> Result<(), SourceError> {
                 ),
             ));
         }
-        // A function: a word followed by `(` at the top level, whose `)`
-        // is followed by `{` (a definition).
+        // A function: a word and `(` at the top level whose parameter
+        // list's `)` is followed by `{` (a definition).
         if depth == 1 && t.text == "(" && k > 0 && tokens[k - 1].kind == Kind::Word {
-            let close = (k..tokens.len()).find(|&j| tokens[j].text == ")");
-            if close.is_some_and(|j| tokens.get(j + 1).is_some_and(|n| n.text == "{")) {
+            let close = next_stop[k];
+            let defined = tokens.get(close).is_some_and(|c| c.text == ")")
+                && tokens.get(close + 1).is_some_and(|n| n.text == "{");
+            if defined {
                 functions += 1;
                 if functions > MAX_GLSL_FUNCTIONS {
                     return Err(error_at(
@@ -457,19 +468,17 @@ fn within_limits(text: &str, tokens: &[Token<'_>]) -> Result<(), SourceError> {
                 }
             }
         }
-        if t.text == "[" {
+        // `[N]` with a literal N: an array's size (or an index, which an
+        // array of at most the limit cannot take either).
+        if t.text == "[" && tokens.get(k + 2).is_some_and(|c| c.text == "]") {
             if let Some(n) = tokens.get(k + 1).filter(|n| n.kind == Kind::Number) {
-                let size = n
-                    .text
-                    .trim_end_matches(['u', 'U'])
-                    .parse::<u64>()
-                    .unwrap_or(u64::MAX);
-                if size > MAX_GLSL_ARRAY && tokens.get(k + 2).is_some_and(|c| c.text == "]") {
+                if integer(n.text).is_none_or(|size| size > MAX_GLSL_ARRAY) {
                     return Err(error_at(
                         text,
                         n.at,
                         format!(
-                            "an array of {} elements; at most {MAX_GLSL_ARRAY}",
+                            "an array size or index of {}; arrays hold at most \
+                             {MAX_GLSL_ARRAY} elements",
                             shown(n.text)
                         ),
                     ));
@@ -478,6 +487,22 @@ fn within_limits(text: &str, tokens: &[Token<'_>]) -> Result<(), SourceError> {
         }
     }
     Ok(())
+}
+
+/// An integer literal's value as GLSL reads it: decimal, `0x` hexadecimal
+/// or `0` octal, with an optional `u`; `None` for anything else (a float).
+fn integer(literal: &str) -> Option<u64> {
+    let digits = literal.trim_end_matches(['u', 'U']);
+    if let Some(hex) = digits
+        .strip_prefix("0x")
+        .or_else(|| digits.strip_prefix("0X"))
+    {
+        u64::from_str_radix(hex, 16).ok()
+    } else if digits.len() > 1 && digits.starts_with('0') {
+        u64::from_str_radix(&digits[1..], 8).ok()
+    } else {
+        digits.parse().ok()
+    }
 }
 
 /// Checks the file's top level: functions and `const` values only, no
@@ -811,16 +836,48 @@ pub fn located(original: &str, message: &str, file: usize) -> SourceError {
             .find_map(|w| find_word(source_line, w))
             .or_else(|| source_line.find(|c: char| !c.is_whitespace()))
             .map_or(1, |c| c + 1);
+        // A name the compiler quotes is cut as every echoed name is.
+        let message = what
+            .split('\'')
+            .enumerate()
+            .map(|(i, part)| {
+                if i % 2 == 1 {
+                    shown(part)
+                } else {
+                    part.to_string()
+                }
+            })
+            .collect::<Vec<_>>()
+            .join("'");
+        let message = if message.contains("Recursion detected") {
+            "a function calls itself, directly or through others: GLSL has no recursion".into()
+        } else {
+            message
+        };
         return SourceError {
             line: line.max(1),
             col,
-            message: what,
+            message,
         };
     }
+    // No line of the user's file named: the compiler failed on the whole
+    // (recursion, a linker error, an internal one). Said in the user's
+    // terms, with nothing of marcher's own stand-in shader.
+    let said = unrename(message.trim(), file).replace('\n', "; ");
+    let said = said
+        .replace("check.comp: ", "")
+        .replace("check.comp", "")
+        .replace("error: ", "");
+    let message = if said.contains("Recursion detected") || said.contains("recursion") {
+        "a function calls itself, directly or through others: GLSL has no recursion".to_string()
+    } else {
+        let cut: String = said.chars().take(200).collect();
+        format!("the shader compiler refused the file: {}", cut.trim())
+    };
     SourceError {
         line: 0,
         col: 0,
-        message: unrename(message.trim(), file).replace('\n', "; "),
+        message,
     }
 }
 

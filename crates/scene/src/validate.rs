@@ -27,6 +27,9 @@ struct Checker<'a> {
     /// How many repetitions are around the node being checked, where that
     /// is known (None in a definition: its place is its references').
     repetitions: Option<usize>,
+    /// The product of the scales around the node being checked (in a
+    /// definition, of those inside it; `lower` checks them in place).
+    scale: f64,
 }
 
 type Check = Result<(), String>;
@@ -189,10 +192,14 @@ impl Checker<'_> {
         if repeats {
             self.repetitions = outer.map(|n| n + 1);
         }
+        let outer_scale = self.scale;
+        self.scale = composed_scale(outer_scale, node)
+            .map_err(|message| self.error_at(line, col, format!("{name}: {message}")))?;
         for child in node.children() {
             self.node(child, depth + 1)?;
         }
         self.repetitions = outer;
+        self.scale = outer_scale;
         Ok(())
     }
 
@@ -528,6 +535,7 @@ pub fn validate(
             .collect(),
         notes: Vec::new(),
         repetitions: None,
+        scale: 1.0,
     };
     let mut defs: Vec<(&String, &Node)> = scene.defs.iter().collect();
     defs.sort_by_key(|(name, _)| def_position(source, name));
@@ -640,6 +648,27 @@ fn cycles(scene: &SceneFile) -> Result<(), (String, String, String)> {
         visit(name, scene, &mut Vec::new(), &mut done)?;
     }
     Ok(())
+}
+
+/// The product of the scales around `node`'s children: `outer` times its
+/// own factor where it scales. Scales multiply, so factors each valid
+/// alone can together leave float32 (1e30 twice is 1e60): past
+/// `MAX_COMPOSED_SCALE` either way the scene renders nothing it can trust.
+pub(crate) fn composed_scale(outer: f64, node: &Node) -> Result<f64, String> {
+    let Node::Scale { factor, .. } = node else {
+        return Ok(outer);
+    };
+    let scale = outer * f64::from(*factor);
+    let most = f64::from(MAX_COMPOSED_SCALE);
+    if scale > most || scale < 1.0 / most {
+        return Err(format!(
+            "with the scales around it, its shape is scaled by {scale:.1e}; scales together \
+             must stay between {:.0e} and {most:.0e} (float32's range: beyond, distances \
+             overflow and the picture is empty)",
+            1.0 / most
+        ));
+    }
+    Ok(scale)
 }
 
 /// Why a `Twist` or `Bend` of an unbounded shape is refused.

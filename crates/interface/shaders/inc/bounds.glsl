@@ -1,5 +1,5 @@
-// Where a ray passes near a top-level region (render::params::BoundParams,
-// scene::bounds::Region): the stretch [x, y] of ro + t rd (t >= 0) within
+// Where a ray passes near a top-level region (marcher-interface's blocks::BoundParams,
+// scene::regions::Region): the stretch [x, y] of ro + t rd (t >= 0) within
 // `margin` of it, y < x where there is none. The scene's code calls one
 // per region in sceneSpans (scene::codegen), its kind known there.
 #ifndef BOUNDS_GLSL

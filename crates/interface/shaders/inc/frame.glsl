@@ -9,11 +9,11 @@
 // the composite pass writes directly.
 layout(set = 0, binding = BINDING_OUTPUT) uniform writeonly image2D out_image;
 // BINDING_PARAMS: the Params uniform block (params.glsl). The binding
-// numbers come from src/render/bindings.rs, defined for every compile.
+// numbers come from crates/interface/src/bindings.rs, defined for every compile.
 
 // The per-pixel buffers (counts, g-buffer, visibility of lights 0-3 and
 // 4-7, occlusion, reflected colour, accumulation, depth), declared from the
-// binding table in src/render/bindings.rs: a new buffer is one entry there.
+// binding table in crates/interface/src/bindings.rs: a new buffer is one entry there.
 // The g-buffer holds one vec4 a pixel: the octahedral normal, the glow, the
 // distance (-1 for a miss); the ray and the hit point are recomputed from
 // the camera rather than stored.
@@ -33,7 +33,7 @@ layout(set = 0, binding = BINDING_OUTPUT) uniform writeonly image2D out_image;
 #define DEBUG_NAN 4
 
 // The push constants `PC`: the anti-aliasing sample and the stretch of the
-// tile list (src/render/tiles.rs) this dispatch covers, one workgroup a
+// tile list (crates/gpu/src/render/tiles.rs) this dispatch covers, one workgroup a
 // tile (generated from marcher-interface's `Push`).
 #include <generated/push.glsl>
 

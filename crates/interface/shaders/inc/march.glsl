@@ -31,7 +31,7 @@ float spacingAt(vec3 p) {
 
 #if BOUNDS_COUNT > 0
 // Rays cut to the scene's top-level bounds (the fast method: P.bounds,
-// scene::bounds::Region): each ray is marched from where it first comes
+// scene::regions::Region): each ray is marched from where it first comes
 // within `margin` of a region (a glowing one's reach counted too) to where
 // it leaves the last; a ray that meets none costs no evaluation. Outside
 // every region no surface is nearer than the margin, so no step there

@@ -212,7 +212,7 @@ vec3 repeatCell(vec3 p, vec3 period) {
 // cell wherever it is evaluated from; `salt` keeps the uses apart (0 for
 // Pick, 1 for PerCell colours, 2 for CellScale), so that a cell's shape,
 // colour and size do not follow one another. Multiply, xor, shift: the
-// constants are src/scene/codegen.rs's `cell_hash`, which tests compare
+// constants are crates/scene/src/codegen.rs's `cell_hash`, which tests compare
 // with.
 uint cellHash(vec3 c, uint salt) {
     uvec3 q = uvec3(ivec3(c) + ivec3(32768));

@@ -9,7 +9,7 @@
 
 // Every light fully visible: the visibility without shadows.
 // Visibility lists one value per light, in two vec4 buffers (lights 0-3
-// and 4-7): a change of MAX_LIGHTS (src/limits.rs) must change them too.
+// and 4-7): a change of MAX_LIGHTS (crates/interface/src/limits.rs) must change them too.
 #if MAX_LIGHTS != 8
 #error "MAX_LIGHTS changed: allVisible(), composite.comp and the visibility buffers list 8 lights"
 #endif
