@@ -256,3 +256,40 @@ fn the_floor_check_finds_an_upward_import() {
         [(1, "view".to_string())]
     );
 }
+
+/// The scene crate builds without clap (the fuzz target and the GPU layer
+/// take it so): every `clap` in its sources is in an attribute behind its
+/// `clap` feature. (`cargo test` builds it with the program, which turns
+/// the feature on, so only this sees a derive that forgot it.)
+#[test]
+fn the_scene_crate_names_clap_only_behind_its_feature() {
+    let src = Path::new(ROOT).join("crates/scene/src");
+    let mut files = Vec::new();
+    sources(&src, &mut files);
+    let mut bare = Vec::new();
+    for path in &files {
+        let text = std::fs::read_to_string(path).unwrap();
+        // Attributes read whole, however rustfmt wrapped them.
+        let mut pieces: Vec<(usize, String)> = Vec::new();
+        let mut in_attr = false;
+        for (n, line) in text.lines().enumerate() {
+            let code = line.split("//").next().unwrap_or("");
+            if in_attr {
+                pieces.last_mut().unwrap().1.push_str(code);
+            } else {
+                pieces.push((n + 1, code.to_string()));
+                in_attr = code.trim_start().starts_with("#[");
+            }
+            if in_attr && code.trim_end().ends_with(']') {
+                in_attr = false;
+            }
+        }
+        for (line, piece) in pieces {
+            if piece.contains("clap") && !piece.contains("feature = \"clap\"") {
+                bare.push(format!("{}:{line}: {}", path.display(), piece.trim()));
+            }
+        }
+    }
+    assert!(bare.is_empty(), "clap outside the feature:\n{}", bare.join("\n"));
+}
+
