@@ -179,7 +179,7 @@ impl ViewOpts {
             )));
         }
         if !self.time.is_finite() {
-            return Err(bad_input("--time must be a finite number of seconds"));
+            return Err(bad_input("--time must be a number of seconds within float32's range (below 3.4e38 either way)"));
         }
         if self.frames == Some(0) {
             return Err(bad_input("--frames must be at least 1"));
@@ -610,6 +610,23 @@ impl RenderOpts {
                     config.time
                 )));
             }
+            // Frames a step apart must be different instants in float32,
+            // at the end as at the start (where it is coarsest).
+            let instant = |t: f64| t as f32;
+            let same = |t: f64| instant(t) == instant(t - config.step);
+            if n > 1 && (same(f64::from(config.time) + config.step) || same(last)) {
+                let at = if last.abs() > f64::from(config.time).abs() {
+                    last
+                } else {
+                    f64::from(config.time)
+                };
+                return Err(bad_input(format!(
+                    "at t = {at:e} s, frames {:e} s apart (--fps {}) are the same instant in \
+                     float32; start nearer 0 (--time) or take fewer frames a second",
+                    config.step,
+                    config.fps()
+                )));
+            }
         }
         match (config.sequence, config.format.is_clip()) {
             (Some(n), false) => {
@@ -711,7 +728,9 @@ fn size_and_time(width: u32, height: u32, time: f32) -> Result<()> {
         )));
     }
     if !time.is_finite() {
-        return Err(bad_input("--time must be a finite number of seconds"));
+        return Err(bad_input(
+            "--time must be a number of seconds within float32's range (below 3.4e38 either way)",
+        ));
     }
     Ok(())
 }
@@ -739,7 +758,21 @@ impl SweepOpts {
             return Err(bad_input("--frames must be at least 1"));
         }
         at_most_timed("--frames", u64::from(self.frames))?;
-        crate::profile::knob::choose(scene, &self.knobs, &self.values, &self.range)
+        let knobs = crate::profile::knob::choose(scene, &self.knobs, &self.values, &self.range)?;
+        // Every setting is timed `--frames` times (in whole rounds), and the
+        // reference and the baseline besides.
+        let settings: u64 = 2 + knobs.iter().map(|(_, v)| v.len() as u64).sum::<u64>();
+        let rounds = u64::from(crate::profile::sweep::ROUNDS);
+        let per_setting = u64::from(self.frames).div_ceil(rounds) * rounds;
+        if settings * per_setting > MAX_TIMED_FRAMES {
+            return Err(bad_input(format!(
+                "{settings} settings of {per_setting} timed frames each are {} frames, more than \
+                 a measurement needs; at most {MAX_TIMED_FRAMES} in all (fewer values or \
+                 --frames)",
+                settings * per_setting
+            )));
+        }
+        Ok(knobs)
     }
 }
 

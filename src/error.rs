@@ -50,7 +50,38 @@ pub fn exit_code(error: &anyhow::Error) -> u8 {
 
 /// Says the error on one line (its causes outermost first) on stderr.
 pub fn report(error: &anyhow::Error) {
-    eprintln!("marcher: error: {error:#}");
+    eprintln!("marcher: error: {}", one_line(&format!("{error:#}")));
+}
+
+/// A message as one short line whatever it quotes: control characters (a
+/// newline or an escape sequence in a file name) escaped, and any word
+/// longer than a path needs cut as echoed names are.
+pub fn one_line(message: &str) -> String {
+    const LONGEST: usize = 160;
+    let escaped: String = message
+        .chars()
+        .flat_map(|c| {
+            let e: Vec<char> = if c.is_control() {
+                c.escape_debug().collect()
+            } else {
+                vec![c]
+            };
+            e
+        })
+        .collect();
+    escaped
+        .split(' ')
+        .map(|word| {
+            let n = word.chars().count();
+            if n > LONGEST {
+                let head: String = word.chars().take(48).collect();
+                format!("{head}... ({n} characters)")
+            } else {
+                word.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// Reports an error that gave the device up and ends the process at once,
@@ -63,4 +94,22 @@ pub fn exit_abandoned(error: &anyhow::Error) -> ! {
     // SAFETY: _exit ends the process without touching its memory; stderr is
     // unbuffered, so the line above is already written.
     unsafe { libc::_exit(i32::from(exit_code(error))) }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_error_stays_one_short_line() {
+        assert_eq!(one_line("no file `a\nb.ron`"), "no file `a\\nb.ron`");
+        assert_eq!(one_line("e\u{1b}[2J"), "e\\u{1b}[2J");
+        let long = format!("`{}.ron`: there is none", "y".repeat(3000));
+        let cut = one_line(&long);
+        assert!(
+            cut.len() < 120 && cut.contains("(3007 characters)"),
+            "{cut}"
+        );
+        assert!(cut.ends_with(" there is none"), "{cut}");
+    }
 }

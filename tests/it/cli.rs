@@ -214,6 +214,23 @@ fn a_missing_output_folder_is_named() {
     assert_fails(&o, 2, "/nonexistent/marcher");
 }
 
+/// A file name with a newline or an escape sequence in it, or thousands of
+/// characters long, is said escaped and cut: one line, no terminal control.
+#[test]
+fn untrusted_names_in_errors_stay_one_short_line() {
+    for name in [
+        "e\u{1b}[31mX\n.ron".to_string(),
+        format!("{}.ron", "y".repeat(3000)),
+    ] {
+        let o = marcher(&["render", &name, "-o", "/tmp/never.png"]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+        assert!(!err.trim_end().chars().any(char::is_control), "{err:?}");
+        assert!(err.len() < 300, "{} bytes", err.len());
+    }
+}
+
 /// Output names that are folders, or inside a file, are found before
 /// anything renders: exit 2, words that say which, and nothing written
 /// anywhere (`-o out/` once wrote `./out_0000.png` beside the folder).
@@ -414,7 +431,32 @@ fn a_file_made_during_a_sequence_is_not_clobbered() {
 /// the argument parser as the value it is, not as an unknown argument).
 #[test]
 fn absurd_numbers_are_refused_in_one_line() {
-    let cases: [(&[&str], &str); 12] = [
+    let thousands = format!(
+        "steps={}",
+        (1..=3000)
+            .map(|i| i.to_string())
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    let cases: [(&[&str], &str); 14] = [
+        (
+            &[
+                "render",
+                "--time",
+                "16777216",
+                "--frames",
+                "3",
+                "-o",
+                "/tmp/x.png",
+            ],
+            "are the same instant in float32",
+        ),
+        (
+            &[
+                "sweep", "--knobs", "steps", "--frames", "100", "--values", &thousands,
+            ],
+            "at most 100000 in all",
+        ),
         (
             &[
                 "render",

@@ -290,6 +290,9 @@ fn the_scene_crate_names_clap_only_behind_its_feature() {
             }
         }
     }
-    assert!(bare.is_empty(), "clap outside the feature:\n{}", bare.join("\n"));
+    assert!(
+        bare.is_empty(),
+        "clap outside the feature:\n{}",
+        bare.join("\n")
+    );
 }
-

@@ -31,6 +31,24 @@ fn assert_error(text: &str, at: &str, needles: &[&str]) {
     }
 }
 
+/// A bounded repetition whose limits are each in range but whose copies
+/// number past u32 (2001 cubed) once overflowed counting them (a panic in
+/// debug builds); and an error in `lighting` is at `lighting`, not at 1:1.
+#[test]
+fn large_products_and_lighting_are_checked_where_they_are() {
+    let scene = Scene::from_source(
+        "Scene(root: RepeatBounded(period: (1, 1, 1), limit: (1000, 1000, 1000), of: Sphere(radius: 0.4)))",
+        Path::new("scene.ron"),
+    )
+    .unwrap();
+    assert!(scene.generate().source.contains("mapD"));
+    assert_error(
+        "Scene(\n  root: Sphere(radius: 0.8),\n  lighting: (ambient: -1),\n)",
+        "3:3",
+        &["lighting.ambient must be zero or more"],
+    );
+}
+
 /// Scales multiply: two of 1e30, each valid alone, make a shape 1e60 times
 /// larger, past float32, which rendered an empty picture with no warning
 /// and passed `check`. Refused at the inner one, or at the root where a

@@ -148,7 +148,8 @@ fn collect(
             });
         }
         Node::RepeatBounded { period, limit, of }
-            if limit.iter().map(|l| 2 * l + 1).product::<u32>() <= MAX_SPLIT =>
+            if limit.iter().map(|&l| 2 * u64::from(l) + 1).product::<u64>()
+                <= u64::from(MAX_SPLIT) =>
         {
             let b = bounds(of)?;
             let glows = glows || contains_glow(of, glowing);

@@ -497,7 +497,8 @@ pub fn validate(
         material(m).map_err(|e| top(format!("material `{}`: {e}", shown(name)), name))?;
     }
     effects(&scene.effects).map_err(|e| top(e, "effects"))?;
-    march(&scene.march, &scene.lighting).map_err(|e| top(e, "march"))?;
+    march(&scene.march).map_err(|e| top(e, "march"))?;
+    lighting(&scene.lighting).map_err(|e| top(e, "lighting"))?;
     camera(&scene.camera).map_err(|e| top(format!("camera: {e}"), "camera"))?;
     for l in &scene.lights {
         light(l).map_err(|e| top(format!("light: {e}"), "lights"))?;
@@ -822,7 +823,7 @@ fn effects(list: &[Effect]) -> Check {
     Ok(())
 }
 
-fn march(m: &March, l: &Lighting) -> Check {
+fn march(m: &March) -> Check {
     at_most("march.max_steps", m.max_steps, 1, MAX_STEPS)?;
     at_most("march.shadow_steps", m.shadow_steps, 1, MAX_STEPS)?;
     positive("march.max_distance", m.max_distance)?;
@@ -833,7 +834,10 @@ fn march(m: &March, l: &Lighting) -> Check {
     if let Some(e) = m.shadow_epsilon {
         positive("march.shadow_epsilon", e)?;
     }
-    non_negative("march.relative_epsilon", m.relative_epsilon)?;
+    non_negative("march.relative_epsilon", m.relative_epsilon)
+}
+
+fn lighting(l: &Lighting) -> Check {
     non_negative("lighting.ambient", l.ambient)?;
     non_negative("lighting.diffuse", l.diffuse)?;
     non_negative("lighting.specular", l.specular)?;
