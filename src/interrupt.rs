@@ -25,8 +25,9 @@ pub fn install() {
     ONCE.call_once(|| {
         for sig in CAUGHT {
             // A signal the caller ignores stays ignored (`nohup`, a
-            // `trap '' TERM`): catching it would end what they meant to
-            // keep running.
+            // `trap '' TERM`, and SIGINT for a background job of a shell
+            // script, as POSIX shells set it): catching it would end what
+            // they meant to keep running.
             if ignored(sig) {
                 continue;
             }

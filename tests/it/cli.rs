@@ -524,22 +524,17 @@ fn absurd_numbers_are_refused_in_one_line() {
     }
 }
 
-/// A sequence of 4294967295 frames starts at once and holds no memory per
-/// frame (the old code allocated 137 GB up front and aborted).
+/// A sequence of 8 million frames (about the most whose instants float32
+/// keeps apart: 4294967295 is refused for that) starts at once and holds
+/// no memory per frame (the old code allocated 32 bytes a frame up front,
+/// 137 GB for 4294967295, and aborted; 256 MB here).
 #[test]
 fn a_huge_sequence_allocates_nothing_per_frame() {
     let dir = tempfile::tempdir().unwrap();
     let base = dir.path().join("h.png");
     let child = Command::new(env!("CARGO_BIN_EXE_marcher"))
         .args([
-            "render",
-            "--width",
-            "16",
-            "--height",
-            "16",
-            "--frames",
-            "4294967295",
-            "-o",
+            "render", "--width", "16", "--height", "16", "--frames", "8000000", "-o",
         ])
         .arg(&base)
         .env("MARCHER_VALIDATION", "0")
@@ -558,5 +553,6 @@ fn a_huge_sequence_allocates_nothing_per_frame() {
     common::signal(child.id(), "-INT");
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
-    assert!(rss_kib < 400 * 1024, "resident {rss_kib} KiB");
+    // A 16x16 render holds about 140 MB (the driver, the compiler).
+    assert!(rss_kib < 250 * 1024, "resident {rss_kib} KiB");
 }
