@@ -258,11 +258,22 @@ fn a_killed_runs_leftovers_are_removed_by_the_next_run() {
 fn a_run_in_another_pid_namespace_keeps_its_temporary() {
     let dir = tempfile::tempdir().unwrap();
     let clip = dir.path().join("clip.gif");
-    // The writer's PID in its namespace: one past ns_last_pid, high so
-    // that no process here is likely to have it.
-    let script = "echo 30000 > /proc/sys/kernel/ns_last_pid && \"$0\" \"$@\"; exit $?";
+    // The writer's PID in its namespace: one past ns_last_pid, one no
+    // process here has.
+    let pid_max: u32 = std::fs::read_to_string("/proc/sys/kernel/pid_max")
+        .ok()
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or(32768);
+    let pid = (pid_max / 2..pid_max - 1)
+        .rev()
+        .find(|p| !Path::new(&format!("/proc/{p}")).exists())
+        .expect("a free PID");
+    let script = format!(
+        "echo {} > /proc/sys/kernel/ns_last_pid && \"$0\" \"$@\"; exit $?",
+        pid - 1
+    );
     let child = Command::new("unshare")
-        .args(["--pid", "--fork", "--mount-proc", "sh", "-c", script])
+        .args(["--pid", "--fork", "--mount-proc", "sh", "-c", &script])
         .arg(env!("CARGO_BIN_EXE_marcher"))
         .args([
             "render", "--width", "32", "--height", "18", "--frames", "600", "-o",
@@ -276,22 +287,22 @@ fn a_run_in_another_pid_namespace_keeps_its_temporary() {
     let part = loop {
         let found = temporaries(dir.path())
             .into_iter()
-            .find(|n| n.starts_with(".marcher-30001-"));
+            .find(|n| n.starts_with(&format!(".marcher-{pid}-")));
         if let Some(n) = found {
             break n;
         }
         if start.elapsed() > Duration::from_secs(60) {
             let o = child.wait_with_output().unwrap();
             panic!(
-                "no temporary of PID 30001 appeared (unshare needs root): {}",
+                "no temporary of PID {pid} appeared (unshare needs root): {}",
                 stderr(&o)
             );
         }
         std::thread::sleep(Duration::from_millis(20));
     };
     assert!(
-        !Path::new("/proc/30001").exists(),
-        "PID 30001 runs here too; the test cannot tell"
+        !Path::new(&format!("/proc/{pid}")).exists(),
+        "PID {pid} runs here too now; the test cannot tell"
     );
     let o = render(
         &["--width", "8", "--height", "8"],
