@@ -469,15 +469,9 @@ impl JoinOpts {
 fn check_fps(fps: f64) -> Result<()> {
     use crate::interface::limits::{MAX_FPS, MIN_FPS};
     if !(fps.is_finite() && (MIN_FPS..=MAX_FPS).contains(&fps)) {
-        // Very large or small numbers with an exponent (1e-300, not 300
-        // digits).
-        let shown = if fps != 0.0 && !(1e-3..1e6).contains(&fps.abs()) {
-            format!("{fps:e}")
-        } else {
-            format!("{fps}")
-        };
         return Err(bad_input(format!(
-            "--fps {shown} must be from {MIN_FPS} to {MAX_FPS} frames a second"
+            "--fps {} must be from {MIN_FPS} to {MAX_FPS} frames a second",
+            crate::scene::validate::number(fps)
         )));
     }
     Ok(())
@@ -762,8 +756,8 @@ impl SweepOpts {
         // Every setting is timed `--frames` times (in whole rounds), and the
         // reference and the baseline besides.
         let settings: u64 = 2 + knobs.iter().map(|(_, v)| v.len() as u64).sum::<u64>();
-        let rounds = u64::from(crate::profile::sweep::ROUNDS);
-        let per_setting = u64::from(self.frames).div_ceil(rounds) * rounds;
+        use crate::profile::sweep::{frames_per_round, ROUNDS};
+        let per_setting = u64::from(frames_per_round(self.frames)) * u64::from(ROUNDS);
         if settings * per_setting > MAX_TIMED_FRAMES {
             return Err(bad_input(format!(
                 "{settings} settings of {per_setting} timed frames each are {} frames, more than \

@@ -74,8 +74,7 @@ pub fn one_line(message: &str) -> String {
         .map(|word| {
             let n = word.chars().count();
             if n > LONGEST {
-                let head: String = word.chars().take(48).collect();
-                format!("{head}... ({n} characters)")
+                crate::scene::source::cut(word, 48, n)
             } else {
                 word.to_string()
             }

@@ -125,6 +125,12 @@ fn accuracy(renderers: &mut Renderers<'_>, scene: &Scene, cfg: &SweepConfig) -> 
 /// on all alike and identical settings read alike.
 pub const ROUNDS: u32 = 3;
 
+/// The frames each setting but the reference is timed in each round (its
+/// `frames` rounded up to whole rounds).
+pub fn frames_per_round(frames: u32) -> u32 {
+    frames.div_ceil(ROUNDS)
+}
+
 /// Runs the study; `on_row` sees each row as it is done (for progress), and
 /// the loop stops early, keeping the rows done, once `stop` is
 /// not 0 (a signal's number). The
@@ -190,7 +196,7 @@ pub fn sweep(
     on_row(&r);
     rows.push(r);
     for round in 0..ROUNDS {
-        let n = frames.div_ceil(ROUNDS);
+        let n = frames_per_round(frames);
         for k in 1..settings.len() {
             if stop.load(Ordering::Relaxed) != 0 {
                 return Ok(rows);

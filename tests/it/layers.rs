@@ -137,28 +137,42 @@ fn floor_of_module(module: &str) -> Option<usize> {
     floor_of(&format!("{module}.rs")).or_else(|| floor_of(&format!("{module}/")))
 }
 
+/// A file's code lines (comments left out), each numbered from 1, with a
+/// construct that `opens` on one line read together with the lines after
+/// it up to the one that `closes` it.
+fn joined(
+    text: &str,
+    opens: impl Fn(&str) -> bool,
+    closes: impl Fn(&str) -> bool,
+) -> Vec<(usize, String)> {
+    let mut lines: Vec<(usize, String)> = Vec::new();
+    let mut open = false;
+    for (n, line) in text.lines().enumerate() {
+        let code = line.split("//").next().unwrap_or("");
+        match lines.last_mut() {
+            Some((_, so_far)) if open => so_far.push_str(code),
+            _ => {
+                lines.push((n + 1, code.to_string()));
+                open = opens(code.trim_start());
+            }
+        }
+        if open && closes(code) {
+            open = false;
+        }
+    }
+    lines
+}
+
 /// Every `crate::MODULE` a file's code names (comments left out), with the
 /// line it is on, that lies on a floor above `floor`.
 fn upward_names(text: &str, floor: usize) -> Vec<(usize, String)> {
     let mut found = Vec::new();
-    // Comments left out, and a `use` that rustfmt wraps over lines read as
-    // one line (at its first).
-    let mut lines: Vec<(usize, String)> = Vec::new();
-    let mut open = false;
-    for (n, line) in text.lines().enumerate() {
-        let code = line.split("//").next().unwrap_or("").to_string();
-        match lines.last_mut() {
-            Some((_, joined)) if open => joined.push_str(&code),
-            _ => lines.push((n, code.clone())),
-        }
-        if !open {
-            open =
-                code.trim_start().starts_with("use ") || code.trim_start().starts_with("pub use ");
-        }
-        if code.contains(';') {
-            open = false;
-        }
-    }
+    // A `use` that rustfmt wraps over lines read as one line (at its first).
+    let lines = joined(
+        text,
+        |code| code.starts_with("use ") || code.starts_with("pub use "),
+        |code| code.contains(';'),
+    );
     for (n, code) in &lines {
         let n = *n;
         let code = code.as_str();
@@ -170,7 +184,7 @@ fn upward_names(text: &str, floor: usize) -> Vec<(usize, String)> {
                 .take_while(|c| c.is_ascii_alphanumeric() || *c == '_')
                 .collect();
             if floor_of_module(&module).is_some_and(|f| f < floor) {
-                found.push((n + 1, module));
+                found.push((n, module));
             }
         }
         // `use crate::{a, b}`: each name in the braces.
@@ -180,7 +194,7 @@ fn upward_names(text: &str, floor: usize) -> Vec<(usize, String)> {
                 .map(|s| s.trim().split("::").next().unwrap_or(""))
             {
                 if floor_of_module(module).is_some_and(|f| f < floor) {
-                    found.push((n + 1, module.to_string()));
+                    found.push((n, module.to_string()));
                 }
             }
         }
@@ -270,20 +284,11 @@ fn the_scene_crate_names_clap_only_behind_its_feature() {
     for path in &files {
         let text = std::fs::read_to_string(path).unwrap();
         // Attributes read whole, however rustfmt wrapped them.
-        let mut pieces: Vec<(usize, String)> = Vec::new();
-        let mut in_attr = false;
-        for (n, line) in text.lines().enumerate() {
-            let code = line.split("//").next().unwrap_or("");
-            if in_attr {
-                pieces.last_mut().unwrap().1.push_str(code);
-            } else {
-                pieces.push((n + 1, code.to_string()));
-                in_attr = code.trim_start().starts_with("#[");
-            }
-            if in_attr && code.trim_end().ends_with(']') {
-                in_attr = false;
-            }
-        }
+        let pieces = joined(
+            &text,
+            |code| code.starts_with("#["),
+            |code| code.trim_end().ends_with(']'),
+        );
         for (line, piece) in pieces {
             if piece.contains("clap") && !piece.contains("feature = \"clap\"") {
                 bare.push(format!("{}:{line}: {}", path.display(), piece.trim()));

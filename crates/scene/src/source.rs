@@ -41,9 +41,15 @@ pub fn shown(text: &str) -> String {
     if escaped.chars().count() <= MAX {
         escaped
     } else {
-        let head: String = escaped.chars().take(MAX).collect();
-        format!("{head}... ({} characters)", text.chars().count())
+        cut(&escaped, MAX, text.chars().count())
     }
+}
+
+/// The first `keep` characters of `text`, and how long the whole was
+/// (`of` characters): how every long echoed name or path is cut.
+pub fn cut(text: &str, keep: usize, of: usize) -> String {
+    let head: String = text.chars().take(keep).collect();
+    format!("{head}... ({of} characters)")
 }
 
 /// The line and column (from 1, in characters) of a byte offset: the

@@ -73,8 +73,12 @@ pub(crate) fn vector(v: V3, decimals: usize) -> String {
 
 /// A number for a message: as written where that is short, with an
 /// exponent where it is very large or small (1e30, not 31 digits).
-fn number(x: f32) -> String {
-    if x.is_finite() && x != 0.0 && (x.abs() >= 1e6 || x.abs() < 1e-4) {
+pub fn number<T>(x: T) -> String
+where
+    T: Copy + Into<f64> + std::fmt::Display + std::fmt::LowerExp,
+{
+    let v: f64 = x.into();
+    if v.is_finite() && v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-4) {
         format!("{x:e}")
     } else {
         format!("{x}")
