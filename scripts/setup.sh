@@ -17,6 +17,8 @@ packages=(
   # and xdotool (which types keys and drags the mouse in it)
   libx11-6 libx11-xcb1 libxcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon0 libxkbcommon-x11-0
   xvfb xdotool
+  # the sweep's report.html is tested in a real browser, headless
+  chromium
 )
 
 for option in "$@"; do

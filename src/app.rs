@@ -387,7 +387,7 @@ fn bench(opts: &BenchOpts, selector: Option<&DeviceSelector>) -> Result<()> {
 }
 
 fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
-    use crate::profile::{plot, sweep};
+    use crate::profile::{plot, report, sweep};
     let scene = load_scene(opts.scene.as_deref())?;
     let knobs = opts.knobs(&scene)?;
     if opts.out.exists() && !opts.out.is_dir() {
@@ -396,7 +396,7 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
             opts.out.display()
         )));
     }
-    let files = ["sweep.csv", "sweep.md", "sweep.png"].map(|f| opts.out.join(f));
+    let files = report::FILES.map(|f| opts.out.join(f));
     if opts.out.is_dir() {
         for f in &files {
             output::check_writable(f, opts.force)?;
@@ -408,76 +408,101 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
     // Ctrl-C finishes the row at hand and keeps the rows done.
     crate::interrupt::install();
 
-    let cfg = sweep::SweepConfig {
-        width: opts.at.width,
-        height: opts.at.height,
-        time: opts.at.time,
-        frames: opts.frames,
-        knobs,
-    };
+    let cfg = opts.config(knobs);
     let bar = indicatif::ProgressBar::new(sweep::row_count(&cfg) as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let rows = sweep::sweep(
+    let rows = sweep::row_count(&cfg);
+    let mut measured = 0;
+    let result = sweep::sweep(
         &device,
         &scene,
         &cfg,
         crate::interrupt::flag(),
-        &mut |row| {
-            bar.set_message(format!("{}={}", row.knob, row.value));
-            bar.inc(1);
-            // For logs, where the bar does not show (RUST_LOG=info).
-            log::info!(
-                "sweep row {}/{}: {}={} ({:.2} ms)",
-                bar.position(),
-                bar.length().unwrap_or(0),
-                row.knob,
-                row.value,
-                row.total_ms.median
-            );
+        &mut |p| match p {
+            sweep::Progress::Measured(row) => {
+                measured += 1;
+                bar.set_message(format!("error of {}={}", row.knob, row.value));
+                bar.inc(1);
+                // For logs, where the bar does not show (RUST_LOG=info).
+                log::info!(
+                    "sweep row {measured}/{rows}: {}={} (FLIP {:.4} against the all-knobs reference)",
+                    row.knob,
+                    row.value,
+                    row.vs_all.flip
+                );
+                if measured == rows {
+                    bar.set_position(0);
+                    bar.set_length(u64::from(cfg.rounds));
+                }
+            }
+            sweep::Progress::Round { round, settings } => {
+                bar.set_message(format!("timing: round {round} ({settings} settings)"));
+                if round > cfg.rounds {
+                    bar.set_length(u64::from(round));
+                }
+                bar.set_position(u64::from(round));
+                log::info!("sweep round {round}: {settings} settings timed");
+            }
         },
     )?;
     bar.finish_and_clear();
     let stopped = crate::interrupt::requested();
 
-    let points: Vec<plot::Point> = rows
+    let points: Vec<plot::Point> = result.rows.iter().skip(2).map(report::point).collect();
+    let baseline = report::point(&result.rows[1]);
+    let baseline_own: Vec<(String, f64)> = result
+        .baseline_vs_knob
         .iter()
-        .filter(|r| r.knob != "reference")
-        .map(|r| plot::Point {
-            knob: &r.knob,
-            label: r.value.clone(),
-            ms: r.total_ms.median,
-            evals: r.evals_per_pixel,
-            error: r.error.mean_error,
-        })
+        .map(|(k, e)| (k.clone(), e.flip))
         .collect();
-    // Pareto rows, as indices into `rows` (the reference is row 0).
-    let front: Vec<usize> = plot::pareto_front(&points)
+    // Pareto rows, as indices into `rows`: the baseline and the settings.
+    let mut with_baseline = vec![baseline.clone()];
+    with_baseline.extend(points.iter().cloned());
+    let front: Vec<usize> = plot::pareto_front(&with_baseline)
         .into_iter()
         .map(|i| i + 1)
         .collect();
-    let title = format!(
-        "{}: GPU time against error, {}x{} on {}",
+    let what = format!(
+        "{}, {}x{} on {}",
         scene.path.display(),
         opts.at.width,
         opts.at.height,
         device.adapter.name
     );
-    write_text(&files[0], &sweep::csv(&rows), opts.force)?;
-    write_text(&files[1], &sweep::markdown(&rows, &front), opts.force)?;
-    plot::draw(
-        &files[2],
-        &title,
-        "mean error per pixel (levels of 255)",
-        &points,
+    write_text(&files[0], &sweep::csv(&result.rows), opts.force)?;
+    write_text(
+        &files[1],
+        &sweep::markdown(&result.rows, &front),
+        opts.force,
     )?;
+    let mut plots = Vec::new();
+    for (cost, path) in [
+        (plot::Cost::Time, &files[2]),
+        (plot::Cost::Evals, &files[3]),
+    ] {
+        let title = match cost {
+            plot::Cost::Time => format!("{what}: FLIP against time"),
+            plot::Cost::Evals => format!("{what}: FLIP against work"),
+        };
+        plot::draw(path, &title, cost, &points, &baseline, &baseline_own)?;
+        plots.push(std::fs::read(path).with_context(|| format!("reading {}", path.display()))?);
+    }
+    let html = report::html(&report::Report {
+        title: &what,
+        sweep: &result,
+        front: &front,
+        plots: &plots,
+    })?;
+    write_text(&files[4], &html, opts.force)?;
     println!(
-        "{} rows{} in {}: sweep.csv, sweep.md, sweep.png",
-        rows.len(),
+        "{} rows{} in {}: {}",
+        result.rows.len(),
         if stopped { " (stopped early)" } else { "" },
-        opts.out.display()
+        opts.out.display(),
+        report::FILES.join(", ")
     );
     if stopped {
         return Err(crate::interrupt::Interrupted("the rows done were kept".into()).into());

@@ -275,14 +275,22 @@ impl BenchOpts {
 pub struct SweepOpts {
     /// Scene file (RON); the built-in seed scene when absent.
     pub scene: Option<PathBuf>,
-    /// Folder for sweep.csv, sweep.md and sweep.png (made if missing).
+    /// Folder for sweep.csv, sweep.md, sweep.png, sweep-evals.png and report.html (made if missing).
     #[arg(short, long, default_value = "sweep")]
     pub out: PathBuf,
     #[command(flatten)]
     pub at: At320x180,
-    /// Timed frames per setting (the median is reported).
-    #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
+    /// Timed frames per setting in each round (the fastest is its time there).
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
     pub frames: u32,
+    /// Rounds every setting is timed in, interleaved with the baseline (5 or more give each
+    /// time a 90% interval).
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
+    pub rounds: u32,
+    /// Rounds a setting is timed in at most: one whose interval is wider than ±5% is timed in
+    /// another round, up to this many.
+    #[arg(long, default_value_t = 15, allow_negative_numbers = true)]
+    pub max_rounds: u32,
     /// Knobs to sweep, comma separated; every one the scene uses when absent.
     #[arg(long, value_delimiter = ',', value_enum)]
     pub knobs: Vec<crate::profile::sweep::Knob>,
@@ -752,21 +760,43 @@ impl SweepOpts {
             return Err(bad_input("--frames must be at least 1"));
         }
         at_most_timed("--frames", u64::from(self.frames))?;
-        let knobs = crate::profile::knob::choose(scene, &self.knobs, &self.values, &self.range)?;
-        // Every setting is timed `--frames` times (in whole rounds), and the
-        // reference and the baseline besides.
-        let settings: u64 = 2 + knobs.iter().map(|(_, v)| v.len() as u64).sum::<u64>();
-        use crate::profile::sweep::{frames_per_round, ROUNDS};
-        let per_setting = u64::from(frames_per_round(self.frames)) * u64::from(ROUNDS);
-        if settings * per_setting > MAX_TIMED_FRAMES {
+        if self.rounds == 0 {
+            return Err(bad_input("--rounds must be at least 1"));
+        }
+        if self.max_rounds < self.rounds {
             return Err(bad_input(format!(
-                "{settings} settings of {per_setting} timed frames each are {} frames, more than \
-                 a measurement needs; at most {MAX_TIMED_FRAMES} in all (fewer values or \
-                 --frames)",
-                settings * per_setting
+                "--max-rounds {} is below --rounds {}",
+                self.max_rounds, self.rounds
             )));
         }
-        Ok(knobs)
+        let knobs = crate::profile::knob::choose(scene, &self.knobs, &self.values, &self.range)?;
+        let cfg = self.config(knobs);
+        let frames = crate::profile::sweep::timed_frames(&cfg);
+        if frames > MAX_TIMED_FRAMES {
+            return Err(bad_input(format!(
+                "{} settings timed {} frames in each of up to {} rounds are {frames} frames, more \
+                 than a measurement needs; at most {MAX_TIMED_FRAMES} in all (fewer values, \
+                 --frames or --max-rounds)",
+                crate::profile::sweep::row_count(&cfg),
+                self.frames,
+                self.max_rounds
+            )));
+        }
+        Ok(cfg.knobs)
+    }
+
+    /// The sweep these options ask for, with these knobs.
+    pub fn config(&self, knobs: Vec<(Knob, Vec<Value>)>) -> crate::profile::sweep::SweepConfig {
+        crate::profile::sweep::SweepConfig {
+            width: self.at.width,
+            height: self.at.height,
+            time: self.at.time,
+            frames: self.frames,
+            rounds: self.rounds,
+            max_rounds: self.max_rounds,
+            spread: crate::profile::sweep::SPREAD,
+            knobs,
+        }
     }
 }
 

@@ -159,8 +159,66 @@ impl Knob {
         }
     }
 
-    /// The values swept when the user names none.
+    /// The knob's most accurate value in this scene: its own reference
+    /// renders the scene with this value and every other knob at the
+    /// scene's own, and the all-knobs reference (`sweep::reference`) has it
+    /// too (an epsilon, which the reference sets with the relative one at
+    /// 0, aside). The method is plain sphere tracing, the estimator central
+    /// differences; the shadow method stays the scene's own (the methods
+    /// are different looks, none the truth of the others).
+    pub fn accurate(self, scene: &Scene) -> Value {
+        let f = &scene.file;
+        match self {
+            Knob::Method => Value::Method(Method::Plain),
+            Knob::Epsilon => Value::Number(1e-5),
+            Knob::RelativeEpsilon => Value::Number(0.125),
+            Knob::Steps => Value::Number(4000.0),
+            Knob::Distance => Value::Number(f64::from(f.march.max_distance) * 4.0),
+            Knob::Normal => Value::Normal(NormalEstimator::Central),
+            Knob::NormalEpsilon => Value::Number(1e-4),
+            Knob::ShadowSteps => Value::Number(1024.0),
+            Knob::ShadowEpsilon => Value::Number(1e-5),
+            Knob::ShadowMethod => Value::Shadow(
+                f.effects
+                    .iter()
+                    .find_map(|e| match e {
+                        Effect::Shadows(s) => Some(s.method()),
+                        _ => None,
+                    })
+                    .unwrap_or(ShadowMethod::Soft),
+            ),
+            Knob::Bounces => {
+                let own = f
+                    .effects
+                    .iter()
+                    .find_map(|e| match e {
+                        Effect::Reflections { bounces } => Some(*bounces),
+                        _ => None,
+                    })
+                    .unwrap_or(1);
+                Value::Number(f64::from(
+                    (own + 2).min(crate::interface::limits::MAX_BOUNCES),
+                ))
+            }
+            Knob::AoSamples => Value::Number(32.0),
+            Knob::AaSamples => Value::Number(f64::from(scene.samples().max(16))),
+            Knob::Iterations => Value::Number(f64::from(fractal_iterations(&f.root).unwrap_or(1))),
+        }
+    }
+
+    /// The values swept when the user names none: from the coarsest to the
+    /// most accurate (`accurate`), so that each knob's curve against its
+    /// own reference ends at 0.
     pub fn default_values(self, scene: &Scene) -> Vec<Value> {
+        let mut values = self.default_range(scene);
+        let accurate = self.accurate(scene);
+        if !values.contains(&accurate) {
+            values.push(accurate);
+        }
+        values
+    }
+
+    fn default_range(self, scene: &Scene) -> Vec<Value> {
         let n = |v: &[f64]| v.iter().map(|x| Value::Number(*x)).collect();
         match self {
             Knob::Method => [Method::Plain, Method::Fast, Method::Relaxed]

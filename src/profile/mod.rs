@@ -5,6 +5,7 @@ pub mod bench;
 pub mod knob;
 pub mod metrics;
 pub mod plot;
+pub mod report;
 pub mod sweep;
 
 use crate::render::FromScene;
@@ -44,6 +45,89 @@ impl Stats {
             max: v.last().copied().unwrap_or(0.0),
         }
     }
+}
+
+/// The confidence `Ratio`'s interval is chosen for.
+pub const CONFIDENCE: f64 = 0.9;
+
+/// A setting's time as a ratio to the baseline's in the same rounds: the
+/// median of the per-round ratios and a distribution-free confidence
+/// interval for it (order statistics of the rounds' ratios: the widest
+/// pair `k`-th from each end that still covers the median with at least
+/// `CONFIDENCE`, whatever the distribution of the noise; from 5 rounds
+/// on, so with fewer it is the rounds' whole range at less confidence).
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Ratio {
+    pub median: f64,
+    pub low: f64,
+    pub high: f64,
+    /// The rounds it is made of.
+    pub rounds: u32,
+    /// The probability that the interval covers the true median.
+    pub confidence: f64,
+}
+
+impl Ratio {
+    pub fn of(ratios: &[f64]) -> Self {
+        let mut v: Vec<f64> = ratios.iter().copied().filter(|r| r.is_finite()).collect();
+        v.sort_by(f64::total_cmp);
+        let n = v.len();
+        let median = Stats::of(&v).median;
+        if n == 0 {
+            return Self {
+                median: f64::NAN,
+                low: f64::NAN,
+                high: f64::NAN,
+                rounds: 0,
+                confidence: 0.0,
+            };
+        }
+        // P(X_(k) <= median <= X_(n+1-k)) = P(k <= B <= n-k), B ~ Bin(n, 1/2).
+        let coverage = |k: usize| -> f64 {
+            (k..=n - k).map(|i| binomial(n, i)).sum::<f64>() / 2f64.powi(n as i32)
+        };
+        let mut k = 1;
+        while k < n / 2 && coverage(k + 1) >= CONFIDENCE {
+            k += 1;
+        }
+        Self {
+            median,
+            low: v[k - 1],
+            high: v[n - k],
+            rounds: n as u32,
+            confidence: if n >= 2 { coverage(k) } else { 0.0 },
+        }
+    }
+
+    /// A ratio measured apart from the rounds: no interval.
+    pub fn apart(median: f64) -> Self {
+        Self {
+            median,
+            low: median,
+            high: median,
+            rounds: 0,
+            confidence: 0.0,
+        }
+    }
+
+    /// Whether the interval holds the baseline's ratio, 1: the difference
+    /// from the baseline is not told apart from the noise.
+    pub fn within_noise(&self) -> bool {
+        self.rounds > 0 && self.low <= 1.0 && 1.0 <= self.high
+    }
+
+    /// Half the interval's width, relative to the median.
+    pub fn spread(&self) -> f64 {
+        if self.rounds == 0 {
+            return 0.0;
+        }
+        0.5 * (self.high - self.low) / self.median
+    }
+}
+
+/// n choose k, as a float (n is a count of rounds, at most a few hundred).
+fn binomial(n: usize, k: usize) -> f64 {
+    (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
 }
 
 /// A renderer's timed frames so far (`sweep` and `bench` add to them in
@@ -290,6 +374,28 @@ pub fn workgroup_table(profiles: &[Profile]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The interval is the order statistics that cover the median with at
+    /// least 90%: with 5 rounds the extremes (1 - 2/32 = 93.75%); with 10
+    /// the second from each end (1 - 2·11/1024 = 97.9%; the third would be
+    /// 89.1%); with 3 the extremes at 75%.
+    #[test]
+    fn ratio_intervals_are_order_statistics() {
+        let r = Ratio::of(&[1.3, 0.9, 1.1, 1.0, 1.2]);
+        assert_eq!((r.median, r.low, r.high, r.rounds), (1.1, 0.9, 1.3, 5));
+        assert!((r.confidence - 0.9375).abs() < 1e-12);
+        assert!(r.within_noise());
+        let ten: Vec<f64> = (1..=10).map(|i| 1.0 + f64::from(i) / 100.0).collect();
+        let r = Ratio::of(&ten);
+        assert_eq!((r.low, r.high), (1.02, 1.09));
+        assert!((r.confidence - (1.0 - 22.0 / 1024.0)).abs() < 1e-12);
+        assert!(!r.within_noise(), "every round above 1");
+        assert!((r.spread() - 0.035 / 1.055).abs() < 1e-12);
+        let r = Ratio::of(&[2.0, 1.0, 3.0]);
+        assert_eq!((r.low, r.high, r.confidence), (1.0, 3.0, 0.75));
+        assert_eq!(Ratio::of(&[]).rounds, 0);
+        assert!(!Ratio::apart(1.0).within_noise());
+    }
 
     #[test]
     fn stats_take_the_middle() {

@@ -17,6 +17,7 @@ mod hard;
 mod layers;
 mod method;
 mod profile;
+mod report;
 mod scene_files;
 mod sdf;
 mod shading;

@@ -291,6 +291,10 @@ fn the_sweep_writes_a_csv_a_table_and_a_plot_that_parse() {
         "27",
         "--frames",
         "1",
+        "--rounds",
+        "2",
+        "--max-rounds",
+        "2",
         "--values",
         "epsilon=0.1,0.01",
         "--range",
@@ -300,31 +304,76 @@ fn the_sweep_writes_a_csv_a_table_and_a_plot_that_parse() {
     let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
     let lines: Vec<&str> = csv.lines().collect();
     let header: Vec<&str> = lines[0].split(',').collect();
-    assert_eq!(&header[..3], ["knob", "value", "total_ms"]);
-    assert!(
-        header.contains(&"shadow_ms")
-            && header.contains(&"psnr_db")
-            && header.contains(&"hit_miss")
+    assert_eq!(
+        &header[..9],
+        [
+            "knob",
+            "value",
+            "knob_reference",
+            "total_ms",
+            "time_ratio",
+            "time_ratio_low",
+            "time_ratio_high",
+            "rounds",
+            "within_noise"
+        ]
     );
+    for column in [
+        "shadow_ms",
+        "evals_per_pixel",
+        "knob_ref_flip",
+        "knob_ref_psnr_db",
+        "all_ref_flip",
+        "all_ref_psnr_db",
+        "all_ref_hit_miss",
+    ] {
+        assert!(header.contains(&column), "no {column} in {header:?}");
+    }
     // reference, baseline, 2 epsilons, and 16..64 in six log steps rounded: 16,21,28,36,48,64.
     assert_eq!(lines.len(), 1 + 2 + 2 + 6, "{csv}");
     for line in &lines[1..] {
         let cells: Vec<&str> = line.split(',').collect();
         assert_eq!(cells.len(), header.len(), "{line}");
-        for c in &cells[2..] {
-            assert!(c.parse::<f64>().is_ok() || *c == "inf", "`{c}` in {line}");
+        for (name, c) in header.iter().zip(&cells).skip(3) {
+            // The knob's own columns are empty for the reference and the
+            // baseline; the reference has no interval (timed apart).
+            let empty_ok = name.starts_with("knob_ref")
+                || (line.starts_with("reference,") && name.starts_with("time_ratio_"))
+                || (line.starts_with("reference,") && *name == "within_noise");
+            let ok = c.parse::<f64>().is_ok()
+                || *c == "inf"
+                || *c == "true"
+                || *c == "false"
+                || (c.is_empty() && empty_ok);
+            assert!(ok, "`{c}` for {name} in {line}");
         }
     }
     assert!(lines[1].starts_with("reference,"));
+    assert!(
+        lines[3].starts_with("epsilon,0.1,epsilon=0.00001,"),
+        "{}",
+        lines[3]
+    );
     let md = std::fs::read_to_string(out.join("sweep.md")).unwrap();
-    assert_eq!(md.lines().count(), 2 + 10);
-    let plot = image::open(out.join("sweep.png")).unwrap();
-    assert_eq!((plot.width(), plot.height()), (1600, 720));
-    // Not a blank canvas: the plot drew lines in colour.
-    assert!(plot
-        .to_rgb8()
-        .pixels()
-        .any(|p| p[0] != p[1] || p[1] != p[2]));
+    assert_eq!(md.lines().filter(|l| l.starts_with('|')).count(), 2 + 10);
+    assert!(
+        md.contains("| FLIP vs own reference |") && md.contains("| FLIP vs all-knobs reference |")
+    );
+    for name in ["sweep.png", "sweep-evals.png"] {
+        let plot = image::open(out.join(name)).unwrap();
+        // Three panels a row: the overall one (two wide) and epsilon, then steps.
+        assert_eq!(
+            (plot.width(), plot.height()),
+            (1320, 56 + 2 * 340),
+            "{name}"
+        );
+        // Not a blank canvas: the plot drew lines in colour.
+        assert!(plot
+            .to_rgb8()
+            .pixels()
+            .any(|p| p[0] != p[1] || p[1] != p[2]));
+    }
+    assert!(out.join("report.html").exists());
     // A second run does not overwrite without --force.
     let o = marcher(&[
         "sweep",
@@ -487,6 +536,10 @@ fn a_sweep_row_agrees_with_an_independent_computation() {
         "1",
         "--frames",
         "1",
+        "--rounds",
+        "1",
+        "--max-rounds",
+        "1",
         "--knobs",
         "epsilon",
         "--values",
@@ -528,7 +581,10 @@ fn a_sweep_row_agrees_with_an_independent_computation() {
     }
     let n = f64::from(w * h);
     let psnr = 20.0 * 255.0f64.log10() - 10.0 * (sq / (3.0 * n)).log10();
-    let (da, db) = (test.depth.unwrap(), reference.depth.unwrap());
+    let (da, db) = (
+        test.depth.clone().unwrap(),
+        reference.depth.clone().unwrap(),
+    );
     let flips = da
         .iter()
         .zip(&db)
@@ -538,18 +594,40 @@ fn a_sweep_row_agrees_with_an_independent_computation() {
         "csv: {row:?}; here: psnr {psnr}, mean {}, max {max}",
         sum / n
     );
-    assert!((cell("psnr_db") - psnr).abs() < 2e-3, "psnr {psnr}");
+    assert!((cell("all_ref_psnr_db") - psnr).abs() < 2e-3, "psnr {psnr}");
     assert!(
-        (cell("mean_error") - sum / n).abs() < 2e-4,
+        (cell("all_ref_mean_error") - sum / n).abs() < 2e-4,
         "mean {}",
         sum / n
     );
-    assert!((cell("max_error") - max).abs() < 0.01, "max {max}");
+    assert!((cell("all_ref_max_error") - max).abs() < 0.01, "max {max}");
     assert!(
-        (cell("hit_miss") - flips as f64 / n).abs() < 2e-6,
+        (cell("all_ref_hit_miss") - flips as f64 / n).abs() < 2e-6,
         "hit/miss {}",
         flips as f64 / n
     );
     // And the setting is measurably worse than the reference.
     assert!(psnr.is_finite() && psnr < 40.0, "psnr {psnr}");
+
+    // FLIP, through the FLIP library here, against the all-knobs reference
+    // and against the knob's own: the seed with only its epsilon at 1e-5.
+    let flip = |test: &marcher::render::Frame, reference: &marcher::render::Frame| -> f64 {
+        let rgb = |f: &marcher::render::Frame| -> Vec<u8> {
+            f.rgba.chunks(4).flat_map(|c| [c[0], c[1], c[2]]).collect()
+        };
+        let map = nv_flip::flip(
+            nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference)),
+            nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test)),
+            nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+        );
+        f64::from(nv_flip::FlipPool::from_image(&map).mean())
+    };
+    let all = flip(&test, &reference);
+    assert!((cell("all_ref_flip") - all).abs() < 1e-5, "FLIP {all}");
+    let own_scene = common::scene(
+        &marcher::scene::SEED_SOURCE.replace("hit_epsilon: 0.001", "hit_epsilon: 0.00001"),
+    );
+    let own = flip(&test, &common::instrumented(&device, &own_scene, w, h));
+    assert!((cell("knob_ref_flip") - own).abs() < 1e-5, "own FLIP {own}");
+    assert!(own > 0.01 && own != all, "own {own}, all {all}");
 }
