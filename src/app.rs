@@ -24,6 +24,7 @@ pub fn run(opts: Opts) -> Result<()> {
         Command::View(v) => crate::view::run(v.into_config(opts.device)?),
         Command::Profile(p) => profile(&p, opts.device.as_ref()),
         Command::Sweep(s) => sweep(&s, opts.device.as_ref()),
+        Command::Tune(t) => tune(&t, opts.device.as_ref()),
         Command::Bench(b) => bench(&b, opts.device.as_ref()),
         Command::Check(c) => check(&c, opts.device.as_ref()),
     }
@@ -506,6 +507,81 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
     );
     if stopped {
         return Err(crate::interrupt::Interrupted("the rows done were kept".into()).into());
+    }
+    Ok(())
+}
+
+fn tune(opts: &crate::cli::TuneOpts, selector: Option<&DeviceSelector>) -> Result<()> {
+    use crate::profile::tune;
+    let cfg = opts.config()?;
+    let scene = load_scene(opts.scene.as_deref())?;
+    let source = match &opts.scene {
+        Some(p) => {
+            std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?
+        }
+        None => crate::scene::SEED_SOURCE.to_string(),
+    };
+    if let Some(w) = &opts.write {
+        output::check_writable(w, opts.force)?;
+    }
+    let device = timed_device(selector, cfg.width, cfg.height, "the tuner")?;
+    crate::interrupt::install();
+    let t = tune::tune(&device, &scene, &cfg, crate::interrupt::flag())?;
+    let by = match (cfg.by, cfg.target) {
+        (_, tune::Target::BudgetMs(_)) | (tune::By::Time, _) => "time on this device",
+        (tune::By::Evals, _) => "evaluations per pixel",
+    };
+    println!(
+        "{} against the all-knobs reference: {}, {}x{} on {}, cheapest by {by}; {} combinations rendered",
+        cfg.target,
+        scene.path.display(),
+        cfg.width,
+        cfg.height,
+        device.adapter.name,
+        t.tried
+    );
+    println!(
+        "{:<14} {:>8} {:>9} {:>9} {:>11}",
+        "", "FLIP", "PSNR dB", "evals/px", "fastest ms"
+    );
+    for (name, m) in [("scene's own", &t.own), ("tuned", &t.tuned)] {
+        println!(
+            "{name:<14} {:>8.4} {:>9.1} {:>9.1} {:>11.2}",
+            m.flip, m.psnr_db, m.evals_per_pixel, m.ms
+        );
+    }
+    println!(
+        "tuned time × the scene's own: {}",
+        crate::profile::sweep::time_cell(&t.ratio)
+    );
+    let met = match cfg.target {
+        tune::Target::Flip(v) => t.tuned.flip <= v,
+        tune::Target::Psnr(v) => t.tuned.psnr_db >= v,
+        tune::Target::BudgetMs(v) => t.tuned.ms <= v,
+    };
+    let changed = tune::changed_effects(&scene.file, &t.scene.file);
+    println!(
+        "paste into the scene:\n    march: {},",
+        tune::march_text(&t.scene.file.march)
+    );
+    for e in &changed {
+        println!(
+            "    and in effects: {}",
+            tune::effect_text(e).unwrap_or_default()
+        );
+    }
+    if !met {
+        // The search's own renders met it; a confirming one that does not
+        // is said, not passed off.
+        return Err(bad_input(format!(
+            "the confirming render does not meet {} (FLIP {:.4}, PSNR {:.1} dB, {:.2} ms)",
+            cfg.target, t.tuned.flip, t.tuned.psnr_db, t.tuned.ms
+        )));
+    }
+    if let Some(w) = &opts.write {
+        let text = tune::rewrite(&source, &scene.file, &t.scene.file, w)?;
+        write_text(w, &text, opts.force)?;
+        println!("wrote {}", w.display());
     }
     Ok(())
 }

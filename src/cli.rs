@@ -45,6 +45,9 @@ pub enum Command {
     Profile(ProfileOpts),
     /// What accuracy costs in time: sweep each accuracy knob against a reference render.
     Sweep(SweepOpts),
+    /// The cheapest accuracy settings that meet an error target (or the most accurate within a
+    /// time budget), confirmed by rendering them; prints the `march:` block to paste.
+    Tune(TuneOpts),
     /// Plain sphere tracing against the fast method, in interleaved rounds: time, evaluations
     /// and error against a reference, per scene.
     Bench(BenchOpts),
@@ -303,6 +306,85 @@ pub struct SweepOpts {
     /// Overwrite existing results.
     #[arg(long)]
     pub force: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TuneOpts {
+    /// Scene file (RON); the built-in seed scene when absent.
+    pub scene: Option<PathBuf>,
+    /// The error to meet against the all-knobs reference: flip=0.02 (mean FLIP at most) or
+    /// psnr=40 (dB at least).
+    #[arg(
+        long,
+        required_unless_present = "budget_ms",
+        conflicts_with = "budget_ms"
+    )]
+    pub target: Option<String>,
+    /// Instead of --target: the most accurate settings whose frame takes at most this many
+    /// milliseconds on this device.
+    #[arg(long, allow_negative_numbers = true)]
+    pub budget_ms: Option<f64>,
+    /// What "cheapest" is: GPU time here, or distance evaluations per pixel (the same on any
+    /// device).
+    #[arg(long, value_enum, default_value_t = crate::profile::tune::By::Time)]
+    pub by: crate::profile::tune::By,
+    #[command(flatten)]
+    pub at: At320x180,
+    /// Timed frames per measurement (the fastest counts).
+    #[arg(long, default_value_t = 3, allow_negative_numbers = true)]
+    pub frames: u32,
+    /// Rounds of the confirming comparison with the scene's own settings.
+    #[arg(long, default_value_t = 5, allow_negative_numbers = true)]
+    pub rounds: u32,
+    /// Also write a copy of the scene with the tuned settings to this new file.
+    #[arg(long, value_name = "NEW.ron")]
+    pub write: Option<PathBuf>,
+    /// Let --write replace an existing file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+impl TuneOpts {
+    pub fn config(&self) -> Result<crate::profile::tune::TuneConfig> {
+        use crate::profile::tune::{parse_target, By, Target, TuneConfig};
+        self.at.check()?;
+        let target = match (&self.target, self.budget_ms) {
+            (Some(t), _) => parse_target(t)?,
+            (None, Some(ms)) if ms.is_finite() && ms > 0.0 => Target::BudgetMs(ms),
+            (None, Some(ms)) => {
+                return Err(bad_input(format!(
+                    "--budget-ms {ms}: give a positive number of milliseconds"
+                )))
+            }
+            (None, None) => {
+                return Err(bad_input(
+                    "give --target flip=0.02 (or psnr=40) or --budget-ms",
+                ))
+            }
+        };
+        if matches!(target, Target::BudgetMs(_)) && self.by == By::Evals {
+            return Err(bad_input(
+                "--budget-ms is a time on this device; --by evals goes with --target",
+            ));
+        }
+        if self.frames == 0 || self.rounds == 0 {
+            return Err(bad_input("--frames and --rounds must be at least 1"));
+        }
+        at_most_timed("--frames", u64::from(self.frames) * 1000)?;
+        at_most_timed(
+            "--rounds",
+            u64::from(self.rounds) * u64::from(self.frames) * 3,
+        )?;
+        Ok(TuneConfig {
+            width: self.at.width,
+            height: self.at.height,
+            time: self.at.time,
+            target,
+            by: self.by,
+            frames: self.frames,
+            rounds: self.rounds,
+        })
+    }
 }
 
 #[derive(clap::Args, Debug)]
@@ -815,6 +897,7 @@ mod tests {
                 Command::Gallery(o) => (o.at.width, o.at.height, o.at.time),
                 Command::Profile(o) => (o.at.width, o.at.height, o.at.time),
                 Command::Sweep(o) => (o.at.width, o.at.height, o.at.time),
+                Command::Tune(o) => (o.at.width, o.at.height, o.at.time),
                 Command::Bench(o) => (o.at.width, o.at.height, o.at.time),
                 Command::Check(o) => (o.at.width, o.at.height, o.at.time),
                 c => panic!("{c:?} has no size"),

@@ -7,6 +7,7 @@ pub mod metrics;
 pub mod plot;
 pub mod report;
 pub mod sweep;
+pub mod tune;
 
 use crate::render::FromScene;
 use crate::render::Params;

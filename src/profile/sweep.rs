@@ -129,15 +129,15 @@ pub enum Progress<'a> {
 
 /// Renderers by the code they run, so that settings that only change
 /// uniforms share one (and its compiled pipelines).
-struct Renderers<'a> {
-    device: &'a Arc<Device>,
-    width: u32,
-    height: u32,
-    cache: HashMap<CodeKey, Renderer>,
+pub(super) struct Renderers<'a> {
+    pub device: &'a Arc<Device>,
+    pub width: u32,
+    pub height: u32,
+    pub cache: HashMap<CodeKey, Renderer>,
 }
 
 impl Renderers<'_> {
-    fn get(&mut self, scene: &Scene, instrumented: bool) -> Result<&mut Renderer> {
+    pub(super) fn get(&mut self, scene: &Scene, instrumented: bool) -> Result<&mut Renderer> {
         let key = CodeKey::of(scene, instrumented);
         if !self.cache.contains_key(&key) {
             let compiled = CompiledScene::with(scene, instrumented)?;
@@ -154,7 +154,7 @@ impl Renderers<'_> {
 
     /// A plain frame, with an instrumented frame's depth, and the
     /// evaluations per pixel that one counted.
-    fn measure(&mut self, scene: &Scene, time: f32) -> Result<(Frame, f64)> {
+    pub(super) fn measure(&mut self, scene: &Scene, time: f32) -> Result<(Frame, f64)> {
         let params = Params::from_scene(scene, time);
         let mut frame = self.get(scene, false)?.frame(&params)?;
         let counted = self.get(scene, true)?.frame(&params)?;
@@ -168,7 +168,13 @@ impl Renderers<'_> {
     /// `frames` timed frames of `scene` added to `t`; the fastest of them.
     /// Lavapipe's noise only ever adds time (a thread that wakes late, a
     /// neighbour's work), so the fastest frame of a few is the stable one.
-    fn time(&mut self, t: &mut Timings, scene: &Scene, time: f32, frames: u32) -> Result<f64> {
+    pub(super) fn time(
+        &mut self,
+        t: &mut Timings,
+        scene: &Scene,
+        time: f32,
+        frames: u32,
+    ) -> Result<f64> {
         let before = t.totals.len();
         t.add(
             self.get(scene, false)?,

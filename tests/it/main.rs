@@ -24,5 +24,6 @@ mod shading;
 mod structure;
 mod tiles;
 mod trust;
+mod tune;
 mod viewer;
 mod vulkan;
