@@ -453,7 +453,12 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
     let stopped = crate::interrupt::requested();
 
     let points: Vec<plot::Point> = result.rows.iter().skip(2).map(report::point).collect();
-    let baseline = report::point(&result.rows[1]);
+    // The baseline is the 1 every time is relative to (its row's interval
+    // is its second timing in each round against its first: the noise).
+    let mut baseline = report::point(&result.rows[1]);
+    if baseline.time.is_finite() {
+        (baseline.time, baseline.time_low, baseline.time_high) = (1.0, 1.0, 1.0);
+    }
     let baseline_own: Vec<(String, f64)> = result
         .baseline_vs_knob
         .iter()

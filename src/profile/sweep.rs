@@ -330,8 +330,9 @@ pub fn sweep(
             break;
         }
         let mut this_round = Vec::new();
-        // The baseline twice the frames: it divides every ratio.
-        let first = renderers.time(&mut timings[1], scene, cfg.time, 2 * frames)?;
+        // The baseline with the same frames as every setting: the fastest
+        // of more frames would read faster by that alone.
+        let first = renderers.time(&mut timings[1], scene, cfg.time, frames)?;
         for &k in &active {
             if stopped() {
                 break 'rounds;
@@ -342,7 +343,7 @@ pub fn sweep(
         if stopped() {
             break;
         }
-        let last = renderers.time(&mut timings[1], scene, cfg.time, 2 * frames)?;
+        let last = renderers.time(&mut timings[1], scene, cfg.time, frames)?;
         let base = 0.5 * (first + last);
         ratios[1].push(last / first);
         for (k, ms) in this_round {
@@ -377,10 +378,10 @@ pub fn row_count(cfg: &SweepConfig) -> usize {
 }
 
 /// The most frames a sweep times: every setting in every round, and the
-/// baseline twice a round with twice the frames.
+/// baseline twice a round.
 pub fn timed_frames(cfg: &SweepConfig) -> u64 {
     let rounds = u64::from(cfg.max_rounds.max(cfg.rounds));
-    (row_count(cfg) as u64 + 3) * rounds * u64::from(cfg.frames)
+    (row_count(cfg) as u64 + 1) * rounds * u64::from(cfg.frames)
 }
 
 /// Every pass that appears in any row, in first-seen order.

@@ -23,6 +23,8 @@ pub enum Action {
     TogglePause,
     /// R: back to the scene's own camera.
     ResetCamera,
+    /// X: the error view (FLIP against a converged reference) on or off.
+    ErrorView,
 }
 
 impl Action {
@@ -46,6 +48,7 @@ pub fn action(code: KeyCode) -> Option<Action> {
         KeyCode::Escape => Action::Quit,
         KeyCode::Space => Action::TogglePause,
         KeyCode::KeyR => Action::ResetCamera,
+        KeyCode::KeyX => Action::ErrorView,
         _ => return None,
     })
 }
@@ -89,6 +92,7 @@ mod tests {
             (KeyCode::Escape, Action::Quit),
             (KeyCode::Space, Action::TogglePause),
             (KeyCode::KeyR, Action::ResetCamera),
+            (KeyCode::KeyX, Action::ErrorView),
         ];
         for (key, want) in table {
             assert_eq!(action(key), Some(want), "{key:?}");
@@ -97,7 +101,7 @@ mod tests {
         for (key, _, _) in MOVES {
             assert_eq!(action(key), None, "{key:?}");
         }
-        assert_eq!(action(KeyCode::KeyX), None);
+        assert_eq!(action(KeyCode::KeyZ), None);
         // While typing only the panel, fullscreen and screenshot keys act.
         let typing: Vec<Action> = table
             .iter()

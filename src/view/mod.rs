@@ -5,6 +5,7 @@
 
 mod builds;
 mod camera;
+mod error_view;
 mod input;
 mod panel;
 mod present;
@@ -119,6 +120,8 @@ struct Running {
     controls: Controls,
     steering: Steering,
     record: Record,
+    /// The error view, while it is on.
+    error_view: Option<error_view::ErrorView>,
 }
 
 /// The drawing: the renderer at its size and the presenter.
@@ -301,6 +304,7 @@ impl App {
                 timings: Vec::new(),
                 last_view: None,
             },
+            error_view: None,
         })
     }
 
@@ -386,6 +390,7 @@ impl ApplicationHandler for App {
                         r.controls.camera = Mode::Scene;
                         r.steering.camera.mode = Mode::Scene;
                     }
+                    Action::ErrorView => r.controls.error_view_requested = true,
                 }
             }
             WindowEvent::MouseInput {
@@ -467,8 +472,36 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
     take_builds(r)?;
     watch_files(r);
     let scene_view = advance(r, dt);
+    error_view_frame(r, &scene_view)?;
     let ui = run_panel(r, panel)?;
     draw(r, cfg, &scene_view, ui)
+}
+
+/// The error view: switched on or off (X, the panel), its reference
+/// rendered once built, and this frame measured against it.
+fn error_view_frame(r: &mut Running, scene_view: &crate::scene::motion::View) -> Result<()> {
+    let view = r.steering.camera.view(*scene_view);
+    let shot = error_view::Shot {
+        view,
+        time: r.controls.time,
+        extent: r.screen.extent,
+    };
+    if std::mem::take(&mut r.controls.error_view_requested) {
+        r.error_view = match r.error_view {
+            Some(_) => None,
+            None => {
+                // The reference is of this instant.
+                r.controls.paused = true;
+                Some(error_view::ErrorView::start(&r.controls.scene, shot))
+            }
+        };
+    }
+    let Some(ev) = &mut r.error_view else {
+        return Ok(());
+    };
+    ev.poll(&r.device)?;
+    let params = Params::from_view(&r.controls.scene, r.controls.time, &view);
+    ev.measure(&r.egui, &mut r.screen.renderer, &params, shot)
 }
 
 /// Follows the window's size (and `--resize-at`); `false` while the window
@@ -532,12 +565,19 @@ fn run_panel(r: &mut Running, panel: bool) -> Result<PanelFrame> {
             r.screen.extent[0], r.screen.extent[1]
         ));
     }
+    if let Some(ev) = &r.error_view {
+        status.push(ev.status(r.record.stats.gpu_ms));
+    }
     let error = r.builds.error.clone();
     let mut changed = false;
     let output = {
         let controls = &mut r.controls;
         let stats = &r.record.stats;
+        let error_view = &r.error_view;
         r.egui.run_ui(input, |ui| {
+            if let Some(ev) = error_view {
+                ev.paint(ui.ctx());
+            }
             if panel {
                 changed |= panel::show(ui, controls, stats, &status, error.as_deref());
             }

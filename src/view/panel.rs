@@ -21,6 +21,8 @@ pub struct Controls {
     pub scale: f32,
     pub camera: Mode,
     pub reset_camera: bool,
+    /// The error view's button (or X) was pressed: switch it.
+    pub error_view_requested: bool,
 }
 
 impl Controls {
@@ -34,6 +36,7 @@ impl Controls {
             scale,
             camera: Mode::Scene,
             reset_camera: false,
+            error_view_requested: false,
         };
         c.restock();
         c
@@ -251,7 +254,7 @@ pub fn show(
                 ui.separator();
                 changed |= accuracy(ui, c);
                 ui.separator();
-                ui.label("Tab or F1 hides this panel; F11 fullscreen; F12 screenshot; Space pauses; R resets the camera; Esc quits");
+                ui.label("Tab or F1 hides this panel; F11 fullscreen; F12 screenshot; Space pauses; R resets the camera; X the error view; Esc quits");
                 // Last, so that its coming and going moves no control.
                 if let Some(hint) = slow_hint(stats.fps, c.scale) {
                     ui.separator();
@@ -413,9 +416,18 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
 }
 
 fn accuracy(ui: &mut egui::Ui, c: &mut Controls) -> bool {
-    let m = &mut c.scene.file.march;
     let mut changed = false;
-    ui.label("accuracy");
+    ui.horizontal(|ui| {
+        ui.label("accuracy");
+        if ui
+            .button("error view (X)")
+            .on_hover_text("FLIP of each frame against a converged reference of this view")
+            .clicked()
+        {
+            c.error_view_requested = true;
+        }
+    });
+    let m = &mut c.scene.file.march;
     changed |= ui
         .add(
             egui::Slider::new(&mut m.hit_epsilon, 1e-5..=0.1)

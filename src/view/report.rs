@@ -89,6 +89,9 @@ pub(super) fn print(r: &Running) {
         rss_kib().map_or("-".into(), |v| v.to_string()),
         r.record.frame
     );
+    if let Some(flip) = r.error_view.as_ref().and_then(|e| e.last()) {
+        println!("error view: FLIP {flip:.4} against the reference, on the last frame measured");
+    }
     if let Some(v) = r.record.last_view {
         let [ex, ey, ez] = v.eye.to_array();
         let [fx, fy, fz] = v.forward.to_array();

@@ -719,3 +719,107 @@ fn an_impossible_window_size_is_refused_before_any_window() {
         }
     }
 }
+
+/// The error view, on its key: X pauses the view and renders a converged
+/// reference of it in the background; the window then shows FLIP's heatmap
+/// of each frame against it (magma: black where nothing differs, so the
+/// seed's grey sky goes dark) and `--report` the last mean FLIP. A coarse
+/// hit epsilon shows more error there than the scene's own.
+#[test]
+fn the_error_view_shows_flip_against_a_reference() {
+    use std::io::BufRead as _;
+    let x = Xvfb::start();
+    let d = x.display.as_str();
+    let dir = tempfile::tempdir().unwrap();
+    let mut flips = Vec::new();
+    for epsilon in ["0.001", "0.1"] {
+        let scene = dir.path().join(format!("eps{epsilon}.ron"));
+        std::fs::write(
+            &scene,
+            marcher::scene::SEED_SOURCE
+                .replace("hit_epsilon: 0.001", &format!("hit_epsilon: {epsilon}")),
+        )
+        .unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_marcher"))
+            .current_dir(dir.path())
+            .arg("view")
+            .arg(&scene)
+            .args([
+                "--windowed",
+                "480x270",
+                "--frames",
+                "1000000",
+                "--time",
+                "1",
+                "--paused",
+                "--report",
+            ])
+            .env("DISPLAY", d)
+            .env_remove("WAYLAND_DISPLAY")
+            .env("MARCHER_VALIDATION", "0")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let window = focused_window(d, &mut child);
+        std::thread::sleep(Duration::from_millis(800));
+        let plain = f12(d, dir.path());
+        xdotool(d, &["windowfocus", "--sync", &window]);
+        xdotool(d, &["key", "x"]);
+        let mut out = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
+        let mut said = String::new();
+        for line in out.by_ref() {
+            let line = line.unwrap();
+            said.push_str(&line);
+            said.push('\n');
+            if line.contains("error view: the reference is ready") {
+                break;
+            }
+        }
+        assert!(said.contains("the reference is ready"), "{said}");
+        std::thread::sleep(Duration::from_millis(1500));
+        let heat = f12(d, dir.path());
+        xdotool(d, &["key", "Escape"]);
+        for line in out {
+            said.push_str(&line.unwrap());
+            said.push('\n');
+        }
+        let status = child.wait().unwrap();
+        assert!(status.success(), "{said}");
+        // Right of the panel: the scene, then its heatmap.
+        let (lit, dark) = (brightness(&plain, 300, 480), brightness(&heat, 300, 480));
+        if let Some(keep) = std::env::var_os("MARCHER_KEEP_SHOTS") {
+            heat.save(std::path::Path::new(&keep).join(format!("heat-{epsilon}.png")))
+                .unwrap();
+            plain
+                .save(std::path::Path::new(&keep).join(format!("plain-{epsilon}.png")))
+                .unwrap();
+        }
+        // The scene's own epsilon leaves little error: mostly black. The
+        // coarse one lights its sponges' edges up, but it is no picture of
+        // the scene either.
+        if epsilon == "0.001" {
+            assert!(
+                lit > 40.0 && dark < 0.4 * lit,
+                "brightness {lit} -> {dark}: {said}"
+            );
+        }
+        let crop = |i: &image::RgbImage| image::imageops::crop_imm(i, 300, 0, 180, 270).to_image();
+        let (changed, _) = mean_and_p99(&crop(&plain), &crop(&heat));
+        assert!(
+            changed > 10.0,
+            "epsilon {epsilon}: the window still shows the scene ({changed})"
+        );
+        let flip: f64 = said
+            .lines()
+            .find_map(|l| l.strip_prefix("error view: FLIP "))
+            .and_then(|rest| rest.split_whitespace().next())
+            .and_then(|v| v.parse().ok())
+            .unwrap_or_else(|| panic!("no FLIP in the report: {said}"));
+        flips.push(flip);
+    }
+    assert!(
+        flips[0] > 0.0 && flips[1] > 2.0 * flips[0],
+        "FLIP {flips:?}"
+    );
+}
