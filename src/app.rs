@@ -546,24 +546,34 @@ fn tune(opts: &crate::cli::TuneOpts, selector: Option<&DeviceSelector>) -> Resul
         t.tried
     );
     println!(
-        "{:<14} {:>8} {:>9} {:>9} {:>11}",
-        "", "FLIP", "PSNR dB", "evals/px", "fastest ms"
+        "{:<14} {:>8} {:>9} {:>9} {:>11} {:>14}",
+        "", "FLIP", "PSNR dB", "evals/px", "median ms", "out of steps"
     );
     for (name, m) in [("scene's own", &t.own), ("tuned", &t.tuned)] {
         println!(
-            "{name:<14} {:>8.4} {:>9.1} {:>9.1} {:>11.2}",
-            m.flip, m.psnr_db, m.evals_per_pixel, m.ms
+            "{name:<14} {:>8.4} {:>9.1} {:>9.1} {:>11.2} {:>14}",
+            m.flip,
+            m.psnr_db,
+            m.evals_per_pixel,
+            m.ms,
+            format!("{:.2}%, {:.2}%", 100.0 * m.rays_out, 100.0 * m.shadows_out)
         );
     }
+    println!(
+        "(out of steps: the pixels whose ray, and whose shadow ray, ran out of steps; a \
+         combination with more than the scene's own and {:.1}% is not taken)",
+        100.0 * tune::MORE_OUT_OF_STEPS
+    );
     println!(
         "tuned time × the scene's own: {}",
         crate::profile::sweep::time_cell(&t.ratio)
     );
-    let met = match cfg.target {
-        tune::Target::Flip(v) => t.tuned.flip <= v,
-        tune::Target::Psnr(v) => t.tuned.psnr_db >= v,
-        tune::Target::BudgetMs(v) => t.tuned.ms <= v,
-    };
+    let met = t.tuned.trusted_as(&t.own)
+        && match cfg.target {
+            tune::Target::Flip(v) => t.tuned.flip <= v,
+            tune::Target::Psnr(v) => t.tuned.psnr_db >= v,
+            tune::Target::BudgetMs(v) => t.tuned.ms <= v,
+        };
     let changed = tune::changed_effects(&scene.file, &t.scene.file);
     println!(
         "paste into the scene:\n    march: {},",
@@ -579,8 +589,14 @@ fn tune(opts: &crate::cli::TuneOpts, selector: Option<&DeviceSelector>) -> Resul
         // The search's own renders met it; a confirming one that does not
         // is said, not passed off.
         return Err(bad_input(format!(
-            "the confirming render does not meet {} (FLIP {:.4}, PSNR {:.1} dB, {:.2} ms)",
-            cfg.target, t.tuned.flip, t.tuned.psnr_db, t.tuned.ms
+            "the confirming render does not meet {} (FLIP {:.4}, PSNR {:.1} dB, {:.2} ms, \
+             {:.2}% of rays and {:.2}% of shadow rays out of steps)",
+            cfg.target,
+            t.tuned.flip,
+            t.tuned.psnr_db,
+            t.tuned.ms,
+            100.0 * t.tuned.rays_out,
+            100.0 * t.tuned.shadows_out
         )));
     }
     if let Some(w) = &opts.write {

@@ -391,6 +391,7 @@ fn render_tiled(
                 .frame(&params.tile([x0, y0], [w, h]))
                 .with_context(|| format!("rendering the tile at ({x0}, {y0})"))?;
             done.tally.add(&frame.tally);
+            log::debug!("poster: the tile at ({x0}, {y0}) is rendered");
             let cols = tw.min(w - x0) as usize;
             // The pixels the tally counted over: the tile's own (an
             // interrupted poster's shares are of what was rendered).

@@ -159,9 +159,12 @@ fn overlap(a: Rect, b: Rect) -> i64 {
     i64::from(w) * i64::from(h)
 }
 
+/// Pixels kept free between two labels side by side.
+const LABEL_GAP: i32 = 5;
+
 /// Where each label goes: beside its anchor (pixel coordinates), at the
 /// first of the places around it, nearest first, that covers no label
-/// placed before, no marker (a square of `marker` pixels each side of
+/// placed before (nor comes within `LABEL_GAP` of one), no marker (a square of `marker` pixels each side of
 /// every anchor) and nothing outside `bounds`; where none is free, the one
 /// that covers least. Returns each label's box, and whether it sits far
 /// enough from its anchor to want a line to it.
@@ -196,7 +199,10 @@ pub(crate) fn place_labels(
                 let r = (left, top, left + w, top + h);
                 let inside = overlap(r, bounds);
                 let mut cost = 4 * (area(r) - inside);
-                cost += placed.iter().map(|(p, _)| overlap(r, *p)).sum::<i64>();
+                // Labels keep a few pixels apart, so that two numbers side
+                // by side never read as one.
+                let spaced = (r.0 - LABEL_GAP, r.1 - 1, r.2 + LABEL_GAP, r.3 + 1);
+                cost += placed.iter().map(|(p, _)| overlap(spaced, *p)).sum::<i64>();
                 cost += markers.iter().map(|m| overlap(r, *m)).sum::<i64>();
                 if best.is_none_or(|(c, _, _)| cost < c) {
                     best = Some((cost, r, ring > 0));
@@ -435,6 +441,9 @@ where
     let y_tick = move |v: &f64| {
         if *v <= floor * 1.01 {
             "0".to_string()
+        } else if *v < 1e-3 {
+            // 0.000001 would run into the axis's name.
+            tiny(*v)
         } else {
             short(*v)
         }
@@ -457,6 +466,17 @@ where
         BLACK.mix(0.5).stroke_width(1),
     ))?;
     Ok(chart)
+}
+
+/// A small tick value as its one significant digit and power of ten: 2e-5.
+fn tiny(v: f64) -> String {
+    let mut e = v.log10().floor();
+    let mut m = (v / 10f64.powf(e)).round();
+    if m >= 10.0 {
+        m = 1.0;
+        e += 1.0;
+    }
+    format!("{m}e{e}")
 }
 
 /// A ratio or count in at most three significant digits.
@@ -663,8 +683,9 @@ mod tests {
         let boxes = place_labels(&anchors, &sizes, bounds, 6);
         for (i, (a, _)) in boxes.iter().enumerate() {
             assert!(a.0 >= 0 && a.1 >= 0 && a.2 <= 500 && a.3 <= 320, "{a:?}");
+            let spaced = (a.0 - LABEL_GAP, a.1 - 1, a.2 + LABEL_GAP, a.3 + 1);
             for (b, _) in &boxes[i + 1..] {
-                assert_eq!(overlap(*a, *b), 0, "{a:?} and {b:?}");
+                assert_eq!(overlap(spaced, *b), 0, "{a:?} and {b:?} too close");
             }
             for &(x, y) in &anchors {
                 assert_eq!(
@@ -683,6 +704,14 @@ mod tests {
         let edge = place_labels(&[(495, 5)], &[(52, 18)], bounds, 6);
         let r = edge[0].0;
         assert!(r.2 <= 500 && r.1 >= 0, "{r:?}");
+    }
+
+    #[test]
+    fn tiny_numbers() {
+        assert_eq!(tiny(1e-6), "1e-6");
+        assert_eq!(tiny(0.2 * 1e-4), "2e-5");
+        assert_eq!(tiny(0.0005), "5e-4");
+        assert_eq!(tiny(9.99e-5), "1e-4");
     }
 
     #[test]

@@ -84,7 +84,7 @@ table{border-collapse:collapse;font-size:14px}th,td{padding:3px 8px;border-botto
 text-align:right;vertical-align:middle}th{background:#f3f3f3;position:sticky;top:0}\
 td.l,th.l{text-align:left}tr.noise td.t{color:#777;font-style:italic}\
 tr.front td.p::after{content:'\\2605'}figure{display:inline-block;margin:0 1em 1em 0}\
-figcaption{font-size:14px;color:#555}img.plot{max-width:100%}img.map{width:160px;display:block}";
+figcaption{font-size:14px;color:#555}img.plot{max-width:100%}img.map{width:160px;height:auto;display:block}";
 
 /// The page.
 pub fn html(r: &Report<'_>) -> Result<String> {

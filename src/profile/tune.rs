@@ -95,8 +95,33 @@ pub struct Measured {
     pub flip: f64,
     pub psnr_db: f64,
     pub evals_per_pixel: f64,
-    /// The fastest of the timed frames (0 when not timed).
+    /// Milliseconds a frame: in the search the fastest of the timed
+    /// frames, in the confirmation the median of the rounds (0 when not
+    /// timed).
     pub ms: f64,
+    /// The share of pixels (0 to 1) whose ray ran out of steps, and whose
+    /// shadow ray did, and whose colour is not finite: what makes a frame
+    /// one marcher warns about.
+    pub rays_out: f64,
+    pub shadows_out: f64,
+    pub nonfinite: f64,
+}
+
+/// How many more of the pixels (a share) a tuned frame may have with a
+/// ray or a shadow ray out of steps than the scene's own: a combination
+/// that exhausts more is one marcher would warn about, whatever its FLIP,
+/// and is not taken.
+pub const MORE_OUT_OF_STEPS: f64 = 0.001;
+
+impl Measured {
+    /// Whether a frame can be trusted as far as `own`'s: no more rays or
+    /// shadow rays out of steps beyond `MORE_OUT_OF_STEPS`, no more pixels
+    /// not finite.
+    pub fn trusted_as(&self, own: &Measured) -> bool {
+        self.rays_out <= own.rays_out + MORE_OUT_OF_STEPS
+            && self.shadows_out <= own.shadows_out + MORE_OUT_OF_STEPS
+            && self.nonfinite <= own.nonfinite
+    }
 }
 
 /// What the tuner found.
@@ -166,6 +191,9 @@ struct Search<'a, 'd> {
     cfg: &'a TuneConfig,
     seen: HashMap<Vec<usize>, Measured>,
     stop: &'a AtomicUsize,
+    /// The scene's own settings, measured: what a candidate must be
+    /// trusted as (`Measured::trusted_as`).
+    own: Option<Measured>,
 }
 
 impl Search<'_, '_> {
@@ -183,11 +211,17 @@ impl Search<'_, '_> {
         } else {
             0.0
         };
+        let pixels = f64::from(frame.width) * f64::from(frame.height);
+        let share = |n: u32| f64::from(n) / pixels.max(1.0);
+        let t = &frame.tally;
         Ok(Measured {
             flip: e.flip,
             psnr_db: e.psnr_db,
             evals_per_pixel: super::mean_evals(frame.evals.as_deref().unwrap_or_default()),
             ms,
+            rays_out: share(t.exhausted_misses + t.exhausted_hits),
+            shadows_out: share(t.exhausted_shadows),
+            nonfinite: share(t.nonfinite_pixels),
         })
     }
 
@@ -220,11 +254,16 @@ impl Search<'_, '_> {
     }
 
     fn meets(&self, m: &Measured) -> bool {
-        match self.cfg.target {
-            Target::Flip(t) => m.flip <= t,
-            Target::Psnr(t) => m.psnr_db >= t,
-            Target::BudgetMs(t) => m.ms <= t,
-        }
+        self.trusted(m)
+            && match self.cfg.target {
+                Target::Flip(t) => m.flip <= t,
+                Target::Psnr(t) => m.psnr_db >= t,
+                Target::BudgetMs(t) => m.ms <= t,
+            }
+    }
+
+    fn trusted(&self, m: &Measured) -> bool {
+        self.own.as_ref().is_none_or(|own| m.trusted_as(own))
     }
 
     /// The states one step coarser (or, `finer`, more accurate) in one knob.
@@ -253,6 +292,15 @@ impl Search<'_, '_> {
     fn for_target(&mut self) -> Result<Vec<usize>> {
         let mut state: Vec<usize> = self.knobs.iter().map(|(_, v)| v.len() - 1).collect();
         let start = self.eval(&state)?;
+        if !self.trusted(&start) {
+            return Err(bad_input(format!(
+                "no setting meets {}: even with every knob at its most accurate {:.2}% of the rays \
+                 and {:.2}% of the shadow rays run out of steps, more than with the scene's own",
+                self.cfg.target,
+                100.0 * start.rays_out,
+                100.0 * start.shadows_out
+            )));
+        }
         if !self.meets(&start) {
             return Err(bad_input(format!(
                 "no setting meets {}: every knob at its most accurate gives FLIP {:.4}, PSNR {:.1} dB \
@@ -293,6 +341,9 @@ impl Search<'_, '_> {
             let mut best: Option<(Vec<usize>, Measured, f64)> = None;
             for n in self.neighbours(&state, false) {
                 let m = self.eval(&n)?;
+                if !self.trusted(&m) {
+                    continue;
+                }
                 let saved = current.ms - m.ms;
                 let worse = (m.flip - current.flip).max(1e-6);
                 let value = saved / worse;
@@ -307,7 +358,8 @@ impl Search<'_, '_> {
                 }
                 None => {
                     return Err(bad_input(format!(
-                        "no setting meets {}: the coarsest of every knob takes {:.2} ms here",
+                        "no setting meets {}: the cheapest found whose rays do not run out of \
+                         steps more than the scene's own takes {:.2} ms here",
                         self.cfg.target, current.ms
                     )))
                 }
@@ -372,7 +424,9 @@ pub fn tune(
         cfg,
         seen: HashMap::new(),
         stop,
+        own: None,
     };
+    search.own = Some(search.measure(scene, false)?);
     let state = match cfg.target {
         Target::BudgetMs(_) => search.for_budget()?,
         _ => search.for_target()?,
@@ -391,6 +445,7 @@ pub fn tune(
     let mut tuned = search.measure(&tuned_scene, false)?;
     let (mut own_t, mut tuned_t) = (Timings::default(), Timings::default());
     let mut ratios = Vec::new();
+    let (mut own_ms, mut tuned_ms) = (Vec::new(), Vec::new());
     for _ in 0..cfg.rounds.max(1) {
         if stop.load(Ordering::Relaxed) != 0 {
             return Err(crate::interrupt::Interrupted("the tuner stopped".into()).into());
@@ -405,10 +460,14 @@ pub fn tune(
             .renderers
             .time(&mut own_t, scene, cfg.time, cfg.frames)?;
         ratios.push(b / (0.5 * (a + c)));
+        own_ms.push(0.5 * (a + c));
+        tuned_ms.push(b);
     }
-    let fastest = |t: &Timings| t.totals.iter().copied().fold(f64::INFINITY, f64::min);
-    own.ms = fastest(&own_t);
-    tuned.ms = fastest(&tuned_t);
+    // Each the median of its rounds (a round's time the fastest of its
+    // frames), as the ratio is of the rounds' ratios: the fastest frame of
+    // all would set a lucky moment of one against the other's rounds.
+    own.ms = super::Stats::of(&own_ms).median;
+    tuned.ms = super::Stats::of(&tuned_ms).median;
     Ok(Tuned {
         chosen,
         scene: tuned_scene,
@@ -714,6 +773,28 @@ mod tests {
                 assert!(text.contains("Shadows(Soft(k: 8))"), "{text}");
             }
         }
+    }
+
+    #[test]
+    fn a_frame_with_more_rays_out_of_steps_is_not_trusted() {
+        let m = |rays_out, shadows_out, nonfinite| Measured {
+            flip: 0.0,
+            psnr_db: 40.0,
+            evals_per_pixel: 10.0,
+            ms: 1.0,
+            rays_out,
+            shadows_out,
+            nonfinite,
+        };
+        let own = m(0.002, 0.019, 0.0);
+        assert!(own.trusted_as(&own));
+        assert!(m(0.0, 0.0, 0.0).trusted_as(&own));
+        assert!(m(0.0025, 0.0195, 0.0).trusted_as(&own));
+        // The tuned fractal of one run: 2% of rays, 7.6% of shadow rays.
+        assert!(!m(0.0197, 0.0756, 0.0).trusted_as(&own));
+        assert!(!m(0.002, 0.0756, 0.0).trusted_as(&own));
+        assert!(!m(0.0197, 0.019, 0.0).trusted_as(&own));
+        assert!(!m(0.0, 0.0, 0.0001).trusted_as(&own));
     }
 
     #[test]

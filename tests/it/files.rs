@@ -179,22 +179,40 @@ fn termination_signals_stop_a_sequence_as_ctrl_c_does() {
 /// writes nothing.
 #[test]
 fn an_interrupted_posters_shares_are_of_what_it_rendered() {
+    use std::io::BufRead as _;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("poster.png");
-    let child = marcher()
+    // 64 tiles; stopped after 40, below the sky (a fixed wait let a fast
+    // machine finish the poster first, a slow one still in the sky,
+    // where no shadow ray runs out of steps).
+    let mut child = marcher()
         .args([
             "render", "--width", "4096", "--height", "4096", "--tile", "512", "-o",
         ])
         .arg(&out)
+        .env("RUST_LOG", "marcher::job=debug")
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_secs(4));
-    common::signal(child.id(), "-INT");
-    let o = child.wait_with_output().unwrap();
-    let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(130), "{err}");
+    let mut lines = std::io::BufReader::new(child.stderr.take().unwrap()).lines();
+    let mut err = String::new();
+    let mut tiles = 0;
+    for line in lines.by_ref() {
+        let line = line.unwrap();
+        if line.contains("poster: the tile at") {
+            tiles += 1;
+            if tiles == 40 {
+                common::signal(child.id(), "-INT");
+            }
+        } else {
+            err.push_str(&line);
+            err.push('\n');
+        }
+    }
+    let status = child.wait().unwrap();
+    assert!(tiles < 64, "all {tiles} tiles rendered: {err}");
+    assert_eq!(status.code(), Some(130), "{err}");
     assert!(
         err.contains("was not written (a poster is written whole)"),
         "{err}"

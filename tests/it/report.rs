@@ -102,19 +102,32 @@ fn chromium() -> PathBuf {
 }
 
 /// Loads `page` in headless Chromium with a probe script added at its end:
-/// returns what the probe logged (images, those that failed to decode,
-/// table rows) and every other console message.
+/// returns what the probe found (images, those that failed to decode or
+/// are shown out of their proportions, table rows) and every console
+/// message.
 fn load(page: &str, dir: &Path) -> (serde_json::Value, Vec<String>) {
     let probe = r#"<script>
-window.addEventListener('load', async () => {
+// At the load event every image has loaded or failed (a failed one has no
+// natural size), and it is handled before --dump-dom prints the page.
+window.addEventListener('load', () => {
   const images = [...document.images];
   const bad = [];
+  const squashed = [];
   for (const [i, img] of images.entries()) {
-    try { await img.decode(); } catch (e) { bad.push(i); continue; }
-    if (!img.naturalWidth || !img.naturalHeight) bad.push(i);
+    if (!img.complete || !img.naturalWidth || !img.naturalHeight) { bad.push(i); continue; }
+    // Shown in its own shape: a picture squashed by the page's style is
+    // no picture of where the error is.
+    const shown = img.clientWidth / img.clientHeight;
+    const own = img.naturalWidth / img.naturalHeight;
+    if (!(Math.abs(shown / own - 1) < 0.02)) squashed.push(i);
   }
   const rows = document.querySelectorAll('table#settings tbody tr').length;
-  console.log('PROBE ' + JSON.stringify({images: images.length, bad, rows}));
+  // Into the page, which --dump-dom prints whole on stdout: Chromium's
+  // processes share one stderr, where a busy machine can cut a line.
+  const out = document.createElement('pre');
+  out.id = 'probe';
+  out.textContent = JSON.stringify({images: images.length, bad, squashed, rows});
+  document.body.appendChild(out);
 });
 </script>"#;
     let at = page.rfind("</body>").expect("the page ends its body");
@@ -143,29 +156,33 @@ window.addEventListener('load', async () => {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "chromium: {err}");
+    let dom = String::from_utf8_lossy(&o.stdout);
     assert!(
-        String::from_utf8_lossy(&o.stdout).contains("<table id=\"settings\">"),
+        dom.contains("<table id=\"settings\">"),
         "the DOM has no table"
     );
-    let mut probe = None;
-    let mut others = Vec::new();
-    for line in err.lines().filter(|l| l.contains(":CONSOLE")) {
-        match line.split_once("\"PROBE ") {
-            Some((_, rest)) => {
-                let json = rest.split_once("\", source:").map_or(rest, |(j, _)| j);
-                probe = Some(serde_json::from_str(json).unwrap());
-            }
-            None => others.push(line.to_string()),
-        }
-    }
-    (
-        probe.unwrap_or_else(|| panic!("the probe never reported: {err}")),
-        others,
-    )
+    let probe = dom
+        .split_once("<pre id=\"probe\">")
+        .and_then(|(_, rest)| rest.split_once("</pre>"))
+        .map(|(json, _)| {
+            let json = json
+                .replace("&lt;", "<")
+                .replace("&gt;", ">")
+                .replace("&amp;", "&");
+            serde_json::from_str(&json).unwrap_or_else(|e| panic!("{e}: {json}"))
+        })
+        .unwrap_or_else(|| panic!("the probe never reported: {err}"));
+    let others = err
+        .lines()
+        .filter(|l| l.contains(":CONSOLE"))
+        .map(str::to_string)
+        .collect();
+    (probe, others)
 }
 
 /// The page loads in a real browser with nothing on its console, every
-/// image (the references, the two plots, a heatmap a row) decodes, and the
+/// image (the references, the two plots, a heatmap a row) decodes and is
+/// shown in its own proportions, and the
 /// table has a row per setting of the CSV. The probe does see a broken
 /// image: the same page with one heatmap's data cut short reports it.
 #[test]
@@ -184,6 +201,7 @@ fn the_report_loads_in_a_browser() {
     assert_eq!(probe["rows"], rows.len(), "{probe}");
     assert_eq!(probe["images"], 3 + 2 + rows.len(), "{probe}");
     assert_eq!(probe["bad"], serde_json::json!([]), "{probe}");
+    assert_eq!(probe["squashed"], serde_json::json!([]), "{probe}");
 
     // The last row's heatmap, its data cut to a few bytes.
     let last = page.rfind("data:image/png;base64,").unwrap() + "data:image/png;base64,".len();

@@ -86,6 +86,15 @@ fn the_tuned_settings_meet_the_target_when_rendered_here() {
         evals(&reference)
     );
     assert!(tuned.file.march.hit_epsilon > 1e-5 && tuned.file.march.max_steps < 4000);
+    // No more rays or shadow rays out of steps than the scene's own: a
+    // frame marcher would warn about is not a tuned one, whatever its FLIP.
+    let own = common::instrumented(&device, &seed, w, h);
+    let pixels = f64::from(w * h);
+    let out = |f: &Frame| f64::from(f.tally.exhausted_misses + f.tally.exhausted_hits) / pixels;
+    let shadows = |f: &Frame| f64::from(f.tally.exhausted_shadows) / pixels;
+    let more = marcher::profile::tune::MORE_OUT_OF_STEPS;
+    assert!(out(&frame) <= out(&own) + more, "{:?}", frame.tally);
+    assert!(shadows(&frame) <= shadows(&own) + more, "{:?}", frame.tally);
 
     // A second run does not write over the copy without --force.
     let o = marcher(&[
