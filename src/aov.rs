@@ -92,14 +92,36 @@ impl Aov {
                 .write()
                 .to_buffered(out),
             };
-            written.with_context(|| format!("encoding the {} pass as OpenEXR", self.name()))
+            written
+                .map_err(exr_error)
+                .with_context(|| format!("encoding the {} pass as OpenEXR", self.name()))
         })
+    }
+}
+
+/// An OpenEXR error as one link of the chain: the crate's I/O error shows
+/// the OS error and also gives it as its source, which an error line
+/// printing the chain would say twice.
+fn exr_error(e: exr::error::Error) -> anyhow::Error {
+    match e {
+        exr::error::Error::Io(io) => io.into(),
+        other => anyhow::anyhow!("{other}"),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_exr_write_error_says_the_os_error_once() {
+        let e = exr_error(exr::error::Error::Io(std::io::Error::from_raw_os_error(28)))
+            .context("encoding the depth pass as OpenEXR");
+        let line = format!("{e:#}");
+        assert_eq!(line.matches("No space left on device").count(), 1, "{line}");
+        let e = exr_error(exr::error::Error::Invalid("too large".into()));
+        assert_eq!(format!("{e:#}"), "invalid: too large");
+    }
 
     #[test]
     fn passes_go_beside_the_picture() {

@@ -12,7 +12,7 @@ use crate::vulkan::{adapters, choose, Device, DeviceSelector, Instance, Instance
 use crate::{output, vulkan};
 
 pub fn run(opts: Opts) -> Result<()> {
-    crate::vulkan::frame_timeout().map_err(bad_input)?;
+    crate::vulkan::check_environment().map_err(bad_input)?;
     match opts.command {
         Command::Devices => devices(opts.device.as_ref()),
         Command::Render(render_opts) => render(render_opts, opts.device.as_ref()),

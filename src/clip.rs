@@ -348,7 +348,7 @@ impl VideoClip {
             anyhow::bail!(
                 "{}: ffmpeg exited as if it had, but wrote nothing{}",
                 pending.writing(),
-                match last_line(&said) {
+                match last_line(&said).as_str() {
                     "" => String::new(),
                     l => format!(" (it said: {l})"),
                 }
@@ -359,16 +359,20 @@ impl VideoClip {
 }
 
 /// The last line a program said, cut to one short line.
-fn last_line(said: &str) -> &str {
+fn last_line(said: &str) -> String {
+    const LONGEST: usize = 300;
     let line = said
         .lines()
         .rev()
         .find(|l| !l.trim().is_empty())
         .unwrap_or("")
         .trim();
-    match line.char_indices().nth(300) {
-        Some((i, _)) => &line[..i],
-        None => line,
+    let n = line.chars().count();
+    // Cut as every long echoed text is, saying how long it was.
+    if n > LONGEST {
+        crate::scene::source::cut(line, LONGEST, n)
+    } else {
+        line.to_string()
     }
 }
 
@@ -389,6 +393,15 @@ impl Drop for VideoClip {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_last_line_is_cut_as_echoed_text_is() {
+        assert_eq!(last_line("one\n  two  \n\n"), "two");
+        let long = "x".repeat(1000);
+        let l = last_line(&format!("first\n{long}\n"));
+        assert!(l.ends_with("... (1000 characters)"), "{l}");
+        assert_eq!(l.chars().count(), 300 + "... (1000 characters)".len());
+    }
 
     #[test]
     fn formats_come_from_the_extension() {

@@ -375,6 +375,18 @@ fn a_frame_past_the_timeout_is_given_up_promptly() {
         2,
         "MARCHER_FRAME_TIMEOUT=soon",
     );
+    // The switches take 1/0, on/off, true/false; anything else is said,
+    // not taken as the default.
+    for name in ["MARCHER_VALIDATION", "MARCHER_SORT_TILES"] {
+        for bad in ["yes", "2", "tru", "1;rm"] {
+            let o = marcher_env(&["devices"], &[(name, bad)]);
+            assert_fails(&o, 2, &format!("{name}={bad}: give 1 or 0"));
+        }
+        for good in ["1", "0", "ON", " off ", "True", ""] {
+            let o = marcher_env(&["devices"], &[(name, good)]);
+            assert!(o.status.success(), "{name}={good:?}: {o:?}");
+        }
+    }
 }
 
 /// The never-overwrite rule holds at the moment of writing, not only at

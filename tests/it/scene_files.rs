@@ -384,8 +384,17 @@ fn a_byte_order_mark_is_accepted() {
 fn a_material_defined_twice_is_an_error() {
     assert_error(
         "Scene(\n  materials: {\n    \"red\": (color: (1, 0, 0)),\n    \"red\": (color: (0, 1, 0)),\n  },\n  root: Sphere(radius: 1),\n)",
-        "4",
+        "4:6",
         &["the material `red` is defined twice"],
+    );
+    // Said once, between backticks, with no stray quote (it once read
+    // "found `red\"`"), in characters for a name that is not ASCII.
+    let e = error_of(
+        "Scene(\n  materials: {\n    \"bällé\": (color: (1, 0, 0)),\n    \"bällé\": (color: (0, 1, 0)),\n  },\n  root: Sphere(radius: 1),\n)",
+    );
+    assert_eq!(
+        e, "scene.ron:4:6: the material `bällé` is defined twice",
+        "{e}"
     );
 }
 
@@ -1152,4 +1161,80 @@ fn deformations_need_what_their_bounds_come_from() {
         Path::new("scene.ron"),
     )
     .unwrap();
+}
+
+/// Colours are zero or more and at most `MAX_COLOR` wherever they are
+/// written (a negative material colour or background was taken while
+/// `Color` refused one), a light's colour times its intensity stays where
+/// lighting cannot overflow (1e30 by 1e30 rendered NaN pixels with a
+/// warning), and a box frame's bars fit in its box.
+#[test]
+fn colours_lights_and_frames_out_of_range_are_refused() {
+    let ball = "root: Material(name: \"m\", of: Sphere(radius: 1))";
+    let cases = [
+        (
+            format!("Scene(materials: {{ \"m\": (color: (-0.9, 0.2, 0.1)) }}, {ball})"),
+            "has a negative component",
+        ),
+        (
+            format!("Scene(background: (-1, 0.3, 0.4), {ball}, materials: {{ \"m\": () }})"),
+            "background",
+        ),
+        (
+            format!(
+                "Scene(materials: {{ \"m\": (texture: Checker(other: (0, -1, 0), scale: 1)) }}, {ball})"
+            ),
+            "texture colour",
+        ),
+        (
+            format!(
+                "Scene(materials: {{ \"m\": (texture: FractalLevel(colors: [(1, 1, 1), (0, 0, -2)])) }}, {ball})"
+            ),
+            "FractalLevel colour",
+        ),
+        (
+            format!("Scene(materials: {{ \"m\": (color: (1, 2e4, 1)) }}, {ball})"),
+            "the largest a colour may have",
+        ),
+        (
+            "Scene(effects: [Fog(color: (0, -0.5, 0), density: 0.1)], root: Sphere(radius: 1))"
+                .to_string(),
+            "has a negative component",
+        ),
+        (
+            "Scene(effects: [Glow(color: (1, 0, 1), intensity: 1e30, radius: 1)], root: Sphere(radius: 1))"
+                .to_string(),
+            "the brightest the glow may be",
+        ),
+        (
+            "Scene(lights: [Point(position: Static((3, 6, 5)), color: (1e3, 1, 1), intensity: 1e30)], root: Sphere(radius: 1))"
+                .to_string(),
+            "the brightest a light may be",
+        ),
+        (
+            "Scene(lights: [Directional(direction: Static((0, -1, 0)), color: (1, -1, 1))], root: Sphere(radius: 1))"
+                .to_string(),
+            "has a negative component",
+        ),
+        (
+            "Scene(root: BoxFrame(size: (1, 1, 1), thickness: 5))".to_string(),
+            "thickness 5 is larger than the smallest half size 1",
+        ),
+    ];
+    for (text, needle) in &cases {
+        let e = error_of(text);
+        assert!(
+            e.contains(needle),
+            "expected `{needle}` in `{e}` for {text}"
+        );
+        assert!(e.starts_with("scene.ron:1:"), "{e}");
+    }
+    // Bright but in range: taken.
+    for ok in [
+        "Scene(lights: [Point(position: Static((3, 6, 5)), color: (10, 10, 10), intensity: 1e8)], root: Sphere(radius: 1))",
+        "Scene(root: BoxFrame(size: (1, 2, 3), thickness: 1))",
+        "Scene(background: (0, 0, 0), root: Color(color: (1e4, 0, 0), of: Sphere(radius: 1)))",
+    ] {
+        Scene::from_source(ok, Path::new("scene.ron")).unwrap_or_else(|e| panic!("{e}: {ok}"));
+    }
 }

@@ -47,6 +47,14 @@ pub const MAX_FPS: f64 = 1000.0;
 /// How far the scales around a node may together scale it, up or down
 /// (`Scale` inside `Scale` multiplies).
 pub const MAX_COMPOSED_SCALE: f32 = 1e30;
+/// The largest component of a colour (materials, textures, background,
+/// fog, glow, lights): far past any HDR colour, and far enough from
+/// float's range that lighting sums of them cannot overflow.
+pub const MAX_COLOR: f32 = 1e4;
+/// The largest component of a light's colour times its intensity: with
+/// `MAX_COLOR` surfaces and `MAX_LIGHTS` lights, a lit colour stays below
+/// 1e14, nowhere near float's 3.4e38.
+pub const MAX_LIGHT: f32 = 1e9;
 /// The largest scene file read.
 pub const MAX_SCENE_BYTES: u64 = 4 << 20;
 /// The largest `Glsl` file read.

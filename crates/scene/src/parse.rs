@@ -123,7 +123,9 @@ fn offending_text(source: &str, span: &ron::error::Span) -> String {
             .unwrap_or(rest.len());
         &rest[..end]
     };
-    super::source::shown(text.trim())
+    // A string's span may start inside its quotes and end past them: the
+    // text is shown between backticks without either.
+    super::source::shown(text.trim().trim_matches('"'))
 }
 
 fn char_to_byte(line: &str, chars: usize) -> usize {

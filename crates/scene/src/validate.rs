@@ -96,6 +96,35 @@ fn non_negative3(field: &str, v: V3) -> Check {
     Ok(())
 }
 
+/// A colour: each component finite, zero or more, and at most `MAX_COLOR`.
+fn colour(field: &str, v: &V3) -> Check {
+    non_negative3(field, *v)?;
+    if v.iter().any(|x| *x > MAX_COLOR) {
+        return Err(format!(
+            "{field} {v:?} has a component above {MAX_COLOR}, the largest a colour may have"
+        ));
+    }
+    Ok(())
+}
+
+/// A light's (or the glow's, `what`) colour and intensity: the colour a
+/// colour, the intensity zero or more, and their product at most
+/// `MAX_LIGHT` in each component (past it, lighting overflows float and the
+/// frame would be NaN).
+fn light_colour(what: &str, color: &V3, intensity: f32) -> Check {
+    colour("color", color)?;
+    non_negative("intensity", intensity)?;
+    let brightest = color.iter().fold(0f32, |m, c| m.max(*c));
+    if f64::from(brightest) * f64::from(intensity) > f64::from(MAX_LIGHT) {
+        return Err(format!(
+            "color times intensity reaches {:e}, past {MAX_LIGHT:e}, the brightest {what} may \
+             be (lighting past it overflows)",
+            f64::from(brightest) * f64::from(intensity)
+        ));
+    }
+    Ok(())
+}
+
 /// "there is no WHAT `name`; " and then `lead` and the names there are, or
 /// `none` where there are none.
 fn unknown(what: &str, name: &str, known: &BTreeSet<String>, lead: &str, none: &str) -> String {
@@ -283,7 +312,17 @@ impl Checker<'_> {
             }
             Node::BoxFrame { size, thickness } => {
                 positive3("size", *size)?;
-                positive("thickness", *thickness)
+                positive("thickness", *thickness)?;
+                // A bar thicker than the box is no frame: the distance
+                // then describes a box grown by the difference.
+                let min = size.iter().cloned().fold(f32::INFINITY, f32::min);
+                if *thickness > min {
+                    return Err(format!(
+                        "thickness {thickness} is larger than the smallest half size {min}: \
+                         a frame's bars fit inside its box"
+                    ));
+                }
+                Ok(())
             }
             Node::Plane { normal, offset } => {
                 nonzero3("normal", *normal)?;
@@ -437,7 +476,7 @@ impl Checker<'_> {
                 }
             }
             Node::Polar { count, .. } => at_most("count", *count, 1, MAX_POLAR_COUNT),
-            Node::Color { color, .. } => non_negative3("color", *color),
+            Node::Color { color, .. } => colour("color", color),
             Node::Material { name, .. } => {
                 if self.materials.contains(name) {
                     Ok(())
@@ -507,7 +546,7 @@ pub fn validate(
     for l in &scene.lights {
         light(l).map_err(|e| top(format!("light: {e}"), "lights"))?;
     }
-    finite("background", &scene.background).map_err(|e| top(e, "background"))?;
+    colour("background", &scene.background).map_err(|e| top(e, "background"))?;
 
     let names: BTreeSet<String> = scene.materials.keys().cloned().collect();
     let def_names: BTreeSet<String> = scene.defs.keys().cloned().collect();
@@ -747,7 +786,7 @@ fn note(node: &Node) -> Option<String> {
 }
 
 fn material(m: &Material) -> Check {
-    finite("color", &m.color)?;
+    colour("color", &m.color)?;
     for (f, v) in [
         ("ambient", m.ambient),
         ("diffuse", m.diffuse),
@@ -769,7 +808,7 @@ fn material(m: &Material) -> Check {
         None => Ok(()),
         Some(Texture::Checker { other, scale, .. })
         | Some(Texture::Stripes { other, scale, .. }) => {
-            finite("texture colour", other)?;
+            colour("texture colour", other)?;
             positive("texture scale", *scale)
         }
         Some(Texture::FractalLevel { colors }) => palette("FractalLevel", colors),
@@ -787,7 +826,7 @@ fn palette(texture: &str, colors: &[V3]) -> Check {
     }
     colors
         .iter()
-        .try_for_each(|c| finite(&format!("{texture} colour"), c))
+        .try_for_each(|c| colour(&format!("{texture} colour"), c))
 }
 
 fn effects(list: &[Effect]) -> Check {
@@ -805,13 +844,12 @@ fn effects(list: &[Effect]) -> Check {
                 color,
                 intensity,
                 radius,
-            } => finite("color", color)
-                .and_then(|_| non_negative("intensity", *intensity))
+            } => light_colour("the glow", color, *intensity)
                 .and_then(|_| positive("radius", *radius)),
             Effect::Attenuation { coefficient } => non_negative("coefficient", *coefficient),
             Effect::Fog { color, density } => color
                 .as_ref()
-                .map_or(Ok(()), |c| finite("color", c))
+                .map_or(Ok(()), |c| colour("color", c))
                 .and_then(|_| non_negative("density", *density)),
             Effect::AmbientOcclusion {
                 samples,
@@ -951,8 +989,7 @@ fn light(l: &Light) -> Check {
             intensity,
         } => {
             motion(position)?;
-            finite("color", color)?;
-            non_negative("intensity", *intensity)
+            light_colour("a light", color, *intensity)
         }
         Light::Directional {
             direction,
@@ -963,8 +1000,7 @@ fn light(l: &Light) -> Check {
             if let Motion::Static(d) = direction {
                 nonzero3("direction", *d)?;
             }
-            finite("color", color)?;
-            non_negative("intensity", *intensity)
+            light_colour("a light", color, *intensity)
         }
     }
 }

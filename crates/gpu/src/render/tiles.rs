@@ -81,11 +81,11 @@ enum Seen {
 /// measured to pay. `MARCHER_SORT_TILES=1`
 /// or `=0` decides instead.
 pub fn sorted_on(kind: ash::vk::PhysicalDeviceType) -> bool {
-    match std::env::var("MARCHER_SORT_TILES").as_deref() {
-        Ok("1") | Ok("on") | Ok("true") => true,
-        Ok("0") | Ok("off") | Ok("false") => false,
-        _ => kind == ash::vk::PhysicalDeviceType::CPU,
-    }
+    // `app::run` has refused a value that is neither.
+    crate::vulkan::env_switch("MARCHER_SORT_TILES")
+        .ok()
+        .flatten()
+        .unwrap_or(kind == ash::vk::PhysicalDeviceType::CPU)
 }
 
 impl TileList {

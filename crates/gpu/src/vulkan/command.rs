@@ -32,6 +32,35 @@ pub fn frame_timeout() -> Result<u64, String> {
         .clone()
 }
 
+/// An on/off environment variable: `None` when unset or empty, `1`, `on`
+/// or `true` for on, `0`, `off` or `false` for off (any case), and what is
+/// wrong with anything else.
+pub fn env_switch(name: &str) -> Result<Option<bool>, String> {
+    let Some(raw) = std::env::var_os(name) else {
+        return Ok(None);
+    };
+    let text = raw.to_string_lossy();
+    match text.trim().to_ascii_lowercase().as_str() {
+        "" => Ok(None),
+        "1" | "on" | "true" => Ok(Some(true)),
+        "0" | "off" | "false" => Ok(Some(false)),
+        _ => Err(format!(
+            "{name}={}: give 1 or 0 (on or off, true or false), or leave it unset",
+            text.escape_debug()
+        )),
+    }
+}
+
+/// Every environment variable marcher reads, checked: what is wrong with
+/// the first that is set to something marcher cannot take.
+pub fn check_environment() -> Result<(), String> {
+    frame_timeout()?;
+    for name in ["MARCHER_VALIDATION", "MARCHER_SORT_TILES"] {
+        env_switch(name)?;
+    }
+    Ok(())
+}
+
 /// The frame timeout; `app::run` has checked `MARCHER_FRAME_TIMEOUT`.
 pub fn frame_timeout_ns() -> u64 {
     frame_timeout().unwrap_or((DEFAULT_FRAME_TIMEOUT_S * 1e9) as u64)

@@ -24,11 +24,11 @@ impl Default for InstanceDesc {
     /// Validation is on in debug builds (and so in tests) and off in release
     /// builds; `MARCHER_VALIDATION=1` or `=0` overrides either.
     fn default() -> Self {
-        let validation = match std::env::var("MARCHER_VALIDATION").as_deref() {
-            Ok("1") | Ok("on") | Ok("true") => true,
-            Ok("0") | Ok("off") | Ok("false") => false,
-            _ => cfg!(debug_assertions),
-        };
+        // `app::run` has refused a value that is neither.
+        let validation = super::env_switch("MARCHER_VALIDATION")
+            .ok()
+            .flatten()
+            .unwrap_or(cfg!(debug_assertions));
         Self {
             validation,
             extensions: Vec::new(),

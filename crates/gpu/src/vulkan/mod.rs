@@ -14,7 +14,7 @@ mod query;
 mod swapchain;
 
 pub use buffer::{Buffer, BufferDesc};
-pub use command::{frame_timeout, frame_timeout_ns, Commands};
+pub use command::{check_environment, env_switch, frame_timeout, frame_timeout_ns, Commands};
 pub use descriptor::DescriptorSet;
 pub use device::{adapters, choose, Adapter, Device, DeviceSelector};
 pub use image::{Image, ImageDesc};
