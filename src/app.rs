@@ -493,7 +493,15 @@ fn sweep(opts: &SweepOpts, selector: Option<&DeviceSelector>) -> Result<()> {
             plot::Cost::Time => format!("{what}: FLIP against time"),
             plot::Cost::Evals => format!("{what}: FLIP against work"),
         };
-        plot::draw(path, &title, cost, &points, &baseline, &baseline_own)?;
+        plot::draw(
+            path,
+            &title,
+            cost,
+            &points,
+            &baseline,
+            &baseline_own,
+            opts.force,
+        )?;
         plots.push(std::fs::read(path).with_context(|| format!("reading {}", path.display()))?);
     }
     let html = report::html(&report::Report {
@@ -568,12 +576,7 @@ fn tune(opts: &crate::cli::TuneOpts, selector: Option<&DeviceSelector>) -> Resul
         "tuned time × the scene's own: {}",
         crate::profile::sweep::time_cell(&t.ratio)
     );
-    let met = t.tuned.trusted_as(&t.own)
-        && match cfg.target {
-            tune::Target::Flip(v) => t.tuned.flip <= v,
-            tune::Target::Psnr(v) => t.tuned.psnr_db >= v,
-            tune::Target::BudgetMs(v) => t.tuned.ms <= v,
-        };
+    let met = t.tuned.trusted_as(&t.own) && cfg.target.met_by(&t.tuned);
     let changed = tune::changed_effects(&scene.file, &t.scene.file);
     println!(
         "paste into the scene:\n    march: {},",

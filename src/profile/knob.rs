@@ -212,6 +212,24 @@ impl Knob {
     pub fn default_values(self, scene: &Scene) -> Vec<Value> {
         let mut values = self.default_range(scene);
         let accurate = self.accurate(scene);
+        // A numeric range runs from the coarse end to the fine one: what
+        // lies at or past the accurate value goes (a fractal whose ray is 10
+        // long has 40 as its accurate length, and 80 would follow it).
+        let number = |v: &Value| match v {
+            Value::Number(x) => Some(*x),
+            _ => None,
+        };
+        if let (Some(a), Some(first), Some(last)) = (
+            number(&accurate),
+            values.first().and_then(number),
+            values.last().and_then(number),
+        ) {
+            let ascending = first < last;
+            values.retain(|v| {
+                number(v).is_some_and(|x| if ascending { x < a } else { x > a })
+                    || (first == last && number(v) != Some(a))
+            });
+        }
         if !values.contains(&accurate) {
             values.push(accurate);
         }
@@ -534,4 +552,51 @@ fn check_knob_value(scene: &crate::scene::Scene, knob: Knob, value: &Value) -> R
     crate::scene::validate::validate(&applied.file, "", &scene.path)
         .map(|_| ())
         .map_err(|e| bad_input(format!("{}={value}: {}", knob.name(), e.message)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every knob's default values hold its most accurate value once, and
+    /// a numeric one's end there, running one way to it: also for a short ray (10,
+    /// whose accurate length 40 lies inside the usual range) and one
+    /// bounce (accurate 3), where values once ran past it.
+    #[test]
+    fn default_values_end_at_the_accurate_one() {
+        let seed = Scene::seed();
+        let text = crate::scene::SEED_SOURCE
+            .replace("max_distance: 40", "max_distance: 10")
+            .replace("effects: [", "effects: [Reflections(bounces: 1), ");
+        let short = Scene::from_source(&text, std::path::Path::new("short.ron")).unwrap();
+        assert_eq!(short.file.march.max_distance, 10.0);
+        for scene in [&seed, &short] {
+            for k in Knob::ALL.into_iter().filter(|k| k.applies(scene)) {
+                let values = k.default_values(scene);
+                let accurate = k.accurate(scene);
+                if matches!(accurate, Value::Number(_)) {
+                    assert_eq!(values.last(), Some(&accurate), "{k:?}: {values:?}");
+                }
+                assert_eq!(
+                    values.iter().filter(|v| **v == accurate).count(),
+                    1,
+                    "{k:?}: {values:?}"
+                );
+                let numbers: Vec<f64> = values.iter().map(|v| v.number()).collect();
+                if matches!(values[0], Value::Number(_)) && numbers.len() > 1 {
+                    let up = numbers.windows(2).all(|w| w[0] < w[1]);
+                    let down = numbers.windows(2).all(|w| w[0] > w[1]);
+                    assert!(up || down, "{k:?}: {numbers:?}");
+                }
+            }
+        }
+        assert_eq!(
+            Knob::Distance.default_values(&short),
+            [10.0, 20.0, 40.0].map(Value::Number).to_vec()
+        );
+        assert_eq!(
+            Knob::Bounces.default_values(&short),
+            [1.0, 2.0, 3.0].map(Value::Number).to_vec()
+        );
+    }
 }

@@ -53,8 +53,8 @@ pub const CONFIDENCE: f64 = 0.9;
 
 /// A setting's time as a ratio to the baseline's in the same rounds: the
 /// median of the per-round ratios and a distribution-free confidence
-/// interval for it (order statistics of the rounds' ratios: the widest
-/// pair `k`-th from each end that still covers the median with at least
+/// interval for it (order statistics of the rounds' ratios: the narrowest
+/// pair, `k`-th from each end, that still covers the median with at least
 /// `CONFIDENCE`, whatever the distribution of the noise; from 5 rounds
 /// on, so with fewer it is the rounds' whole range at less confidence).
 #[derive(Clone, Copy, Debug, Serialize, PartialEq)]
@@ -83,10 +83,18 @@ impl Ratio {
                 confidence: 0.0,
             };
         }
-        // P(X_(k) <= median <= X_(n+1-k)) = P(k <= B <= n-k), B ~ Bin(n, 1/2).
-        let coverage = |k: usize| -> f64 {
-            (k..=n - k).map(|i| binomial(n, i)).sum::<f64>() / 2f64.powi(n as i32)
+        // P(X_(k) <= median <= X_(n+1-k)) = P(k <= B <= n-k), B ~ Bin(n, 1/2),
+        // its terms taken through logarithms (2^n overflows past 1023 rounds).
+        let pmf: Vec<f64> = {
+            let mut ln = -(n as f64) * std::f64::consts::LN_2;
+            let mut p = Vec::with_capacity(n + 1);
+            for i in 0..=n {
+                p.push(ln.exp());
+                ln += ((n - i) as f64 / (i + 1) as f64).ln();
+            }
+            p
         };
+        let coverage = |k: usize| -> f64 { pmf[k..=n - k].iter().sum::<f64>() };
         let mut k = 1;
         while k < n / 2 && coverage(k + 1) >= CONFIDENCE {
             k += 1;
@@ -124,11 +132,6 @@ impl Ratio {
         }
         0.5 * (self.high - self.low) / self.median
     }
-}
-
-/// n choose k, as a float (n is a count of rounds, at most a few hundred).
-fn binomial(n: usize, k: usize) -> f64 {
-    (0..k).fold(1.0, |acc, i| acc * (n - i) as f64 / (i + 1) as f64)
 }
 
 /// A renderer's timed frames so far (`sweep` and `bench` add to them in
@@ -393,9 +396,19 @@ mod tests {
         assert!(!r.within_noise(), "every round above 1");
         assert!((r.spread() - 0.035 / 1.055).abs() < 1e-12);
         let r = Ratio::of(&[2.0, 1.0, 3.0]);
-        assert_eq!((r.low, r.high, r.confidence), (1.0, 3.0, 0.75));
+        assert_eq!((r.low, r.high), (1.0, 3.0));
+        assert!((r.confidence - 0.75).abs() < 1e-12);
         assert_eq!(Ratio::of(&[]).rounds, 0);
         assert!(!Ratio::apart(1.0).within_noise());
+        // Past 1023 rounds 2^n once overflowed and the confidence came out
+        // NaN: the interval narrows about the median instead.
+        let many: Vec<f64> = (0..3000).map(|i| 0.9 + f64::from(i) / 15000.0).collect();
+        let r = Ratio::of(&many);
+        assert!(
+            r.confidence.is_finite() && r.confidence >= CONFIDENCE,
+            "{r:?}"
+        );
+        assert!(r.low > 0.99 && r.high < 1.01, "{r:?}");
     }
 
     #[test]

@@ -249,6 +249,7 @@ pub fn draw(
     points: &[Point<'_>],
     baseline: &Point<'_>,
     baseline_own: &[(String, f64)],
+    force: bool,
 ) -> Result<()> {
     register_font();
     // Settings a stopped sweep did not time have no place over time.
@@ -303,7 +304,7 @@ pub fn draw(
         .chunks(3)
         .flat_map(|c| [c[0], c[1], c[2], 255])
         .collect();
-    crate::output::write_png(path, w, h, &rgba, true)
+    crate::output::write_png(path, w, h, &rgba, force)
         .with_context(|| format!("writing the plot {}", path.display()))
 }
 

@@ -22,8 +22,14 @@ use crate::scene::Scene;
 use crate::vulkan::Device;
 
 /// Every knob at its most accurate: a tiny epsilon, many steps, a long
-/// ray, central differences with a small offset, many shadow steps, and
-/// 16 samples per pixel.
+/// ray, central differences with a small offset, many shadow steps, two
+/// more bounces, 32 occlusion samples and 16 samples per pixel. Two knobs
+/// keep other values than their own references: the march method stays
+/// the scene's (the fast method, unless it says otherwise: its frames are
+/// plain sphere tracing's within FLIP 0.003 on the seed, at a third of the
+/// work, and the reference is the sweep's dearest frame), and the epsilon
+/// is absolute (1e-5; the relative epsilon's own reference is 0.125 of a
+/// pixel).
 pub fn reference(scene: &Scene) -> Scene {
     let mut s = scene.clone();
     let f = &mut s.file;
@@ -315,12 +321,11 @@ pub fn sweep(
     if stopped() {
         return Ok(done(rows, baseline_vs_knob, 0));
     }
-    let reference_ms = renderers.time(
-        &mut timings[0],
-        &settings[0].scene,
-        cfg.time,
-        frames * cfg.rounds.max(1),
-    )?;
+    // The fastest of as many frames as a round gives each setting, set
+    // against the median of the baseline's rounds, each the fastest of as
+    // many: the fastest of more frames would read faster by that alone.
+    let reference_ms = renderers.time(&mut timings[0], &settings[0].scene, cfg.time, frames)?;
+    let mut baseline_rounds = Vec::new();
     let mut rounds = 0;
     'rounds: for round in 0..cfg.max_rounds.max(cfg.rounds) {
         let active: Vec<usize> = (2..settings.len())
@@ -333,6 +338,7 @@ pub fn sweep(
         // The baseline with the same frames as every setting: the fastest
         // of more frames would read faster by that alone.
         let first = renderers.time(&mut timings[1], scene, cfg.time, frames)?;
+        baseline_rounds.push(first);
         for &k in &active {
             if stopped() {
                 break 'rounds;
@@ -363,8 +369,11 @@ pub fn sweep(
         row.passes = t.passes();
         row.total_ms = Stats::of(&t.totals);
         row.time = if k == 0 {
-            let baseline = Stats::of(&timings[1].totals).median;
-            Ratio::apart(reference_ms / baseline)
+            // No round done (stopped first): no baseline to divide by.
+            match Stats::of(&baseline_rounds).median {
+                b if b > 0.0 => Ratio::apart(reference_ms / b),
+                _ => Ratio::of(&[]),
+            }
         } else {
             Ratio::of(&ratios[k])
         };

@@ -31,6 +31,17 @@ pub enum Target {
     BudgetMs(f64),
 }
 
+impl Target {
+    /// Whether `m` meets the target (trust aside: `Measured::trusted_as`).
+    pub fn met_by(self, m: &Measured) -> bool {
+        match self {
+            Target::Flip(t) => m.flip <= t,
+            Target::Psnr(t) => m.psnr_db >= t,
+            Target::BudgetMs(t) => m.ms <= t,
+        }
+    }
+}
+
 impl std::fmt::Display for Target {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -254,12 +265,7 @@ impl Search<'_, '_> {
     }
 
     fn meets(&self, m: &Measured) -> bool {
-        self.trusted(m)
-            && match self.cfg.target {
-                Target::Flip(t) => m.flip <= t,
-                Target::Psnr(t) => m.psnr_db >= t,
-                Target::BudgetMs(t) => m.ms <= t,
-            }
+        self.trusted(m) && self.cfg.target.met_by(m)
     }
 
     fn trusted(&self, m: &Measured) -> bool {
@@ -288,7 +294,8 @@ impl Search<'_, '_> {
 
     /// An error target: from every knob at its most accurate, take the
     /// cheapest of the one-knob coarser steps whose combination (as
-    /// rendered) still meets the target, until none does.
+    /// rendered) still meets the target, until none does; the answer is
+    /// the cheapest combination rendered on the way that meets it.
     fn for_target(&mut self) -> Result<Vec<usize>> {
         let mut state: Vec<usize> = self.knobs.iter().map(|(_, v)| v.len() - 1).collect();
         let start = self.eval(&state)?;
@@ -326,9 +333,19 @@ impl Search<'_, '_> {
             // step may be within noise.
             match best {
                 Some((n, _)) => state = n,
-                None => return Ok(state),
+                None => break,
             }
         }
+        // The walk ends where no coarser step meets the target, but a state
+        // passed on the way (or a neighbour rendered and left) may cost
+        // less: the cheapest of all rendered that meets it is the answer.
+        let cheapest = self
+            .seen
+            .iter()
+            .filter(|(_, m)| self.meets(m))
+            .min_by(|(_, a), (_, b)| self.cost(a).total_cmp(&self.cost(b)))
+            .map(|(s, _)| s.clone());
+        Ok(cheapest.unwrap_or(state))
     }
 
     /// A time budget: from every knob at its most accurate, step the knob

@@ -1,11 +1,13 @@
 //! The viewer's error view (X, or the panel's button): a converged
 //! reference of the current view (every accuracy knob at its most
 //! accurate, `sweep::reference`) is compiled in the background and rendered
-//! once; from then on the window shows FLIP's heatmap of each frame against
-//! it, and the panel the mean FLIP beside the frame's milliseconds, while
-//! the accuracy sliders move. Time pauses while it is on; a moved camera
-//! or a new window size makes the reference stale (X twice makes a new
-//! one).
+//! once, on the viewer's thread (that one frame takes the reference's
+//! time); from then on the window shows FLIP's heatmap of each frame
+//! against it, and the panel the mean FLIP beside the frame's
+//! milliseconds, while the accuracy sliders move. Time pauses while it is
+//! on; a moved camera, a new window size or a change to the scene other
+//! than its accuracy knobs (a reload, a light, an effect switched) makes
+//! the reference stale (X twice makes a new one).
 
 use std::sync::mpsc::{channel, Receiver};
 
@@ -16,12 +18,42 @@ use crate::render::{CompiledScene, FromScene, Params, Renderer};
 use crate::scene::motion::View;
 use crate::scene::Scene;
 
-/// What the reference is of: the camera, the time and the image size.
+/// What the reference is of: the camera, the time, the image size and the
+/// scene's look (`look`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(super) struct Shot {
     pub view: View,
     pub time: f32,
     pub extent: [u32; 2],
+    pub look: u64,
+}
+
+/// A fingerprint of everything in `scene` the reference depends on beyond
+/// the accuracy knobs, which the reference sets itself and the user moves
+/// to see the error change: the shapes, camera, lights, materials,
+/// lighting, background and effects (anti-aliasing, occlusion samples and
+/// bounces by kind only).
+pub(super) fn look(scene: &Scene) -> u64 {
+    use crate::scene::types::Effect;
+    use std::hash::{Hash as _, Hasher as _};
+    let f = &scene.file;
+    let effects: Vec<String> = f
+        .effects
+        .iter()
+        .map(|e| match e {
+            Effect::AntiAliasing { .. }
+            | Effect::AmbientOcclusion { .. }
+            | Effect::Reflections { .. } => format!("{:?}", e.kind()),
+            other => format!("{other:?}"),
+        })
+        .collect();
+    let text = format!(
+        "{:?}{:?}{:?}{:?}{:?}{:?}{:?}{effects:?}",
+        f.camera, f.lights, f.materials, f.lighting, f.background, f.defs, f.root
+    );
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    text.hash(&mut h);
+    h.finish()
 }
 
 pub(super) enum ErrorView {
@@ -63,16 +95,22 @@ impl ErrorView {
             return Ok(());
         };
         let shot = *shot;
-        *self = match built {
-            Ok((scene, compiled)) => {
-                let mut renderer = Renderer::new(
-                    device,
-                    &compiled,
-                    shot.extent,
-                    crate::render::DEFAULT_WORKGROUP,
-                )?;
-                let reference =
-                    renderer.frame(&Params::from_view(&scene, shot.time, &shot.view))?;
+        // A reference that cannot be made is said on the panel; the viewer
+        // goes on.
+        let rendered = built.and_then(|(scene, compiled)| {
+            let mut renderer = Renderer::new(
+                device,
+                &compiled,
+                shot.extent,
+                crate::render::DEFAULT_WORKGROUP,
+            )
+            .map_err(|e| format!("{e:#}"))?;
+            renderer
+                .frame(&Params::from_view(&scene, shot.time, &shot.view))
+                .map_err(|e| format!("{e:#}"))
+        });
+        *self = match rendered {
+            Ok(reference) => {
                 println!("error view: the reference is ready");
                 ErrorView::Ready {
                     reference: Box::new(reference),
@@ -134,7 +172,7 @@ impl ErrorView {
                 "error view: FLIP {f:.4} against the reference, at {gpu_ms:.2} ms a frame (X leaves)"
             ),
             ErrorView::Ready { flip: None, .. } => {
-                "error view: the view moved since the reference; X twice makes a new one".into()
+                "error view: the view or the scene changed since the reference; X twice makes a new one".into()
             }
             ErrorView::Failed(e) => format!("error view: the reference failed: {e}"),
         }

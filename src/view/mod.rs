@@ -480,11 +480,15 @@ fn frame(r: &mut Running, cfg: &ViewConfig, panel: bool) -> Result<bool> {
 /// The error view: switched on or off (X, the panel), its reference
 /// rendered once built, and this frame measured against it.
 fn error_view_frame(r: &mut Running, scene_view: &crate::scene::motion::View) -> Result<()> {
+    if r.error_view.is_none() && !r.controls.error_view_requested {
+        return Ok(());
+    }
     let view = r.steering.camera.view(*scene_view);
     let shot = error_view::Shot {
         view,
         time: r.controls.time,
         extent: r.screen.extent,
+        look: error_view::look(&r.controls.scene),
     };
     if std::mem::take(&mut r.controls.error_view_requested) {
         r.error_view = match r.error_view {

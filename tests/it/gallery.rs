@@ -88,10 +88,18 @@ fn every_scene_renders_without_invalid_pixels() {
 /// same way.)
 #[test]
 fn an_infinite_pixel_is_caught() {
-    let scene = common::scene(
-        "Scene(lights: [Point(position: Static((0, 5, 5)), intensity: 3e38), \
-         Point(position: Static((0, 5, 5)), intensity: 3e38)], root: Sphere(radius: 2))",
+    // Scene files cannot ask for this any more (a light is at most 1e9
+    // bright): the lights are set past float's range after loading, to
+    // reach the GPU's count of what still could (a user's Glsl).
+    let mut scene = common::scene(
+        "Scene(lights: [Point(position: Static((0, 5, 5))), \
+         Point(position: Static((0, 5, 5)))], root: Sphere(radius: 2))",
     );
+    for l in &mut scene.file.lights {
+        if let marcher::scene::types::Light::Point { intensity, .. } = l {
+            *intensity = 3e38;
+        }
+    }
     let device = common::device();
     let mut r = Renderer::new(
         &device,

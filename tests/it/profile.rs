@@ -611,17 +611,7 @@ fn a_sweep_row_agrees_with_an_independent_computation() {
 
     // FLIP, through the FLIP library here, against the all-knobs reference
     // and against the knob's own: the seed with only its epsilon at 1e-5.
-    let flip = |test: &marcher::render::Frame, reference: &marcher::render::Frame| -> f64 {
-        let rgb = |f: &marcher::render::Frame| -> Vec<u8> {
-            f.rgba.chunks(4).flat_map(|c| [c[0], c[1], c[2]]).collect()
-        };
-        let map = nv_flip::flip(
-            nv_flip::FlipImageRgb8::with_data(w, h, &rgb(reference)),
-            nv_flip::FlipImageRgb8::with_data(w, h, &rgb(test)),
-            nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-        );
-        f64::from(nv_flip::FlipPool::from_image(&map).mean())
-    };
+    let flip = common::flip;
     let all = flip(&test, &reference);
     assert!((cell("all_ref_flip") - all).abs() < 1e-5, "FLIP {all}");
     let own_scene = common::scene(

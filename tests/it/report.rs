@@ -184,7 +184,8 @@ window.addEventListener('load', () => {
 /// image (the references, the two plots, a heatmap a row) decodes and is
 /// shown in its own proportions, and the
 /// table has a row per setting of the CSV. The probe does see a broken
-/// image: the same page with one heatmap's data cut short reports it.
+/// image and the console check an error: the same page with one heatmap's
+/// data cut short and a planted console.error reports both.
 #[test]
 fn the_report_loads_in_a_browser() {
     let dir = tempfile::tempdir().unwrap();
@@ -207,6 +208,17 @@ fn the_report_loads_in_a_browser() {
     let last = page.rfind("data:image/png;base64,").unwrap() + "data:image/png;base64,".len();
     let end = last + page[last..].find('"').unwrap();
     let broken = format!("{}iVBORw0KGgo{}", &page[..last], &page[end..]);
-    let (probe, _) = load(&broken, dir.path());
+    // And an error on the console, which the console check must see.
+    let at = broken.rfind("</body>").unwrap();
+    let broken = format!(
+        "{}<script>console.error('planted')</script>{}",
+        &broken[..at],
+        &broken[at..]
+    );
+    let (probe, console) = load(&broken, dir.path());
     assert_eq!(probe["bad"], serde_json::json!([4 + rows.len()]), "{probe}");
+    assert!(
+        console.iter().any(|l| l.contains("planted")),
+        "the console check missed a planted error: {console:?}"
+    );
 }

@@ -1217,6 +1217,10 @@ fn colours_lights_and_frames_out_of_range_are_refused() {
             "has a negative component",
         ),
         (
+            format!("Scene(materials: {{ \"m\": (color: (2, 2, 2), emission: 3e38) }}, {ball})"),
+            "the most a material may give off",
+        ),
+        (
             "Scene(root: BoxFrame(size: (1, 1, 1), thickness: 5))".to_string(),
             "thickness 5 is larger than the smallest half size 1",
         ),

@@ -106,11 +106,29 @@ fn render_warns_about_exhausted_rays_nonfinite_pixels_and_epsilons_out_of_scale(
         err.contains("warning: 1200 rays (100.00% of pixels) ran out of steps"),
         "{err}"
     );
-    let err = run(
+    // Lights whose sum overflows float once rendered NaN pixels, warned
+    // of; they are refused now (`gallery::an_infinite_pixel_is_caught`
+    // holds the count of non-finite pixels, and the warning's words are
+    // `Tally::warnings`').
+    let scene = dir.path().join("s.ron");
+    std::fs::write(
+        &scene,
         "Scene(lights: [Point(position: Static((0, 5, 5)), intensity: 3e38), \
          Point(position: Static((0, 5, 5)), intensity: 3e38)], root: Sphere(radius: 2))",
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args(["render", scene.to_str().unwrap(), "-o"])
+        .arg(dir.path().join("o.png"))
+        .args(["--width", "40", "--height", "30", "--force"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("the brightest a light may be"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
     );
-    assert!(err.contains("came out NaN or infinite"), "{err}");
     // Epsilons out of scale: below float32's spacing where the scene is
     // (1e-9 at 9 units, where the spacing is 1e-6), and larger than the
     // whole scene (every ray hits where it starts).

@@ -8,17 +8,6 @@ use common::marcher;
 use marcher::render::Frame;
 use marcher::scene::Scene;
 
-fn flip(test: &Frame, reference: &Frame) -> f64 {
-    let rgb =
-        |f: &Frame| -> Vec<u8> { f.rgba.chunks(4).flat_map(|c| [c[0], c[1], c[2]]).collect() };
-    let map = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(reference.width, reference.height, &rgb(reference)),
-        nv_flip::FlipImageRgb8::with_data(test.width, test.height, &rgb(test)),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    f64::from(nv_flip::FlipPool::from_image(&map).mean())
-}
-
 #[test]
 fn the_tuned_settings_meet_the_target_when_rendered_here() {
     let dir = tempfile::tempdir().unwrap();
@@ -58,7 +47,18 @@ fn the_tuned_settings_meet_the_target_when_rendered_here() {
     // The copy holds the settings; render it and the reference here.
     let tuned = Scene::load(&copy).unwrap_or_else(|e| panic!("{e}"));
     let seed = Scene::seed();
-    assert_eq!(tuned.file.root, seed.file.root, "the shapes are the seed's");
+    // Everything but the accuracy settings is the seed's as written.
+    let mut same = tuned.file.clone();
+    same.march = seed.file.march.clone();
+    same.effects = seed.file.effects.clone();
+    assert_eq!(
+        same, seed.file,
+        "the copy changed more than march and effects"
+    );
+    let kinds = |f: &marcher::scene::types::SceneFile| -> Vec<_> {
+        f.effects.iter().map(|e| e.kind()).collect()
+    };
+    assert_eq!(kinds(&tuned.file), kinds(&seed.file), "the same effects");
     assert!(
         out.contains(&marcher::profile::tune::march_text(&tuned.file.march)),
         "the printed block is the copy's: {out}"
@@ -67,7 +67,7 @@ fn the_tuned_settings_meet_the_target_when_rendered_here() {
     let reference_scene = marcher::profile::sweep::reference(&seed);
     let reference = common::instrumented(&device, &reference_scene, w, h);
     let frame = common::instrumented(&device, &tuned, w, h);
-    let here = flip(&frame, &reference);
+    let here = common::flip(&frame, &reference);
     assert!(here <= target, "FLIP {here} above the target {target}");
     assert!(
         (here - printed).abs() < 1e-3,

@@ -348,6 +348,31 @@ pub const PUSH_BYTES: u32 = std::mem::size_of::<Push>() as u32;
 mod tests {
     use super::*;
 
+    /// Each count the frame can be untrustworthy by has its line.
+    #[test]
+    fn every_count_is_warned_of() {
+        let t = Tally {
+            nonfinite_pixels: 3,
+            ..Tally::default()
+        };
+        let w = t.warnings(100);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("3 pixels (3.00%) came out NaN or infinite"),
+            "{w:?}"
+        );
+        let t = Tally {
+            exhausted_misses: 1,
+            exhausted_hits: 1,
+            exhausted_shadows: 5,
+            nonfinite_distances: 2,
+            hits_at_start: 60,
+            ..Tally::default()
+        };
+        assert_eq!(t.warnings(100).len(), 4, "{:?}", t.warnings(100));
+        assert!(Tally::default().warnings(100).is_empty());
+    }
+
     #[test]
     fn every_counter_is_one_word_in_order() {
         let m = Tally::members();

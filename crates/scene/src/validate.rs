@@ -795,6 +795,15 @@ fn material(m: &Material) -> Check {
     ] {
         non_negative(f, v)?;
     }
+    // A share of the colour: bounded like a colour, so that their product
+    // cannot overflow either.
+    if m.emission > MAX_COLOR {
+        return Err(format!(
+            "emission {} is above {MAX_COLOR}, the most a material may give off (a share of its \
+             colour)",
+            m.emission
+        ));
+    }
     if let Some(s) = m.shininess {
         positive("shininess", s)?;
     }

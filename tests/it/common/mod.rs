@@ -51,6 +51,19 @@ pub fn render(device: &Arc<Device>, scene: &Scene, width: u32, height: u32, t: f
     render_with(device, scene, width, height, t, |_| {})
 }
 
+/// The mean FLIP of `test` against `reference`, through the FLIP library
+/// here (not marcher's own use of it), at its default pixels per degree.
+pub fn flip(test: &Frame, reference: &Frame) -> f64 {
+    let rgb =
+        |f: &Frame| -> Vec<u8> { f.rgba.chunks(4).flat_map(|c| [c[0], c[1], c[2]]).collect() };
+    let map = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(reference.width, reference.height, &rgb(reference)),
+        nv_flip::FlipImageRgb8::with_data(test.width, test.height, &rgb(test)),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    f64::from(nv_flip::FlipPool::from_image(&map).mean())
+}
+
 /// A frame at t = 1 from an instrumented renderer: its per-pixel
 /// evaluation counts and depth.
 pub fn instrumented(device: &Arc<Device>, scene: &Scene, width: u32, height: u32) -> Frame {
