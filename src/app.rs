@@ -13,6 +13,15 @@ use crate::{output, vulkan};
 
 pub fn run(opts: Opts) -> Result<()> {
     crate::vulkan::check_environment().map_err(bad_input)?;
+    for folder in &opts.glsl_path {
+        if !folder.is_dir() {
+            return Err(bad_input(format!(
+                "--glsl-path `{}`: no such folder",
+                crate::scene::source::shown(&folder.display().to_string())
+            )));
+        }
+    }
+    crate::scene::set_glsl_folders(opts.glsl_path.clone());
     match opts.command {
         Command::Devices => devices(opts.device.as_ref()),
         Command::Render(render_opts) => render(render_opts, opts.device.as_ref()),

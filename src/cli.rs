@@ -24,6 +24,12 @@ pub struct Opts {
     #[arg(long, global = true, value_name = "NAME|INDEX")]
     pub device: Option<DeviceSelector>,
 
+    /// A folder to look in for a scene's `Glsl` files when they are not in
+    /// the scene's own (repeatable, searched in order, under the same
+    /// rules: no `..`, no absolute names, no symbolic link out).
+    #[arg(long = "glsl-path", global = true, value_name = "FOLDER")]
+    pub glsl_path: Vec<std::path::PathBuf>,
+
     #[command(subcommand)]
     pub command: Command,
 }

@@ -1242,3 +1242,85 @@ fn colours_lights_and_frames_out_of_range_are_refused() {
         Scene::from_source(ok, Path::new("scene.ron")).unwrap_or_else(|e| panic!("{e}: {ok}"));
     }
 }
+
+/// A scene's `Glsl` file is found in its own folder first, then in the
+/// folders named with `--glsl-path`, in order, under the same rules (no
+/// `..`, no absolute name); a folder that is not one is refused.
+#[test]
+fn glsl_files_are_found_in_the_folders_named_on_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scenes, lib, other) = (
+        dir.path().join("scenes"),
+        dir.path().join("lib"),
+        dir.path().join("other"),
+    );
+    for d in [&scenes, &lib, &other] {
+        std::fs::create_dir(d).unwrap();
+    }
+    std::fs::write(
+        lib.join("ball.glsl"),
+        "float sdf(vec3 p) { return length(p) - 1.0; }\n",
+    )
+    .unwrap();
+    let scene = scenes.join("s.ron");
+    std::fs::write(
+        &scene,
+        "Scene(root: Glsl(file: \"ball.glsl\", lipschitz: 1))",
+    )
+    .unwrap();
+    let check = |extra: &[&str]| {
+        let mut args = vec![
+            "check",
+            scene.to_str().unwrap(),
+            "--width",
+            "16",
+            "--height",
+            "9",
+        ];
+        args.extend_from_slice(extra);
+        common::marcher(&args)
+    };
+    // Not in the scene's folder, and no folder named: not found.
+    let o = check(&[]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("ball.glsl"),
+        "{o:?}"
+    );
+    // Named: found, in the second folder as well as the first.
+    for extra in [
+        vec!["--glsl-path", lib.to_str().unwrap()],
+        vec![
+            "--glsl-path",
+            other.to_str().unwrap(),
+            "--glsl-path",
+            lib.to_str().unwrap(),
+        ],
+    ] {
+        let o = check(&extra);
+        assert!(
+            o.status.success(),
+            "{extra:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    // The rules hold in a named folder too: `..` is refused, not looked up.
+    std::fs::write(
+        &scene,
+        "Scene(root: Glsl(file: \"../lib/ball.glsl\", lipschitz: 1))",
+    )
+    .unwrap();
+    let o = check(&["--glsl-path", other.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("without `..`"),
+        "{o:?}"
+    );
+    // A folder that does not exist is one line, exit 2.
+    let o = check(&["--glsl-path", dir.path().join("nope").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--glsl-path"),
+        "{o:?}"
+    );
+}

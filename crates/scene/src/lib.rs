@@ -274,7 +274,19 @@ fn user_file(
             ),
         }
     };
-    let resolved = confined_path(dir, written).map_err(at_name)?;
+    let mut resolved = confined_path(dir, written).map_err(at_name)?;
+    // Not in the scene's folder: the folders named with --glsl-path, in
+    // their order, under the same rules.
+    if !resolved.exists() {
+        for folder in glsl_folders() {
+            if let Ok(there) = confined_path(folder, written) {
+                if there.exists() {
+                    resolved = there;
+                    break;
+                }
+            }
+        }
+    }
     let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
         (Ok(a), Ok(b)) => a == b,
         _ => a == b,
@@ -308,6 +320,20 @@ fn user_file(
         }),
         Err(e) => Err(at_name(e.message)),
     }
+}
+
+/// The folders the user named for `Glsl` files besides each scene's own
+/// (`--glsl-path`), set once before any scene loads.
+static GLSL_FOLDERS: std::sync::OnceLock<Vec<PathBuf>> = std::sync::OnceLock::new();
+
+/// Names the folders searched, after a scene's own, for its `Glsl` files;
+/// the first call wins.
+pub fn set_glsl_folders(folders: Vec<PathBuf>) {
+    let _ = GLSL_FOLDERS.set(folders);
+}
+
+fn glsl_folders() -> &'static [PathBuf] {
+    GLSL_FOLDERS.get().map_or(&[], Vec::as_slice)
 }
 
 /// Where a `Glsl` node's file is: `written` inside the scene's folder
