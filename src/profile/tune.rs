@@ -343,7 +343,14 @@ impl Search<'_, '_> {
             .seen
             .iter()
             .filter(|(_, m)| self.meets(m))
-            .min_by(|(_, a), (_, b)| self.cost(a).total_cmp(&self.cost(b)))
+            // Ties (by evaluations, knobs that change none) go to the lower
+            // FLIP, then the same state every run (`seen` has no order).
+            .min_by(|(sa, a), (sb, b)| {
+                self.cost(a)
+                    .total_cmp(&self.cost(b))
+                    .then(a.flip.total_cmp(&b.flip))
+                    .then_with(|| sa.cmp(sb))
+            })
             .map(|(s, _)| s.clone());
         Ok(cheapest.unwrap_or(state))
     }

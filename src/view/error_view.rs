@@ -31,8 +31,8 @@ pub(super) struct Shot {
 /// A fingerprint of everything in `scene` the reference depends on beyond
 /// the accuracy knobs, which the reference sets itself and the user moves
 /// to see the error change: the shapes, camera, lights, materials,
-/// lighting, background and effects (anti-aliasing, occlusion samples and
-/// bounces by kind only).
+/// lighting, background, debug view, `Glsl` sources and effects
+/// (anti-aliasing, occlusion samples and bounces by kind only).
 pub(super) fn look(scene: &Scene) -> u64 {
     use crate::scene::types::Effect;
     use std::hash::{Hash as _, Hasher as _};
@@ -41,15 +41,18 @@ pub(super) fn look(scene: &Scene) -> u64 {
         .effects
         .iter()
         .map(|e| match e {
-            Effect::AntiAliasing { .. }
-            | Effect::AmbientOcclusion { .. }
-            | Effect::Reflections { .. } => format!("{:?}", e.kind()),
+            // The counts the reference sets itself; the rest is the look.
+            Effect::AntiAliasing { .. } | Effect::Reflections { .. } => format!("{:?}", e.kind()),
+            Effect::AmbientOcclusion {
+                distance, strength, ..
+            } => format!("AmbientOcclusion {distance:?} {strength:?}"),
             other => format!("{other:?}"),
         })
         .collect();
+    let sources: Vec<&str> = scene.user_files.iter().map(|u| u.source.as_str()).collect();
     let text = format!(
-        "{:?}{:?}{:?}{:?}{:?}{:?}{:?}{effects:?}",
-        f.camera, f.lights, f.materials, f.lighting, f.background, f.defs, f.root
+        "{:?}{:?}{:?}{:?}{:?}{:?}{:?}{:?}{effects:?}{sources:?}",
+        f.camera, f.lights, f.materials, f.lighting, f.background, f.defs, f.root, f.debug
     );
     let mut h = std::collections::hash_map::DefaultHasher::new();
     text.hash(&mut h);
@@ -95,20 +98,27 @@ impl ErrorView {
             return Ok(());
         };
         let shot = *shot;
-        // A reference that cannot be made is said on the panel; the viewer
-        // goes on.
-        let rendered = built.and_then(|(scene, compiled)| {
-            let mut renderer = Renderer::new(
-                device,
-                &compiled,
-                shot.extent,
-                crate::render::DEFAULT_WORKGROUP,
-            )
-            .map_err(|e| format!("{e:#}"))?;
-            renderer
-                .frame(&Params::from_view(&scene, shot.time, &shot.view))
-                .map_err(|e| format!("{e:#}"))
-        });
+        // A reference that cannot be made is said on the panel and the
+        // viewer goes on; a device given up on (lost, or a frame past the
+        // timeout) ends the viewer as anywhere else.
+        let (scene, compiled) = match built {
+            Ok(b) => b,
+            Err(e) => {
+                *self = ErrorView::Failed(e);
+                return Ok(());
+            }
+        };
+        let rendered = Renderer::new(
+            device,
+            &compiled,
+            shot.extent,
+            crate::render::DEFAULT_WORKGROUP,
+        )
+        .and_then(|mut r| r.frame(&Params::from_view(&scene, shot.time, &shot.view)));
+        let rendered = match rendered {
+            Err(e) if crate::error::gave_up_the_device(&e) => return Err(e),
+            other => other.map_err(|e| format!("{e:#}")),
+        };
         *self = match rendered {
             Ok(reference) => {
                 println!("error view: the reference is ready");

@@ -1218,7 +1218,11 @@ fn colours_lights_and_frames_out_of_range_are_refused() {
         ),
         (
             format!("Scene(materials: {{ \"m\": (color: (2, 2, 2), emission: 3e38) }}, {ball})"),
-            "the most a material may give off",
+            "is above 10000, the most it may be",
+        ),
+        (
+            "Scene(lighting: (diffuse: 3e38), root: Sphere(radius: 1))".to_string(),
+            "lighting.diffuse",
         ),
         (
             "Scene(root: BoxFrame(size: (1, 1, 1), thickness: 5))".to_string(),
@@ -1315,6 +1319,31 @@ fn glsl_files_are_found_in_the_folders_named_on_the_command_line() {
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("without `..`"),
         "{o:?}"
+    );
+    // A symbolic link in a named folder leading out of it is not read.
+    let secret = dir.path().join("secret.glsl");
+    std::fs::write(&secret, "float sdf(vec3 p) { return length(p) - 2.0; }\n").unwrap();
+    std::os::unix::fs::symlink(&secret, other.join("leak.glsl")).unwrap();
+    std::fs::write(
+        &scene,
+        "Scene(root: Glsl(file: \"leak.glsl\", lipschitz: 1))",
+    )
+    .unwrap();
+    let o = check(&["--glsl-path", other.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "the link out was followed: {o:?}");
+    // Nor one beside a scene named without a folder (run from its folder,
+    // where the scene's folder was once "" and the link check skipped).
+    std::os::unix::fs::symlink(&secret, scenes.join("leak.glsl")).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .current_dir(&scenes)
+        .args(["check", "s.ron", "--width", "16", "--height", "9"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("symbolic link leads out"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
     );
     // A folder that does not exist is one line, exit 2.
     let o = check(&["--glsl-path", dir.path().join("nope").to_str().unwrap()]);

@@ -52,8 +52,9 @@ pub const MAX_COMPOSED_SCALE: f32 = 1e30;
 /// float's range that lighting sums of them cannot overflow.
 pub const MAX_COLOR: f32 = 1e4;
 /// The largest component of a light's colour times its intensity: with
-/// `MAX_COLOR` surfaces and `MAX_LIGHTS` lights, a lit colour stays below
-/// 1e14, nowhere near float's 3.4e38.
+/// `MAX_COLOR` surfaces, lighting coefficients and their multipliers (each
+/// at most `MAX_COLOR` too) and `MAX_LIGHTS` lights, a lit colour stays
+/// below about 1e22, far from float's 3.4e38.
 pub const MAX_LIGHT: f32 = 1e9;
 /// The largest scene file read.
 pub const MAX_SCENE_BYTES: u64 = 4 << 20;

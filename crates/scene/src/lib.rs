@@ -110,7 +110,12 @@ impl Scene {
         let mut file = parse::parse(source, path)?;
         let notes = validate::validate(&file, source, path)?;
         lower::expand_refs(&mut file, source, path)?;
-        let dir = path.parent().unwrap_or(Path::new(""));
+        // A scene named without a folder is in the current one (an empty
+        // folder would not canonicalize, and the symbolic-link rule needs it).
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
         let mut user_files: Vec<UserFile> = Vec::new();
         let mut user_nodes = Vec::new();
         let mut error = None;
@@ -370,8 +375,14 @@ fn confined_path(dir: &Path, written: &Path) -> Result<PathBuf, String> {
     let resolved = dir.join(written);
     // Through symbolic links: where the file really is must be inside
     // where the folder really is (a missing file is said by the read).
-    if let (Ok(real), Ok(folder)) = (resolved.canonicalize(), dir.canonicalize()) {
-        if !real.starts_with(&folder) {
+    if resolved.symlink_metadata().is_ok() {
+        let out = match (resolved.canonicalize(), dir.canonicalize()) {
+            (Ok(real), Ok(folder)) => !real.starts_with(&folder),
+            // There but not to be followed (a dangling or looping link, a
+            // folder that cannot be resolved): not read.
+            _ => true,
+        };
+        if out {
             return Err(
                 "a symbolic link leads out of the scene's folder: a scene may not read outside \
                  its own folder"

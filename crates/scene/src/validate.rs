@@ -793,16 +793,7 @@ fn material(m: &Material) -> Check {
         ("specular", m.specular),
         ("emission", m.emission),
     ] {
-        non_negative(f, v)?;
-    }
-    // A share of the colour: bounded like a colour, so that their product
-    // cannot overflow either.
-    if m.emission > MAX_COLOR {
-        return Err(format!(
-            "emission {} is above {MAX_COLOR}, the most a material may give off (a share of its \
-             colour)",
-            m.emission
-        ));
+        coefficient(f, v)?;
     }
     if let Some(s) = m.shininess {
         positive("shininess", s)?;
@@ -889,10 +880,23 @@ fn march(m: &March) -> Check {
 }
 
 fn lighting(l: &Lighting) -> Check {
-    non_negative("lighting.ambient", l.ambient)?;
-    non_negative("lighting.diffuse", l.diffuse)?;
-    non_negative("lighting.specular", l.specular)?;
+    coefficient("lighting.ambient", l.ambient)?;
+    coefficient("lighting.diffuse", l.diffuse)?;
+    coefficient("lighting.specular", l.specular)?;
     positive("lighting.shininess", l.shininess)
+}
+
+/// A lighting coefficient (the scene's, or a material's multiplier of it):
+/// zero or more and at most `MAX_COLOR`, so that with bounded colours and
+/// lights no lit colour overflows.
+fn coefficient(field: &str, v: f32) -> Check {
+    non_negative(field, v)?;
+    if v > MAX_COLOR {
+        return Err(format!(
+            "{field} {v} is above {MAX_COLOR}, the most it may be"
+        ));
+    }
+    Ok(())
 }
 
 fn fov(v: f32) -> Check {

@@ -18,9 +18,10 @@ pub fn frame_timeout() -> Result<u64, String> {
     static TIMEOUT: OnceLock<Result<u64, String>> = OnceLock::new();
     TIMEOUT
         .get_or_init(|| {
-            let Ok(text) = std::env::var("MARCHER_FRAME_TIMEOUT") else {
+            let Some(raw) = std::env::var_os("MARCHER_FRAME_TIMEOUT") else {
                 return Ok((DEFAULT_FRAME_TIMEOUT_S * 1e9) as u64);
             };
+            let text = raw.to_string_lossy();
             match text.trim().parse::<f64>() {
                 Ok(s) if s.is_finite() && (0.1..=86_400.0).contains(&s) => Ok((s * 1e9) as u64),
                 _ => Err(format!(
