@@ -549,9 +549,10 @@ fn tune(opts: &crate::cli::TuneOpts, selector: Option<&DeviceSelector>) -> Resul
     let device = timed_device(selector, cfg.width, cfg.height, "the tuner")?;
     crate::interrupt::install();
     let t = tune::tune(&device, &scene, &cfg, crate::interrupt::flag())?;
-    let by = match (cfg.by, cfg.target) {
-        (_, tune::Target::BudgetMs(_)) | (tune::By::Time, _) => "time on this device",
-        (tune::By::Evals, _) => "evaluations per pixel",
+    let by = if cfg.by_time() {
+        "time on this device"
+    } else {
+        "evaluations per pixel"
     };
     println!(
         "{} against the all-knobs reference: {}, {}x{} on {}, cheapest by {by}; {} combinations rendered",

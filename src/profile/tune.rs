@@ -100,6 +100,14 @@ pub struct TuneConfig {
     pub rounds: u32,
 }
 
+impl TuneConfig {
+    /// Whether "cheapest" is time on this device: asked for, or a time
+    /// budget, which only time can meet.
+    pub fn by_time(&self) -> bool {
+        self.by == By::Time || matches!(self.target, Target::BudgetMs(_))
+    }
+}
+
 /// One setting of every knob, measured.
 #[derive(Clone, Copy, Debug)]
 pub struct Measured {
@@ -243,7 +251,7 @@ impl Search<'_, '_> {
         if let Some(m) = self.seen.get(state) {
             return Ok(*m);
         }
-        let timed = self.cfg.by == By::Time || matches!(self.cfg.target, Target::BudgetMs(_));
+        let timed = self.cfg.by_time();
         let scene = with(self.scene, &self.knobs, state);
         let m = self.measure(&scene, timed)?;
         log::info!(
@@ -258,9 +266,10 @@ impl Search<'_, '_> {
     }
 
     fn cost(&self, m: &Measured) -> f64 {
-        match (self.cfg.by, self.cfg.target) {
-            (_, Target::BudgetMs(_)) | (By::Time, _) => m.ms,
-            (By::Evals, _) => m.evals_per_pixel,
+        if self.cfg.by_time() {
+            m.ms
+        } else {
+            m.evals_per_pixel
         }
     }
 
@@ -512,6 +521,21 @@ struct Item {
 
 /// The items of the list whose opening bracket is at `open` (`(`, `[` or
 /// `{`), and where it closes; strings and comments are skipped.
+/// Where the comment at `i` (`//` to the line's end, or `/* */`) ends.
+fn past_comment(b: &[u8], mut i: usize) -> usize {
+    if b.get(i + 1) == Some(&b'/') {
+        while i < b.len() && b[i] != b'\n' {
+            i += 1;
+        }
+        return i;
+    }
+    i += 2;
+    while i + 1 < b.len() && !(b[i] == b'*' && b[i + 1] == b'/') {
+        i += 1;
+    }
+    i + 2
+}
+
 fn items(src: &str, open: usize) -> Option<(Vec<Item>, usize)> {
     let b = src.as_bytes();
     let mut i = open + 1;
@@ -524,18 +548,7 @@ fn items(src: &str, open: usize) -> Option<(Vec<Item>, usize)> {
     };
     while i < b.len() {
         match b[i] {
-            b'/' if b.get(i + 1) == Some(&b'/') => {
-                while i < b.len() && b[i] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'/' if b.get(i + 1) == Some(&b'*') => {
-                i += 2;
-                while i + 1 < b.len() && !(b[i] == b'*' && b[i + 1] == b'/') {
-                    i += 1;
-                }
-                i += 2;
-            }
+            b'/' if matches!(b.get(i + 1), Some(b'/' | b'*')) => i = past_comment(b, i),
             b'"' => {
                 let start = i;
                 i += 1;
@@ -583,18 +596,7 @@ fn fields(src: &str) -> Option<(Vec<Field>, usize)> {
     let mut i = 0;
     let open = loop {
         match b.get(i)? {
-            b'/' if b.get(i + 1) == Some(&b'/') => {
-                while i < b.len() && b[i] != b'\n' {
-                    i += 1;
-                }
-            }
-            b'/' if b.get(i + 1) == Some(&b'*') => {
-                i += 2;
-                while i + 1 < b.len() && !(b[i] == b'*' && b[i + 1] == b'/') {
-                    i += 1;
-                }
-                i += 2;
-            }
+            b'/' if matches!(b.get(i + 1), Some(b'/' | b'*')) => i = past_comment(b, i),
             b'(' => break i,
             _ => i += 1,
         }

@@ -86,15 +86,18 @@ fn rays_out_of_steps_next_to_a_surface_are_shaded_as_hits() {
 #[test]
 fn render_warns_about_exhausted_rays_nonfinite_pixels_and_epsilons_out_of_scale() {
     let dir = tempfile::tempdir().unwrap();
-    let run = |text: &str| {
+    let render = |text: &str| {
         let scene = dir.path().join("s.ron");
         std::fs::write(&scene, text).unwrap();
-        let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        Command::new(env!("CARGO_BIN_EXE_marcher"))
             .args(["render", scene.to_str().unwrap(), "-o"])
             .arg(dir.path().join("o.png"))
             .args(["--width", "40", "--height", "30", "--force"])
             .output()
-            .unwrap();
+            .unwrap()
+    };
+    let run = |text: &str| {
+        let o = render(text);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
@@ -110,19 +113,10 @@ fn render_warns_about_exhausted_rays_nonfinite_pixels_and_epsilons_out_of_scale(
     // of; they are refused now (`gallery::an_infinite_pixel_is_caught`
     // holds the count of non-finite pixels, and the warning's words are
     // `Tally::warnings`').
-    let scene = dir.path().join("s.ron");
-    std::fs::write(
-        &scene,
+    let o = render(
         "Scene(lights: [Point(position: Static((0, 5, 5)), intensity: 3e38), \
          Point(position: Static((0, 5, 5)), intensity: 3e38)], root: Sphere(radius: 2))",
-    )
-    .unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
-        .args(["render", scene.to_str().unwrap(), "-o"])
-        .arg(dir.path().join("o.png"))
-        .args(["--width", "40", "--height", "30", "--force"])
-        .output()
-        .unwrap();
+    );
     assert_eq!(o.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&o.stderr).contains("the brightest a light may be"),
