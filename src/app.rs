@@ -248,7 +248,7 @@ fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<
             crate::render::DEFAULT_WORKGROUP,
         )?;
         let frame = renderer
-            .frame(&Params::from_scene(scene, config.time))
+            .frame_at(&Params::shutter(scene, config.time, None))
             .with_context(|| format!("rendering {}", path.display()))?;
         let pixels = u64::from(frame.width) * u64::from(frame.height);
         for w in frame.tally.warnings(pixels) {

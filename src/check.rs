@@ -350,8 +350,8 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
     let (w, h) = (cfg.width, cfg.height);
     let compiled = CompiledScene::with(scene, true)?;
     let mut renderer = Renderer::new(device, &compiled, [w, h], DEFAULT_WORKGROUP)?;
-    let params = Params::from_scene(scene, cfg.time);
-    let frame = renderer.frame(&params)?;
+    let params = Params::shutter(scene, cfg.time, None);
+    let frame = renderer.frame_at(&params)?;
     let pixels = u64::from(w) * u64::from(h);
     let share = |n: u32| 100.0 * f64::from(n) / pixels as f64;
     let t: Tally = frame.tally;
@@ -493,10 +493,12 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
     // The eye moved a little: few pixels change between hit and miss.
     let mut moved = params;
     let step = 1e-4 * target_distance;
-    for k in 0..3 {
-        moved.eye[k] += moved.right[k] * step;
+    for p in &mut moved {
+        for k in 0..3 {
+            p.eye[k] += p.right[k] * step;
+        }
     }
-    let other = renderer.frame(&moved)?;
+    let other = renderer.frame_at(&moved)?;
     let hits = |f: &crate::render::Frame| -> Vec<bool> {
         f.depth
             .as_deref()

@@ -612,8 +612,9 @@ impl RenderOpts {
             (None, None, true) => {
                 let period = crate::scene::motion::period(&scene.file).map_err(|why| {
                     bad_input(format!(
-                        "--loop: {} has no period to loop: {why}; give --frames or --seconds",
-                        scene.path.display()
+                        "--loop: {} has no period to loop: {}; give --frames or --seconds",
+                        scene.path.display(),
+                        why.describe(fps)
                     ))
                 })?;
                 let n = (period * fps).round().max(1.0);

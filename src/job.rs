@@ -238,12 +238,12 @@ pub fn run(
             ));
         }
         let (time, path) = config.frame(i);
-        let params = Params::from_scene(scene, time);
+        let params = Params::shutter(scene, time, None);
         let rendered = match config.tile {
             Some(t) => render_tiled(config, renderer, &params, t, &path, &bar, &mut done)?,
             None => {
                 let frame = renderer
-                    .frame(&params)
+                    .frame_at(&params)
                     .with_context(|| format!("rendering t = {time}"))?;
                 done.tally.add(&frame.tally);
                 // The first frame a renderer draws also pays for the
@@ -350,7 +350,7 @@ fn tiles_of(config: &RenderConfig, t: u32) -> u64 {
 fn render_tiled(
     config: &RenderConfig,
     renderer: &mut Renderer,
-    params: &Params,
+    params: &[Params],
     t: u32,
     path: &Path,
     bar: &ProgressBar,
@@ -387,8 +387,9 @@ fn render_tiled(
                 ));
             }
             let (x0, y0) = (tx * tw, ty * th);
+            let tiled: Vec<Params> = params.iter().map(|p| p.tile([x0, y0], [w, h])).collect();
             let frame = renderer
-                .frame(&params.tile([x0, y0], [w, h]))
+                .frame_at(&tiled)
                 .with_context(|| format!("rendering the tile at ({x0}, {y0})"))?;
             done.tally.add(&frame.tally);
             log::debug!("poster: the tile at ({x0}, {y0}) is rendered");

@@ -73,7 +73,7 @@ fn with_method(scene: &Scene, method: Method) -> Scene {
 
 /// One instrumented frame: evaluation counts and depth.
 fn counted(device: &Arc<Device>, scene: &Scene, cfg: &BenchConfig) -> Result<Frame> {
-    let params = Params::from_scene(scene, cfg.time);
+    let params = Params::shutter(scene, cfg.time, None);
     counted_frame(
         device,
         scene,
@@ -103,9 +103,9 @@ pub fn bench_scene(
             )
         })
         .collect::<Result<Vec<_>>>()?;
-    let params: Vec<Params> = methods
+    let params: Vec<Vec<Params>> = methods
         .iter()
-        .map(|s| Params::from_scene(s, cfg.time))
+        .map(|s| Params::shutter(s, cfg.time, None))
         .collect();
     let mut timings = [Timings::default(), Timings::default()];
     for _ in 0..cfg.rounds {

@@ -146,10 +146,10 @@ impl Timings {
     /// One untimed frame (what the setting before left behind settles),
     /// then `frames` timed ones. The device writes timestamps (the
     /// commands check it first).
-    pub fn add(&mut self, r: &mut Renderer, params: &Params, frames: u32) -> Result<()> {
-        r.frame(params)?;
+    pub fn add(&mut self, r: &mut Renderer, params: &[Params], frames: u32) -> Result<()> {
+        r.frame_at(params)?;
         for _ in 0..frames {
-            let f = r.frame(params)?;
+            let f = r.frame_at(params)?;
             self.totals.push(f.gpu_ms.unwrap_or(0.0));
             for (i, p) in f.passes.iter().enumerate() {
                 if self.per_pass.len() <= i {
@@ -176,9 +176,9 @@ pub(crate) fn counted_frame(
     scene: &Scene,
     size: [u32; 2],
     workgroup: [u32; 2],
-    params: &Params,
+    params: &[Params],
 ) -> Result<Frame> {
-    Renderer::new(device, &CompiledScene::with(scene, true)?, size, workgroup)?.frame(params)
+    Renderer::new(device, &CompiledScene::with(scene, true)?, size, workgroup)?.frame_at(params)
 }
 
 /// The mean of per-pixel evaluation counts.
@@ -230,16 +230,16 @@ pub struct ProfileConfig {
 /// Renders `warmup` frames, then `frames` timed ones, then one counted.
 pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Result<Profile> {
     let (w, h) = (cfg.width, cfg.height);
-    let params = Params::from_scene(scene, cfg.time);
+    let params = Params::shutter(scene, cfg.time, None);
     let mut renderer = Renderer::new(device, &CompiledScene::new(scene)?, [w, h], cfg.workgroup)?;
     for _ in 0..cfg.warmup {
-        renderer.frame(&params)?;
+        renderer.frame_at(&params)?;
     }
     let names = renderer.pass_names();
     let mut per_pass: Vec<Vec<f64>> = vec![Vec::new(); names.len()];
     let mut totals = Vec::new();
     for _ in 0..cfg.frames {
-        let f = renderer.frame(&params)?;
+        let f = renderer.frame_at(&params)?;
         let Some(total) = f.gpu_ms else {
             anyhow::bail!(
                 "{} cannot write timestamps on its compute queue, so it cannot be profiled",

@@ -161,9 +161,9 @@ impl Renderers<'_> {
     /// A plain frame, with an instrumented frame's depth, and the
     /// evaluations per pixel that one counted.
     pub(super) fn measure(&mut self, scene: &Scene, time: f32) -> Result<(Frame, f64)> {
-        let params = Params::from_scene(scene, time);
-        let mut frame = self.get(scene, false)?.frame(&params)?;
-        let counted = self.get(scene, true)?.frame(&params)?;
+        let params = Params::shutter(scene, time, None);
+        let mut frame = self.get(scene, false)?.frame_at(&params)?;
+        let counted = self.get(scene, true)?.frame_at(&params)?;
         frame.depth = counted.depth;
         Ok((
             frame,
@@ -184,7 +184,7 @@ impl Renderers<'_> {
         let before = t.totals.len();
         t.add(
             self.get(scene, false)?,
-            &Params::from_scene(scene, time),
+            &Params::shutter(scene, time, None),
             frames,
         )?;
         Ok(Stats::of(&t.totals[before..]).min)

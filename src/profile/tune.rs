@@ -217,8 +217,8 @@ struct Search<'a, 'd> {
 
 impl Search<'_, '_> {
     fn measure(&mut self, scene: &Scene, timed: bool) -> Result<Measured> {
-        let params = Params::from_scene(scene, self.cfg.time);
-        let frame = self.renderers.get(scene, true)?.frame(&params)?;
+        let params = Params::shutter(scene, self.cfg.time, None);
+        let frame = self.renderers.get(scene, true)?.frame_at(&params)?;
         let e = compare(&frame, &self.reference);
         let ms = if timed {
             self.renderers.time(
@@ -448,7 +448,7 @@ pub fn tune(
     let reference_scene = reference(scene);
     let reference = renderers
         .get(&reference_scene, true)?
-        .frame(&Params::from_scene(&reference_scene, cfg.time))?;
+        .frame_at(&Params::shutter(&reference_scene, cfg.time, None))?;
     let mut search = Search {
         renderers,
         scene,

@@ -114,7 +114,7 @@ impl ErrorView {
             shot.extent,
             crate::render::DEFAULT_WORKGROUP,
         )
-        .and_then(|mut r| r.frame(&Params::from_view(&scene, shot.time, &shot.view)));
+        .and_then(|mut r| r.frame_at(&Params::shutter(&scene, shot.time, Some(&shot.view))));
         let rendered = match rendered {
             Err(e) if crate::error::gave_up_the_device(&e) => return Err(e),
             other => other.map_err(|e| format!("{e:#}")),
@@ -140,7 +140,7 @@ impl ErrorView {
         &mut self,
         ctx: &egui::Context,
         renderer: &mut Renderer,
-        params: &Params,
+        params: &[Params],
         now: Shot,
     ) -> Result<()> {
         let ErrorView::Ready {
@@ -156,7 +156,7 @@ impl ErrorView {
             *flip = None;
             return Ok(());
         }
-        let frame = renderer.frame(params)?;
+        let frame = renderer.frame_at(params)?;
         let (map, mean) = flip_map(&frame, reference);
         let [w, h] = shot.extent;
         let rgba = heatmap(&map, w, h);

@@ -504,7 +504,7 @@ fn error_view_frame(r: &mut Running, scene_view: &crate::scene::motion::View) ->
         return Ok(());
     };
     ev.poll(&r.device)?;
-    let params = Params::from_view(&r.controls.scene, r.controls.time, &view);
+    let params = Params::shutter(&r.controls.scene, r.controls.time, Some(&view));
     ev.measure(&r.egui, &mut r.screen.renderer, &params, shot)
 }
 
@@ -617,7 +617,7 @@ fn draw(
 ) -> Result<bool> {
     let view = r.steering.camera.view(*scene_view);
     r.record.last_view = Some(view);
-    let params = Params::from_view(&r.controls.scene, r.controls.time, &view);
+    let params = Params::shutter(&r.controls.scene, r.controls.time, Some(&view));
 
     let frame = r.record.frame;
     let last = cfg.frames.is_some_and(|n| frame + 1 >= n)

@@ -63,6 +63,10 @@ impl Controls {
                 strength: 1.0,
             },
             Effect::AntiAliasing { samples: 4 },
+            Effect::MotionBlur {
+                shutter: 1.0 / 60.0,
+                samples: 4,
+            },
         ];
         self.stash.clear();
         for d in defaults {
@@ -330,6 +334,7 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
         EffectKind::Reflections,
         EffectKind::AmbientOcclusion,
         EffectKind::AntiAliasing,
+        EffectKind::MotionBlur,
     ] {
         let mut on = c.scene.has_effect(kind);
         if ui.checkbox(&mut on, kind.name()).changed() {
@@ -410,6 +415,16 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             Effect::AntiAliasing { samples } => ui
                 .add(egui::Slider::new(samples, 1..=16).text("samples per pixel"))
                 .changed(),
+            Effect::MotionBlur { shutter, samples } => {
+                ui.add(
+                    egui::Slider::new(shutter, 0.001..=0.5)
+                        .logarithmic(true)
+                        .text("shutter (s)"),
+                )
+                .changed()
+                    | ui.add(egui::Slider::new(samples, 1..=16).text("blur samples"))
+                        .changed()
+            }
         };
     }
     changed

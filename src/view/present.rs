@@ -193,7 +193,7 @@ impl Presenter {
     pub fn draw(
         &mut self,
         renderer: &mut Renderer,
-        params: &Params,
+        params: &[Params],
         ui: Option<(&[egui::ClippedPrimitive], f32)>,
         screenshot: bool,
     ) -> Result<Drawn> {
@@ -227,9 +227,9 @@ impl Presenter {
                 view: self.swapchain.views[i],
                 extent,
             };
-            renderer.render(params, Some(into), Some(self.image_available))?
+            renderer.render_at(params, Some(into), Some(self.image_available))?
         } else {
-            renderer.render(params, None, None)?
+            renderer.render_at(params, None, None)?
         };
         let cmd = self.commands.begin()?;
         let timed = !direct && self.blit_stamps.is_some();

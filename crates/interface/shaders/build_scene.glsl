@@ -22,6 +22,9 @@
 #ifndef AO_SAMPLES
 #define AO_SAMPLES 0
 #endif
+#ifndef AA_JITTER
+#define AA_JITTER 1
+#endif
 #ifndef AA_SAMPLES
 #define AA_SAMPLES 1
 #endif

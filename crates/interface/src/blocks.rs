@@ -15,7 +15,9 @@
 use bytemuck::{Pod, Zeroable};
 
 use crate::layout::Block;
-pub use crate::limits::{MAX_ANCHORS, MAX_BOUNDS, MAX_LEVEL_COLORS, MAX_LIGHTS, MAX_MATERIALS};
+pub use crate::limits::{
+    MAX_ANCHORS, MAX_BOUNDS, MAX_LEVEL_COLORS, MAX_LIGHTS, MAX_MATERIALS, MAX_MOTION_SLOTS,
+};
 use crate::shared_block;
 
 shared_block! {
@@ -75,7 +77,7 @@ shared_block! {
 
 shared_block! {
     #[repr(C)]
-    #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+    #[derive(Clone, Copy, Debug, Pod, Zeroable)]
     pub struct Params {
         /// The eye, in the frame the shaders march in: the origin in the
         /// robust march, which is camera-relative (`scene::frame`).
@@ -142,6 +144,16 @@ shared_block! {
         /// computed in f64.
         pub anchors: [[f32; 4]; MAX_ANCHORS],
         pub bounds: [BoundParams; MAX_BOUNDS],
+        /// The tree's moving values at the frame's time, a node's in its
+        /// slots (`scene::motion::slot_values`).
+        pub motion: [[f32; 4]; MAX_MOTION_SLOTS],
+    }
+}
+
+impl Default for Params {
+    /// Every member zero (past 32 members an array has no derived default).
+    fn default() -> Self {
+        Zeroable::zeroed()
     }
 }
 

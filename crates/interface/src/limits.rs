@@ -20,6 +20,13 @@ pub const MAX_MANDELBULB_ITERATIONS: u32 = 64;
 pub const MAX_BOUNCES: u32 = 8;
 pub const MAX_AA_SAMPLES: u32 = 64;
 pub const MAX_AO_SAMPLES: u32 = 32;
+/// Motion blur's sharp frames per frame, and with anti-aliasing's samples
+/// the most samples a pixel takes in all.
+pub const MAX_BLUR_SAMPLES: u32 = 64;
+pub const MAX_PIXEL_SAMPLES: u32 = 256;
+/// Uniform slots (four floats each) for the tree's moving values: a
+/// translation or a scale takes one, a rotation three.
+pub const MAX_MOTION_SLOTS: usize = 64;
 pub const MAX_REPEAT_LIMIT: u32 = 1000;
 pub const MAX_POLAR_COUNT: u32 = 1024;
 /// The most steps a ray (camera or shadow) may be given.

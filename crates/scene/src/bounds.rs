@@ -120,7 +120,7 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
             return None
         }
         Node::Union(v) | Node::Pick(v) => all(v)?,
-        Node::SmoothUnion { radius, of } => all(of)?.grown(*radius),
+        Node::SmoothUnion { radius, of } => all(of)?.grown(radius.value()),
         // Inside every member: a member's bounds are enough.
         Node::Intersection(v) | Node::SmoothIntersection { of: v, .. } => {
             v.iter().filter_map(bounds).reduce(Aabb::intersection)?
@@ -130,14 +130,14 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
         Node::Onion { thickness, of } => bounds(of)?.grown(*thickness),
         // Negative only where one of the two is.
         Node::Blend { a, b, .. } => bounds(a)?.union(bounds(b)?),
-        Node::Translate { by, of } => bounds(of)?.moved(v(*by)),
+        Node::Translate { by, of } => bounds(of)?.moved(v(by.value())),
         Node::Rotate { axis, degrees, of } => {
             let axis = v(*axis).try_normalize()?;
-            bounds(of)?.turned(Mat3::from_axis_angle(axis, degrees.to_radians()))
+            bounds(of)?.turned(Mat3::from_axis_angle(axis, degrees.value().to_radians()))
         }
         Node::Stretch { by, of } => {
             let b = bounds(of)?;
-            let f = v(*by);
+            let f = v(by.value());
             Aabb {
                 min: b.min * f,
                 max: b.max * f,
@@ -145,7 +145,7 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
         }
         Node::Scale { factor, of } => {
             let b = bounds(of)?;
-            let f = factor.abs();
+            let f = factor.value().abs();
             Aabb {
                 min: b.min * f,
                 max: b.max * f,

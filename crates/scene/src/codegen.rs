@@ -57,6 +57,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
     let mut fog = 0;
     let mut ao = 0;
     let mut aa = 1;
+    let mut blur = 1;
     for e in &scene.effects {
         match e {
             Effect::Shadows(s) => shadow_mode = s.method().shader_mode(),
@@ -66,6 +67,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
             Effect::Fog { .. } => fog = 1,
             Effect::AmbientOcclusion { samples, .. } => ao = *samples,
             Effect::AntiAliasing { samples } => aa = *samples,
+            Effect::MotionBlur { samples, .. } => blur = *samples,
         }
     }
     // Glow with nothing to glow is no effect at all.
@@ -84,7 +86,10 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
         ("ATTENUATION", attenuation),
         ("FOG", fog),
         ("AO_SAMPLES", ao),
-        ("AA_SAMPLES", aa),
+        // Every sample a pixel takes (anti-aliasing's at each of motion
+        // blur's times), and how many of them are spread over the pixel.
+        ("AA_SAMPLES", aa * blur),
+        ("AA_JITTER", aa),
         ("NORMAL_METHOD", normal),
         // A constant bound for the light loops: compilers unroll them, and
         // lavapipe then indexes nothing per lane (measured: the composite
@@ -129,6 +134,9 @@ enum Glow {
 
 struct Gen<'a> {
     inputs: &'a Inputs<'a>,
+    /// The first uniform slot (`P.motion`) of each node whose values move
+    /// (`motion::slot_values` fills them in the same order).
+    slots: &'a std::collections::HashMap<*const Node, usize>,
     /// Where the tree leaves the camera-relative frame.
     frame: &'a Frame<'a>,
     /// The node being emitted gets its point in that frame.
@@ -340,13 +348,16 @@ impl Gen<'_> {
             Node::Intersection(v) => self.fold(k, v, p, inherited, Fold::Intersection),
             Node::Subtraction(v) => self.fold(k, v, p, inherited, Fold::Subtraction),
             Node::SmoothUnion { radius, of } => {
-                self.smooth(k, of, p, inherited, "opSmoothUnion", *radius)
+                let r = self.number(node, radius);
+                self.smooth(k, of, p, inherited, "opSmoothUnion", &r)
             }
             Node::SmoothIntersection { radius, of } => {
-                self.smooth(k, of, p, inherited, "opSmoothIntersection", *radius)
+                let r = self.number(node, radius);
+                self.smooth(k, of, p, inherited, "opSmoothIntersection", &r)
             }
             Node::SmoothSubtraction { radius, of } => {
-                self.smooth(k, of, p, inherited, "opSmoothSubtraction", *radius)
+                let r = self.number(node, radius);
+                self.smooth(k, of, p, inherited, "opSmoothSubtraction", &r)
             }
             Node::Round { radius, of } => {
                 let (c, g) = self.node(of, p, inherited);
@@ -364,7 +375,7 @@ impl Gen<'_> {
             Node::Blend { amount, a, b } => {
                 let (ca, ga) = self.node(a, p, inherited);
                 let (cb, gb) = self.node(b, p, inherited);
-                let t = num(*amount);
+                let t = self.number(node, amount);
                 self.line(&format!("float d{k} = mix(d{ca}, d{cb}, {t});"));
                 if s {
                     self.line(&format!("float t{k} = mix(t{ca}, t{cb}, {t});"));
@@ -377,25 +388,43 @@ impl Gen<'_> {
                     // In the marching frame: the offsets below count it.
                     self.line(&format!("vec3 p{k} = {p};"));
                 } else {
-                    self.line(&format!("vec3 p{k} = {p} - {};", v3(*by)));
+                    let by = self.vector(node, by);
+                    self.line(&format!("vec3 p{k} = {p} - {by};"));
                 }
                 self.wrap(k, of, inherited, "")
             }
             Node::Rotate { axis, degrees, of } => {
                 // The inverse rotation moves the point into the shape's frame.
-                let c = frame::rotation(*axis, *degrees).to_cols_array();
-                let cols: Vec<String> = c.iter().map(|x| num(*x)).collect();
-                self.line(&format!("vec3 p{k} = mat3({}) * {p};", cols.join(", ")));
+                let m = match self.slot(node) {
+                    Some(s) => format!(
+                        "mat3(P.motion[{s}].xyz, P.motion[{}].xyz, P.motion[{}].xyz)",
+                        s + 1,
+                        s + 2
+                    ),
+                    None => {
+                        let c = frame::rotation(*axis, degrees.value()).to_cols_array();
+                        let cols: Vec<String> = c.iter().map(|x| num(*x)).collect();
+                        format!("mat3({})", cols.join(", "))
+                    }
+                };
+                self.line(&format!("vec3 p{k} = {m} * {p};"));
                 self.wrap(k, of, inherited, "")
             }
             Node::Stretch { by, of } => {
-                let least = by.iter().cloned().fold(f32::INFINITY, f32::min);
-                self.line(&format!("vec3 p{k} = {p} / {};", v3(*by)));
-                self.wrap(k, of, inherited, &format!(" * {}", num(least)))
+                let (by, least) = match self.slot(node) {
+                    Some(s) => (format!("P.motion[{s}].xyz"), format!("P.motion[{s}].w")),
+                    None => {
+                        let v = by.value();
+                        (v3(v), num(v.iter().cloned().fold(f32::INFINITY, f32::min)))
+                    }
+                };
+                self.line(&format!("vec3 p{k} = {p} / {by};"));
+                self.wrap(k, of, inherited, &format!(" * {least}"))
             }
             Node::Scale { factor, of } => {
-                self.line(&format!("vec3 p{k} = {p} / {};", num(*factor)));
-                self.wrap(k, of, inherited, &format!(" * {}", num(*factor)))
+                let f = self.number(node, factor);
+                self.line(&format!("vec3 p{k} = {p} / {f};"));
+                self.wrap(k, of, inherited, &format!(" * {f}"))
             }
             Node::Repeat { period, of } => match self.reach(*period, of) {
                 Some(reach) => self.repeat_across(k, p, *period, None, of, reach, inherited),
@@ -447,7 +476,21 @@ impl Gen<'_> {
                 } else {
                     "opBend"
                 };
-                self.turn(k, op, *rate, reach, stretch, of, p, inherited)
+                let (rate, reach, stretch) = match self.slot(node) {
+                    // The host's rate (radians), reach and stretch at the
+                    // frame's time.
+                    Some(s) => (
+                        format!("P.motion[{s}].x"),
+                        format!("P.motion[{s}].y"),
+                        format!("P.motion[{s}].z"),
+                    ),
+                    None => (
+                        num(rate.value().to_radians()),
+                        num(reach),
+                        num(stretch),
+                    ),
+                };
+                self.turn(k, op, &rate, &reach, &stretch, of, p, inherited)
             }
             Node::Displace { amount, scale, of } => {
                 let (c, g) = self.node(of, p, inherited);
@@ -497,6 +540,27 @@ impl Gen<'_> {
                 }
                 (k, g)
             }
+        }
+    }
+
+    /// The node's first uniform slot, where its values move.
+    fn slot(&self, node: &Node) -> Option<usize> {
+        self.slots.get(&(node as *const Node)).copied()
+    }
+
+    /// A number of the node: its slot's where it moves, else the literal.
+    fn number(&self, node: &Node, a: &Anim<f32>) -> String {
+        match self.slot(node) {
+            Some(s) => format!("P.motion[{s}].x"),
+            None => num(a.value()),
+        }
+    }
+
+    /// A vector of the node, likewise.
+    fn vector(&self, node: &Node, a: &Anim<V3>) -> String {
+        match self.slot(node) {
+            Some(s) => format!("P.motion[{s}].xyz"),
+            None => v3(a.value()),
         }
     }
 
@@ -565,14 +629,13 @@ impl Gen<'_> {
         &mut self,
         k: usize,
         op: &str,
-        rate: f32,
-        reach: f32,
-        stretch: f32,
+        rate: &str,
+        reach: &str,
+        s: &str,
         of: &Node,
         p: &str,
         inherited: Glow,
     ) -> (usize, Option<String>) {
-        let (rate, reach, s) = (num(rate.to_radians()), num(reach), num(stretch));
         self.line(&format!("vec4 w{k} = {op}({p}, {rate}, {reach});"));
         self.line(&format!("vec3 p{k} = w{k}.xyz;"));
         let (c, g) = self.node(of, &format!("p{k}"), inherited);
@@ -824,7 +887,7 @@ impl Gen<'_> {
         p: &str,
         inherited: Glow,
         op: &str,
-        radius: f32,
+        radius: &str,
     ) -> (usize, Option<String>) {
         let kids = self.kids(v, p, inherited);
         let (first, _) = kids[0];
@@ -835,8 +898,7 @@ impl Gen<'_> {
         }
         for (c, _) in &kids[1..] {
             self.line(&format!(
-                "vec2 h{k}_{c} = {op}(d{k}, d{c}, {});",
-                num(radius)
+                "vec2 h{k}_{c} = {op}(d{k}, d{c}, {radius});"
             ));
             self.line(&format!("d{k} = h{k}_{c}.x;"));
             if self.surfaces {
@@ -970,7 +1032,11 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
         .map(|(i, s)| (user_glsl::include_name(i), s.clone()))
         .collect();
     // Each file once; its names are private to it (`user_glsl`), so no
-    // macro or function of marcher's can reach into it.
+    // macro or function of marcher's can reach into it. The time it reads
+    // is the frame's (each motion-blur sample's).
+    if !user_files.is_empty() {
+        src.push_str(user_glsl::TIME_FN);
+    }
     for (name, _) in &user_files {
         let _ = writeln!(src, "#include <{name}>");
     }
@@ -982,9 +1048,11 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
 
     let root_glow = Glow::None;
     let frame = Frame::of(&scene.root);
+    let slots = super::motion::slots(&scene.root);
     let body = |surfaces: bool, glow: bool, leave_out: &[&Node]| {
         let mut g = Gen {
             inputs,
+            slots: &slots,
             frame: &frame,
             in_frame: true,
             out: String::new(),

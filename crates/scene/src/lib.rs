@@ -110,6 +110,7 @@ impl Scene {
         let mut file = parse::parse(source, path)?;
         let notes = validate::validate(&file, source, path)?;
         lower::expand_refs(&mut file, source, path)?;
+        validate::moving_tree(&file, source, path)?;
         // A scene named without a folder is in the current one (an empty
         // folder would not canonicalize, and the symbolic-link rule needs it).
         let dir = match path.parent() {
@@ -207,16 +208,39 @@ impl Scene {
         })
     }
 
-    /// Anti-aliasing samples per pixel (1 without the effect).
+    /// Samples per pixel: anti-aliasing's at each of motion blur's times
+    /// (1 without either effect). Each runs every pass once.
     pub fn samples(&self) -> u32 {
-        self.file
+        let aa = self
+            .file
             .effects
             .iter()
             .find_map(|e| match e {
                 Effect::AntiAliasing { samples } => Some(*samples),
                 _ => None,
             })
-            .unwrap_or(1)
+            .unwrap_or(1);
+        aa * self.shutter_times(0.0).len() as u32
+    }
+
+    /// The times a frame at `t` is made of: `t` alone, or with motion blur
+    /// the middles of `samples` equal parts of the shutter centred on `t`
+    /// (stratified, each part's middle: the same times every frame, so a
+    /// still scene is unchanged and a clip does not flicker).
+    pub fn shutter_times(&self, t: f32) -> Vec<f32> {
+        let blur = self.file.effects.iter().find_map(|e| match e {
+            Effect::MotionBlur { shutter, samples } => Some((*shutter, *samples)),
+            _ => None,
+        });
+        match blur {
+            None => vec![t],
+            Some((shutter, n)) => (0..n)
+                .map(|i| {
+                    let u = (f64::from(i) + 0.5) / f64::from(n) - 0.5;
+                    (f64::from(t) + u * f64::from(shutter)) as f32
+                })
+                .collect(),
+        }
     }
 
     /// Gives every material some reflectivity where none has any, so that

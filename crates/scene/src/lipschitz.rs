@@ -11,13 +11,22 @@ use super::types::Node;
 /// shape without bounds.
 pub fn turn(node: &Node) -> Option<(f32, f32)> {
     match node {
-        Node::Twist { rate, of } => {
+        Node::Twist { rate, .. } | Node::Bend { rate, .. } => turn_at(node, rate.value()),
+        _ => None,
+    }
+}
+
+/// `turn` with the rate at `rate` degrees a unit (a moving rate's, at a
+/// frame's time or at its steepest).
+pub fn turn_at(node: &Node, rate: f32) -> Option<(f32, f32)> {
+    match node {
+        Node::Twist { of, .. } => {
             let reach = bounds::axial_reach(&bounds::bounds(of)?);
-            Some((reach, twist_stretch(*rate, reach)))
+            Some((reach, twist_stretch(rate, reach)))
         }
-        Node::Bend { rate, of } => {
+        Node::Bend { of, .. } => {
             let reach = bounds::z_reach(&bounds::bounds(of)?);
-            Some((reach, bend_stretch(*rate, reach)))
+            Some((reach, bend_stretch(rate, reach)))
         }
         _ => None,
     }

@@ -2,7 +2,7 @@
 
 use glam::{DVec3, Vec3};
 
-use super::types::{Camera, CameraKey, Light, Motion};
+use super::types::{Anim, Camera, CameraKey, Interpolation, Light, Motion, Node, SceneFile, V3};
 
 /// A camera's frame at one instant: eye, unit basis, and field of view.
 /// The eye is in f64: far from the origin the march is relative to it
@@ -146,34 +146,378 @@ fn catmull_rom(p0: DVec3, p1: DVec3, p2: DVec3, p3: DVec3, u: f64) -> DVec3 {
         + (3.0 * p1 - p0 - 3.0 * p2 + p3) * u3)
 }
 
+/// A value a motion can move: a number or a vector, carried in f64 (as
+/// the eye) through the motion's arithmetic.
+pub trait Moves: Copy {
+    fn to_d(self) -> DVec3;
+    fn from_d(v: DVec3) -> Self;
+}
+
+impl Moves for f32 {
+    fn to_d(self) -> DVec3 {
+        DVec3::new(f64::from(self), 0.0, 0.0)
+    }
+    fn from_d(v: DVec3) -> Self {
+        v.x as f32
+    }
+}
+
+impl Moves for [f32; 3] {
+    fn to_d(self) -> DVec3 {
+        d3(self)
+    }
+    fn from_d(v: DVec3) -> Self {
+        v.as_vec3().to_array()
+    }
+}
+
+/// A value at time `t` (seconds).
+pub fn at<T: Moves>(a: &Anim<T>, t: f32) -> T {
+    match a {
+        Anim::Fixed(v) => *v,
+        Anim::Moving(m) => T::from_d(track(m, t)),
+    }
+}
+
 /// A point or direction at time `t` (in f64, as the eye).
-pub fn position(motion: &Motion, t: f32) -> DVec3 {
-    let t = f64::from(t);
+pub fn position(a: &Anim<V3>, t: f32) -> DVec3 {
+    match a {
+        Anim::Fixed(v) => d3(*v),
+        Anim::Moving(m) => track(m, t),
+    }
+}
+
+/// A motion's value at time `t`, in f64 (a number in x).
+pub fn track<T: Moves>(motion: &Motion<T>, t: f32) -> DVec3 {
+    let t64 = f64::from(t);
     match motion {
-        Motion::Static(p) => d3(*p),
+        Motion::Static(p) => p.to_d(),
         Motion::Orbit {
             centre,
             radius,
             speed,
             phase,
         } => {
-            let a = f64::from(*phase) + f64::from(*speed) * t;
+            let a = f64::from(*phase) + f64::from(*speed) * t64;
             d3(*centre) + f64::from(*radius) * DVec3::new(a.sin(), 0.0, a.cos())
         }
         Motion::Swing {
             centre,
             amplitude,
             rate,
-        } => d3(*centre) + d3(*amplitude) * (f64::from(*rate) * t).sin(),
-        Motion::Keyframes { keys, looped } => {
+            phase,
+        } => centre.to_d() + amplitude.to_d() * (f64::from(*rate) * t64 + f64::from(*phase)).sin(),
+        Motion::Keyframes {
+            keys,
+            looped,
+            interpolation,
+        } => {
             let n = keys.len();
             if n == 1 {
-                return d3(keys[0].1);
+                return keys[0].1.to_d();
             }
             let times: Vec<f32> = keys.iter().map(|k| k.0).collect();
-            let (i, u) = segment(&times, t as f32, *looped);
-            d3(keys[i].1).lerp(d3(keys[i + 1].1), f64::from(u))
+            let (i, u) = segment(&times, t, *looped);
+            let u = f64::from(u);
+            match interpolation {
+                Interpolation::Linear => keys[i].1.to_d().lerp(keys[i + 1].1.to_d(), u),
+                Interpolation::Smooth => {
+                    // Neighbours wrap round a loop (its last key is its
+                    // first again, so it is skipped) or stop at the ends.
+                    let closed = *looped && keys[0].1.to_d() == keys[n - 1].1.to_d();
+                    let cycle = if closed { n - 1 } else { n } as isize;
+                    let at = |j: isize| -> DVec3 {
+                        let j = if *looped {
+                            j.rem_euclid(cycle)
+                        } else {
+                            j.clamp(0, n as isize - 1)
+                        };
+                        keys[j as usize].1.to_d()
+                    };
+                    let i = i as isize;
+                    catmull_rom(at(i - 1), at(i), at(i + 1), at(i + 2), u)
+                }
+            }
         }
+        Motion::Drift { from, rate } => from.to_d() + rate.to_d() * t64,
+    }
+}
+
+/// The least and the most a number takes over all time (`None` for one
+/// that grows without end: a drift). A smooth track's overshoot between
+/// keys is found by sampling each segment finely (a cubic: its extremes
+/// are within a hair of the samples), and widened by that hair.
+pub fn range(a: &Anim<f32>) -> Option<(f32, f32)> {
+    let m = match a {
+        Anim::Fixed(v) => return Some((*v, *v)),
+        Anim::Moving(m) => m,
+    };
+    match m {
+        Motion::Static(v) => Some((*v, *v)),
+        Motion::Swing {
+            centre, amplitude, ..
+        } => Some((centre - amplitude.abs(), centre + amplitude.abs())),
+        Motion::Drift { from, rate } => (*rate == 0.0).then_some((*from, *from)),
+        Motion::Orbit { .. } => None,
+        Motion::Keyframes {
+            keys,
+            interpolation,
+            ..
+        } => {
+            let mut lo = keys.iter().map(|k| k.1).fold(f32::INFINITY, f32::min);
+            let mut hi = keys.iter().map(|k| k.1).fold(f32::NEG_INFINITY, f32::max);
+            if *interpolation == Interpolation::Smooth && keys.len() > 2 {
+                let (first, last) = (keys[0].0, keys[keys.len() - 1].0);
+                let samples = 64 * keys.len();
+                for s in 0..=samples {
+                    let t = first + (last - first) * s as f32 / samples as f32;
+                    let v = track(m, t).x as f32;
+                    lo = lo.min(v);
+                    hi = hi.max(v);
+                }
+                let hair = 1e-3 * (hi - lo);
+                lo -= hair;
+                hi += hair;
+            }
+            Some((lo, hi))
+        }
+    }
+}
+
+/// A vector's range, each component on its own (`None`: it drifts).
+pub fn range3(a: &Anim<V3>) -> Option<(V3, V3)> {
+    let mut lo = [0.0; 3];
+    let mut hi = [0.0; 3];
+    for c in 0..3 {
+        let (l, h) = range(&component(a, c))?;
+        lo[c] = l;
+        hi[c] = h;
+    }
+    Some((lo, hi))
+}
+
+/// One component of a vector's motion, as a number's.
+fn component(a: &Anim<V3>, c: usize) -> Anim<f32> {
+    let m = match a {
+        Anim::Fixed(v) => return Anim::Fixed(v[c]),
+        Anim::Moving(m) => m,
+    };
+    Anim::Moving(match m {
+        Motion::Static(v) => Motion::Static(v[c]),
+        Motion::Orbit { .. } => return Anim::Moving(Motion::Orbit {
+            centre: [0.0; 3],
+            radius: 0.0,
+            speed: 0.0,
+            phase: 0.0,
+        }),
+        Motion::Swing {
+            centre,
+            amplitude,
+            rate,
+            phase,
+        } => Motion::Swing {
+            centre: centre[c],
+            amplitude: amplitude[c],
+            rate: *rate,
+            phase: *phase,
+        },
+        Motion::Keyframes {
+            keys,
+            looped,
+            interpolation,
+        } => Motion::Keyframes {
+            keys: keys.iter().map(|(t, v)| (*t, v[c])).collect(),
+            looped: *looped,
+            interpolation: *interpolation,
+        },
+        Motion::Drift { from, rate } => Motion::Drift {
+            from: from[c],
+            rate: rate[c],
+        },
+    })
+}
+
+/// An orbit's range: its centre give or take its radius in X and Z.
+pub fn orbit_range(a: &Anim<V3>) -> Option<(V3, V3)> {
+    if let Anim::Moving(Motion::Orbit { centre, radius, .. }) = a {
+        let r = radius.abs();
+        return Some((
+            [centre[0] - r, centre[1], centre[2] - r],
+            [centre[0] + r, centre[1], centre[2] + r],
+        ));
+    }
+    range3(a)
+}
+
+/// One moving value of the tree, numbers and vectors alike.
+#[derive(Clone, Copy, Debug)]
+pub enum AnimRef<'a> {
+    Number(&'a Anim<f32>),
+    Vector(&'a Anim<V3>),
+}
+
+impl AnimRef<'_> {
+    pub fn moves(&self) -> bool {
+        match self {
+            AnimRef::Number(a) => a.moves(),
+            AnimRef::Vector(a) => a.moves(),
+        }
+    }
+
+    fn repeats(&self, what: &str) -> Repeats {
+        match self {
+            AnimRef::Number(Anim::Moving(m)) => motion_repeats(m, what),
+            AnimRef::Vector(Anim::Moving(m)) => motion_repeats(m, what),
+            _ => Repeats::Still,
+        }
+    }
+}
+
+/// The values of a node that may move, in a fixed order (the order of
+/// their uniform slots, `codegen::motion_slots`).
+pub fn node_anims(node: &Node) -> Vec<AnimRef<'_>> {
+    match node {
+        Node::Translate { by, .. } | Node::Stretch { by, .. } => vec![AnimRef::Vector(by)],
+        Node::Rotate { degrees: a, .. }
+        | Node::Scale { factor: a, .. }
+        | Node::Twist { rate: a, .. }
+        | Node::Bend { rate: a, .. }
+        | Node::SmoothUnion { radius: a, .. }
+        | Node::SmoothIntersection { radius: a, .. }
+        | Node::SmoothSubtraction { radius: a, .. }
+        | Node::Blend { amount: a, .. } => vec![AnimRef::Number(a)],
+        _ => vec![],
+    }
+}
+
+/// Whether anything of the node moves.
+pub fn node_moves(node: &Node) -> bool {
+    node_anims(node).iter().any(AnimRef::moves)
+}
+
+/// How many uniform slots (four floats each) a node's moving values take:
+/// none where nothing of it moves, a rotation's matrix three, the rest one.
+pub fn slot_count(node: &Node) -> usize {
+    match node {
+        _ if !node_moves(node) => 0,
+        Node::Rotate { .. } => 3,
+        _ => 1,
+    }
+}
+
+/// The first slot of each node that has some, in pre-order (the code
+/// generator's addresses of `P.motion`; `slot_values` fills them).
+pub fn slots(root: &Node) -> std::collections::HashMap<*const Node, usize> {
+    let mut map = std::collections::HashMap::new();
+    let mut next = 0;
+    root.walk(&mut |n| {
+        let c = slot_count(n);
+        if c > 0 {
+            map.insert(n as *const Node, next);
+            next += c;
+        }
+    });
+    map
+}
+
+/// What the moving nodes' slots hold at time `t`, in the order of
+/// `slots`: a translation or stretch its vector (a stretch's least factor
+/// in w), a rotation the columns of its inverse matrix, a twist or bend
+/// its rate in radians, its reach and its stretch, the rest their number.
+pub fn slot_values(root: &Node, t: f32) -> Vec<[f32; 4]> {
+    let mut out = Vec::new();
+    root.walk(&mut |n| {
+        if slot_count(n) == 0 {
+            return;
+        }
+        let one = |x: f32| [x, 0.0, 0.0, 0.0];
+        match n {
+            Node::Translate { by, .. } => {
+                let v = at(by, t);
+                out.push([v[0], v[1], v[2], 0.0]);
+            }
+            Node::Stretch { by, .. } => {
+                let v = at(by, t);
+                out.push([v[0], v[1], v[2], v[0].min(v[1]).min(v[2])]);
+            }
+            Node::Rotate { axis, degrees, .. } => {
+                let m = super::frame::rotation(*axis, at(degrees, t));
+                for c in [m.x_axis, m.y_axis, m.z_axis] {
+                    out.push(c.extend(0.0).to_array());
+                }
+            }
+            Node::Twist { rate, .. } | Node::Bend { rate, .. } => {
+                let r = at(rate, t);
+                let (reach, stretch) = super::lipschitz::turn_at(n, r).unwrap_or((0.0, 1.0));
+                out.push([r.to_radians(), reach, stretch, 0.0]);
+            }
+            Node::Scale { factor: a, .. }
+            | Node::SmoothUnion { radius: a, .. }
+            | Node::SmoothIntersection { radius: a, .. }
+            | Node::SmoothSubtraction { radius: a, .. }
+            | Node::Blend { amount: a, .. } => out.push(one(at(a, t))),
+            _ => unreachable!("slot_count gives only these slots"),
+        }
+    });
+    out
+}
+
+/// Whether the scene's tree or materials move (the camera and lights aside).
+pub fn tree_moves(file: &SceneFile) -> bool {
+    file.root.any(&mut node_moves)
+        || file.defs.values().any(|d| d.clone().any(&mut node_moves))
+        || file
+            .materials
+            .values()
+            .any(|m| m.color.moves() || m.emission.moves())
+}
+
+/// Whether a scene's picture can change with time: its camera, a light, a
+/// shape, a material or a `Glsl` node (which may read the time).
+pub fn moves(file: &SceneFile) -> bool {
+    !matches!(camera_repeats(&file.camera), Repeats::Still)
+        || file.lights.iter().any(|l| light_motion(l).moves())
+        || tree_moves(file)
+        || file.root.any(&mut |n| matches!(n, Node::Glsl { .. }))
+}
+
+fn light_motion(l: &Light) -> AnimRef<'_> {
+    let (Light::Point { position: m, .. } | Light::Directional { direction: m, .. }) = l;
+    AnimRef::Vector(m)
+}
+
+impl SceneFile {
+    /// The scene at time `t`: every moving value of its tree and materials
+    /// replaced by its value then (what the host's bounds, regions and
+    /// marching frame are computed from, frame by frame).
+    pub fn at(&self, t: f32) -> SceneFile {
+        let mut s = self.clone();
+        s.root.walk_mut(&mut |n| still(n, t));
+        for d in s.defs.values_mut() {
+            d.walk_mut(&mut |n| still(n, t));
+        }
+        for m in s.materials.values_mut() {
+            m.color = Anim::Fixed(at(&m.color, t));
+            m.emission = Anim::Fixed(at(&m.emission, t));
+        }
+        s
+    }
+}
+
+fn still(node: &mut Node, t: f32) {
+    let fix3 = |a: &mut Anim<V3>| *a = Anim::Fixed(at(a, t));
+    let fix = |a: &mut Anim<f32>| *a = Anim::Fixed(at(a, t));
+    match node {
+        Node::Translate { by, .. } | Node::Stretch { by, .. } => fix3(by),
+        Node::Rotate { degrees: a, .. }
+        | Node::Scale { factor: a, .. }
+        | Node::Twist { rate: a, .. }
+        | Node::Bend { rate: a, .. }
+        | Node::SmoothUnion { radius: a, .. }
+        | Node::SmoothIntersection { radius: a, .. }
+        | Node::SmoothSubtraction { radius: a, .. }
+        | Node::Blend { amount: a, .. } => fix(a),
+        _ => {}
     }
 }
 
@@ -215,59 +559,125 @@ fn camera_repeats(camera: &Camera) -> Repeats {
     }
 }
 
-fn motion_repeats(motion: &Motion, what: &str) -> Repeats {
+fn motion_repeats<T: Moves>(motion: &Motion<T>, what: &str) -> Repeats {
     match motion {
         Motion::Static(_) => Repeats::Still,
         Motion::Orbit { speed, .. } => turn(*speed),
         Motion::Swing { rate, .. } => turn(*rate),
-        Motion::Keyframes { keys, looped } => {
+        Motion::Keyframes { keys, looped, .. } => {
             let times: Vec<f32> = keys.iter().map(|k| k.0).collect();
             keyed(&times, *looped, what)
+        }
+        Motion::Drift { rate, .. } => {
+            if rate.to_d() == DVec3::ZERO {
+                Repeats::Still
+            } else {
+                Repeats::Never(format!("{what} drifts (a `Drift` never comes back)"))
+            }
         }
     }
 }
 
-/// The scene's period: the shortest time after which its camera and every
-/// light are where they were (the least common multiple of their periods,
-/// found among the first thousand multiples of the longest, to a part in
-/// 10^5). `Err` says why there is none: nothing moves, a motion that stops,
-/// or periods with no common multiple in reach (say 1 s and pi s).
-pub fn period(file: &super::types::SceneFile) -> Result<f64, String> {
+/// A loop is one that closes within this many turns of the scene's
+/// slowest motion: past it, the motions line up only after a time that
+/// no one asking for a loop means (1 s and pi s: 113 pi s).
+pub const LOOP_TURNS: u32 = 8;
+
+/// Why a scene has no loop to render.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NoLoop {
+    /// Nothing moves.
+    Still,
+    /// A motion that does not come back (what it is).
+    Stops(String),
+    /// Periods that do not line up within `LOOP_TURNS` turns of the
+    /// longest: each (what, seconds), and when they do line up, if they
+    /// do within 1000 turns.
+    Long {
+        periods: Vec<(String, f64)>,
+        common: Option<f64>,
+    },
+}
+
+impl NoLoop {
+    /// The reason in words, with the frames a loop would take at `fps`.
+    pub fn describe(&self, fps: f64) -> String {
+        match self {
+            NoLoop::Still => "nothing in the scene moves, so it has no period".into(),
+            NoLoop::Stops(why) => why.clone(),
+            NoLoop::Long { periods, common } => {
+                let list: Vec<String> = periods
+                    .iter()
+                    .map(|(what, p)| format!("{what} every {p:.4} s"))
+                    .collect();
+                let when = match common {
+                    Some(c) => format!(
+                        "they line up only after {c:.3} s, {} frames at {fps} fps",
+                        (c * fps).round()
+                    ),
+                    None => "they do not line up within 1000 turns of the longest".into(),
+                };
+                format!(
+                    "its motions do not line up within {LOOP_TURNS} turns of the slowest ({}): {when}",
+                    list.join(", ")
+                )
+            }
+        }
+    }
+}
+
+/// The scene's period: the shortest time after which its camera, every
+/// light, every moving value of its tree and materials are where they were
+/// (the least common multiple of their periods, to a part in 10^5), where
+/// that is within `LOOP_TURNS` turns of the longest. `Err` says why there
+/// is none.
+pub fn period(file: &SceneFile) -> Result<f64, NoLoop> {
     let mut all = vec![("the camera".to_string(), camera_repeats(&file.camera))];
     for (i, light) in file.lights.iter().enumerate() {
-        let (Light::Point { position: m, .. } | Light::Directional { direction: m, .. }) = light;
         let what = format!("light {i}");
-        all.push((what.clone(), motion_repeats(m, &what)));
+        all.push((what.clone(), light_motion(light).repeats(&what)));
     }
-    let mut periods = Vec::new();
-    for (what, r) in &all {
+    let mut shapes = Vec::new();
+    file.root.walk(&mut |n| {
+        for a in node_anims(n) {
+            if a.moves() {
+                let what = format!("a {}", n.name());
+                shapes.push((what.clone(), a.repeats(&what)));
+            }
+        }
+    });
+    all.extend(shapes);
+    for (name, m) in &file.materials {
+        let what = format!("material `{}`", super::source::shown(name));
+        for a in [AnimRef::Vector(&m.color), AnimRef::Number(&m.emission)] {
+            all.push((what.clone(), a.repeats(&what)));
+        }
+    }
+    let mut periods: Vec<(String, f64)> = Vec::new();
+    for (what, r) in all {
         match r {
             Repeats::Still => {}
-            Repeats::Every(p) => periods.push((what.as_str(), *p)),
-            Repeats::Never(why) => return Err(why.clone()),
+            Repeats::Every(p) => {
+                if !periods.iter().any(|(_, q)| (q - p).abs() <= 1e-9 * p) {
+                    periods.push((what, p));
+                }
+            }
+            Repeats::Never(why) => return Err(NoLoop::Stops(why)),
         }
     }
-    let Some(&(_, longest)) = periods.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else {
-        return Err("nothing in the scene moves, so it has no period".into());
+    let Some(longest) = periods.iter().map(|p| p.1).max_by(f64::total_cmp) else {
+        return Err(NoLoop::Still);
     };
-    for k in 1..=1000u32 {
-        let t = longest * f64::from(k);
-        let fits = periods.iter().all(|&(_, p)| {
+    let common = (1..=1000u32).map(|k| longest * f64::from(k)).find(|t| {
+        periods.iter().all(|(_, p)| {
             let n = t / p;
             (n - n.round()).abs() <= 1e-4
-        });
-        if fits {
-            return Ok(t);
-        }
+        })
+    });
+    match common {
+        Some(t) if t <= longest * f64::from(LOOP_TURNS) * (1.0 + 1e-9) => Ok(t),
+        common => Err(NoLoop::Long { periods, common }),
     }
-    let list: Vec<String> = periods
-        .iter()
-        .map(|(what, p)| format!("{what} every {p:.4} s"))
-        .collect();
-    Err(format!(
-        "its motions have no common period within 1000 turns of the longest ({})",
-        list.join(", ")
-    ))
 }
 
 #[cfg(test)]
@@ -307,17 +717,19 @@ mod tests {
 
     #[test]
     fn swing_and_keyframes() {
-        let swing = Motion::Swing {
+        let swing = Anim::Moving(Motion::Swing {
             centre: [0.0, 10.0, 0.0],
             amplitude: [5.0, 0.0, 0.0],
             rate: 5.0,
-        };
+            phase: 0.0,
+        });
         assert_eq!(position(&swing, 0.0), DVec3::new(0.0, 10.0, 0.0));
         assert!((position(&swing, 1.0).x - 5.0 * 5.0f64.sin()).abs() < 1e-5);
-        let keys = Motion::Keyframes {
+        let keys = Anim::Moving(Motion::Keyframes {
             keys: vec![(0.0, [0.0; 3]), (2.0, [2.0, 0.0, 0.0])],
             looped: false,
-        };
+            interpolation: Interpolation::Linear,
+        });
         assert_eq!(position(&keys, 1.0), DVec3::new(1.0, 0.0, 0.0));
         assert_eq!(position(&keys, 5.0), DVec3::new(2.0, 0.0, 0.0));
     }
@@ -356,12 +768,12 @@ mod tests {
     fn scenes_without_a_period_say_why() {
         let mut file = crate::Scene::seed().file;
         file.lights = vec![Light::Point {
-            position: Motion::Orbit {
+            position: Anim::Moving(Motion::Orbit {
                 centre: [0.0; 3],
                 radius: 1.0,
                 speed: 1.0,
                 phase: 0.0,
-            },
+            }),
             color: [1.0; 3],
             intensity: 1.0,
         }];
@@ -374,32 +786,38 @@ mod tests {
         };
         assert!((period(&file).unwrap() - std::f64::consts::TAU).abs() < 1e-9);
         file.lights[0] = Light::Point {
-            position: Motion::Keyframes {
+            position: Anim::Moving(Motion::Keyframes {
                 keys: vec![(0.0, [0.0; 3]), (3.0, [1.0; 3])],
                 looped: true,
-            },
+                interpolation: Interpolation::Linear,
+            }),
             color: [1.0; 3],
             intensity: 1.0,
         };
         assert_eq!(period(&file).unwrap(), 3.0);
         file.camera = crate::Scene::seed().file.camera;
-        let err = period(&file).unwrap_err();
-        assert!(err.contains("no common period"), "{err}");
+        // 4 pi s and 3 s do not line up.
+        let err = period(&file).unwrap_err().describe(30.0);
+        assert!(err.contains("do not line up within 8 turns"), "{err}");
         file.lights[0] = Light::Point {
-            position: Motion::Keyframes {
+            position: Anim::Moving(Motion::Keyframes {
                 keys: vec![(0.0, [0.0; 3]), (3.0, [1.0; 3])],
                 looped: false,
-            },
+                interpolation: Interpolation::Linear,
+            }),
             color: [1.0; 3],
             intensity: 1.0,
         };
-        assert!(period(&file).unwrap_err().contains("light 0 stops"));
+        assert!(period(&file)
+            .unwrap_err()
+            .describe(30.0)
+            .contains("light 0 stops"));
         file.lights.clear();
         file.camera = Camera::LookAt {
             eye: [0.0, 0.0, 5.0],
             target: [0.0; 3],
             fov: 60.0,
         };
-        assert!(period(&file).unwrap_err().contains("nothing"));
+        assert_eq!(period(&file).unwrap_err(), NoLoop::Still);
     }
 }

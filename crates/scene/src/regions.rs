@@ -108,7 +108,7 @@ fn collect(
         }
         Node::SmoothUnion { radius, of } => {
             for n in of {
-                collect(n, at, grow + at.world(*radius), glows, glowing, out)?;
+                collect(n, at, grow + at.world(radius.value()), glows, glowing, out)?;
             }
         }
         // Both stay within their amount of their child's surface.
@@ -120,7 +120,7 @@ fn collect(
         Node::Color { of, .. } => collect(of, at, grow, false, glowing, out)?,
         Node::Translate { by, of } => collect(
             of,
-            at.then(Mat3::IDENTITY, Vec3::from(*by)),
+            at.then(Mat3::IDENTITY, Vec3::from(by.value())),
             grow,
             glows,
             glowing,
@@ -128,11 +128,11 @@ fn collect(
         )?,
         Node::Rotate { axis, degrees, of } => {
             let axis = Vec3::from(*axis).try_normalize()?;
-            let r = Mat3::from_axis_angle(axis, degrees.to_radians());
+            let r = Mat3::from_axis_angle(axis, degrees.value().to_radians());
             collect(of, at.then(r, Vec3::ZERO), grow, glows, glowing, out)?
         }
         Node::Scale { factor, of } => {
-            let f = Mat3::from_diagonal(Vec3::splat(*factor));
+            let f = Mat3::from_diagonal(Vec3::splat(factor.value()));
             collect(of, at.then(f, Vec3::ZERO), grow, glows, glowing, out)?
         }
         Node::Plane { normal, offset } => {

@@ -73,7 +73,7 @@ impl DebugView {
 
 fn default_lights() -> Vec<Light> {
     vec![Light::Point {
-        position: Motion::Static([5.0, 10.0, 5.0]),
+        position: Anim::Fixed([5.0, 10.0, 5.0]),
         color: [1.0; 3],
         intensity: 1.0,
     }]
@@ -151,7 +151,7 @@ pub struct CameraKey {
 #[serde(deny_unknown_fields)]
 pub enum Light {
     Point {
-        position: Motion,
+        position: Anim<V3>,
         #[serde(default = "white")]
         color: V3,
         #[serde(default = "one")]
@@ -159,7 +159,7 @@ pub enum Light {
     },
     /// Light from infinitely far away, travelling along `direction`.
     Directional {
-        direction: Motion,
+        direction: Anim<V3>,
         #[serde(default = "white")]
         color: V3,
         #[serde(default = "one")]
@@ -167,32 +167,102 @@ pub enum Light {
     },
 }
 
-/// A point (or direction) as a function of time.
+/// A number or a vector that a scene gives as it is (`1.5`, `(0, 1, 0)`)
+/// or as a motion of one (`Swing(...)`, `Keyframes(...)`, ...): the one
+/// vocabulary of what moves, for lights and the tree's transforms alike.
+/// Where the shape of the code depends on it (a repetition's neighbours, a
+/// twist's reach) a value may not move (`validate` says where).
 #[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub enum Motion {
-    Static(V3),
-    /// Circles the Y axis through `centre` at `radius`.
+#[serde(untagged, bound(deserialize = "T: Deserialize<'de> + Default"))]
+pub enum Anim<T> {
+    Fixed(T),
+    Moving(Motion<T>),
+}
+
+impl<T: Copy> Anim<T> {
+    /// The value where it does not move, or its value at time 0 (what
+    /// needs only the tree's structure reads this; `SceneFile::at` gives
+    /// the tree at a frame's time).
+    pub fn value(&self) -> T
+    where
+        T: super::motion::Moves,
+    {
+        super::motion::at(self, 0.0)
+    }
+
+    /// Whether it changes with time.
+    pub fn moves(&self) -> bool {
+        match self {
+            Anim::Fixed(_) | Anim::Moving(Motion::Static(_)) => false,
+            Anim::Moving(_) => true,
+        }
+    }
+}
+
+impl<T> From<T> for Anim<T> {
+    fn from(v: T) -> Self {
+        Anim::Fixed(v)
+    }
+}
+
+/// A value as a function of time (seconds).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(
+    deny_unknown_fields,
+    bound(deserialize = "T: Deserialize<'de> + Default")
+)]
+pub enum Motion<T> {
+    /// Where it does not move (a light's position may be written so).
+    Static(T),
+    /// A point circling the Y axis through `centre` at `radius`, `speed`
+    /// radians per second, starting `phase` radians round (0 on +Z). Only
+    /// points orbit.
     Orbit {
         centre: V3,
         radius: f32,
-        /// Radians per second.
         speed: f32,
         #[serde(default)]
         phase: f32,
     },
-    /// `centre + amplitude * sin(rate * t)` (the seed's light).
+    /// `centre + amplitude * sin(rate * t + phase)`: a pendulum's angle, the
+    /// seed's light; a period of 2 pi / rate seconds.
     Swing {
-        centre: V3,
-        amplitude: V3,
+        centre: T,
+        amplitude: T,
         rate: f32,
+        #[serde(default)]
+        phase: f32,
     },
-    /// Linear between keys.
+    /// Through `(time, value)` keys with increasing times: held at the
+    /// first before it and at the last after it or, `looped`, repeated
+    /// every (last - first) seconds (the last key should then equal the
+    /// first, or the value jumps back; the load notes a jump).
     Keyframes {
-        keys: Vec<(f32, V3)>,
+        keys: Vec<(f32, T)>,
         #[serde(default)]
         looped: bool,
+        #[serde(default)]
+        interpolation: Interpolation,
     },
+    /// `from + rate * t`: a steady spin (`degrees: Drift(rate: 90)`, a
+    /// quarter turn a second) or a drift. It never comes back, so a scene
+    /// with one has no loop.
+    Drift {
+        #[serde(default)]
+        from: T,
+        rate: T,
+    },
+}
+
+/// How keyframes go from one key to the next.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+pub enum Interpolation {
+    /// Straight, at a steady rate, turning at each key.
+    #[default]
+    Linear,
+    /// A Catmull-Rom curve through the keys (as the camera's path): no
+    /// corner at a key, and it may overshoot a key a little between them.
+    Smooth,
 }
 
 // ---------------------------------------------------------------- materials
@@ -252,8 +322,8 @@ where
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Material {
-    #[serde(default = "white")]
-    pub color: V3,
+    #[serde(default = "white_anim")]
+    pub color: Anim<V3>,
     /// Multipliers of the scene's lighting coefficients.
     #[serde(default = "one")]
     pub ambient: f32,
@@ -265,8 +335,8 @@ pub struct Material {
     #[serde(default)]
     pub shininess: Option<f32>,
     /// Light the surface gives off by itself, as a share of its colour.
-    #[serde(default)]
-    pub emission: f32,
+    #[serde(default = "zero_anim")]
+    pub emission: Anim<f32>,
     /// Share of a reflected ray's colour (with the Reflections effect).
     #[serde(default)]
     pub reflectivity: f32,
@@ -282,12 +352,12 @@ impl Material {
     /// (what a `Color` node stands for).
     pub fn of_color(color: V3) -> Self {
         Material {
-            color,
+            color: Anim::Fixed(color),
             ambient: 1.0,
             diffuse: 1.0,
             specular: 1.0,
             shininess: None,
-            emission: 0.0,
+            emission: Anim::Fixed(0.0),
             reflectivity: 0.0,
             glow: false,
             texture: None,
@@ -389,6 +459,13 @@ pub enum Effect {
     AntiAliasing {
         samples: u32,
     },
+    /// What moves smeared over the time the shutter is open: `samples`
+    /// sharp frames (every pass) at the middles of equal parts of the
+    /// `shutter` seconds centred on the frame's time, averaged.
+    MotionBlur {
+        shutter: f32,
+        samples: u32,
+    },
 }
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
@@ -420,6 +497,7 @@ pub enum EffectKind {
     Fog,
     AmbientOcclusion,
     AntiAliasing,
+    MotionBlur,
 }
 
 impl EffectKind {
@@ -433,6 +511,7 @@ impl EffectKind {
             EffectKind::Fog => "Fog",
             EffectKind::AmbientOcclusion => "AmbientOcclusion",
             EffectKind::AntiAliasing => "AntiAliasing",
+            EffectKind::MotionBlur => "MotionBlur",
         }
     }
 }
@@ -447,6 +526,7 @@ impl Effect {
             Effect::Fog { .. } => EffectKind::Fog,
             Effect::AmbientOcclusion { .. } => EffectKind::AmbientOcclusion,
             Effect::AntiAliasing { .. } => EffectKind::AntiAliasing,
+            Effect::MotionBlur { .. } => EffectKind::MotionBlur,
         }
     }
 }
@@ -711,15 +791,15 @@ pub enum Node {
     /// The first minus all the others.
     Subtraction(Vec<Node>),
     SmoothUnion {
-        radius: f32,
+        radius: Anim<f32>,
         of: Vec<Node>,
     },
     SmoothIntersection {
-        radius: f32,
+        radius: Anim<f32>,
         of: Vec<Node>,
     },
     SmoothSubtraction {
-        radius: f32,
+        radius: Anim<f32>,
         of: Vec<Node>,
     },
     /// Grows the shape by `radius`, rounding its edges.
@@ -734,30 +814,30 @@ pub enum Node {
     },
     /// `(1 - amount) * a + amount * b`, shapes and materials alike.
     Blend {
-        amount: f32,
+        amount: Anim<f32>,
         a: Box<Node>,
         b: Box<Node>,
     },
 
     // Transforms.
     Translate {
-        by: V3,
+        by: Anim<V3>,
         of: Box<Node>,
     },
     Rotate {
         axis: V3,
-        degrees: f32,
+        degrees: Anim<f32>,
         of: Box<Node>,
     },
     Scale {
-        factor: f32,
+        factor: Anim<f32>,
         of: Box<Node>,
     },
     /// A scale by a factor on each axis. A bound: the child's distance
     /// times the smallest factor (the most the stretch can bring a point
     /// nearer), exact only where the factors are equal.
     Stretch {
-        by: V3,
+        by: Anim<V3>,
         of: Box<Node>,
     },
 
@@ -767,7 +847,7 @@ pub enum Node {
     /// `rate` × y degrees, right-handed as `Rotate`. Needs a child with
     /// bounds (its reach from the axis sets the bound).
     Twist {
-        rate: f32,
+        rate: Anim<f32>,
         of: Box<Node>,
     },
     /// The child bent in the XY plane: the slice at x turned by `rate` × x
@@ -775,7 +855,7 @@ pub enum Node {
     /// towards +Y at both ends for a positive rate. Needs a child with
     /// bounds, as `Twist`.
     Bend {
-        rate: f32,
+        rate: Anim<f32>,
         of: Box<Node>,
     },
     /// The child's surface moved out and in by up to `amount`, by a smooth
@@ -990,6 +1070,12 @@ fn five() -> u32 {
 }
 fn white() -> V3 {
     [1.0; 3]
+}
+fn white_anim() -> Anim<V3> {
+    Anim::Fixed(white())
+}
+fn zero_anim() -> Anim<f32> {
+    Anim::Fixed(0.0)
 }
 fn pink() -> V3 {
     [1.0, 0.6, 0.8]

@@ -36,6 +36,15 @@ pub fn include_name(file: usize) -> String {
     format!("user/{file}.glsl")
 }
 
+/// The scene's time in seconds, as a user file reads it (Shadertoy's
+/// name), and what it becomes in marcher's code: a function of the
+/// uniform block's time, which a file can read and not write.
+pub const TIME: &str = "iTime";
+const TIME_CALL: &str = "marcher_time()";
+
+/// The definition of `TIME_CALL` in the scene's shaders.
+pub const TIME_FN: &str = "float marcher_time() {\n    return P.time;\n}\n";
+
 /// Types, statements and qualifiers a function body may use.
 const KEYWORDS: &[&str] = &[
     "const", "bool", "int", "uint", "float", "double", "void", "vec2", "vec3", "vec4", "bvec2",
@@ -386,6 +395,13 @@ pub fn confine(text: &str, file: usize) -> Result<Confined, SourceError> {
     let mut last = 0;
     for (k, t) in tokens.iter().enumerate() {
         let after_dot = k > 0 && tokens[k - 1].text == ".";
+        if t.kind == Kind::Word && !after_dot && t.text == TIME {
+            // The scene's time, read only (a call: nothing can assign it).
+            out.push_str(&text[last..t.at]);
+            out.push_str(TIME_CALL);
+            last = t.at + t.text.len();
+            continue;
+        }
         let rename = t.kind == Kind::Word
             && !after_dot
             && !keywords.contains(t.text)
@@ -779,6 +795,7 @@ fn matching(text: &str, tokens: &[Token<'_>], open: usize) -> Result<usize, Sour
 pub fn check(original: &str, confined: &Confined, file: usize) -> Result<(), SourceError> {
     let main = format!(
         "#version 460\nlayout(local_size_x = 1) in;\n#include \"inc/sdf.glsl\"\n\
+         float marcher_time() {{ return 0.0; }}\n\
          #include \"{}\"\nlayout(std430, binding = 0) buffer Out {{ float marcher_out[]; }};\n\
          void main() {{ marcher_out[0] = {}(vec3(gl_GlobalInvocationID)); }}\n",
         include_name(file),
@@ -901,7 +918,9 @@ fn find_word(line: &str, word: &str) -> Option<usize> {
 
 /// A message with marcher's private names turned back into the user's.
 pub fn unrename(message: &str, file: usize) -> String {
-    message.replace(&private_name(file, ""), "")
+    message
+        .replace(&private_name(file, ""), "")
+        .replace(TIME_CALL, TIME)
 }
 
 #[cfg(test)]

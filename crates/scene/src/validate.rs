@@ -30,6 +30,10 @@ struct Checker<'a> {
     /// The product of the scales around the node being checked (in a
     /// definition, of those inside it; `lower` checks them in place).
     scale: f64,
+    /// The nearest node around the one being checked whose code is made
+    /// from its child's bounds once (a repetition, a twist, a bend): below
+    /// it nothing may move.
+    frozen: Option<&'static str>,
 }
 
 type Check = Result<(), String>;
@@ -225,6 +229,29 @@ impl Checker<'_> {
         if repeats {
             self.repetitions = outer.map(|n| n + 1);
         }
+        if let Some(around) = self.frozen {
+            let moves = crate::motion::node_moves(node)
+                || matches!(node, Node::Ref(r) if self.ref_moves(r, 0));
+            if moves {
+                return Err(self.error_at(
+                    line,
+                    col,
+                    format!(
+                        "{name}: nothing may move inside a {around} (its code is made from the \
+                         bounds of what it holds, once): move the {around} itself, or put the \
+                         moving shape beside it"
+                    ),
+                ));
+            }
+        }
+        let outer_frozen = self.frozen;
+        if let Node::Repeat { .. }
+        | Node::RepeatBounded { .. }
+        | Node::Twist { .. }
+        | Node::Bend { .. } = node
+        {
+            self.frozen = Some(name);
+        }
         let outer_scale = self.scale;
         self.scale = composed_scale(outer_scale, node)
             .map_err(|message| self.error_at(line, col, format!("{name}: {message}")))?;
@@ -233,7 +260,21 @@ impl Checker<'_> {
         }
         self.repetitions = outer;
         self.scale = outer_scale;
+        self.frozen = outer_frozen;
         Ok(())
+    }
+
+    /// Whether the definition `name` (or one it refers to) holds a moving
+    /// value; `depth` stops a cycle, which `cycles` reports.
+    fn ref_moves(&self, name: &str, depth: usize) -> bool {
+        let Some(tree) = self.def_trees.get(name) else {
+            return false;
+        };
+        depth < MAX_DEPTH
+            && tree.any(&mut |n| match n {
+                Node::Ref(r) => self.ref_moves(r, depth + 1),
+                n => crate::motion::node_moves(n),
+            })
     }
 
     /// A node that reads the cell of the repetition around it (or a
@@ -398,29 +439,29 @@ impl Checker<'_> {
             Node::Intersection(v) => count("Intersection", v, 1),
             Node::Subtraction(v) => count("Subtraction", v, 2),
             Node::SmoothUnion { radius, of } | Node::SmoothIntersection { radius, of } => {
-                positive("radius", *radius)?;
+                over_time("radius", radius, positive)?;
                 count("it", of, 1)
             }
             Node::SmoothSubtraction { radius, of } => {
-                positive("radius", *radius)?;
+                over_time("radius", radius, positive)?;
                 count("it", of, 2)
             }
             Node::Round { radius, .. } => non_negative("radius", *radius),
             Node::Onion { thickness, .. } => positive("thickness", *thickness),
-            Node::Blend { amount, .. } => {
-                if amount.is_finite() && (0.0..=1.0).contains(amount) {
+            Node::Blend { amount, .. } => over_time("amount", amount, |field, amount| {
+                if amount.is_finite() && (0.0..=1.0).contains(&amount) {
                     Ok(())
                 } else {
-                    Err(format!("amount must be from 0 to 1, not {amount}"))
+                    Err(format!("{field} must be from 0 to 1, not {amount}"))
                 }
-            }
-            Node::Translate { by, .. } => finite("by", by),
+            }),
+            Node::Translate { by, .. } => anim3("by", by, true, None),
             Node::Rotate { axis, degrees, .. } => {
                 nonzero3("axis", *axis)?;
-                finite("degrees", &[*degrees])
+                anim("degrees", degrees)
             }
-            Node::Scale { factor, .. } => positive("factor", *factor),
-            Node::Stretch { by, .. } => positive3("by", *by),
+            Node::Scale { factor, .. } => over_time("factor", factor, positive),
+            Node::Stretch { by, .. } => anim3("by", by, false, Some(positive3)),
             Node::Repeat { period, .. } => {
                 for v in period {
                     non_negative("period", *v)?;
@@ -438,7 +479,7 @@ impl Checker<'_> {
             }
             Node::Elongate { by, .. } => non_negative3("by", *by),
             Node::Twist { rate, of } | Node::Bend { rate, of } => {
-                finite("rate", &[*rate])?;
+                over_time("rate", rate, |f, v| finite(f, &[v]))?;
                 // (Through a reference, checked once it is expanded.)
                 if contains_ref(of) {
                     Ok(())
@@ -580,6 +621,7 @@ pub fn validate(
         notes: Vec::new(),
         repetitions: None,
         scale: 1.0,
+        frozen: None,
     };
     let mut defs: Vec<(&String, &Node)> = scene.defs.iter().collect();
     defs.sort_by_key(|(name, _)| def_position(source, name));
@@ -610,6 +652,44 @@ pub fn validate(
         }
     })?;
     Ok(checker.notes)
+}
+
+/// The loaded tree's moving values fit their uniform slots, and a scene
+/// whose tree moves has every marching-frame offset in the uniform block
+/// (past `MAX_ANCHORS` they are written into the code, at one time).
+pub fn moving_tree(scene: &SceneFile, source: &str, file: &Path) -> Result<(), SceneError> {
+    let mut slots = 0;
+    scene
+        .root
+        .walk(&mut |n| slots += crate::motion::slot_count(n));
+    let at = |message: String| {
+        let i = super::parse::find_field(source, "root").unwrap_or(0);
+        let (line, col) = super::source::line_col(source.as_bytes(), i);
+        SceneError {
+            file: file.to_path_buf(),
+            line,
+            col,
+            message,
+        }
+    };
+    if slots > MAX_MOTION_SLOTS {
+        return Err(at(format!(
+            "the tree's moving values take {slots} uniform slots, more than the \
+             {MAX_MOTION_SLOTS} there are (a translation, scale or radius takes one, a rotation \
+             three; each copy of a definition its own)"
+        )));
+    }
+    if slots > 0 {
+        let anchors = super::frame::Frame::of(&scene.root).anchors.len();
+        if anchors > MAX_ANCHORS {
+            return Err(at(format!(
+                "a tree that moves may hold at most {MAX_ANCHORS} shapes, materials and \
+                 repetitions that leave the marching frame (this one holds {anchors}): \
+                 group shapes under fewer nodes, or keep the tree still"
+            )));
+        }
+    }
+    Ok(())
 }
 
 /// Where the definition of `name` is written (its quoted name after
@@ -702,9 +782,13 @@ pub(crate) fn composed_scale(outer: f64, node: &Node) -> Result<f64, String> {
     let Node::Scale { factor, .. } = node else {
         return Ok(outer);
     };
-    let scale = outer * f64::from(*factor);
+    // A moving factor at its least and its most (`fields` has refused one
+    // without either); what goes on is the one further from 1.
+    let (lo, hi) = crate::motion::range(factor).unwrap_or((1.0, 1.0));
+    let (lo, hi) = (outer * f64::from(lo), outer * f64::from(hi));
+    let scale = if hi.ln().abs() >= lo.ln().abs() { hi } else { lo };
     let most = f64::from(MAX_COMPOSED_SCALE);
-    if scale > most || scale < 1.0 / most {
+    if hi > most || lo < 1.0 / most {
         return Err(format!(
             "with the scales around it, its shape is scaled by {scale:.1e}; scales together \
              must stay between {:.0e} and {most:.0e} (float32's range: beyond, distances \
@@ -725,13 +809,16 @@ pub(crate) fn turn(node: &Node) -> Check {
     let (Node::Twist { rate, .. } | Node::Bend { rate, .. }) = node else {
         return Ok(());
     };
-    let Some((reach, l)) = super::lipschitz::turn(node) else {
+    // A moving rate at its steepest (`fields` has refused one without end).
+    let (lo, hi) = crate::motion::range(rate).unwrap_or((0.0, 0.0));
+    let steepest = if hi.abs() >= lo.abs() { hi } else { lo };
+    let Some((reach, l)) = super::lipschitz::turn_at(node, steepest) else {
         return Err(UNBOUNDED_TURN.into());
     };
     stretch(
         &format!(
             "a rate of {} degrees a unit over a shape reaching {} from the axis",
-            number(*rate),
+            number(steepest),
             number(reach)
         ),
         l,
@@ -786,12 +873,12 @@ fn note(node: &Node) -> Option<String> {
 }
 
 fn material(m: &Material) -> Check {
-    colour("color", &m.color)?;
+    anim3("color", &m.color, false, Some(|f: &str, c: V3| colour(f, &c)))?;
+    over_time("emission", &m.emission, coefficient)?;
     for (f, v) in [
         ("ambient", m.ambient),
         ("diffuse", m.diffuse),
         ("specular", m.specular),
-        ("emission", m.emission),
     ] {
         coefficient(f, v)?;
     }
@@ -859,6 +946,17 @@ fn effects(list: &[Effect]) -> Check {
                 .and_then(|_| positive("distance", *distance))
                 .and_then(|_| non_negative("strength", *strength)),
             Effect::AntiAliasing { samples } => at_most("samples", *samples, 1, MAX_AA_SAMPLES),
+            Effect::MotionBlur { shutter, samples } => {
+                at_most("samples", *samples, 1, MAX_BLUR_SAMPLES)
+                    .and_then(|_| positive("shutter", *shutter))
+                    .and_then(|_| {
+                        if *shutter > 10.0 {
+                            Err(format!("shutter {shutter} s is more than 10 s"))
+                        } else {
+                            Ok(())
+                        }
+                    })
+            }
         };
         r.map_err(|m| format!("effect {name}: {m}"))?;
     }
@@ -958,39 +1056,104 @@ fn camera(c: &Camera) -> Check {
     }
 }
 
-fn motion(m: &Motion) -> Check {
+/// A motion in itself: finite numbers, keys in order; an orbit only where
+/// a point moves (`point`).
+fn motion<T: crate::motion::Moves>(field: &str, m: &Motion<T>, point: bool) -> Check {
+    let fin = |what: &str, v: T| {
+        let d = v.to_d();
+        if d.is_finite() {
+            Ok(())
+        } else {
+            Err(format!("{field}: {what} must be finite"))
+        }
+    };
     match m {
-        Motion::Static(v) => finite("position", v),
+        Motion::Static(v) => fin("the value", *v),
         Motion::Orbit {
             centre,
             radius,
             speed,
             phase,
         } => {
-            finite("centre", centre)?;
-            finite("radius, speed and phase", &[*radius, *speed, *phase])
+            if !point {
+                return Err(format!(
+                    "{field}: an Orbit moves a point (a translation, a light); a number, a \
+                     colour or a stretch moves by Swing, Keyframes or Drift"
+                ));
+            }
+            finite(&format!("{field}: the orbit's centre"), centre)?;
+            finite(
+                &format!("{field}: the orbit's radius, speed and phase"),
+                &[*radius, *speed, *phase],
+            )
         }
         Motion::Swing {
             centre,
             amplitude,
             rate,
+            phase,
         } => {
-            finite("centre", centre)?;
-            finite("amplitude", amplitude)?;
-            finite("rate", &[*rate])
+            fin("the swing's centre", *centre)?;
+            fin("the swing's amplitude", *amplitude)?;
+            finite(&format!("{field}: the swing's rate and phase"), &[*rate, *phase])
         }
         Motion::Keyframes { keys, .. } => {
             if keys.is_empty() {
-                return Err("keyframes need at least one key".into());
+                return Err(format!("{field}: keyframes need at least one key"));
             }
             if keys.windows(2).any(|w| w[1].0 <= w[0].0) {
-                return Err("key times must increase".into());
+                return Err(format!("{field}: key times must increase"));
             }
             keys.iter().try_for_each(|(t, v)| {
-                finite("time", &[*t])?;
-                finite("value", v)
+                finite(&format!("{field}: a key's time"), &[*t])?;
+                fin("a key's value", *v)
             })
         }
+        Motion::Drift { from, rate } => {
+            fin("the drift's start", *from)?;
+            fin("the drift's rate", *rate)
+        }
+    }
+}
+
+/// A number that may move and takes any finite value.
+fn anim(field: &str, a: &Anim<f32>) -> Check {
+    match a {
+        Anim::Fixed(v) => finite(field, &[*v]),
+        Anim::Moving(m) => motion(field, m, false),
+    }
+}
+
+/// A number that may move, `check` holding at the least and the most it
+/// takes (so at every time); one that drifts without end is refused
+/// where a check bounds it.
+fn over_time(field: &str, a: &Anim<f32>, check: impl Fn(&str, f32) -> Check) -> Check {
+    anim(field, a)?;
+    match crate::motion::range(a) {
+        Some((lo, hi)) => check(field, lo).and_then(|_| check(field, hi)),
+        None => Err(format!(
+            "{field} drifts without end, past the values it may take; a Swing or looped \
+             Keyframes keep it within them"
+        )),
+    }
+}
+
+/// A vector that may move: finite, an orbit only where it is a point, and
+/// `check` (where given) at its least and most on each axis.
+fn anim3(field: &str, a: &Anim<V3>, point: bool, check: Option<fn(&str, V3) -> Check>) -> Check {
+    match a {
+        Anim::Fixed(v) => finite(field, v)?,
+        Anim::Moving(m) => motion(field, m, point)?,
+    }
+    let Some(check) = check else {
+        return Ok(());
+    };
+    match crate::motion::range3(a) {
+        Some((lo, hi)) => check(field, lo).and_then(|_| check(field, hi)),
+        None => Err(format!(
+            "{field} drifts without end, past the values it may take; a Swing or looped \
+             Keyframes keep it within them"
+        )),
     }
 }
 
@@ -1001,7 +1164,7 @@ fn light(l: &Light) -> Check {
             color,
             intensity,
         } => {
-            motion(position)?;
+            anim3("position", position, true, None)?;
             light_colour("a light", color, *intensity)
         }
         Light::Directional {
@@ -1009,8 +1172,8 @@ fn light(l: &Light) -> Check {
             color,
             intensity,
         } => {
-            motion(direction)?;
-            if let Motion::Static(d) = direction {
+            anim3("direction", direction, true, None)?;
+            if let Anim::Fixed(d) | Anim::Moving(Motion::Static(d)) = direction {
                 nonzero3("direction", *d)?;
             }
             light_colour("a light", color, *intensity)

@@ -37,8 +37,12 @@ pub const DEFAULT_WORKGROUP: [u32; 2] = [8, 8];
 pub struct CompiledScene {
     /// The passes, in dispatch order, compiled for the scene.
     pub passes: Vec<PassShader>,
-    /// Anti-aliasing samples per pixel: each runs every pass once.
+    /// Samples per pixel (anti-aliasing's at each of motion blur's times):
+    /// each runs every pass once.
     pub samples: u32,
+    /// Motion blur's times per frame (1 without it): the samples are in as
+    /// many runs, each with its own uniform block.
+    pub times: u32,
     /// Whether the shaders count distance evaluations per pixel and write
     /// each pixel's depth (compiled in only then, so that measuring costs
     /// nothing otherwise).
@@ -85,6 +89,7 @@ impl CompiledScene {
         Ok(Self {
             passes: passes::compile(scene, instrumented)?,
             samples: scene.samples(),
+            times: scene.shutter_times(0.0).len() as u32,
             instrumented,
             sorting: passes::sorting(scene),
             key: CodeKey::of(scene, instrumented),

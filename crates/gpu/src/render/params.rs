@@ -27,6 +27,11 @@ pub trait FromScene: Sized {
     fn from_view(scene: &Scene, t: f32, view: &View) -> Self;
     /// The block with the frame's origin at `anchor` in the world.
     fn anchored(scene: &Scene, t: f32, view: &View, anchor: DVec3) -> Self;
+    /// The blocks of a frame at `t`, one for each of its times
+    /// (`Scene::shutter_times`: one without motion blur), each with the
+    /// camera, lights and shapes where they are then; `view` in place of
+    /// the scene's camera (the viewer's, which does not move in a frame).
+    fn shutter(scene: &Scene, t: f32, view: Option<&View>) -> Vec<Self>;
 }
 
 impl FromScene for Params {
@@ -38,8 +43,27 @@ impl FromScene for Params {
         Self::anchored(scene, t, view, frame::anchor(&scene.file, view.eye))
     }
 
+    fn shutter(scene: &Scene, t: f32, view: Option<&View>) -> Vec<Self> {
+        scene
+            .shutter_times(t)
+            .into_iter()
+            .map(|s| match view {
+                Some(v) => Self::from_view(scene, s, v),
+                None => Self::from_scene(scene, s),
+            })
+            .collect()
+    }
+
     fn anchored(scene: &Scene, t: f32, view: &View, anchor: DVec3) -> Self {
-        let f = &scene.file;
+        // The tree and materials where they are at `t`: bounds, regions and
+        // the marching frame's offsets are the host's at each frame's time.
+        let still;
+        let f = if motion::tree_moves(&scene.file) {
+            still = scene.file.at(t);
+            &still
+        } else {
+            &scene.file
+        };
         let mut p = Params {
             eye: (view.eye - anchor).as_vec3().to_array(),
             anchor: anchor.as_vec3().to_array(),
@@ -86,7 +110,9 @@ impl FromScene for Params {
                     p.ao_distance = *distance;
                     p.ao_strength = *strength;
                 }
-                Effect::Reflections { .. } | Effect::AntiAliasing { .. } => {}
+                Effect::Reflections { .. }
+                | Effect::AntiAliasing { .. }
+                | Effect::MotionBlur { .. } => {}
             }
         }
         for (slot, light) in p.lights.iter_mut().zip(&f.lights) {
@@ -116,8 +142,8 @@ impl FromScene for Params {
         }
         for (slot, m) in p.materials.iter_mut().zip(f.materials.values()) {
             let mut mp = MaterialParams {
-                color: m.color,
-                emission: m.emission,
+                color: motion::at(&m.color, t),
+                emission: motion::at(&m.emission, t),
                 reflectivity: m.reflectivity,
                 ambient: m.ambient,
                 diffuse: m.diffuse,
@@ -143,6 +169,13 @@ impl FromScene for Params {
                 None => {}
             }
             *slot = mp;
+        }
+        for (slot, v) in p
+            .motion
+            .iter_mut()
+            .zip(motion::slot_values(&scene.file.root, t))
+        {
+            *slot = v;
         }
         let frame = Frame::of(&f.root);
         for (slot, (_, a)) in p.anchors.iter_mut().zip(&frame.anchors) {

@@ -57,6 +57,10 @@ pub struct Renderer {
     sorting: Sorting,
     workgroup: [u32; 2],
     samples: u32,
+    /// Motion blur's times, each a run of `samples / times` samples with
+    /// its own uniform block, `params_stride` bytes apart in `params`.
+    times: u32,
+    params_stride: u64,
     instrumented: bool,
     /// Whether the compositing pass runs (and its buffers are read back).
     aov: bool,
@@ -95,13 +99,18 @@ impl Renderer {
             .iter()
             .map(|b| match b.kind() {
                 Kind::StorageImage => T::STORAGE_IMAGE,
-                Kind::Uniform => T::UNIFORM_BUFFER,
+                // One block for each of motion blur's times, picked by
+                // the offset the set is bound with.
+                Kind::Uniform => T::UNIFORM_BUFFER_DYNAMIC,
                 Kind::PerPixel { .. } | Kind::Tally | Kind::Tiles => T::STORAGE_BUFFER,
             })
             .collect();
         let set = DescriptorSet::new(device, "frame set", &types)?;
         let mut passes = Vec::new();
-        let sorting = if super::tiles::sorted_on(device.adapter.kind) {
+        // With motion blur each time's shapes are elsewhere, and a tile's
+        // kind is the host's for one time: every tile is marched (each
+        // ray still cut to its own time's bounds).
+        let sorting = if super::tiles::sorted_on(device.adapter.kind) && scene.times == 1 {
             scene.sorting
         } else {
             Sorting::default()
@@ -138,9 +147,17 @@ impl Renderer {
         }
 
         let image = Image::new(device, &ImageDesc::storage_2d("frame image", width, height))?;
+        let block = std::mem::size_of::<Params>() as u64;
+        let align = device
+            .adapter
+            .limits
+            .min_uniform_buffer_offset_alignment
+            .max(1);
+        let params_stride = block.div_ceil(align) * align;
+        let times = scene.times.max(1);
         let params = Buffer::new(
             device,
-            &BufferDesc::uniform("params", std::mem::size_of::<Params>() as u64),
+            &BufferDesc::uniform("params", params_stride * u64::from(times)),
         )?;
         let readback = Buffer::new(device, &BufferDesc::readback("readback", pixels * 4))?;
         let mut per_pixel = Vec::new();
@@ -168,7 +185,9 @@ impl Renderer {
                 }
                 Kind::Tally => tally = Some(storage(b, TALLY_BYTES, MemoryLocation::GpuToCpu)?),
                 Kind::StorageImage => set.bind_storage_image(b.index(), image.view),
-                Kind::Uniform => set.bind_buffer(b.index(), T::UNIFORM_BUFFER, params.raw),
+                Kind::Uniform => {
+                    set.bind_buffer_range(b.index(), T::UNIFORM_BUFFER_DYNAMIC, params.raw, block)
+                }
                 Kind::PerPixel { bytes } => {
                     // A buffer the frame's passes do not use still has to
                     // be bound: it gets one word. The instrumentation's are
@@ -201,6 +220,8 @@ impl Renderer {
             sorting,
             workgroup,
             samples: scene.samples,
+            times,
+            params_stride,
             instrumented: scene.instrumented,
             aov: scene.passes.iter().any(|p| p.name == "aov"),
             bound,
@@ -245,6 +266,17 @@ impl Renderer {
         target: Option<Target>,
         wait: Option<vk::Semaphore>,
     ) -> Result<f64> {
+        self.render_at(std::slice::from_ref(params), target, wait)
+    }
+
+    /// `render` with a block for each of motion blur's times
+    /// (`FromScene::shutter`); one block serves them all.
+    pub fn render_at(
+        &mut self,
+        params: &[Params],
+        target: Option<Target>,
+        wait: Option<vk::Semaphore>,
+    ) -> Result<f64> {
         let (image, view) = match target {
             Some(t) if t.extent != self.image.extent => anyhow::bail!(
                 "a {}x{} target for a {}x{} renderer",
@@ -273,15 +305,26 @@ impl Renderer {
         Ok(start.elapsed().as_secs_f64() * 1e3)
     }
 
-    fn write_params(&mut self, params: &Params) {
+    fn write_params(&mut self, all: &[Params]) {
         let vk::Extent2D { width, height } = self.image.extent;
-        let mut params = *params;
-        params.width = width;
-        params.height = height;
-        if params.image_width == 0 {
-            params = params.tile([0, 0], [width, height]);
+        let sized = |p: &Params| {
+            let mut p = *p;
+            p.width = width;
+            p.height = height;
+            if p.image_width == 0 {
+                p = p.tile([0, 0], [width, height]);
+            }
+            p
+        };
+        let params = sized(all.first().expect("a frame has a uniform block"));
+        let mut bytes = vec![0u8; (self.params_stride * u64::from(self.times)) as usize];
+        for time in 0..self.times as usize {
+            // One block for every time where one is given.
+            let p = sized(all.get(time).unwrap_or(&all[0]));
+            let at = time * self.params_stride as usize;
+            bytes[at..at + std::mem::size_of::<Params>()].copy_from_slice(p.as_bytes());
         }
-        self.params.write(params.as_bytes());
+        self.params.write(&bytes);
         // Host writes before the submission are visible to the frame.
         // (Unsorted, the list is every tile in order, written once.)
         if self.sorting.regions > 0 || self.tiles.tiles.is_empty() {
@@ -299,6 +342,12 @@ impl Renderer {
 
     /// Renders one frame and reads it back.
     pub fn frame(&mut self, params: &Params) -> Result<Frame> {
+        self.frame_at(std::slice::from_ref(params))
+    }
+
+    /// `frame` with a block for each of motion blur's times
+    /// (`FromScene::shutter`); one block serves them all.
+    pub fn frame_at(&mut self, params: &[Params]) -> Result<Frame> {
         let vk::Extent2D { width, height } = self.image.extent;
         if self.bound != self.image.view {
             self.set
@@ -496,12 +545,17 @@ impl Renderer {
             );
         }
         // Every pass's pipeline has the same set layout and push-constant
-        // range, so one bind serves them all.
-        if let Some(first) = self.passes.first() {
-            first.pipeline.bind_set(cmd, &self.set);
-        }
+        // range, so one bind serves them all (for each of motion blur's
+        // times, at its block).
+        let per_time = (self.samples / self.times).max(1);
         let mut stamp = 0;
         for sample in 0..self.samples {
+            if sample % per_time == 0 {
+                if let Some(first) = self.passes.first() {
+                    let offset = u64::from(sample / per_time) * self.params_stride;
+                    first.pipeline.bind_set_at(cmd, &self.set, &[offset as u32]);
+                }
+            }
             for pass in &self.passes {
                 self.record_pass(cmd, pass, sample, stamp);
                 stamp += 2;

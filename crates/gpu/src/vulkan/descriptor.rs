@@ -93,6 +93,28 @@ impl DescriptorSet {
         unsafe { self.device.raw.update_descriptor_sets(&[write], &[]) };
     }
 
+    /// Points `binding` at `range` bytes of a buffer from its start (a
+    /// dynamic uniform buffer's window, moved by each bind's offset).
+    pub fn bind_buffer_range(
+        &self,
+        binding: u32,
+        ty: vk::DescriptorType,
+        buffer: vk::Buffer,
+        range: u64,
+    ) {
+        let info = [vk::DescriptorBufferInfo::default()
+            .buffer(buffer)
+            .offset(0)
+            .range(range)];
+        let write = vk::WriteDescriptorSet::default()
+            .dst_set(self.raw)
+            .dst_binding(binding)
+            .descriptor_type(ty)
+            .buffer_info(&info);
+        // SAFETY: the set is not in use by a pending submission.
+        unsafe { self.device.raw.update_descriptor_sets(&[write], &[]) };
+    }
+
     /// Points `binding` at a whole buffer.
     pub fn bind_buffer(&self, binding: u32, ty: vk::DescriptorType, buffer: vk::Buffer) {
         let info = [vk::DescriptorBufferInfo::default()

@@ -103,6 +103,11 @@ impl ComputePipeline {
     /// compatible layout dispatched after it in `cmd`, so passes that share
     /// a set bind it once a frame.
     pub fn bind_set(&self, cmd: vk::CommandBuffer, set: &DescriptorSet) {
+        self.bind_set_at(cmd, set, &[]);
+    }
+
+    /// `bind_set` with the offsets of its dynamic buffers, in binding order.
+    pub fn bind_set_at(&self, cmd: vk::CommandBuffer, set: &DescriptorSet, offsets: &[u32]) {
         // SAFETY: cmd is recording; the set's bindings were written.
         unsafe {
             self.device.raw.cmd_bind_descriptor_sets(
@@ -111,7 +116,7 @@ impl ComputePipeline {
                 self.layout,
                 0,
                 &[set.raw],
-                &[],
+                offsets,
             );
         }
     }

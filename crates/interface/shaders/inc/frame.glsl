@@ -57,9 +57,11 @@ vec3 cameraRay(uvec2 pixel, uint sample_index) {
     // A tile's pixel where it is in the whole image, whose size the rays span.
     pixel += uvec2(P.origin_x, P.origin_y);
     uvec2 extent = uvec2(P.image_width, P.image_height);
-    vec2 jitter = sample_index == 0u
+    // (With motion blur, the samples at each time take the same spots.)
+    uint spot = sample_index % uint(AA_JITTER);
+    vec2 jitter = spot == 0u
         ? vec2(0.5)
-        : fract(vec2(0.5) + float(sample_index) * vec2(0.7548776662, 0.5698402910));
+        : fract(vec2(0.5) + float(spot) * vec2(0.7548776662, 0.5698402910));
     // [-1, 1] across the width, y up, square pixels.
     vec2 uv = (2.0 * (vec2(pixel) + jitter) - vec2(extent)) / float(extent.x);
     uv.y = -uv.y;
