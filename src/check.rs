@@ -244,7 +244,33 @@ impl Rng {
 /// The largest |d(p) - d(q)| / |p - q| over pairs of points `h` apart in
 /// a box of half-size `r` around `c`: an estimate (from below) of the
 /// distance's Lipschitz constant there.
-fn lipschitz(device: &Arc<Device>, scene: &Scene, c: [f32; 3], r: f32) -> Result<f32> {
+fn lipschitz(device: &Arc<Device>, scene: &Scene, c: [f32; 3], r: f32, t: f32) -> Result<f32> {
+    // A scene that moves at four times across its motion: the most of them.
+    let mut most = 0.0f32;
+    for time in sample_times(scene, t) {
+        most = most.max(lipschitz_at(device, scene, c, r, time)?);
+    }
+    Ok(most)
+}
+
+/// The times a check of a moving scene samples: `t`, and three more a
+/// quarter of its period apart (over two seconds where it has none); `t`
+/// alone for a still scene.
+pub fn sample_times(scene: &Scene, t: f32) -> Vec<f32> {
+    if !scene.moves() {
+        return vec![t];
+    }
+    let span = crate::scene::motion::period(&scene.file).unwrap_or(2.0);
+    (0..4).map(|k| t + (span * f64::from(k) / 4.0) as f32).collect()
+}
+
+fn lipschitz_at(
+    device: &Arc<Device>,
+    scene: &Scene,
+    c: [f32; 3],
+    r: f32,
+    t: f32,
+) -> Result<f32> {
     const PAIRS: usize = 8192;
     // Well above the float spacing there, or rounding reads as slope.
     let spacing = c.iter().map(|x| x.abs()).fold(r, f32::max) * f32::EPSILON;
@@ -264,7 +290,7 @@ fn lipschitz(device: &Arc<Device>, scene: &Scene, c: [f32; 3], r: f32) -> Result
         points.push([p[0] + h * u[0], p[1] + h * u[1], p[2] + h * u[2]]);
     }
     let mut probe = Probe::new(device, scene)?;
-    let d = probe.eval(&points)?;
+    let d = probe.at_time(t).eval(&points)?;
     let mut most = 0.0f32;
     for pair in d.chunks(2) {
         let (a, b) = (pair[0].distance, pair[1].distance);
@@ -308,7 +334,7 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
             lipschitz: 1.0,
         };
         alone.user_nodes = vec![file];
-        let est = lipschitz(device, &alone, [0.0; 3], 2.0)?;
+        let est = lipschitz(device, &alone, [0.0; 3], 2.0, cfg.time)?;
         let name = scene.user_files[file].written.display().to_string();
         out.push(if est > declared * 1.05 {
             Finding {
@@ -330,7 +356,13 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
         });
     }
     // The whole scene, where the camera looks.
-    let est = lipschitz(device, scene, centre.as_vec3().to_array(), target_distance)?;
+    let est = lipschitz(
+        device,
+        scene,
+        centre.as_vec3().to_array(),
+        target_distance,
+        cfg.time,
+    )?;
     out.push(Finding {
         check: "lipschitz",
         verdict: if est > 1.05 {

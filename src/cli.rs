@@ -617,6 +617,14 @@ impl RenderOpts {
                         why.describe(fps)
                     ))
                 })?;
+                for file in scene.time_readers() {
+                    eprintln!(
+                        "marcher: warning: `{}` reads iTime, whose period --loop cannot know: \
+                         the loop closes for the scene's motions ({period:.3} s), and the file's \
+                         own only if it repeats in that time",
+                        file.display()
+                    );
+                }
                 let n = (period * fps).round().max(1.0);
                 if n > f64::from(u32::MAX) {
                     return Err(bad_input(format!(

@@ -89,7 +89,7 @@ fn render_with(
     scene: &Scene,
     w: u32,
     h: u32,
-    change: impl FnOnce(&mut Params),
+    change: impl FnMut(&mut Params),
 ) -> Frame {
     common::render_with(device, scene, w, h, T, change)
 }
@@ -330,16 +330,16 @@ fn an_identity_wrapper_changes_no_picture() {
     type Wrap = fn(Node) -> Node;
     let wrappers: [(&str, Wrap); 5] = [
         ("Translate by 0", |n| Node::Translate {
-            by: [0.0; 3],
+            by: [0.0; 3].into(),
             of: Box::new(n),
         }),
         ("Rotate by 0 degrees", |n| Node::Rotate {
             axis: [0.0, 1.0, 0.0],
-            degrees: 0.0,
+            degrees: 0.0.into(),
             of: Box::new(n),
         }),
         ("Scale by 1", |n| Node::Scale {
-            factor: 1.0,
+            factor: 1.0.into(),
             of: Box::new(n),
         }),
         ("Round by 0", |n| Node::Round {

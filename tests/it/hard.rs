@@ -142,7 +142,8 @@ fn explicit(node: &mut Node, reach: i32) {
                             period[0] * i as f32,
                             period[1] * j as f32,
                             period[2] * k as f32,
-                        ],
+                        ]
+                        .into(),
                         of: Box::new(of.clone()),
                     });
                 }
@@ -277,7 +278,7 @@ fn csg_seams_render_as_the_shapes_they_equal() {
             panic!("the case's root is a union")
         };
         let b = |x: f32, hx: f32| Node::Translate {
-            by: [x, 0.0, 0.0],
+            by: [x, 0.0, 0.0].into(),
             of: Box::new(Node::Box {
                 size: [hx, 0.5, 0.5],
             }),

@@ -16,6 +16,7 @@ mod golden;
 mod hard;
 mod layers;
 mod method;
+mod motion;
 mod profile;
 mod report;
 mod scene_files;

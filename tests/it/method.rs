@@ -144,3 +144,40 @@ fn shadow_rays_leaving_the_floor_cost_nothing() {
         "{off} pixels off the long march's"
     );
 }
+
+/// The gallery's moving scenes at several times: the regions the fast
+/// method cuts rays to are the host's at each frame's time, so it draws
+/// plain sphere tracing's picture as the shapes move, with fewer
+/// evaluations.
+#[test]
+fn the_fast_method_follows_moving_shapes() {
+    use marcher::render::{CompiledScene, FromScene, Params, Renderer, DEFAULT_WORKGROUP};
+    let device = common::device();
+    common::require_validation(&device);
+    let at = |scene: &Scene, t: f32| {
+        Renderer::new(
+            &device,
+            &CompiledScene::with(scene, true).unwrap(),
+            [W, H],
+            DEFAULT_WORKGROUP,
+        )
+        .unwrap()
+        .frame_at(&Params::shutter(scene, t, None))
+        .unwrap()
+    };
+    for name in ["bounce", "pendulums"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"));
+        let scene = Scene::load(&path).unwrap();
+        for t in [0.0, 0.45, 1.7, 3.1] {
+            let plain = at(&with_method(&scene, Method::Plain), t);
+            let fast = at(&with_method(&scene, Method::Fast), t);
+            let off = 100.0 * common::pixels_differing(&plain.rgba, &fast.rgba, 8) as f64
+                / f64::from(W * H);
+            let (p, f) = (mean_evals(&plain), mean_evals(&fast));
+            println!("{name} at t = {t}: {off:.2}% off plain, evaluations {p:.1} -> {f:.1}");
+            assert!(off <= 2.0, "{name} at t = {t}: fast is {off:.2}% off plain");
+            assert!(f <= p * 1.001, "{name} at t = {t}: fast {f:.1}, plain {p:.1}");
+        }
+    }
+    common::assert_no_validation_errors(&device);
+}

@@ -68,6 +68,25 @@ fn every_scene_draws_the_same_with_its_empty_tiles_left_to_the_background() {
     assert_eq!(inside, 0, "{seen:?}");
 }
 
+/// The moving gallery scenes at several times: the tiles are sorted by the
+/// regions where the shapes are at each frame's time.
+#[test]
+fn moving_scenes_draw_the_same_at_every_time() {
+    let device = common::device();
+    common::require_validation(&device);
+    for name in ["bounce", "pendulums"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"));
+        let scene = Scene::load(&path).unwrap();
+        for t in [0.0, 0.45, 1.7, 3.1] {
+            let params = Params::from_scene(&scene, t);
+            let (a, b, empty) = both(&scene, [160, 90], DEFAULT_WORKGROUP, &params);
+            assert_same(&format!("{name} at t = {t}"), &a, &b);
+            println!("{name} at t = {t}: {empty} empty tiles");
+        }
+    }
+    common::assert_no_validation_errors(&device);
+}
+
 #[test]
 fn tiles_that_see_only_the_floor_draw_the_same_without_the_boxes_members() {
     // Shapes standing on the floor and just above it, seen low and close

@@ -271,14 +271,14 @@ mod tests {
     #[test]
     fn transforms_move_and_turn_the_box() {
         let moved = Node::Translate {
-            by: [1.0, 0.0, 0.0],
+            by: crate::types::Anim::Fixed([1.0, 0.0, 0.0]),
             of: Box::new(sphere(0.5)),
         };
         let b = bounds(&moved).unwrap();
         assert_eq!(b.min, Vec3::new(0.5, -0.5, -0.5));
         let turned = Node::Rotate {
             axis: [0.0, 1.0, 0.0],
-            degrees: 45.0,
+            degrees: crate::types::Anim::Fixed(45.0),
             of: Box::new(Node::Box {
                 size: [1.0, 1.0, 1.0],
             }),
@@ -298,7 +298,7 @@ mod tests {
         assert_eq!(copies_needed([1.0, 0.0, 0.0], inside), Some([[0, 0]; 3]));
         // Offset by 0.3: it reaches 0.7, past the wall at 0.5.
         let offset = bounds(&Node::Translate {
-            by: [0.3, 0.0, 0.0],
+            by: crate::types::Anim::Fixed([0.3, 0.0, 0.0]),
             of: Box::new(sphere(0.4)),
         });
         assert_eq!(

@@ -262,9 +262,9 @@ mod tests {
         let sphere = || Node::Sphere { radius: 1.0 };
         let root = Node::Union(vec![
             Node::Translate {
-                by: [1e5, 0.0, 0.0],
+                by: crate::types::Anim::Fixed([1e5, 0.0, 0.0]),
                 of: Box::new(Node::Translate {
-                    by: [1.0, 0.0, 0.0],
+                    by: crate::types::Anim::Fixed([1.0, 0.0, 0.0]),
                     of: Box::new(sphere()),
                 }),
             },
@@ -285,10 +285,10 @@ mod tests {
         // A rotation and a scale keep the frame: the point is mapped, and
         // so is the frame's origin.
         let turned = Node::Scale {
-            factor: 2.0,
+            factor: crate::types::Anim::Fixed(2.0),
             of: Box::new(Node::Rotate {
                 axis: [0.0, 1.0, 0.0],
-                degrees: 90.0,
+                degrees: crate::types::Anim::Fixed(90.0),
                 of: Box::new(root),
             }),
         };

@@ -208,6 +208,21 @@ impl Scene {
         })
     }
 
+    /// Whether the picture changes with time: something of the file moves
+    /// (`motion::moves`) or a `Glsl` file reads `iTime`.
+    pub fn moves(&self) -> bool {
+        motion::moves(&self.file) || !self.time_readers().is_empty()
+    }
+
+    /// The `Glsl` files that read the time, as the scene writes them.
+    pub fn time_readers(&self) -> Vec<&Path> {
+        self.user_files
+            .iter()
+            .filter(|u| user_glsl::reads_time(&u.confined))
+            .map(|u| u.written.as_path())
+            .collect()
+    }
+
     /// Samples per pixel: anti-aliasing's at each of motion blur's times
     /// (1 without either effect). Each runs every pass once.
     pub fn samples(&self) -> u32 {

@@ -472,13 +472,13 @@ pub fn tree_moves(file: &SceneFile) -> bool {
             .any(|m| m.color.moves() || m.emission.moves())
 }
 
-/// Whether a scene's picture can change with time: its camera, a light, a
-/// shape, a material or a `Glsl` node (which may read the time).
+/// Whether a scene file's picture changes with time: its camera, a light,
+/// a shape or a material moves (`Scene::moves` adds `Glsl` files that read
+/// the time).
 pub fn moves(file: &SceneFile) -> bool {
     !matches!(camera_repeats(&file.camera), Repeats::Still)
         || file.lights.iter().any(|l| light_motion(l).moves())
         || tree_moves(file)
-        || file.root.any(&mut |n| matches!(n, Node::Glsl { .. }))
 }
 
 fn light_motion(l: &Light) -> AnimRef<'_> {
@@ -819,5 +819,160 @@ mod tests {
             fov: 60.0,
         };
         assert_eq!(period(&file).unwrap_err(), NoLoop::Still);
+    }
+
+    fn scene(text: &str) -> crate::Scene {
+        crate::Scene::from_source(text, std::path::Path::new("test.ron")).unwrap()
+    }
+
+    fn refused(text: &str) -> String {
+        crate::Scene::from_source(text, std::path::Path::new("test.ron"))
+            .unwrap_err()
+            .to_string()
+    }
+
+    const STILL_CAMERA: &str = "camera: LookAt(eye: (0, 1, 5), target: (0, 0, 0)),";
+
+    #[test]
+    fn every_transform_takes_a_value_or_a_motion() {
+        let s = scene(&format!(
+            "({STILL_CAMERA} lights: [Point(position: (1, 5, 2)), Point(position: Static((0, 9, 0)))],
+             materials: {{\"m\": (color: Swing(centre: (0.5, 0.5, 0.5), amplitude: (0.4, 0, 0), rate: 1),
+                                  emission: Keyframes(keys: [(0, 0), (1, 0.5)], looped: true))}},
+             root: Union([
+               Translate(by: Swing(centre: (0, 1, 0), amplitude: (0, 0.5, 0), rate: 2), of: Sphere(radius: 1)),
+               Rotate(axis: (0, 1, 0), degrees: Drift(rate: 90), of: Box(size: (1, 1, 1))),
+               Scale(factor: Swing(centre: 1, amplitude: 0.5, rate: 3), of: Sphere(radius: 1)),
+               Stretch(by: Keyframes(keys: [(0, (1, 1, 1)), (1, (1.5, 0.5, 1))], interpolation: Smooth), of: Sphere(radius: 1)),
+               Twist(rate: Swing(centre: 0, amplitude: 20, rate: 1), of: Box(size: (0.5, 1, 0.5))),
+               SmoothUnion(radius: Swing(centre: 0.3, amplitude: 0.2, rate: 1), of: [Sphere(radius: 1), Translate(by: Orbit(centre: (0, 0, 0), radius: 2, speed: 1), of: Sphere(radius: 0.5))]),
+               Blend(amount: Swing(centre: 0.5, amplitude: 0.5, rate: 1), a: Sphere(radius: 1), b: Box(size: (1, 1, 1))),
+               Material(name: \"m\", of: Sphere(radius: 0.2)),
+               Translate(by: (3, 0, 0), of: Sphere(radius: 0.5)),
+             ]))"
+        ));
+        assert!(tree_moves(&s.file) && s.moves());
+        // A rotation takes three slots, the other moving nodes one; the
+        // still translation none.
+        assert_eq!(slot_values(&s.file.root, 0.0).len(), 3 + 1 + 1 + 1 + 1 + 1 + 1 + 1);
+        let still = s.file.at(0.25);
+        assert!(!tree_moves(&still));
+        let Node::Union(v) = &still.root else { panic!() };
+        let Node::Translate { by, .. } = &v[0] else { panic!() };
+        assert_eq!(by, &Anim::Fixed([0.0, 1.0 + 0.5 * 0.5f32.sin(), 0.0]));
+        let Node::Rotate { degrees, .. } = &v[1] else { panic!() };
+        assert_eq!(degrees, &Anim::Fixed(22.5));
+        assert_eq!(at(&still.materials["m"].emission, 0.0), 0.125);
+    }
+
+    #[test]
+    fn ranges_bound_every_time() {
+        let swing = Anim::Moving(Motion::Swing { centre: 1.0, amplitude: -0.5, rate: 3.0, phase: 0.0 });
+        assert_eq!(range(&swing), Some((0.5, 1.5)));
+        assert_eq!(range(&Anim::Moving(Motion::Drift { from: 0.0, rate: 1.0 })), None);
+        // A smooth track overshoots its keys a little; the range holds it.
+        let keys = Anim::Moving(Motion::Keyframes {
+            keys: vec![(0.0, 0.0), (1.0, 1.0), (2.0, 1.0), (3.0, 0.0)],
+            looped: false,
+            interpolation: Interpolation::Smooth,
+        });
+        let (lo, hi) = range(&keys).unwrap();
+        for k in 0..=300 {
+            let v = at(&keys, k as f32 / 100.0);
+            assert!(v >= lo && v <= hi, "{v} outside {lo}..{hi}");
+        }
+        assert!(hi > 1.0, "the overshoot is in the range: {hi}");
+    }
+
+    #[test]
+    fn a_closed_smooth_loop_has_no_corner_where_it_wraps() {
+        let keys = Anim::Moving(Motion::Keyframes {
+            keys: vec![(0.0, 0.0), (1.0, 1.0), (2.0, 0.0), (3.0, -1.0), (4.0, 0.0)],
+            looped: true,
+            interpolation: Interpolation::Smooth,
+        });
+        // The slope just before the wrap is the slope just after it.
+        let slope = |t: f32| (at(&keys, t + 1e-3) - at(&keys, t - 1e-3)) / 2e-3;
+        assert!((slope(3.999) - slope(4.001)).abs() < 1e-2, "{} {}", slope(3.999), slope(4.001));
+        assert!((at(&keys, 5.0) - 1.0).abs() < 1e-6);
+    }
+
+    #[test]
+    fn what_cannot_move_is_refused_with_the_reason() {
+        let e = refused(&format!(
+            "({STILL_CAMERA} root: Repeat(period: (4, 0, 4), of: Translate(by: Swing(centre: (0, 0, 0), amplitude: (1, 0, 0), rate: 1), of: Sphere(radius: 1))))"
+        ));
+        assert!(e.contains("nothing may move inside a Repeat") && e.contains("test.ron:1:"), "{e}");
+        let e = refused(&format!(
+            "({STILL_CAMERA} root: Scale(factor: Drift(from: 1, rate: -0.1), of: Sphere(radius: 1)))"
+        ));
+        assert!(e.contains("factor drifts without end"), "{e}");
+        let e = refused(&format!(
+            "({STILL_CAMERA} root: Scale(factor: Swing(centre: 1, amplitude: 1.5, rate: 1), of: Sphere(radius: 1)))"
+        ));
+        assert!(e.contains("factor must be a positive number, not -0.5"), "{e}");
+        let e = refused(&format!(
+            "({STILL_CAMERA} root: Rotate(axis: (0, 1, 0), degrees: Orbit(centre: (0, 0, 0), radius: 1, speed: 1), of: Sphere(radius: 1)))"
+        ));
+        assert!(e.contains("an Orbit moves a point"), "{e}");
+        let e = refused(&format!(
+            "({STILL_CAMERA} root: Translate(by: Keyframes(keys: [(1, (0, 0, 0)), (0, (1, 0, 0))]), of: Sphere(radius: 1)))"
+        ));
+        assert!(e.contains("key times must increase"), "{e}");
+        // A wrong form says what the field takes, with examples.
+        let e = refused(&format!(
+            "({STILL_CAMERA} root: Translate(by: Swing(centre: (0, 0, 0), amplitud: (1, 0, 0), rate: 1), of: Sphere(radius: 1)))"
+        ));
+        assert!(e.contains("`by` takes a vector `(x, y, z)` or a motion of one") && e.contains("`amplitud`"), "{e}");
+        let e = refused(&format!(
+            "({STILL_CAMERA} root: Rotate(axis: (0, 1, 0), degrees: \"fast\", of: Sphere(radius: 1)))"
+        ));
+        assert!(e.contains("`degrees` takes a number or a motion of one"), "{e}");
+    }
+
+    #[test]
+    fn a_loop_closes_within_a_few_turns_or_is_refused_with_its_length() {
+        let with = |root: &str| scene(&format!("({STILL_CAMERA} lights: [], root: {root})")).file;
+        let keys_1s = "Translate(by: Keyframes(keys: [(0, (0, 0, 0)), (1, (1, 0, 0))], looped: true), of: Sphere(radius: 1))";
+        // 1 s and a swing of rate 5 (2 pi / 5 s): no loop, said with why.
+        let f = with(&format!(
+            "Union([{keys_1s}, Rotate(axis: (0, 1, 0), degrees: Swing(centre: 0, amplitude: 9, rate: 5), of: Box(size: (1, 1, 1)))])"
+        ));
+        let e = period(&f).unwrap_err().describe(25.0);
+        assert!(e.contains("every 1.0000 s") && e.contains("every 1.2566 s"), "{e}");
+        // 1 s and pi s line up only after 113 pi s: refused, with the frames.
+        let f = with(&format!(
+            "Union([{keys_1s}, Rotate(axis: (0, 1, 0), degrees: Swing(centre: 0, amplitude: 9, rate: 2), of: Box(size: (1, 1, 1)))])"
+        ));
+        let e = period(&f).unwrap_err().describe(1.0);
+        assert!(e.contains("they line up only after 355.") && e.contains("frames at 1 fps"), "{e}");
+        // A spin never comes back.
+        let f = with("Rotate(axis: (0, 1, 0), degrees: Drift(rate: 90), of: Box(size: (1, 1, 1)))");
+        assert!(period(&f).unwrap_err().describe(30.0).contains("drifts"));
+        // The pendulum wave: 4 s, four turns of its slowest pendulum.
+        let wave = crate::Scene::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/pendulums.ron"
+        )))
+        .unwrap();
+        assert!((period(&wave.file).unwrap() - 4.0).abs() < 1e-4);
+        let bounce = crate::Scene::load(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../scenes/bounce.ron"
+        )))
+        .unwrap();
+        assert_eq!(period(&bounce.file).unwrap(), 1.0);
+    }
+
+    /// docs/clips.md says what the seed's motions take: checked here.
+    #[test]
+    fn the_docs_say_the_seeds_periods() {
+        let seed = crate::Scene::seed().file;
+        assert!((period(&seed).unwrap() - 4.0 * std::f64::consts::PI).abs() < 1e-9);
+        let Light::Point { position, .. } = &seed.lights[0] else { panic!() };
+        let light = AnimRef::Vector(position).repeats("light");
+        assert_eq!(light, Repeats::Every(std::f64::consts::TAU / 5.0));
+        let doc = include_str!("../../../docs/clips.md");
+        assert!(doc.contains("orbit takes 4 pi s and its\n  light 2 pi / 5 s"), "docs/clips.md");
     }
 }

@@ -24,6 +24,11 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
         .with_recursion_limit(RON_RECURSION_LIMIT)
         .from_str::<SceneFile>(source)
         .map_err(|e| {
+            if e.code.to_string().contains("untagged enum Anim") {
+                if let Some(better) = anim_error(source, file, &e.span.start) {
+                    return better;
+                }
+            }
             let start = e.span.start;
             let found = offending_text(source, &e.span);
             let mut message = match e.code {
@@ -48,6 +53,90 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
                 message,
             }
         })
+}
+
+/// The fields that take a vector or a motion of one (the rest of the
+/// motion-taking fields take a number).
+const VECTOR_FIELDS: &[&str] = &["by", "color", "position", "direction"];
+
+/// A value that is neither a plain value nor a motion (serde reports only
+/// that it matched neither, at its end): which field it is, what it takes
+/// with an example of each form, and, where it is written as a motion, what
+/// is wrong inside it, at its own line and column.
+fn anim_error(source: &str, file: &Path, end: &ron::error::Position) -> Option<SceneError> {
+    let end = byte_at(source, end);
+    let bytes = source.as_bytes();
+    // The value's start: back over its brackets to the name before them.
+    let start;
+    if matches!(bytes.get(end), Some(b')' | b']')) {
+        let mut depth = 0i32;
+        let mut i = end as isize;
+        while i >= 0 {
+            match bytes[i as usize] {
+                b')' | b']' => depth += 1,
+                b'(' | b'[' => depth -= 1,
+                _ => {}
+            }
+            if depth == 0 {
+                break;
+            }
+            i -= 1;
+        }
+        let mut s = i.max(0) as usize;
+        while s > 0 && (bytes[s - 1].is_ascii_alphanumeric() || bytes[s - 1] == b'_') {
+            s -= 1;
+        }
+        start = s;
+    } else {
+        // A word or a string: back to the colon before it.
+        let colon = source[..end].rfind(':')?;
+        start = colon + 1 + (source[colon + 1..end].len() - source[colon + 1..end].trim_start().len());
+    }
+    let value = source.get(start..=end.min(source.len().saturating_sub(1)))?;
+    let before = source[..start].trim_end().strip_suffix(':')?.trim_end();
+    let field = before
+        .rsplit(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .next()
+        .unwrap_or("");
+    let vector = VECTOR_FIELDS.contains(&field);
+    let forms = if vector {
+        "a vector `(x, y, z)` or a motion of one: `Swing(centre: (0, 1, 0), amplitude: (0, 0.5, \
+         0), rate: 3)`, `Keyframes(keys: [(0, (0, 0, 0)), (1, (0, 1, 0))], looped: true)`, \
+         `Drift(rate: (1, 0, 0))` or, for a point, `Orbit(centre: (0, 1, 0), radius: 2, speed: 1)`"
+    } else {
+        "a number or a motion of one: `Swing(centre: 0, amplitude: 30, rate: 2)`, \
+         `Keyframes(keys: [(0, 0), (1, 90)], looped: true)` or `Drift(rate: 45)`"
+    };
+    let (line, col) = line_col(bytes, start);
+    let options = ron::Options::default()
+        .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
+        .with_recursion_limit(RON_RECURSION_LIMIT);
+    let inner = if vector {
+        options
+            .from_str::<super::types::Motion<super::types::V3>>(value)
+            .err()
+    } else {
+        options.from_str::<super::types::Motion<f32>>(value).err()
+    };
+    let written_as_motion = value.starts_with(|c: char| c.is_ascii_uppercase());
+    let (line, col, detail) = match inner {
+        Some(e) if written_as_motion => {
+            let at = e.span.start;
+            let (l, c) = if at.line <= 1 {
+                (line, col + at.col.saturating_sub(1))
+            } else {
+                (line + at.line - 1, at.col)
+            };
+            (l, c, format!(": {}", quoted_shown(&e.code.to_string())))
+        }
+        _ => (line, col, String::new()),
+    };
+    Some(SceneError {
+        file: file.to_path_buf(),
+        line,
+        col,
+        message: format!("`{field}` takes {forms}{detail}"),
+    })
 }
 
 /// What a newcomer most likely meant, for the RON errors a scene written

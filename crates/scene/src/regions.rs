@@ -306,7 +306,7 @@ mod tests {
         };
         let sponge = members.pop().unwrap();
         members.push(Node::Twist {
-            rate: 90.0,
+            rate: crate::types::Anim::Fixed(90.0),
             of: Box::new(sponge.clone()),
         });
         assert!(left_out_of_half_space_tiles(&seed).is_empty());

@@ -42,6 +42,11 @@ pub fn include_name(file: usize) -> String {
 pub const TIME: &str = "iTime";
 const TIME_CALL: &str = "marcher_time()";
 
+/// Whether a confined file reads the time.
+pub fn reads_time(confined: &str) -> bool {
+    confined.contains(TIME_CALL)
+}
+
 /// The definition of `TIME_CALL` in the scene's shaders.
 pub const TIME_FN: &str = "float marcher_time() {\n    return P.time;\n}\n";
 
@@ -396,6 +401,29 @@ pub fn confine(text: &str, file: usize) -> Result<Confined, SourceError> {
     for (k, t) in tokens.iter().enumerate() {
         let after_dot = k > 0 && tokens[k - 1].text == ".";
         if t.kind == Kind::Word && !after_dot && t.text == TIME {
+            // Single-character tokens: `=` not followed by `=`, `+=` and
+            // the like, `++`/`--` either side, or a type before it.
+            let text_at = |j: usize| tokens.get(j).map_or("", |t| t.text);
+            let next = (text_at(k + 1), text_at(k + 2));
+            let prev = if k > 0 { (text_at(k - 1), if k > 1 { text_at(k - 2) } else { "" }) } else { ("", "") };
+            let assigned = (next.0 == "=" && next.1 != "=")
+                || (["+", "-", "*", "/", "%"].contains(&next.0) && next.1 == "=")
+                || (next.0 == next.1 && ["+", "-"].contains(&next.0))
+                || (prev.0 == prev.1 && ["+", "-"].contains(&prev.0))
+                || (k > 0
+                    && tokens[k - 1].kind == Kind::Word
+                    && keywords.contains(prev.0)
+                    && !["return", "else", "case", "do"].contains(&prev.0));
+            if assigned {
+                return Err(error_at(
+                    text,
+                    t.at,
+                    format!(
+                        "`{TIME}` is the scene's time in seconds: a file reads it, and cannot set \
+                         or declare it"
+                    ),
+                ));
+            }
             // The scene's time, read only (a call: nothing can assign it).
             out.push_str(&text[last..t.at]);
             out.push_str(TIME_CALL);
@@ -1055,6 +1083,29 @@ mod tests {
         assert!(e.message.contains("does not define `float sdf(vec3 p)`"));
         let e = refused("vec2 sdf(vec3 p) { return vec2(0.0); }\n");
         assert!(e.message.contains("does not define"));
+    }
+
+    #[test]
+    fn the_time_is_read_and_never_written() {
+        for ok in [
+            "float sdf(vec3 p) { return length(p) - 1.0 - 0.1 * sin(iTime); }\n",
+            "float sdf(vec3 p) { float t = iTime; if (iTime == 1.0) { t = 2.0; } return p.y - t; }\n",
+            "float sdf(vec3 p) { return iTime + p.y; }\n",
+        ] {
+            let c = confine(ok, 0).unwrap();
+            assert!(reads_time(&c.text), "{}", c.text);
+            check(ok, &c, 0).unwrap();
+        }
+        for bad in [
+            "float sdf(vec3 p) { iTime = 1.0; return p.y; }\n",
+            "float sdf(vec3 p) { iTime += 1.0; return p.y; }\n",
+            "float sdf(vec3 p) { iTime++; return p.y; }\n",
+            "float sdf(vec3 p) { float iTime = 1.0; return p.y; }\n",
+            "const float iTime = 1.0;\nfloat sdf(vec3 p) { return p.y; }\n",
+        ] {
+            let e = confine(bad, 0).map(|_| ()).unwrap_err();
+            assert!(e.message.contains("`iTime` is the scene's time"), "{bad}: {}", e.message);
+        }
     }
 
     #[test]

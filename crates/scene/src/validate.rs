@@ -220,7 +220,10 @@ impl Checker<'_> {
         if let Err(message) = self.fields(node) {
             return Err(self.error_at(line, col, format!("{name}: {message}")));
         }
-        if let Some(note) = note(node).or_else(|| self.no_cell(node)) {
+        if let Some(note) = note(node)
+            .or_else(|| self.no_cell(node))
+            .or_else(|| loop_jump(node))
+        {
             let note = self.error_at(line, col, format!("{name}: {note}"));
             self.notes.push(note);
         }
@@ -839,6 +842,27 @@ fn stretch(what: &str, l: f32, fix: &str) -> Check {
             number(l)
         ))
     }
+}
+
+/// A looped track of keyframes whose last key is not its first jumps
+/// back once a loop: said, as it is seldom meant.
+fn loop_jump(node: &Node) -> Option<String> {
+    use crate::motion::AnimRef;
+    fn jumps<T: crate::motion::Moves>(a: &Anim<T>) -> bool {
+        matches!(a, Anim::Moving(Motion::Keyframes { keys, looped: true, .. })
+            if keys.len() > 1 && keys[0].1.to_d() != keys[keys.len() - 1].1.to_d())
+    }
+    crate::motion::node_anims(node).into_iter().find_map(|a| {
+        let j = match a {
+            AnimRef::Number(a) => jumps(a),
+            AnimRef::Vector(a) => jumps(a),
+        };
+        j.then(|| {
+            "its looped keyframes end away from their first key, so the value jumps back to \
+             it at each loop (end on the first key's value for a closed loop)"
+                .to_string()
+        })
+    })
 }
 
 /// Whether a reference is anywhere in the subtree.

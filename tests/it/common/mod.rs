@@ -74,7 +74,7 @@ pub fn instrumented(device: &Arc<Device>, scene: &Scene, width: u32, height: u32
         DEFAULT_WORKGROUP,
     )
     .unwrap();
-    r.frame(&Params::from_scene(scene, 1.0)).unwrap()
+    r.frame_at(&Params::shutter(scene, 1.0, None)).unwrap()
 }
 
 /// `render`, with the frame's uniforms changed by `change` first.
@@ -84,7 +84,7 @@ pub fn render_with(
     width: u32,
     height: u32,
     t: f32,
-    change: impl FnOnce(&mut Params),
+    change: impl FnMut(&mut Params),
 ) -> Frame {
     let mut renderer = Renderer::new(
         device,
@@ -93,9 +93,10 @@ pub fn render_with(
         DEFAULT_WORKGROUP,
     )
     .unwrap();
-    let mut params = Params::from_scene(scene, t);
-    change(&mut params);
-    let frame = renderer.frame(&params).unwrap();
+    // A block for each of motion blur's times (one without it).
+    let mut params = Params::shutter(scene, t, None);
+    params.iter_mut().for_each(change);
+    let frame = renderer.frame_at(&params).unwrap();
     drop(renderer);
     assert_no_validation_errors(device);
     frame

@@ -32,6 +32,7 @@ pub struct Probe {
     params: Buffer,
     commands: Commands,
     scene: Scene,
+    time: f32,
 }
 
 const WORKGROUP: u32 = 64;
@@ -71,7 +72,7 @@ impl Probe {
                 std::mem::size_of::<crate::render::Params>() as u64,
             ),
         )?;
-        params.write(world_params(scene).as_bytes());
+        params.write(world_params(scene, 0.0).as_bytes());
         set.bind_buffer(
             Binding::Params.index(),
             vk::DescriptorType::UNIFORM_BUFFER,
@@ -84,7 +85,15 @@ impl Probe {
             set,
             params,
             scene: scene.clone(),
+            time: 0.0,
         })
+    }
+
+    /// The scene time the next evaluations are at (0 at first): where its
+    /// moving shapes are, and what its `Glsl` files read as `iTime`.
+    pub fn at_time(&mut self, t: f32) -> &mut Self {
+        self.time = t;
+        self
     }
 
     /// Evaluates the scene at each point.
@@ -116,7 +125,8 @@ impl Probe {
             .flat_map(|p| [p[0], p[1], p[2], 0.0])
             .collect();
         input.write(bytemuck::cast_slice(&flat));
-        self.params.write(world_params(&self.scene).as_bytes());
+        self.params
+            .write(world_params(&self.scene, self.time).as_bytes());
         self.set.bind_buffer(
             ProbeBinding::Results.index(),
             vk::DescriptorType::STORAGE_BUFFER,
@@ -164,7 +174,7 @@ impl Probe {
 
 /// The block with the world's origin as the frame's: the probe's points
 /// are world points.
-fn world_params(scene: &Scene) -> Params {
-    let view = marcher_scene::motion::view(&scene.file.camera, 0.0);
-    Params::anchored(scene, 0.0, &view, glam::DVec3::ZERO)
+fn world_params(scene: &Scene, t: f32) -> Params {
+    let view = marcher_scene::motion::view(&scene.file.camera, t);
+    Params::anchored(scene, t, &view, glam::DVec3::ZERO)
 }

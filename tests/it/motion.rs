@@ -1,0 +1,231 @@
+//! Scenes that move: the moving values of a tree are the host's, frame by
+//! frame (uniform slots, and bounds, regions and the marching frame from
+//! the tree at that time), so a moving scene draws at each time what the
+//! same scene standing still there draws; far from the origin too; a
+//! `Glsl` file reads the time; motion blur is the mean of sharp frames at
+//! its times and leaves a still scene as it is.
+
+use crate::common;
+
+use std::path::Path;
+
+use marcher::render::{CompiledScene, Frame};
+use marcher::scene::types::Effect;
+use marcher::scene::Scene;
+
+const W: u32 = 128;
+const H: u32 = 72;
+
+fn gallery(name: &str) -> Scene {
+    Scene::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"))).unwrap()
+}
+
+/// The scene with its tree and materials fixed where they are at `t`
+/// (literals in its code, not slots).
+fn still_at(scene: &Scene, t: f32) -> Scene {
+    let mut s = scene.clone();
+    s.file = scene.file.at(t);
+    s
+}
+
+fn share_off(a: &Frame, b: &Frame, levels: u8) -> f64 {
+    100.0 * common::pixels_differing(&a.rgba, &b.rgba, levels) as f64 / f64::from(a.width * a.height)
+}
+
+#[test]
+fn a_moving_scene_draws_at_each_time_what_it_draws_standing_still_there() {
+    let device = common::device();
+    common::require_validation(&device);
+    for name in ["bounce", "pendulums"] {
+        let scene = gallery(name);
+        assert!(scene.moves());
+        let mut frames = Vec::new();
+        for t in [0.0, 0.37, 1.3, 2.9] {
+            let moving = common::render(&device, &scene, W, H, t);
+            let still = common::render(&device, &still_at(&scene, t), W, H, t);
+            let off = share_off(&moving, &still, 2);
+            println!("{name} at t = {t}: {off:.3}% of pixels off by more than 2 levels");
+            assert!(off <= 0.1, "{name} at t = {t}: {off:.3}% off the still scene");
+            frames.push(moving);
+        }
+        // And it does move: each time's picture is another.
+        for w in frames.windows(2) {
+            assert!(share_off(&w[0], &w[1], 8) > 0.5, "{name}: two times draw the same");
+        }
+    }
+    common::assert_no_validation_errors(&device);
+}
+
+/// A sphere swinging about a point 1e5 from the origin, seen from near it,
+/// draws what the same scene about the origin draws: its moving offset is
+/// added in f64 on the host like a still one's.
+#[test]
+fn a_shape_moving_far_from_the_origin_is_drawn_as_near_it() {
+    let device = common::device();
+    let at = |x: f64| {
+        common::scene(&format!(
+            "(camera: LookAt(eye: ({x}, 1, 4), target: ({x}, 0, 0), fov: 60),
+              lights: [Point(position: ({}, 5, 3))],
+              effects: [Shadows(Soft(k: 16))],
+              root: Union([
+                Translate(by: ({x}, -1, 0), of: Box(size: (3, 0.1, 3))),
+                Translate(by: Swing(centre: ({x}, 0, 0), amplitude: (1, 0.3, 0), rate: 2), of: Sphere(radius: 0.5)),
+              ]))",
+            x + 2.0
+        ))
+    };
+    let (far, near) = (at(1e5), at(0.0));
+    for t in [0.3, 1.1] {
+        let a = common::render(&device, &far, W, H, t);
+        let b = common::render(&device, &near, W, H, t);
+        let off = share_off(&a, &b, 8);
+        println!("t = {t}: {off:.3}% of pixels off by more than 8 levels");
+        assert!(off <= 0.5, "t = {t}: {off:.3}% off the scene at the origin");
+    }
+}
+
+#[test]
+fn a_glsl_file_reads_the_time() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("ripple.glsl"),
+        "float sdf(vec3 p) {\n    float r = length(p.xz);\n    \
+         return p.y - 0.15 * sin(4.0 * r - 3.0 * iTime) / (1.0 + r);\n}\n",
+    )
+    .unwrap();
+    let path = dir.path().join("ripple.ron");
+    std::fs::write(
+        &path,
+        "(camera: LookAt(eye: (0, 3, 6), target: (0, 0, 0), fov: 60),
+          lights: [Directional(direction: (-0.3, -1, -0.4))],
+          root: Glsl(file: \"ripple.glsl\", lipschitz: 1.5))",
+    )
+    .unwrap();
+    let scene = Scene::load(&path).unwrap();
+    assert!(scene.moves() && scene.time_readers().len() == 1);
+    let device = common::device();
+    let a = common::render(&device, &scene, W, H, 0.0);
+    let b = common::render(&device, &scene, W, H, 0.5);
+    assert!(share_off(&a, &b, 8) > 5.0, "the ripple did not move");
+    // `check` samples the declared bound at several times and it holds.
+    let out = common::marcher(&["check", path.to_str().unwrap(), "--width", "64", "--height", "36"]);
+    let text = common::stdout(&out);
+    assert!(out.status.success(), "{text}{}", common::stderr(&out));
+    assert!(text.contains("pass  lipschitz  the Glsl node `ripple.glsl`"), "{text}");
+    // The time is read only.
+    std::fs::write(
+        dir.path().join("ripple.glsl"),
+        "float sdf(vec3 p) {\n    iTime = 1.0;\n    return p.y;\n}\n",
+    )
+    .unwrap();
+    let e = Scene::load(&path).unwrap_err().to_string();
+    assert!(e.contains("ripple.glsl:2:") && e.contains("iTime"), "{e}");
+    assert!(!e.contains("marcher_"), "{e}");
+}
+
+fn with_blur(scene: &Scene, shutter: f32, samples: u32) -> Scene {
+    let mut s = scene.clone();
+    s.file.effects.push(Effect::MotionBlur { shutter, samples });
+    s
+}
+
+#[test]
+fn motion_blur_is_the_mean_of_sharp_frames_at_its_times() {
+    let device = common::device();
+    common::require_validation(&device);
+    let scene = common::scene(
+        "(camera: LookAt(eye: (0, 1, 5), target: (0, 0.5, 0), fov: 60),
+          lights: [Point(position: (2, 5, 3))],
+          effects: [Shadows(Soft(k: 16))],
+          root: Union([
+            Plane(normal: (0, 1, 0)),
+            Translate(by: Keyframes(keys: [(0, (-1.5, 0.5, 0)), (1, (1.5, 0.5, 0))]),
+                      of: Color(color: (1, 0.3, 0.1), of: Sphere(radius: 0.5))),
+          ]))",
+    );
+    // Only where declared: one time, one sample, no blur in the code.
+    let sharp = CompiledScene::new(&scene).unwrap();
+    assert_eq!((sharp.times, sharp.samples), (1, 1));
+    let blurred_scene = with_blur(&scene, 0.2, 4);
+    let blurred = CompiledScene::new(&blurred_scene).unwrap();
+    assert_eq!((blurred.times, blurred.samples), (4, 4));
+    let t = 0.5;
+    let times = blurred_scene.shutter_times(t);
+    assert_eq!(times.len(), 4);
+    // Stratified: each quarter of the 0.2 s shutter's middle, centred on t.
+    for (k, s) in times.iter().enumerate() {
+        let want = t + 0.2 * ((k as f32 + 0.5) / 4.0 - 0.5);
+        assert!((s - want).abs() < 1e-6, "{times:?}");
+    }
+    let frame = common::render(&device, &blurred_scene, W, H, t);
+    let sharp: Vec<Frame> = times
+        .iter()
+        .map(|&s| common::render(&device, &scene, W, H, s))
+        .collect();
+    let mut worst = 0.0f32;
+    let mut off = 0;
+    for (i, px) in frame.rgba.chunks(4).enumerate() {
+        for c in 0..3 {
+            let mean = sharp
+                .iter()
+                .map(|f| f32::from(f.rgba[4 * i + c]))
+                .sum::<f32>()
+                / sharp.len() as f32;
+            let d = (f32::from(px[c]) - mean).abs();
+            worst = worst.max(d);
+            // Each sharp frame is rounded to a level before the mean.
+            if d > 1.5 {
+                off += 1;
+            }
+        }
+    }
+    println!("blurred against the mean of the sharp frames: worst {worst} levels, {off} channels past 1.5");
+    assert!(off == 0, "{off} channels off the mean (worst {worst})");
+    // The blur is there: the ball's streak differs from the sharp middle.
+    let middle = common::render(&device, &scene, W, H, t);
+    assert!(share_off(&frame, &middle, 8) > 1.0);
+
+    // A still scene is unchanged by it.
+    let still = still_at(&scene, t);
+    let a = common::render(&device, &still, W, H, t);
+    let b = common::render(&device, &with_blur(&still, 0.2, 4), W, H, t);
+    let off = share_off(&a, &b, 1);
+    assert!(off == 0.0, "motion blur changed a still scene: {off:.3}% of pixels");
+    common::assert_no_validation_errors(&device);
+}
+
+#[test]
+fn a_loop_that_closes_late_is_refused_with_its_length() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("late.ron");
+    std::fs::write(
+        &path,
+        "(camera: LookAt(eye: (0, 1, 5), target: (0, 0, 0)),
+          lights: [Point(position: Swing(centre: (0, 5, 0), amplitude: (2, 0, 0), rate: 2))],
+          root: Translate(by: Keyframes(keys: [(0, (0, 0, 0)), (0.5, (0, 1, 0)), (1, (0, 0, 0))], looped: true),
+                          of: Sphere(radius: 1)))",
+    )
+    .unwrap();
+    let out_png = dir.path().join("late.png");
+    let args = |extra: &[&str]| {
+        let mut v = vec!["render", path.to_str().unwrap(), "-o", out_png.to_str().unwrap()];
+        v.extend_from_slice(extra);
+        v.extend_from_slice(&["--width", "32", "--height", "18", "--fps", "1"]);
+        v.iter().map(|s| s.to_string()).collect::<Vec<_>>()
+    };
+    let run = |extra: &[&str]| {
+        let a = args(extra);
+        common::marcher(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let out = run(&["--loop"]);
+    let e = common::stderr(&out);
+    assert_eq!(out.status.code(), Some(2), "{e}");
+    assert!(
+        e.contains("light 0 every 3.1416 s") && e.contains("they line up only after 355.") && e.contains("355 frames at 1 fps"),
+        "{e}"
+    );
+    assert!(common::files_in(dir.path()).iter().all(|f| !f.ends_with(".png")));
+    // Asked for by length, it renders.
+    let out = run(&["--frames", "2"]);
+    assert!(out.status.success(), "{}", common::stderr(&out));
+}
