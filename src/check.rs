@@ -261,16 +261,12 @@ pub fn sample_times(scene: &Scene, t: f32) -> Vec<f32> {
         return vec![t];
     }
     let span = crate::scene::motion::period(&scene.file).unwrap_or(2.0);
-    (0..4).map(|k| t + (span * f64::from(k) / 4.0) as f32).collect()
+    (0..4)
+        .map(|k| t + (span * f64::from(k) / 4.0) as f32)
+        .collect()
 }
 
-fn lipschitz_at(
-    device: &Arc<Device>,
-    scene: &Scene,
-    c: [f32; 3],
-    r: f32,
-    t: f32,
-) -> Result<f32> {
+fn lipschitz_at(device: &Arc<Device>, scene: &Scene, c: [f32; 3], r: f32, t: f32) -> Result<f32> {
     const PAIRS: usize = 8192;
     // Well above the float spacing there, or rounding reads as slope.
     let spacing = c.iter().map(|x| x.abs()).fold(r, f32::max) * f32::EPSILON;

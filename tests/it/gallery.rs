@@ -39,6 +39,8 @@ fn the_gallery_has_every_scene_the_readme_shows() {
         "city",
         "primitives",
         "deform",
+        "bounce",
+        "pendulums",
     ] {
         assert!(names.iter().any(|n| n == want), "no scenes/{want}.ron");
     }

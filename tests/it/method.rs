@@ -166,7 +166,8 @@ fn the_fast_method_follows_moving_shapes() {
         .unwrap()
     };
     for name in ["bounce", "pendulums"] {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"));
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"));
         let scene = Scene::load(&path).unwrap();
         for t in [0.0, 0.45, 1.7, 3.1] {
             let plain = at(&with_method(&scene, Method::Plain), t);
@@ -176,7 +177,10 @@ fn the_fast_method_follows_moving_shapes() {
             let (p, f) = (mean_evals(&plain), mean_evals(&fast));
             println!("{name} at t = {t}: {off:.2}% off plain, evaluations {p:.1} -> {f:.1}");
             assert!(off <= 2.0, "{name} at t = {t}: fast is {off:.2}% off plain");
-            assert!(f <= p * 1.001, "{name} at t = {t}: fast {f:.1}, plain {p:.1}");
+            assert!(
+                f <= p * 1.001,
+                "{name} at t = {t}: fast {f:.1}, plain {p:.1}"
+            );
         }
     }
     common::assert_no_validation_errors(&device);

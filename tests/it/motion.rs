@@ -29,7 +29,8 @@ fn still_at(scene: &Scene, t: f32) -> Scene {
 }
 
 fn share_off(a: &Frame, b: &Frame, levels: u8) -> f64 {
-    100.0 * common::pixels_differing(&a.rgba, &b.rgba, levels) as f64 / f64::from(a.width * a.height)
+    100.0 * common::pixels_differing(&a.rgba, &b.rgba, levels) as f64
+        / f64::from(a.width * a.height)
 }
 
 #[test]
@@ -45,12 +46,18 @@ fn a_moving_scene_draws_at_each_time_what_it_draws_standing_still_there() {
             let still = common::render(&device, &still_at(&scene, t), W, H, t);
             let off = share_off(&moving, &still, 2);
             println!("{name} at t = {t}: {off:.3}% of pixels off by more than 2 levels");
-            assert!(off <= 0.1, "{name} at t = {t}: {off:.3}% off the still scene");
+            assert!(
+                off <= 0.1,
+                "{name} at t = {t}: {off:.3}% off the still scene"
+            );
             frames.push(moving);
         }
         // And it does move: each time's picture is another.
         for w in frames.windows(2) {
-            assert!(share_off(&w[0], &w[1], 8) > 0.5, "{name}: two times draw the same");
+            assert!(
+                share_off(&w[0], &w[1], 8) > 0.5,
+                "{name}: two times draw the same"
+            );
         }
     }
     common::assert_no_validation_errors(&device);
@@ -108,10 +115,20 @@ fn a_glsl_file_reads_the_time() {
     let b = common::render(&device, &scene, W, H, 0.5);
     assert!(share_off(&a, &b, 8) > 5.0, "the ripple did not move");
     // `check` samples the declared bound at several times and it holds.
-    let out = common::marcher(&["check", path.to_str().unwrap(), "--width", "64", "--height", "36"]);
+    let out = common::marcher(&[
+        "check",
+        path.to_str().unwrap(),
+        "--width",
+        "64",
+        "--height",
+        "36",
+    ]);
     let text = common::stdout(&out);
     assert!(out.status.success(), "{text}{}", common::stderr(&out));
-    assert!(text.contains("pass  lipschitz  the Glsl node `ripple.glsl`"), "{text}");
+    assert!(
+        text.contains("pass  lipschitz  the Glsl node `ripple.glsl`"),
+        "{text}"
+    );
     // The time is read only.
     std::fs::write(
         dir.path().join("ripple.glsl"),
@@ -165,13 +182,13 @@ fn motion_blur_is_the_mean_of_sharp_frames_at_its_times() {
     let mut worst = 0.0f32;
     let mut off = 0;
     for (i, px) in frame.rgba.chunks(4).enumerate() {
-        for c in 0..3 {
+        for (c, &level) in px.iter().take(3).enumerate() {
             let mean = sharp
                 .iter()
                 .map(|f| f32::from(f.rgba[4 * i + c]))
                 .sum::<f32>()
                 / sharp.len() as f32;
-            let d = (f32::from(px[c]) - mean).abs();
+            let d = (f32::from(level) - mean).abs();
             worst = worst.max(d);
             // Each sharp frame is rounded to a level before the mean.
             if d > 1.5 {
@@ -190,7 +207,10 @@ fn motion_blur_is_the_mean_of_sharp_frames_at_its_times() {
     let a = common::render(&device, &still, W, H, t);
     let b = common::render(&device, &with_blur(&still, 0.2, 4), W, H, t);
     let off = share_off(&a, &b, 1);
-    assert!(off == 0.0, "motion blur changed a still scene: {off:.3}% of pixels");
+    assert!(
+        off == 0.0,
+        "motion blur changed a still scene: {off:.3}% of pixels"
+    );
     common::assert_no_validation_errors(&device);
 }
 
@@ -208,7 +228,12 @@ fn a_loop_that_closes_late_is_refused_with_its_length() {
     .unwrap();
     let out_png = dir.path().join("late.png");
     let args = |extra: &[&str]| {
-        let mut v = vec!["render", path.to_str().unwrap(), "-o", out_png.to_str().unwrap()];
+        let mut v = vec![
+            "render",
+            path.to_str().unwrap(),
+            "-o",
+            out_png.to_str().unwrap(),
+        ];
         v.extend_from_slice(extra);
         v.extend_from_slice(&["--width", "32", "--height", "18", "--fps", "1"]);
         v.iter().map(|s| s.to_string()).collect::<Vec<_>>()
@@ -221,10 +246,14 @@ fn a_loop_that_closes_late_is_refused_with_its_length() {
     let e = common::stderr(&out);
     assert_eq!(out.status.code(), Some(2), "{e}");
     assert!(
-        e.contains("light 0 every 3.1416 s") && e.contains("they line up only after 355.") && e.contains("355 frames at 1 fps"),
+        e.contains("light 0 every 3.1416 s")
+            && e.contains("they line up only after 355.")
+            && e.contains("355 frames at 1 fps"),
         "{e}"
     );
-    assert!(common::files_in(dir.path()).iter().all(|f| !f.ends_with(".png")));
+    assert!(common::files_in(dir.path())
+        .iter()
+        .all(|f| !f.ends_with(".png")));
     // Asked for by length, it renders.
     let out = run(&["--frames", "2"]);
     assert!(out.status.success(), "{}", common::stderr(&out));

@@ -184,7 +184,7 @@ fn habits_from_other_tools_are_answered() {
         "Scene(root: Scale(factor: (1, 2, 1), of: Sphere(radius: 1)))",
         "1",
         &[
-            "Expected float",
+            "`factor` takes a number or a motion of one",
             "`Scale` takes one number",
             "`Stretch(by: (x, y, z)",
         ],

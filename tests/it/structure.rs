@@ -252,8 +252,8 @@ fn the_shared_blocks_are_the_same_in_rust_and_glsl() {
         }
     }
     assert_eq!(
-        arrays, 4,
-        "lights, materials, anchors and bounds are arrays"
+        arrays, 5,
+        "lights, materials, anchors, bounds and motion slots are arrays"
     );
     // The block ends where Rust's struct does.
     let last = Params::members().pop().unwrap();

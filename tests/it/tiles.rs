@@ -75,7 +75,8 @@ fn moving_scenes_draw_the_same_at_every_time() {
     let device = common::device();
     common::require_validation(&device);
     for name in ["bounce", "pendulums"] {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"));
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"));
         let scene = Scene::load(&path).unwrap();
         for t in [0.0, 0.45, 1.7, 3.1] {
             let params = Params::from_scene(&scene, t);

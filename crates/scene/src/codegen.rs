@@ -484,11 +484,7 @@ impl Gen<'_> {
                         format!("P.motion[{s}].y"),
                         format!("P.motion[{s}].z"),
                     ),
-                    None => (
-                        num(rate.value().to_radians()),
-                        num(reach),
-                        num(stretch),
-                    ),
+                    None => (num(rate.value().to_radians()), num(reach), num(stretch)),
                 };
                 self.turn(k, op, &rate, &reach, &stretch, of, p, inherited)
             }
@@ -897,9 +893,7 @@ impl Gen<'_> {
             self.line(&format!("Surface s{k} = s{first};"));
         }
         for (c, _) in &kids[1..] {
-            self.line(&format!(
-                "vec2 h{k}_{c} = {op}(d{k}, d{c}, {radius});"
-            ));
+            self.line(&format!("vec2 h{k}_{c} = {op}(d{k}, d{c}, {radius});"));
             self.line(&format!("d{k} = h{k}_{c}.x;"));
             if self.surfaces {
                 self.line(&format!("t{k} = mix(t{c}, t{k}, h{k}_{c}.y);"));

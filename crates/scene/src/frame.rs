@@ -123,13 +123,15 @@ pub enum Role {
 pub fn role(node: &Node) -> Role {
     match node {
         Node::Translate { by, .. } => Role::Translates(by.value()),
-        Node::Rotate { axis, degrees, .. } => Role::Maps(rotation(*axis, degrees.value()).as_dmat3()),
-        Node::Scale { factor, .. } => {
-            Role::Maps(DMat3::from_diagonal(DVec3::splat(1.0 / f64::from(factor.value()))))
+        Node::Rotate { axis, degrees, .. } => {
+            Role::Maps(rotation(*axis, degrees.value()).as_dmat3())
         }
-        Node::Stretch { by, .. } => {
-            Role::Maps(DMat3::from_diagonal(DVec3::ONE / super::motion::d3(by.value())))
-        }
+        Node::Scale { factor, .. } => Role::Maps(DMat3::from_diagonal(DVec3::splat(
+            1.0 / f64::from(factor.value()),
+        ))),
+        Node::Stretch { by, .. } => Role::Maps(DMat3::from_diagonal(
+            DVec3::ONE / super::motion::d3(by.value()),
+        )),
         Node::Repeat { period, .. } => Role::Leaves(Leave::Repeat { period: *period }),
         Node::Plane { normal, .. } => Role::Leaves(Leave::Plane { normal: *normal }),
         Node::Material { .. } | Node::Color { .. } => Role::KeepsAndReads,

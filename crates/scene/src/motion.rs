@@ -304,12 +304,14 @@ fn component(a: &Anim<V3>, c: usize) -> Anim<f32> {
     };
     Anim::Moving(match m {
         Motion::Static(v) => Motion::Static(v[c]),
-        Motion::Orbit { .. } => return Anim::Moving(Motion::Orbit {
-            centre: [0.0; 3],
-            radius: 0.0,
-            speed: 0.0,
-            phase: 0.0,
-        }),
+        Motion::Orbit { .. } => {
+            return Anim::Moving(Motion::Orbit {
+                centre: [0.0; 3],
+                radius: 0.0,
+                speed: 0.0,
+                phase: 0.0,
+            })
+        }
         Motion::Swing {
             centre,
             amplitude,
@@ -854,22 +856,42 @@ mod tests {
         assert!(tree_moves(&s.file) && s.moves());
         // A rotation takes three slots, the other moving nodes one; the
         // still translation none.
-        assert_eq!(slot_values(&s.file.root, 0.0).len(), 3 + 1 + 1 + 1 + 1 + 1 + 1 + 1);
+        assert_eq!(
+            slot_values(&s.file.root, 0.0).len(),
+            3 + 1 + 1 + 1 + 1 + 1 + 1 + 1
+        );
         let still = s.file.at(0.25);
         assert!(!tree_moves(&still));
-        let Node::Union(v) = &still.root else { panic!() };
-        let Node::Translate { by, .. } = &v[0] else { panic!() };
+        let Node::Union(v) = &still.root else {
+            panic!()
+        };
+        let Node::Translate { by, .. } = &v[0] else {
+            panic!()
+        };
         assert_eq!(by, &Anim::Fixed([0.0, 1.0 + 0.5 * 0.5f32.sin(), 0.0]));
-        let Node::Rotate { degrees, .. } = &v[1] else { panic!() };
+        let Node::Rotate { degrees, .. } = &v[1] else {
+            panic!()
+        };
         assert_eq!(degrees, &Anim::Fixed(22.5));
         assert_eq!(at(&still.materials["m"].emission, 0.0), 0.125);
     }
 
     #[test]
     fn ranges_bound_every_time() {
-        let swing = Anim::Moving(Motion::Swing { centre: 1.0, amplitude: -0.5, rate: 3.0, phase: 0.0 });
+        let swing = Anim::Moving(Motion::Swing {
+            centre: 1.0,
+            amplitude: -0.5,
+            rate: 3.0,
+            phase: 0.0,
+        });
         assert_eq!(range(&swing), Some((0.5, 1.5)));
-        assert_eq!(range(&Anim::Moving(Motion::Drift { from: 0.0, rate: 1.0 })), None);
+        assert_eq!(
+            range(&Anim::Moving(Motion::Drift {
+                from: 0.0,
+                rate: 1.0
+            })),
+            None
+        );
         // A smooth track overshoots its keys a little; the range holds it.
         let keys = Anim::Moving(Motion::Keyframes {
             keys: vec![(0.0, 0.0), (1.0, 1.0), (2.0, 1.0), (3.0, 0.0)],
@@ -893,7 +915,12 @@ mod tests {
         });
         // The slope just before the wrap is the slope just after it.
         let slope = |t: f32| (at(&keys, t + 1e-3) - at(&keys, t - 1e-3)) / 2e-3;
-        assert!((slope(3.999) - slope(4.001)).abs() < 1e-2, "{} {}", slope(3.999), slope(4.001));
+        assert!(
+            (slope(3.999) - slope(4.001)).abs() < 1e-2,
+            "{} {}",
+            slope(3.999),
+            slope(4.001)
+        );
         assert!((at(&keys, 5.0) - 1.0).abs() < 1e-6);
     }
 
@@ -902,7 +929,10 @@ mod tests {
         let e = refused(&format!(
             "({STILL_CAMERA} root: Repeat(period: (4, 0, 4), of: Translate(by: Swing(centre: (0, 0, 0), amplitude: (1, 0, 0), rate: 1), of: Sphere(radius: 1))))"
         ));
-        assert!(e.contains("nothing may move inside a Repeat") && e.contains("test.ron:1:"), "{e}");
+        assert!(
+            e.contains("nothing may move inside a Repeat") && e.contains("test.ron:1:"),
+            "{e}"
+        );
         let e = refused(&format!(
             "({STILL_CAMERA} root: Scale(factor: Drift(from: 1, rate: -0.1), of: Sphere(radius: 1)))"
         ));
@@ -910,7 +940,10 @@ mod tests {
         let e = refused(&format!(
             "({STILL_CAMERA} root: Scale(factor: Swing(centre: 1, amplitude: 1.5, rate: 1), of: Sphere(radius: 1)))"
         ));
-        assert!(e.contains("factor must be a positive number, not -0.5"), "{e}");
+        assert!(
+            e.contains("factor must be a positive number, not -0.5"),
+            "{e}"
+        );
         let e = refused(&format!(
             "({STILL_CAMERA} root: Rotate(axis: (0, 1, 0), degrees: Orbit(centre: (0, 0, 0), radius: 1, speed: 1), of: Sphere(radius: 1)))"
         ));
@@ -923,11 +956,18 @@ mod tests {
         let e = refused(&format!(
             "({STILL_CAMERA} root: Translate(by: Swing(centre: (0, 0, 0), amplitud: (1, 0, 0), rate: 1), of: Sphere(radius: 1)))"
         ));
-        assert!(e.contains("`by` takes a vector `(x, y, z)` or a motion of one") && e.contains("`amplitud`"), "{e}");
+        assert!(
+            e.contains("`by` takes a vector `(x, y, z)` or a motion of one")
+                && e.contains("`amplitud`"),
+            "{e}"
+        );
         let e = refused(&format!(
             "({STILL_CAMERA} root: Rotate(axis: (0, 1, 0), degrees: \"fast\", of: Sphere(radius: 1)))"
         ));
-        assert!(e.contains("`degrees` takes a number or a motion of one"), "{e}");
+        assert!(
+            e.contains("`degrees` takes a number or a motion of one"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -939,13 +979,19 @@ mod tests {
             "Union([{keys_1s}, Rotate(axis: (0, 1, 0), degrees: Swing(centre: 0, amplitude: 9, rate: 5), of: Box(size: (1, 1, 1)))])"
         ));
         let e = period(&f).unwrap_err().describe(25.0);
-        assert!(e.contains("every 1.0000 s") && e.contains("every 1.2566 s"), "{e}");
+        assert!(
+            e.contains("every 1.0000 s") && e.contains("every 1.2566 s"),
+            "{e}"
+        );
         // 1 s and pi s line up only after 113 pi s: refused, with the frames.
         let f = with(&format!(
             "Union([{keys_1s}, Rotate(axis: (0, 1, 0), degrees: Swing(centre: 0, amplitude: 9, rate: 2), of: Box(size: (1, 1, 1)))])"
         ));
         let e = period(&f).unwrap_err().describe(1.0);
-        assert!(e.contains("they line up only after 355.") && e.contains("frames at 1 fps"), "{e}");
+        assert!(
+            e.contains("they line up only after 355.") && e.contains("frames at 1 fps"),
+            "{e}"
+        );
         // A spin never comes back.
         let f = with("Rotate(axis: (0, 1, 0), degrees: Drift(rate: 90), of: Box(size: (1, 1, 1)))");
         assert!(period(&f).unwrap_err().describe(30.0).contains("drifts"));
@@ -969,10 +1015,15 @@ mod tests {
     fn the_docs_say_the_seeds_periods() {
         let seed = crate::Scene::seed().file;
         assert!((period(&seed).unwrap() - 4.0 * std::f64::consts::PI).abs() < 1e-9);
-        let Light::Point { position, .. } = &seed.lights[0] else { panic!() };
+        let Light::Point { position, .. } = &seed.lights[0] else {
+            panic!()
+        };
         let light = AnimRef::Vector(position).repeats("light");
         assert_eq!(light, Repeats::Every(std::f64::consts::TAU / 5.0));
         let doc = include_str!("../../../docs/clips.md");
-        assert!(doc.contains("orbit takes 4 pi s and its\n  light 2 pi / 5 s"), "docs/clips.md");
+        assert!(
+            doc.contains("orbit takes 4 pi s and its\n  light 2 pi / 5 s"),
+            "docs/clips.md"
+        );
     }
 }

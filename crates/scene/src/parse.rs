@@ -67,8 +67,7 @@ fn anim_error(source: &str, file: &Path, end: &ron::error::Position) -> Option<S
     let end = byte_at(source, end);
     let bytes = source.as_bytes();
     // The value's start: back over its brackets to the name before them.
-    let start;
-    if matches!(bytes.get(end), Some(b')' | b']')) {
+    let start = if matches!(bytes.get(end), Some(b')' | b']')) {
         let mut depth = 0i32;
         let mut i = end as isize;
         while i >= 0 {
@@ -86,12 +85,13 @@ fn anim_error(source: &str, file: &Path, end: &ron::error::Position) -> Option<S
         while s > 0 && (bytes[s - 1].is_ascii_alphanumeric() || bytes[s - 1] == b'_') {
             s -= 1;
         }
-        start = s;
+        s
     } else {
         // A word or a string: back to the colon before it.
         let colon = source[..end].rfind(':')?;
-        start = colon + 1 + (source[colon + 1..end].len() - source[colon + 1..end].trim_start().len());
-    }
+        let gap = &source[colon + 1..end];
+        colon + 1 + (gap.len() - gap.trim_start().len())
+    };
     let value = source.get(start..=end.min(source.len().saturating_sub(1)))?;
     let before = source[..start].trim_end().strip_suffix(':')?.trim_end();
     let field = before
@@ -131,11 +131,20 @@ fn anim_error(source: &str, file: &Path, end: &ron::error::Position) -> Option<S
         }
         _ => (line, col, String::new()),
     };
+    // A vector where one number goes.
+    let hint = match (vector, value.starts_with('(')) {
+        (false, true) if field == "factor" => {
+            "; `Scale` takes one number (a uniform scale, whose distance is exact); for a factor \
+             on each axis use `Stretch(by: (x, y, z), of: ...)`"
+        }
+        (false, true) => "; this is one number, not a vector",
+        _ => "",
+    };
     Some(SceneError {
         file: file.to_path_buf(),
         line,
         col,
-        message: format!("`{field}` takes {forms}{detail}"),
+        message: format!("`{field}` takes {forms}{detail}{hint}"),
     })
 }
 

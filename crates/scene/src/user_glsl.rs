@@ -405,7 +405,11 @@ pub fn confine(text: &str, file: usize) -> Result<Confined, SourceError> {
             // the like, `++`/`--` either side, or a type before it.
             let text_at = |j: usize| tokens.get(j).map_or("", |t| t.text);
             let next = (text_at(k + 1), text_at(k + 2));
-            let prev = if k > 0 { (text_at(k - 1), if k > 1 { text_at(k - 2) } else { "" }) } else { ("", "") };
+            let prev = if k > 0 {
+                (text_at(k - 1), if k > 1 { text_at(k - 2) } else { "" })
+            } else {
+                ("", "")
+            };
             let assigned = (next.0 == "=" && next.1 != "=")
                 || (["+", "-", "*", "/", "%"].contains(&next.0) && next.1 == "=")
                 || (next.0 == next.1 && ["+", "-"].contains(&next.0))
@@ -1104,7 +1108,11 @@ mod tests {
             "const float iTime = 1.0;\nfloat sdf(vec3 p) { return p.y; }\n",
         ] {
             let e = confine(bad, 0).map(|_| ()).unwrap_err();
-            assert!(e.message.contains("`iTime` is the scene's time"), "{bad}: {}", e.message);
+            assert!(
+                e.message.contains("`iTime` is the scene's time"),
+                "{bad}: {}",
+                e.message
+            );
         }
     }
 

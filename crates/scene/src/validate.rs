@@ -789,7 +789,11 @@ pub(crate) fn composed_scale(outer: f64, node: &Node) -> Result<f64, String> {
     // without either); what goes on is the one further from 1.
     let (lo, hi) = crate::motion::range(factor).unwrap_or((1.0, 1.0));
     let (lo, hi) = (outer * f64::from(lo), outer * f64::from(hi));
-    let scale = if hi.ln().abs() >= lo.ln().abs() { hi } else { lo };
+    let scale = if hi.ln().abs() >= lo.ln().abs() {
+        hi
+    } else {
+        lo
+    };
     let most = f64::from(MAX_COMPOSED_SCALE);
     if hi > most || lo < 1.0 / most {
         return Err(format!(
@@ -897,7 +901,12 @@ fn note(node: &Node) -> Option<String> {
 }
 
 fn material(m: &Material) -> Check {
-    anim3("color", &m.color, false, Some(|f: &str, c: V3| colour(f, &c)))?;
+    anim3(
+        "color",
+        &m.color,
+        false,
+        Some(|f: &str, c: V3| colour(f, &c)),
+    )?;
     over_time("emission", &m.emission, coefficient)?;
     for (f, v) in [
         ("ambient", m.ambient),
@@ -1119,7 +1128,10 @@ fn motion<T: crate::motion::Moves>(field: &str, m: &Motion<T>, point: bool) -> C
         } => {
             fin("the swing's centre", *centre)?;
             fin("the swing's amplitude", *amplitude)?;
-            finite(&format!("{field}: the swing's rate and phase"), &[*rate, *phase])
+            finite(
+                &format!("{field}: the swing's rate and phase"),
+                &[*rate, *phase],
+            )
         }
         Motion::Keyframes { keys, .. } => {
             if keys.is_empty() {
