@@ -21,16 +21,26 @@ fn both(
     workgroup: [u32; 2],
     params: &Params,
 ) -> (Frame, Frame, u32) {
+    both_at(scene, size, workgroup, std::slice::from_ref(params))
+}
+
+/// `both`, with a block for each of motion blur's times.
+fn both_at(
+    scene: &Scene,
+    size: [u32; 2],
+    workgroup: [u32; 2],
+    params: &[Params],
+) -> (Frame, Frame, u32) {
     let device = common::device();
     let sorted = CompiledScene::with(scene, true).unwrap();
     let mut all = sorted.clone();
     all.sorting = Sorting::default();
     let mut r = Renderer::new(&device, &sorted, size, workgroup).unwrap();
-    let a = r.frame(params).unwrap();
+    let a = r.frame_at(params).unwrap();
     let empty = r.empty_tiles();
     let b = Renderer::new(&device, &all, size, workgroup)
         .unwrap()
-        .frame(params)
+        .frame_at(params)
         .unwrap();
     (a, b, empty)
 }
@@ -84,6 +94,37 @@ fn moving_scenes_draw_the_same_at_every_time() {
             assert_same(&format!("{name} at t = {t}"), &a, &b);
             println!("{name} at t = {t}: {empty} empty tiles");
         }
+    }
+    common::assert_no_validation_errors(&device);
+}
+
+/// Motion blur's times sorted at once: each tile as the most any time
+/// needs, the shapes and the camera moving over the shutter.
+#[test]
+fn blurred_frames_draw_the_same_with_their_tiles_sorted_over_the_shutter() {
+    let device = common::device();
+    common::require_validation(&device);
+    let blur = |name: &str, shutter: f32| {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("scenes/{name}.ron"));
+        let mut s = Scene::load(&path).unwrap();
+        s.file.effects.push(Effect::MotionBlur {
+            shutter,
+            samples: 3,
+        });
+        s
+    };
+    // The ball falls and the seed's camera turns a quarter radian.
+    for (scene, t) in [(blur("bounce", 0.3), 0.9), (blur("seed", 0.5), 1.0)] {
+        let params = Params::shutter(&scene, t, None);
+        assert_eq!(params.len(), 3);
+        let (a, b, empty) = both_at(&scene, [160, 90], DEFAULT_WORKGROUP, &params);
+        assert_same(
+            &format!("{} blurred at t = {t}", scene.path.display()),
+            &a,
+            &b,
+        );
+        assert!(empty > 0, "no tile was left to the background");
     }
     common::assert_no_validation_errors(&device);
 }

@@ -107,10 +107,7 @@ impl Renderer {
             .collect();
         let set = DescriptorSet::new(device, "frame set", &types)?;
         let mut passes = Vec::new();
-        // With motion blur each time's shapes are elsewhere, and a tile's
-        // kind is the host's for one time: every tile is marched (each
-        // ray still cut to its own time's bounds).
-        let sorting = if super::tiles::sorted_on(device.adapter.kind) && scene.times == 1 {
+        let sorting = if super::tiles::sorted_on(device.adapter.kind) {
             scene.sorting
         } else {
             Sorting::default()
@@ -316,11 +313,13 @@ impl Renderer {
             }
             p
         };
-        let params = sized(all.first().expect("a frame has a uniform block"));
+        assert!(!all.is_empty(), "a frame has a uniform block");
+        // One block for every time where one is given.
+        let blocks: Vec<Params> = (0..self.times as usize)
+            .map(|time| sized(all.get(time).unwrap_or(&all[0])))
+            .collect();
         let mut bytes = vec![0u8; (self.params_stride * u64::from(self.times)) as usize];
-        for time in 0..self.times as usize {
-            // One block for every time where one is given.
-            let p = sized(all.get(time).unwrap_or(&all[0]));
+        for (time, p) in blocks.iter().enumerate() {
             let at = time * self.params_stride as usize;
             bytes[at..at + std::mem::size_of::<Params>()].copy_from_slice(p.as_bytes());
         }
@@ -328,7 +327,9 @@ impl Renderer {
         // Host writes before the submission are visible to the frame.
         // (Unsorted, the list is every tile in order, written once.)
         if self.sorting.regions > 0 || self.tiles.tiles.is_empty() {
-            self.tiles = TileList::sorted(&params, self.sorting, [width, height], self.workgroup);
+            // Over motion blur's times: each tile as the most any needs.
+            self.tiles =
+                TileList::sorted_over(&blocks, self.sorting, [width, height], self.workgroup);
             self.tile_buffer
                 .write(bytemuck::cast_slice(&self.tiles.tiles));
         }

@@ -166,6 +166,62 @@ impl TileList {
         }
     }
 
+    /// The tiles sorted for every one of a frame's times at once (motion
+    /// blur's): each tile in the run of the most it needs at any of them
+    /// (the runs are nested: a tile marched with the boxes is right
+    /// whatever it sees, one marched with the half-spaces alone is right
+    /// where it sees nothing), in the first time's order.
+    pub fn sorted_over(
+        all: &[Params],
+        sorting: Sorting,
+        extent: [u32; 2],
+        workgroup: [u32; 2],
+    ) -> Self {
+        let first = Self::sorted(&all[0], sorting, extent, workgroup);
+        if all.len() == 1 {
+            return first;
+        }
+        let class = |list: &TileList| {
+            let mut of = std::collections::HashMap::with_capacity(list.tiles.len());
+            for (i, &t) in list.tiles.iter().enumerate() {
+                let i = i as u32;
+                let c = if i < list.boxes {
+                    0
+                } else if i < list.shadowed {
+                    1
+                } else if i < list.marched {
+                    2
+                } else {
+                    3
+                };
+                of.insert(t, c);
+            }
+            of
+        };
+        let mut least = class(&first);
+        for p in &all[1..] {
+            for (t, c) in class(&Self::sorted(p, sorting, extent, workgroup)) {
+                let l = least.entry(t).or_insert(c);
+                *l = (*l).min(c);
+            }
+        }
+        let mut runs: [Vec<u32>; 4] = Default::default();
+        for t in &first.tiles {
+            runs[least[t] as usize].push(*t);
+        }
+        let (a, b, c) = (
+            runs[0].len() as u32,
+            runs[1].len() as u32,
+            runs[2].len() as u32,
+        );
+        Self {
+            tiles: runs.concat(),
+            boxes: a,
+            shadowed: a + b,
+            marched: a + b + c,
+        }
+    }
+
     /// How many tiles are empty.
     pub fn empty(&self) -> u32 {
         self.tiles.len() as u32 - self.marched
