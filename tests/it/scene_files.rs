@@ -601,6 +601,47 @@ fn every_example_in_the_docs_parses() {
     assert!(files >= 2);
 }
 
+/// Every example of docs/scenes.md's "What moves" table is valid where it
+/// goes (a node as the root, a light in `lights`, a material in
+/// `materials`, a camera as the camera) and moves.
+#[test]
+fn every_example_of_what_moves_parses_and_moves() {
+    let doc =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/scenes.md")).unwrap();
+    let table = doc
+        .split("## What moves")
+        .nth(1)
+        .and_then(|t| t.split("\n## ").next())
+        .expect("a What moves section");
+    let mut checked = 0;
+    for line in table.lines().filter(|l| l.starts_with("| ") && l.contains('`')) {
+        let cols: Vec<&str> = line.split('|').map(str::trim).collect();
+        let Some(examples) = cols.get(3) else { continue };
+        for example in examples.split("`, `") {
+            let example = example.trim_matches('`');
+            let text = if example.starts_with("Point(") {
+                format!("Scene(lights: [{example}], root: Sphere(radius: 1))")
+            } else if example.starts_with('"') {
+                let name = example.split('"').nth(1).unwrap();
+                format!(
+                    "Scene(materials: {{ {example} }}, root: Material(name: \"{name}\", of: Sphere(radius: 1)))"
+                )
+            } else if example.starts_with("Orbit(") {
+                format!("Scene(camera: {example}, root: Sphere(radius: 1))")
+            } else if example.starts_with("return") {
+                continue; // a Glsl line
+            } else {
+                format!("Scene(camera: LookAt(eye: (0, 1, 5), target: (0, 0, 0)), root: {example})")
+            };
+            let scene = Scene::from_source(&text, Path::new("docs.ron"))
+                .unwrap_or_else(|e| panic!("{example}: {e}"));
+            assert!(scene.moves(), "{example} does not move");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 11, "only {checked} examples of what moves");
+}
+
 /// Renders `scene` with the CLI: (exit code, stderr, whether a PNG came).
 fn render_cli(dir: &Path, scene: &Path) -> (Option<i32>, String, bool) {
     let out = dir.join("out.png");
