@@ -258,3 +258,29 @@ fn a_loop_that_closes_late_is_refused_with_its_length() {
     let out = run(&["--frames", "2"]);
     assert!(out.status.success(), "{}", common::stderr(&out));
 }
+
+/// `check` passes on the two moving gallery scenes at times across their
+/// motion (each check itself sampling the Lipschitz bound at four times).
+#[test]
+fn check_passes_on_the_moving_gallery_at_several_times() {
+    use marcher::check::{check, CheckConfig, Verdict};
+    let device = common::device();
+    for name in ["bounce", "pendulums"] {
+        let scene = gallery(name);
+        for time in [0.2, 1.0, 2.7] {
+            let cfg = CheckConfig {
+                width: 96,
+                height: 54,
+                time,
+            };
+            for f in check(&device, &scene, &cfg).unwrap() {
+                assert!(
+                    f.verdict == Verdict::Pass,
+                    "{name} at t = {time}: {} {}",
+                    f.check,
+                    f.what
+                );
+            }
+        }
+    }
+}

@@ -614,9 +614,14 @@ fn every_example_of_what_moves_parses_and_moves() {
         .and_then(|t| t.split("\n## ").next())
         .expect("a What moves section");
     let mut checked = 0;
-    for line in table.lines().filter(|l| l.starts_with("| ") && l.contains('`')) {
+    for line in table
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.contains('`'))
+    {
         let cols: Vec<&str> = line.split('|').map(str::trim).collect();
-        let Some(examples) = cols.get(3) else { continue };
+        let Some(examples) = cols.get(3) else {
+            continue;
+        };
         for example in examples.split("`, `") {
             let example = example.trim_matches('`');
             let text = if example.starts_with("Point(") {
