@@ -284,3 +284,78 @@ fn check_passes_on_the_moving_gallery_at_several_times() {
         }
     }
 }
+
+/// A union of many copies of one shape is compiled as a loop over a table
+/// of their offsets (`codegen::instance_groups`): the picture is the one
+/// the copies written out give (a `Round` of radius 0 around each shape
+/// stops them being taken as copies), in the marching frame and outside
+/// it (under a `Mirror`), near the origin and 1e5 from it, with materials
+/// and a glow; and the code does not grow with the copies.
+#[test]
+fn copies_of_a_shape_draw_as_written_out() {
+    let device = common::device();
+    common::require_validation(&device);
+    let scene_of = |at: f64, written_out: bool, mirrored: bool| {
+        let mut kids = Vec::new();
+        for i in 0..40 {
+            let (x, z) = ((i % 8) as f64 * 0.9 - 3.2, (i / 8) as f64 * 0.9 - 1.8);
+            let y = 0.3 * ((i * 7) % 5) as f64;
+            let shape = if i % 2 == 0 {
+                "Material(name: \"glass\", of: Sphere(radius: 0.3))"
+            } else {
+                "Material(name: \"lamp\", of: Box(size: (0.2, 0.3, 0.2)))"
+            };
+            let shape = if written_out {
+                format!("Round(radius: 0, of: {shape})")
+            } else {
+                shape.to_string()
+            };
+            kids.push(format!(
+                "Translate(by: ({}, {y}, {z}), of: {shape})",
+                x + at
+            ));
+        }
+        let union = format!("Union([{}])", kids.join(", "));
+        let root = if mirrored {
+            format!("Translate(by: ({at}, 0, 0), of: Mirror(axes: [Z], of: Translate(by: ({}, 0, 0), of: {union})))", -at)
+        } else {
+            union
+        };
+        common::scene(&format!(
+            "(camera: LookAt(eye: ({}, 3, 6), target: ({at}, 0.3, 0), fov: 60),
+              lights: [Point(position: ({}, 6, 4))],
+              materials: {{ \"glass\": (color: (0.3, 0.6, 1)), \"lamp\": (color: (1, 0.8, 0.3), glow: true) }},
+              effects: [Shadows(Soft(k: 16)), Glow(radius: 0.2)],
+              root: Union([Translate(by: ({at}, -0.3, 0), of: Box(size: (5, 0.05, 3))), {root}]))",
+            at + 1.0,
+            at + 2.0
+        ))
+    };
+    for (at, mirrored) in [(0.0, false), (1e5, false), (0.0, true)] {
+        let looped = scene_of(at, false, mirrored);
+        let written = scene_of(at, true, mirrored);
+        let groups = marcher::scene::codegen::instance_groups(&looped.file.root);
+        assert_eq!(groups.len(), 2, "two shapes, twenty copies each");
+        assert_eq!(groups[0].in_frame, !mirrored);
+        assert!(marcher::scene::codegen::instance_groups(&written.file.root).is_empty());
+        // The loop's code is a fraction of the written-out one's.
+        let (a, b) = (
+            looped.generate().source.len(),
+            written.generate().source.len(),
+        );
+        assert!(a * 3 < b, "{a} bytes of code against {b}");
+        let fa = common::render(&device, &looped, W, H, 1.0);
+        let fb = common::render(&device, &written, W, H, 1.0);
+        let off = share_off(&fa, &fb, 2);
+        println!("at {at} (mirrored: {mirrored}): {off:.3}% of pixels off by more than 2 levels");
+        assert!(off <= 0.1, "at {at}, mirrored {mirrored}: {off:.3}% off");
+        assert!(
+            share_off(
+                &fa,
+                &common::render(&device, &scene_of(at, false, !mirrored), W, H, 1.0),
+                8
+            ) > 1.0
+        );
+    }
+    common::assert_no_validation_errors(&device);
+}

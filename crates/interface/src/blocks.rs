@@ -16,7 +16,8 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::layout::Block;
 pub use crate::limits::{
-    MAX_ANCHORS, MAX_BOUNDS, MAX_LEVEL_COLORS, MAX_LIGHTS, MAX_MATERIALS, MAX_MOTION_SLOTS,
+    MAX_ANCHORS, MAX_BOUNDS, MAX_INSTANCE_SLOTS, MAX_LEVEL_COLORS, MAX_LIGHTS, MAX_MATERIALS,
+    MAX_MOTION_SLOTS,
 };
 use crate::shared_block;
 
@@ -147,6 +148,9 @@ shared_block! {
         /// The tree's moving values at the frame's time, a node's in its
         /// slots (`scene::motion::slot_values`).
         pub motion: [[f32; 4]; MAX_MOTION_SLOTS],
+        /// The unions' tables of copies of one shape
+        /// (`scene::codegen::instance_values`).
+        pub instances: [[f32; 4]; MAX_INSTANCE_SLOTS],
     }
 }
 

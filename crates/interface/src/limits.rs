@@ -27,6 +27,9 @@ pub const MAX_PIXEL_SAMPLES: u32 = 256;
 /// Uniform slots (four floats each) for the tree's moving values: a
 /// translation or a scale takes one, a rotation three.
 pub const MAX_MOTION_SLOTS: usize = 64;
+/// Uniform slots for the tables of the unions' loops over copies of one
+/// shape (`scene::codegen::instance_groups`): a copy takes one.
+pub const MAX_INSTANCE_SLOTS: usize = 1024;
 pub const MAX_REPEAT_LIMIT: u32 = 1000;
 pub const MAX_POLAR_COUNT: u32 = 1024;
 /// The most steps a ray (camera or shadow) may be given.

@@ -134,6 +134,9 @@ enum Glow {
 
 struct Gen<'a> {
     inputs: &'a Inputs<'a>,
+    /// The tree in pre-order, and the unions' loops over copies.
+    order: &'a [&'a Node],
+    instances: &'a [InstanceGroup],
     /// The first uniform slot (`P.motion`) of each node whose values move
     /// (`motion::slot_values` fills them in the same order).
     slots: &'a std::collections::HashMap<*const Node, usize>,
@@ -334,7 +337,7 @@ impl Gen<'_> {
                     inherited,
                 )
             }
-            Node::Union(v) => self.fold(k, v, p, inherited, Fold::Union),
+            Node::Union(v) => self.union(k, node, v, p, inherited),
             Node::Pick(v) => self.pick(k, v, p, inherited),
             Node::CellScale { min, max, of } => {
                 let cell = self.cell.clone().unwrap_or_else(|| "vec3(0.0)".into());
@@ -817,6 +820,97 @@ impl Gen<'_> {
             .collect()
     }
 
+    /// A union: its members, but each set of `INSTANCES` or more copies of
+    /// one shape at still offsets (`instance_groups`) as one loop over a
+    /// table of them in the uniform block, so that the code (and its
+    /// compile) grows with the shapes, not with their copies. A loop takes
+    /// every copy, on tiles that leave members out too (a left-out member's
+    /// distance is never the least there: the same picture).
+    fn union(
+        &mut self,
+        k: usize,
+        node: &Node,
+        v: &[Node],
+        p: &str,
+        inherited: Glow,
+    ) -> (usize, Option<String>) {
+        let groups: Vec<&InstanceGroup> = self
+            .instances
+            .iter()
+            .filter(|g| std::ptr::eq(self.order[g.union], node))
+            .collect();
+        let looped: std::collections::HashSet<*const Node> = groups
+            .iter()
+            .flat_map(|g| g.members.iter().map(|&m| self.order[m] as *const Node))
+            .collect();
+        let leave_out = self.leave_out;
+        let mut kids: Vec<(usize, Option<String>)> = v
+            .iter()
+            .filter(|n| !looped.contains(&(*n as *const Node)))
+            .filter(|n| !leave_out.iter().any(|l| std::ptr::eq(*l, *n)))
+            .map(|n| self.node(n, p, inherited))
+            .collect();
+        for g in groups {
+            kids.push(self.instances(g, p, inherited));
+        }
+        self.fold_kids(k, &kids, Fold::Union)
+    }
+
+    /// Copies of one shape as a loop over `P.instances` (`instance_values`
+    /// fills it): each copy's own point (in the marching frame, the frame's
+    /// origin in the copy's frame, `m * anchor + b`, from the host's f64
+    /// offsets; outside it, the point less the copy's offset), the shape
+    /// emitted once, outside the frame, and its distances, surfaces and
+    /// glow folded as a union's.
+    fn instances(
+        &mut self,
+        g: &InstanceGroup,
+        p: &str,
+        inherited: Glow,
+    ) -> (usize, Option<String>) {
+        let j = self.id();
+        let n = g.members.len();
+        let base = g.base;
+        let point = if g.in_frame {
+            let first = base + 3;
+            format!(
+                "({p} + (mat3(P.instances[{base}].xyz, P.instances[{}].xyz, P.instances[{}].xyz) \
+                 * P.anchor + P.instances[{first} + i{j}].xyz))",
+                base + 1,
+                base + 2
+            )
+        } else {
+            format!("({p} - P.instances[{base} + i{j}].xyz)")
+        };
+        self.line(&format!("float d{j} = FAR;"));
+        if self.surfaces {
+            self.line(&format!("float t{j} = 0.0;"));
+            self.line(&format!("Surface s{j} = noSurface();"));
+        }
+        if self.glow {
+            self.line(&format!("float g{j} = FAR;"));
+        }
+        self.line(&format!("for (int i{j} = 0; i{j} < {n}; i{j}++) {{"));
+        self.line(&format!("vec3 q{j} = {point};"));
+        let framed = self.in_frame;
+        self.in_frame = false;
+        let shape = instance_of(self.order[g.members[0]]).expect("a group's member is a copy");
+        let (c, glow) = self.node(shape, &format!("q{j}"), inherited);
+        self.in_frame = framed;
+        if self.surfaces {
+            self.line(&format!(
+                "if (d{c} < d{j}) {{ d{j} = d{c}; t{j} = t{c}; s{j} = s{c}; }}"
+            ));
+        } else {
+            self.line(&format!("d{j} = min(d{j}, d{c});"));
+        }
+        if let Some(glow) = &glow {
+            self.line(&format!("g{j} = min(g{j}, {glow});"));
+        }
+        self.line("}");
+        (j, glow.map(|_| format!("g{j}")))
+    }
+
     fn fold(
         &mut self,
         k: usize,
@@ -1043,9 +1137,13 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
     let root_glow = Glow::None;
     let frame = Frame::of(&scene.root);
     let slots = super::motion::slots(&scene.root);
+    let order = preorder(&scene.root);
+    let instances = instance_groups(&scene.root);
     let body = |surfaces: bool, glow: bool, leave_out: &[&Node]| {
         let mut g = Gen {
             inputs,
+            order: &order,
+            instances: &instances,
             slots: &slots,
             frame: &frame,
             in_frame: true,
@@ -1103,6 +1201,153 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
         source: src,
         user_files,
     }
+}
+
+/// How many copies of one shape a union's loop takes at the least (fewer
+/// are written out, as before).
+pub const INSTANCES: usize = 16;
+
+/// The shape a union member copies, where it is a copy: `Translate(by: a
+/// still offset, of: X)`, X's root a node with a point of its own (a
+/// primitive, or a material over one: a node the marching frame lists),
+/// and nothing in X moving, reading a definition or a user's file.
+fn instance_of(node: &Node) -> Option<&Node> {
+    let Node::Translate {
+        by: Anim::Fixed(_),
+        of,
+    } = node
+    else {
+        return None;
+    };
+    let x: &Node = of;
+    let own_point = matches!(
+        frame::role(x),
+        Role::Leaves(frame::Leave::Point) | Role::KeepsAndReads
+    );
+    let plain = !x.any(&mut |n| {
+        super::motion::node_moves(n) || matches!(n, Node::Glsl { .. } | Node::Ref(_))
+    });
+    (own_point && plain).then_some(x)
+}
+
+/// A union's copies of one shape that its code loops over, as pre-order
+/// indices of the tree (the same in the tree at any time, `SceneFile::at`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InstanceGroup {
+    pub union: usize,
+    /// The copies (`Translate` members), in the order the file writes them.
+    pub members: Vec<usize>,
+    /// Whether the union is in the marching frame (its table holds the
+    /// copies' frame offsets, after the frame's matrix) or outside it (the
+    /// copies' offsets).
+    pub in_frame: bool,
+    /// Its first slot in `P.instances`.
+    pub base: usize,
+}
+
+impl InstanceGroup {
+    /// The slots it takes.
+    pub fn slots(&self) -> usize {
+        self.members.len() + if self.in_frame { 3 } else { 0 }
+    }
+}
+
+/// The tree's nodes in pre-order (the indices `InstanceGroup` uses).
+pub fn preorder(root: &Node) -> Vec<&Node> {
+    let mut v = Vec::new();
+    fn visit<'a>(n: &'a Node, v: &mut Vec<&'a Node>) {
+        v.push(n);
+        for c in n.children() {
+            visit(c, v);
+        }
+    }
+    visit(root, &mut v);
+    v
+}
+
+/// Every union's groups of `INSTANCES` or more copies of one shape, in
+/// pre-order, while they fit `MAX_INSTANCE_SLOTS` (past, the copies are
+/// written out).
+pub fn instance_groups(root: &Node) -> Vec<InstanceGroup> {
+    use marcher_interface::limits::MAX_INSTANCE_SLOTS;
+    let order = preorder(root);
+    let index: std::collections::HashMap<*const Node, usize> = order
+        .iter()
+        .enumerate()
+        .map(|(i, n)| (*n as *const Node, i))
+        .collect();
+    let mut out = Vec::new();
+    let mut used = 0;
+    // Whether each node is in the marching frame: until a node that
+    // leaves it, as the code generator goes.
+    let mut framed = vec![true; order.len()];
+    for (i, n) in order.iter().enumerate() {
+        let inside = framed[i] && !matches!(frame::role(n), Role::Leaves(_));
+        for c in n.children() {
+            framed[index[&(c as *const Node)]] = inside;
+        }
+        let Node::Union(v) = n else { continue };
+        let mut groups: Vec<Vec<usize>> = Vec::new();
+        let mut key_of: std::collections::HashMap<String, usize> = Default::default();
+        for m in v {
+            if let Some(x) = instance_of(m) {
+                let g = *key_of.entry(format!("{x:?}")).or_insert_with(|| {
+                    groups.push(Vec::new());
+                    groups.len() - 1
+                });
+                groups[g].push(index[&(m as *const Node)]);
+            }
+        }
+        for members in groups.into_iter().filter(|g| g.len() >= INSTANCES) {
+            let g = InstanceGroup {
+                union: i,
+                members,
+                in_frame: framed[i],
+                base: used,
+            };
+            if used + g.slots() > MAX_INSTANCE_SLOTS {
+                continue;
+            }
+            used += g.slots();
+            out.push(g);
+        }
+    }
+    out
+}
+
+/// What `P.instances` holds for the groups of `instance_groups(root)`, from
+/// the tree at a frame's time (`still`, the same tree with every motion
+/// fixed): in the frame, the frame's matrix at the union (three columns)
+/// and each copy's offset `b` (`frame::Anchor`, from f64); outside it,
+/// each copy's offset.
+pub fn instance_values(still: &Node, groups: &[InstanceGroup]) -> Vec<[f32; 4]> {
+    let order = preorder(still);
+    let frame = Frame::of(still);
+    let mut out = Vec::new();
+    for g in groups {
+        let shape = |m: usize| instance_of(order[m]).expect("a group's member is a copy");
+        if g.in_frame {
+            let anchors: Vec<frame::Anchor> = g
+                .members
+                .iter()
+                .map(|&m| frame.find(shape(m)).expect("a copy leaves the frame").1)
+                .collect();
+            let m = anchors[0].m.as_mat3();
+            for c in [m.x_axis, m.y_axis, m.z_axis] {
+                out.push(c.extend(0.0).to_array());
+            }
+            out.extend(anchors.iter().map(|a| a.b.as_vec3().extend(0.0).to_array()));
+        } else {
+            out.extend(g.members.iter().map(|&m| match order[m] {
+                Node::Translate { by, .. } => {
+                    let b = by.value();
+                    [b[0], b[1], b[2], 0.0]
+                }
+                _ => unreachable!("a group's member is a translation"),
+            }));
+        }
+    }
+    out
 }
 
 /// Whether the subtree has a distance that is an estimate rather than a

@@ -177,6 +177,15 @@ impl FromScene for Params {
         {
             *slot = v;
         }
+        // (The groups are the loaded tree's, the values the tree's now.)
+        let groups = marcher_scene::codegen::instance_groups(&scene.file.root);
+        for (slot, v) in p
+            .instances
+            .iter_mut()
+            .zip(marcher_scene::codegen::instance_values(&f.root, &groups))
+        {
+            *slot = v;
+        }
         let frame = Frame::of(&f.root);
         for (slot, (_, a)) in p.anchors.iter_mut().zip(&frame.anchors) {
             *slot = a.offset(anchor).as_vec3().extend(0.0).to_array();

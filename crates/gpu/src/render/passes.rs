@@ -249,7 +249,13 @@ pub fn compile(scene: &Scene, instrumented: bool) -> Result<Vec<PassShader>> {
             .map(|name| {
                 s.spawn(move || {
                     let def = pass(name).expect("a pass of the table");
+                    let start = std::time::Instant::now();
                     let spirv = scene.compile(def.shader, defines)?;
+                    log::debug!(
+                        "compiled `{name}` to SPIR-V in {:.0} ms ({} words)",
+                        start.elapsed().as_secs_f64() * 1e3,
+                        spirv.len()
+                    );
                     // A pass that marches leaves out the boxes' ray tests,
                     // one that does not only the members left out.
                     let variant = match def.variant {

@@ -120,7 +120,8 @@ impl Renderer {
                 continue;
             }
             let pipeline = |spirv: &[u32]| {
-                ComputePipeline::new(
+                let start = std::time::Instant::now();
+                let made = ComputePipeline::new(
                     device,
                     &PipelineDesc {
                         name: p.name,
@@ -129,7 +130,13 @@ impl Renderer {
                         push_constants: PUSH_BYTES,
                         workgroup,
                     },
-                )
+                );
+                log::debug!(
+                    "the driver made `{}`'s pipeline in {:.0} ms",
+                    p.name,
+                    start.elapsed().as_secs_f64() * 1e3
+                );
+                made
             };
             let variant = match (&p.variant, def.variant) {
                 (Some(spirv), Some(v)) if sorted => Some((pipeline(spirv)?, v)),
@@ -145,6 +152,13 @@ impl Renderer {
 
         let image = Image::new(device, &ImageDesc::storage_2d("frame image", width, height))?;
         let block = std::mem::size_of::<Params>() as u64;
+        let range = u64::from(device.adapter.limits.max_uniform_buffer_range);
+        anyhow::ensure!(
+            block <= range,
+            "marcher's uniform block is {block} bytes, more than {}'s largest uniform buffer \
+             ({range} bytes)",
+            device.adapter.name
+        );
         let align = device
             .adapter
             .limits
