@@ -389,6 +389,54 @@ fn a_frame_past_the_timeout_is_given_up_promptly() {
     }
 }
 
+/// A compile that takes longer than `MARCHER_COMPILE_TIMEOUT` is given up
+/// with one line, exit 1, promptly and with nothing written: 600 distinct
+/// spheres take lavapipe's compiler seconds, past the 0.2 s allowed here.
+/// A value marcher cannot take is refused before any work.
+#[test]
+fn a_compile_past_the_timeout_is_given_up_promptly() {
+    let dir = tempfile::tempdir().unwrap();
+    let kids: Vec<String> = (0..600)
+        .map(|i| {
+            let r = 0.1 + 0.0005 * f64::from(i);
+            format!(
+                "Translate(by: ({}, {}, 0), of: Sphere(radius: {r}))",
+                i % 30,
+                i / 30
+            )
+        })
+        .collect();
+    let scene = dir.path().join("many.ron");
+    std::fs::write(&scene, format!("Scene(root: Union([{}]))", kids.join(", "))).unwrap();
+    let out = dir.path().join("x.png");
+    let start = std::time::Instant::now();
+    let o = marcher_env(
+        &[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--width",
+            "32",
+            "--height",
+            "18",
+        ],
+        &[("MARCHER_COMPILE_TIMEOUT", "0.2")],
+    );
+    assert_fails(&o, 1, "took more than 0.2 s (MARCHER_COMPILE_TIMEOUT sets");
+    assert!(
+        start.elapsed() < std::time::Duration::from_secs(20),
+        "took {:?} to give up",
+        start.elapsed()
+    );
+    assert!(!out.exists());
+    assert_fails(
+        &marcher_env(&["devices"], &[("MARCHER_COMPILE_TIMEOUT", "-3")]),
+        2,
+        "MARCHER_COMPILE_TIMEOUT=-3: give the seconds",
+    );
+}
+
 /// The never-overwrite rule holds at the moment of writing, not only at
 /// the early check: a frame's file that appears while the sequence is
 /// rendering (after the check of every name) is kept, the run stops on it

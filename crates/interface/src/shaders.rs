@@ -27,9 +27,80 @@ pub fn precompiled(name: &str) -> Option<Vec<u32>> {
     )
 }
 
-/// Compiles GLSL at run time. `source` may include any shipped file; extra
-/// files (generated code, a user's GLSL) are looked up in `extra` first.
+/// How long a run-time compile may take, unless `MARCHER_COMPILE_TIMEOUT`
+/// (seconds) says otherwise: far beyond the largest scene the limits let
+/// through (1000 distinct spheres: 19 s on lavapipe's 2 cores), short of
+/// looking like a hang.
+const DEFAULT_COMPILE_TIMEOUT_S: f64 = 300.0;
+
+/// The compile timeout, or what is wrong with `MARCHER_COMPILE_TIMEOUT`.
+pub fn compile_timeout() -> Result<std::time::Duration, String> {
+    let Some(raw) = std::env::var_os("MARCHER_COMPILE_TIMEOUT") else {
+        return Ok(std::time::Duration::from_secs_f64(
+            DEFAULT_COMPILE_TIMEOUT_S,
+        ));
+    };
+    let text = raw.to_string_lossy();
+    match text.trim().parse::<f64>() {
+        Ok(s) if s.is_finite() && (0.1..=86_400.0).contains(&s) => {
+            Ok(std::time::Duration::from_secs_f64(s))
+        }
+        _ => Err(format!(
+            "MARCHER_COMPILE_TIMEOUT={}: give the seconds a shader compile may take, from 0.1 to \
+             86400",
+            text.escape_debug()
+        )),
+    }
+}
+
+/// Compiles GLSL at run time, on a thread of its own, giving up after the
+/// compile timeout with a message (the compiler cannot be stopped: its
+/// thread is left to finish and its answer dropped). `source` may include
+/// any shipped file; extra files (generated code, a user's GLSL) are looked
+/// up in `extra` first.
 pub fn compile(
+    name: &str,
+    source_text: &str,
+    extra: &[(String, String)],
+    defines: &[(&str, &str)],
+) -> Result<Vec<u32>, String> {
+    let timeout = compile_timeout()?;
+    let (tx, rx) = std::sync::mpsc::channel();
+    let owned = (
+        name.to_string(),
+        source_text.to_string(),
+        extra.to_vec(),
+        defines
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect::<Vec<_>>(),
+    );
+    std::thread::Builder::new()
+        .name("shader compile".into())
+        .spawn(move || {
+            let (name, source, extra, defines) = owned;
+            let defines: Vec<(&str, &str)> = defines
+                .iter()
+                .map(|(k, v)| (k.as_str(), v.as_str()))
+                .collect();
+            let _ = tx.send(compile_now(&name, &source, &extra, &defines));
+        })
+        .map_err(|e| format!("could not start a thread for the shader compiler: {e}"))?;
+    match rx.recv_timeout(timeout) {
+        Ok(result) => result,
+        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => Err(format!(
+            "compiling `{name}` took more than {} s (MARCHER_COMPILE_TIMEOUT sets the most a \
+             compile may take): the scene's code is too large to compile in time; fewer \
+             distinct shapes compile faster (copies of one shape compile as one loop)",
+            timeout.as_secs_f64()
+        )),
+        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
+            Err("the shader compiler stopped without an answer".into())
+        }
+    }
+}
+
+fn compile_now(
     name: &str,
     source_text: &str,
     extra: &[(String, String)],

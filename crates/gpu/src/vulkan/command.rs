@@ -56,6 +56,7 @@ pub fn env_switch(name: &str) -> Result<Option<bool>, String> {
 /// the first that is set to something marcher cannot take.
 pub fn check_environment() -> Result<(), String> {
     frame_timeout()?;
+    marcher_interface::shaders::compile_timeout()?;
     for name in ["MARCHER_VALIDATION", "MARCHER_SORT_TILES"] {
         env_switch(name)?;
     }
