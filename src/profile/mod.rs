@@ -214,6 +214,8 @@ pub struct Profile {
     /// and (next to a surface) shaded as hits; and of non-finite pixels.
     pub exhausted_miss_share: f64,
     pub exhausted_hit_share: f64,
+    /// Share of pixels with a shadow ray out of steps (its light guessed).
+    pub exhausted_shadow_share: f64,
     pub nonfinite_share: f64,
 }
 
@@ -287,6 +289,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Resu
         evals_per_pixel_mean: mean,
         evals_per_pixel_p99: f64::from(p99),
         exhausted_miss_share: share(counted.tally.exhausted_misses),
+        exhausted_shadow_share: share(counted.tally.exhausted_shadows),
         exhausted_hit_share: share(counted.tally.exhausted_hits),
         nonfinite_share: share(counted.tally.nonfinite_pixels),
     })
@@ -327,9 +330,10 @@ pub fn table(p: &Profile) -> String {
         p.evals_per_pixel_p99
     ));
     s.push_str(&format!(
-        "rays out of steps: {:.2}% of pixels shown as background, {:.2}% next to a surface shaded as hits; NaN or infinite: {:.2}%\n",
+        "rays out of steps: {:.2}% of pixels shown as background, {:.2}% next to a surface shaded as hits, {:.2}% with a shadow ray's light guessed; NaN or infinite: {:.2}%\n",
         100.0 * p.exhausted_miss_share,
         100.0 * p.exhausted_hit_share,
+        100.0 * p.exhausted_shadow_share,
         100.0 * p.nonfinite_share
     ));
     s

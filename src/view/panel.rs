@@ -415,6 +415,12 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             Effect::AntiAliasing { samples } => ui
                 .add(egui::Slider::new(samples, 1..=16).text("samples per pixel"))
                 .changed(),
+            Effect::Sky { sun, glow, .. } => {
+                ui.add(egui::Slider::new(sun, 0.0..=5.0).text("sun (degrees)"))
+                    .changed()
+                    | ui.add(egui::Slider::new(glow, 0.0..=2.0).text("sun glow"))
+                        .changed()
+            }
             Effect::MotionBlur { shutter, samples } => {
                 ui.add(
                     egui::Slider::new(shutter, 0.001..=0.5)

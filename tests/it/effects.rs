@@ -96,6 +96,86 @@ fn every_listed_effect_is_code_and_every_unlisted_one_is_not() {
     }
 }
 
+/// A sky: the horizon's colour at the horizon, the zenith's overhead,
+/// the sun's disc where the directional light comes from (and nowhere
+/// else), seen in a mirror floor, and fog without a colour fading to the
+/// horizon; compiled only when listed.
+#[test]
+fn a_sky_has_its_colours_where_they_belong_and_its_sun_where_the_light_comes_from() {
+    use marcher::scene::motion::View;
+    let device = common::device();
+    common::require_validation(&device);
+    let (w, h) = (160, 90);
+    let text = |effects: &str| {
+        format!(
+            "(camera: LookAt(eye: (0, 1, 0), target: (0, 1.3, -5), fov: 90),
+              lights: [Directional(direction: (0.2, -0.3, 1), color: (1, 0.9, 0.7))],
+              materials: {{ \"mirror\": (color: (0.2, 0.2, 0.2), reflectivity: 1, diffuse: 0, specular: 0, ambient: 0) }},
+              effects: [{effects}],
+              background: (1, 0, 1),
+              root: Material(name: \"mirror\", of: Plane(normal: (0, 1, 0))))"
+        )
+    };
+    let sky =
+        "Sky(zenith: (0.1, 0.3, 0.9), horizon: (0.9, 0.85, 0.7), sun: 3), Reflections(bounces: 1)";
+    let scene = common::scene(&text(sky));
+    let frame = common::render(&device, &scene, w, h, 1.0);
+    let view = View::look_at(
+        glam::DVec3::new(0.0, 1.0, 0.0),
+        glam::DVec3::new(0.0, 1.3, -5.0),
+        90.0,
+    );
+    // The sun: opposite the light's travel, far off.
+    let to_sun = -glam::DVec3::new(0.2, -0.3, 1.0).normalize();
+    let (sx, sy) = view.project(view.eye + to_sun * 1000.0, w, h).unwrap();
+    let sun = common::mean_rgb(&frame, sx, sy, 0);
+    assert!(
+        sun.iter().all(|&c| c > 250.0),
+        "the sun at ({sx}, {sy}) is {sun:?}"
+    );
+    // The sky's top row leans to the zenith's blue, the row at the horizon
+    // (y at the eye's height: projected straight ahead) to the horizon's.
+    let (_, hy) = view
+        .project(glam::DVec3::new(0.0, 1.0, -1000.0), w, h)
+        .unwrap();
+    let top = common::mean_rgb(&frame, 20.0, 0.0, 0);
+    let horizon = common::mean_rgb(&frame, 20.0, hy - 2.0, 0);
+    assert!(top[2] > top[0] + 60.0, "top {top:?}");
+    assert!(
+        horizon[0] > 190.0 && horizon[0] > horizon[2],
+        "horizon {horizon:?}"
+    );
+    // The mirror floor shows the sky (not the magenta background).
+    let floor = common::mean_rgb(&frame, 20.0, (h - 5) as f32, 0);
+    assert!(
+        floor[1] > 60.0 && floor[0] < floor[1] + 80.0,
+        "floor {floor:?}"
+    );
+    // Away from the sun, no sun: the column left of it, far off, is sky.
+    let off = common::mean_rgb(&frame, 5.0, sy, 0);
+    assert!(off.iter().any(|&c| c < 240.0), "{off:?}");
+    // Fog with no colour goes to the horizon's, not the background's.
+    let fogged = common::render(
+        &device,
+        &common::scene(&text(&format!("{sky}, Fog(density: 5)"))),
+        w,
+        h,
+        1.0,
+    );
+    let c = common::mean_rgb(&fogged, 20.0, (h - 5) as f32, 0);
+    assert!(
+        (c[0] - 0.9 * 255.0).abs() < 6.0 && (c[2] - 0.7 * 255.0).abs() < 6.0,
+        "{c:?}"
+    );
+    // Without the effect: the background, and no sky in the code.
+    let plain = common::scene(&text("Reflections(bounces: 1)"));
+    let top = common::rgb(&common::render(&device, &plain, w, h, 1.0), 20, 0);
+    assert_eq!(top, [255.0, 0.0, 255.0]);
+    assert!(!plain.generate().source.contains("#define SKY 1"));
+    assert!(scene.generate().source.contains("#define SKY 1"));
+    common::assert_no_validation_errors(&device);
+}
+
 #[test]
 fn an_unlisted_effect_costs_no_evaluations() {
     let device = common::device();

@@ -185,10 +185,18 @@ fn an_interrupted_posters_shares_are_of_what_it_rendered() {
     // 64 tiles; stopped after 40, below the sky (a fixed wait let a fast
     // machine finish the poster first, a slow one still in the sky,
     // where no shadow ray runs out of steps).
+    // The seed with a shadow march too short for its light: its shadow
+    // rays run out of steps past the warning's bar.
+    let scene = dir.path().join("short.ron");
+    std::fs::write(
+        &scene,
+        marcher::scene::SEED_SOURCE.replace("shadow_steps: 64", "shadow_steps: 6"),
+    )
+    .unwrap();
     let mut child = marcher()
-        .args([
-            "render", "--width", "4096", "--height", "4096", "--tile", "512", "-o",
-        ])
+        .arg("render")
+        .arg(&scene)
+        .args(["--width", "4096", "--height", "4096", "--tile", "512", "-o"])
         .arg(&out)
         .env("RUST_LOG", "marcher::job=debug")
         .stdout(Stdio::null())
@@ -227,7 +235,7 @@ fn an_interrupted_posters_shares_are_of_what_it_rendered() {
     for share in shares {
         assert!(share <= 100.0, "{share}%: {err}");
     }
-    assert!(names(dir.path()).is_empty(), "{:?}", names(dir.path()));
+    assert_eq!(names(dir.path()), ["short.ron"]);
 }
 
 /// SIGKILL cannot be caught, so a killed run may leave its temporary

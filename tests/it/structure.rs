@@ -252,8 +252,8 @@ fn the_shared_blocks_are_the_same_in_rust_and_glsl() {
         }
     }
     assert_eq!(
-        arrays, 5,
-        "lights, materials, anchors, bounds and motion slots are arrays"
+        arrays, 6,
+        "lights, materials, anchors, bounds, motion slots and instances are arrays"
     );
     // The block ends where Rust's struct does.
     let last = Params::members().pop().unwrap();

@@ -23,7 +23,7 @@ void main() {
         depth[i] = -1.0;
     }
 #endif
-    vec3 c = missColour();
+    vec3 c = missColour(cameraRay(pixel, PC.sample_index));
     writeSample(pixel, i, c, finite(c) ? 0.0 : 1.0);
     countEvals(i, PC.sample_index == 0u);
 }

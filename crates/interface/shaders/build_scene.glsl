@@ -22,6 +22,9 @@
 #ifndef AO_SAMPLES
 #define AO_SAMPLES 0
 #endif
+#ifndef SKY
+#define SKY 0
+#endif
 #ifndef AA_JITTER
 #define AA_JITTER 1
 #endif

@@ -49,7 +49,7 @@ void main() {
     }
     GPixel g = readGPixel(pixel, i);
     bool hit = g.hit;
-    vec3 c = missColour();
+    vec3 c = missColour(g.dir);
     Surface s = noSurface();
     if (hit) {
         s = mapM(g.pos).s;

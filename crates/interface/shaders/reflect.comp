@@ -17,7 +17,7 @@ vec3 traceOnce(vec3 ro, vec3 rd, out bool hit, out vec3 p, out vec3 n, out Surfa
     p = ro + rd * m.t;
     n = vec3(0.0);
     s = noSurface();
-    vec3 c = P.background;
+    vec3 c = skyColour(rd);
     if (m.hit) {
         s = mapM(p).s;
         bool stable;

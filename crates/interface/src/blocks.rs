@@ -134,6 +134,15 @@ shared_block! {
         /// colour), and its density per unit of distance along the camera ray.
         pub fog_color: [f32; 3],
         pub fog_density: f32,
+        /// The sky (the Sky effect): its colours overhead, at the horizon and
+        /// below; the cosine of the sun disc's angular radius, its halo's
+        /// strength, and which light is the sun (-1: none).
+        pub sky_zenith: [f32; 3],
+        pub sun_cos: f32,
+        pub sky_horizon: [f32; 3],
+        pub sun_glow: f32,
+        pub sky_ground: [f32; 3],
+        pub sun_light: f32,
         /// The marching frame's origin in the world (rounded to f32).
         pub anchor: [f32; 3],
         /// The largest offset's largest coordinate: a point carries float32's
@@ -205,6 +214,16 @@ pub struct Tally {
 }
 }
 
+/// The share of pixels (in percent) rays out of steps and shown as
+/// background must pass to be warned of after a render: a hole in a
+/// picture shows, so the bar is low.
+pub const WARN_MISSES_SHARE: f64 = 0.01;
+
+/// The share (in percent) rays out of steps and shaded as hits, or shadow
+/// rays out of steps and guessed, must pass to be warned of: each such
+/// guess is right nearly always, so few are noise.
+pub const WARN_SHARE: f64 = 1.0;
+
 impl Tally {
     /// The frame's warnings, one line each, for `pixels` pixels (empty when
     /// the frame can be trusted on these counts).
@@ -212,7 +231,13 @@ impl Tally {
         let share = |n: u32| 100.0 * f64::from(n) / pixels.max(1) as f64;
         let mut v = Vec::new();
         let out = self.exhausted_misses + self.exhausted_hits;
-        if out > 0 {
+        // Where it shows: rays shown as background past a pixel in ten
+        // thousand (holes), rays shaded as hits (within two pixels of the
+        // surface: a shade a little off) or shadow rays guessed past
+        // `WARN_SHARE`. Fewer are counted in `profile` and `check`.
+        let shows = share(self.exhausted_misses) > WARN_MISSES_SHARE
+            || share(self.exhausted_hits) > WARN_SHARE;
+        if out > 0 && shows {
             v.push(format!(
                 "{out} {} ({:.2}% of pixels) ran out of steps before reaching a surface or their \
                  length: {} next to a surface were shaded as hits, {} shown as background; more \
@@ -232,7 +257,7 @@ impl Tally {
                 share(self.hits_at_start)
             ));
         }
-        if self.exhausted_shadows > 0 {
+        if share(self.exhausted_shadows) > WARN_SHARE {
             v.push(format!(
                 "{} {} ({:.2}%) had a shadow ray run out of steps before its light (blocked \
                  next to geometry, lit otherwise); more `march.shadow_steps` would settle them",
@@ -387,6 +412,29 @@ mod tests {
         };
         assert_eq!(t.warnings(100).len(), 4, "{:?}", t.warnings(100));
         assert!(Tally::default().warnings(100).is_empty());
+        // Below the bars, said in `profile` and `check` only: one hole in
+        // 20000 pixels, 1% of them shaded as hits or with a guessed shadow.
+        let few = Tally {
+            exhausted_misses: 2,
+            exhausted_hits: 200,
+            exhausted_shadows: 200,
+            ..Tally::default()
+        };
+        assert!(
+            few.warnings(20_000).is_empty(),
+            "{:?}",
+            few.warnings(20_000)
+        );
+        let holes = Tally {
+            exhausted_misses: 3,
+            ..few
+        };
+        assert_eq!(holes.warnings(20_000).len(), 1);
+        let shadows = Tally {
+            exhausted_shadows: 201,
+            ..few
+        };
+        assert_eq!(shadows.warnings(20_000).len(), 1);
     }
 
     #[test]

@@ -58,6 +58,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
     let mut ao = 0;
     let mut aa = 1;
     let mut blur = 1;
+    let mut sky = 0;
     for e in &scene.effects {
         match e {
             Effect::Shadows(s) => shadow_mode = s.method().shader_mode(),
@@ -68,6 +69,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
             Effect::AmbientOcclusion { samples, .. } => ao = *samples,
             Effect::AntiAliasing { samples } => aa = *samples,
             Effect::MotionBlur { samples, .. } => blur = *samples,
+            Effect::Sky { .. } => sky = 1,
         }
     }
     // Glow with nothing to glow is no effect at all.
@@ -90,6 +92,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
         // blur's times), and how many of them are spread over the pixel.
         ("AA_SAMPLES", aa * blur),
         ("AA_JITTER", aa),
+        ("SKY", sky),
         ("NORMAL_METHOD", normal),
         // A constant bound for the light loops: compilers unroll them, and
         // lavapipe then indexes nothing per lane (measured: the composite

@@ -459,6 +459,21 @@ pub enum Effect {
     AntiAliasing {
         samples: u32,
     },
+    /// A sky in place of the constant background: `horizon` at the
+    /// horizon going to `zenith` overhead and to `ground` below, with the
+    /// sun where the first directional light comes from (its colour): a
+    /// disc `sun` degrees across and a halo of strength `glow` around it.
+    /// Fog without a colour fades to the horizon's; reflections see it.
+    Sky {
+        zenith: V3,
+        horizon: V3,
+        #[serde(default)]
+        ground: Option<V3>,
+        #[serde(default = "sun_degrees")]
+        sun: f32,
+        #[serde(default = "sun_glow")]
+        glow: f32,
+    },
     /// What moves smeared over the time the shutter is open: `samples`
     /// sharp frames (every pass) at the middles of equal parts of the
     /// `shutter` seconds centred on the frame's time, averaged.
@@ -498,6 +513,7 @@ pub enum EffectKind {
     AmbientOcclusion,
     AntiAliasing,
     MotionBlur,
+    Sky,
 }
 
 impl EffectKind {
@@ -512,6 +528,7 @@ impl EffectKind {
             EffectKind::AmbientOcclusion => "AmbientOcclusion",
             EffectKind::AntiAliasing => "AntiAliasing",
             EffectKind::MotionBlur => "MotionBlur",
+            EffectKind::Sky => "Sky",
         }
     }
 }
@@ -527,6 +544,7 @@ impl Effect {
             Effect::AmbientOcclusion { .. } => EffectKind::AmbientOcclusion,
             Effect::AntiAliasing { .. } => EffectKind::AntiAliasing,
             Effect::MotionBlur { .. } => EffectKind::MotionBlur,
+            Effect::Sky { .. } => EffectKind::Sky,
         }
     }
 }
@@ -1070,6 +1088,12 @@ fn five() -> u32 {
 }
 fn white() -> V3 {
     [1.0; 3]
+}
+fn sun_degrees() -> f32 {
+    0.6
+}
+fn sun_glow() -> f32 {
+    0.3
 }
 fn white_anim() -> Anim<V3> {
     Anim::Fixed(white())

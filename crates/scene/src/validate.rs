@@ -979,6 +979,24 @@ fn effects(list: &[Effect]) -> Check {
                 .and_then(|_| positive("distance", *distance))
                 .and_then(|_| non_negative("strength", *strength)),
             Effect::AntiAliasing { samples } => at_most("samples", *samples, 1, MAX_AA_SAMPLES),
+            Effect::Sky {
+                zenith,
+                horizon,
+                ground,
+                sun,
+                glow,
+            } => colour("zenith", zenith)
+                .and_then(|_| colour("horizon", horizon))
+                .and_then(|_| ground.as_ref().map_or(Ok(()), |g| colour("ground", g)))
+                .and_then(|_| non_negative("sun", *sun))
+                .and_then(|_| {
+                    if *sun > 45.0 {
+                        Err(format!("sun {sun} degrees across is more than 45"))
+                    } else {
+                        Ok(())
+                    }
+                })
+                .and_then(|_| coefficient("glow", *glow)),
             Effect::MotionBlur { shutter, samples } => {
                 at_most("samples", *samples, 1, MAX_BLUR_SAMPLES)
                     .and_then(|_| positive("shutter", *shutter))

@@ -110,9 +110,41 @@ impl FromScene for Params {
                     p.ao_distance = *distance;
                     p.ao_strength = *strength;
                 }
+                Effect::Sky {
+                    zenith,
+                    horizon,
+                    ground,
+                    sun,
+                    glow,
+                } => {
+                    p.sky_zenith = *zenith;
+                    p.sky_horizon = *horizon;
+                    p.sky_ground = ground.unwrap_or((Vec3::from(*horizon) * 0.5).to_array());
+                    p.sun_cos = (sun.to_radians() * 0.5).cos();
+                    p.sun_glow = *glow;
+                }
                 Effect::Reflections { .. }
                 | Effect::AntiAliasing { .. }
                 | Effect::MotionBlur { .. } => {}
+            }
+        }
+        // The sun: the first directional light; fog without a colour of its
+        // own fades to the sky's horizon.
+        p.sun_light = -1.0;
+        if let Some(Effect::Sky { horizon, .. }) =
+            f.effects.iter().find(|e| matches!(e, Effect::Sky { .. }))
+        {
+            if let Some(i) = f
+                .lights
+                .iter()
+                .position(|l| matches!(l, Light::Directional { .. }))
+            {
+                p.sun_light = i as f32;
+            }
+            if let Some(Effect::Fog { color: None, .. }) =
+                f.effects.iter().find(|e| matches!(e, Effect::Fog { .. }))
+            {
+                p.fog_color = *horizon;
             }
         }
         for (slot, light) in p.lights.iter_mut().zip(&f.lights) {

@@ -118,10 +118,36 @@ bool finite(vec3 c) {
     return finiteValue(c.x) && finiteValue(c.y) && finiteValue(c.z);
 }
 
-// The colour of a ray that meets nothing: the background, through the fog
-// as far as the longest ray.
-vec3 missColour() {
-    vec3 c = P.background;
+// What a ray going along `rd` sees of the sky: the background, or with the
+// Sky effect the horizon's colour going to the zenith's overhead (as the
+// square root of the height, so the blue deepens fast) and to the ground's
+// below, and the sun where its light comes from: a disc with a soft edge and
+// a halo.
+vec3 skyColour(vec3 rd) {
+#if SKY
+    float up = rd.y;
+    vec3 c = up >= 0.0
+        ? mix(P.sky_horizon, P.sky_zenith, sqrt(min(up, 1.0)))
+        : mix(P.sky_horizon, P.sky_ground, min(-up * 4.0, 1.0));
+    if (P.sun_light >= 0.0) {
+        LightParams sun = P.lights[int(P.sun_light)];
+        float d = dot(rd, -normalize(sun.position));
+        // The disc's edge: from its radius to 80% of it.
+        float edge = 1.0 - P.sun_cos;
+        float disc = smoothstep(P.sun_cos - 0.25 * edge, P.sun_cos + 0.2 * edge, d);
+        float halo = P.sun_glow * pow(max(d, 0.0), 256.0) + 0.25 * P.sun_glow * pow(max(d, 0.0), 8.0);
+        c += sun.color * (disc + halo);
+    }
+    return c;
+#else
+    return P.background;
+#endif
+}
+
+// The colour of a ray that meets nothing: the background (the sky), through
+// the fog as far as the longest ray.
+vec3 missColour(vec3 rd) {
+    vec3 c = skyColour(rd);
 #if FOG
     c = mix(P.fog_color, c, exp(-P.fog_density * P.max_distance));
 #endif
