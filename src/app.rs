@@ -270,7 +270,8 @@ fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<
 
 fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> {
     opts.check()?;
-    let mut scene = load_scene(opts.scene.as_deref())?;
+    let whole = load_scene(opts.scene.as_deref())?;
+    let mut scene = whole.clone();
     for effect in &opts.without {
         if !scene.has_effect(*effect) {
             let listed: Vec<&str> = scene.file.effects.iter().map(|e| e.kind().name()).collect();
@@ -291,6 +292,27 @@ fn profile(opts: &ProfileOpts, selector: Option<&DeviceSelector>) -> Result<()> 
     check_extent(&device, opts.at.width, opts.at.height).map_err(bad_input)?;
     for wg in &opts.workgroup {
         check_workgroup(&device, *wg).map_err(bad_input)?;
+    }
+    if !opts.without.is_empty() && opts.workgroup.len() == 1 && !opts.json {
+        // What the effects cost: the scene as written beside it without
+        // them, in interleaved rounds (lavapipe's times drift between runs).
+        const ROUNDS: u32 = 3;
+        let cfg = crate::profile::ProfileConfig {
+            width: opts.at.width,
+            height: opts.at.height,
+            time: opts.at.time,
+            frames: opts.frames.div_ceil(ROUNDS).max(1),
+            warmup: opts.warmup,
+            workgroup: opts.workgroup[0],
+        };
+        let mut rounds = Vec::new();
+        for _ in 0..ROUNDS {
+            let with = crate::profile::profile(&device, &whole, &cfg)?;
+            let without = crate::profile::profile(&device, &scene, &cfg)?;
+            rounds.push((with, without));
+        }
+        print!("{}", crate::profile::without_table(&rounds, &opts.without));
+        return Ok(());
     }
     let mut profiles = Vec::new();
     for wg in &opts.workgroup {

@@ -97,8 +97,9 @@ pub struct ViewOpts {
     /// Render at this fraction of the window and scale up (0.1 to 1).
     #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
     pub scale: f32,
-    /// Scene time to start at, in seconds.
-    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    /// Scene time to start at, in seconds (the other commands' default, so
+    /// the first frame is `marcher render`'s picture).
+    #[arg(long, default_value_t = DEFAULT_TIME, allow_negative_numbers = true)]
     pub time: f32,
     /// Start with time stopped (Space resumes).
     #[arg(long)]
@@ -801,7 +802,7 @@ macro_rules! at_options {
             pub height: u32,
             /// Scene time in seconds (every frame `profile` and `bench` time is of this
             /// instant; `render`'s sequences start at it).
-            #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+            #[arg(long, default_value_t = DEFAULT_TIME, allow_negative_numbers = true)]
             pub time: f32,
         }
 
@@ -819,6 +820,9 @@ at_options! {
     At640x360: 640 x 360,
     At1280x720: 1280 x 720,
 }
+
+/// The scene time every command starts at unless `--time` says otherwise.
+pub const DEFAULT_TIME: f32 = 1.0;
 
 fn size_and_time(width: u32, height: u32, time: f32) -> Result<()> {
     if width == 0 || height == 0 {
@@ -927,6 +931,11 @@ mod tests {
         assert_eq!(at(&["sweep"]), [320, 180]);
         assert_eq!(at(&["check"]), [320, 180]);
         assert_eq!(at(&["check", "--width", "7", "--time", "2"]), [7, 180]);
+        // The viewer starts where the others render.
+        let Command::View(v) = Opts::try_parse_from(["marcher", "view"]).unwrap().command else {
+            panic!("view")
+        };
+        assert_eq!(v.time, DEFAULT_TIME);
     }
 
     #[test]

@@ -428,9 +428,15 @@ fn render_tiled(
         rgba: Vec::new(),
         aov,
         line: if timed {
-            format!("{tiles} tiles of {tw}x{th}, GPU {gpu_ms:.2} ms in all")
+            format!(
+                "{tiles} {} of {tw}x{th}, GPU {gpu_ms:.2} ms in all",
+                if tiles == 1 { "tile" } else { "tiles" }
+            )
         } else {
-            format!("{tiles} tiles of {tw}x{th}")
+            format!(
+                "{tiles} {} of {tw}x{th}",
+                if tiles == 1 { "tile" } else { "tiles" }
+            )
         },
     })
 }

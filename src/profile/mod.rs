@@ -339,6 +339,97 @@ pub fn table(p: &Profile) -> String {
     s
 }
 
+/// The scene as written and without the effects `left_out`, side by side:
+/// each pass's median time (the median over interleaved rounds of each
+/// round's median), the difference, the evaluations per pixel, and the
+/// frame's time with the effects as a ratio to the frame without them (the
+/// median of the rounds' ratios, with their range).
+pub fn without_table(
+    rounds: &[(Profile, Profile)],
+    left_out: &[crate::scene::types::EffectKind],
+) -> String {
+    let (with, without) = &rounds[0];
+    let names: Vec<&str> = left_out.iter().map(|e| e.name()).collect();
+    let mut s = format!(
+        "{} at {}x{}, with and without {} ({} interleaved rounds of {} frames each), \
+         workgroup {}x{}, on {}\n",
+        with.scene,
+        with.width,
+        with.height,
+        names.join(", "),
+        rounds.len(),
+        with.frames,
+        with.workgroup[0],
+        with.workgroup[1],
+        with.device
+    );
+    let median = |v: Vec<f64>| Stats::of(&v).median;
+    let pass_ms = |pick: &dyn Fn(&(Profile, Profile)) -> &Profile, name: &str| -> Option<f64> {
+        let v: Vec<f64> = rounds
+            .iter()
+            .filter_map(|r| {
+                pick(r)
+                    .passes
+                    .iter()
+                    .find(|p| p.name == name)
+                    .map(|p| p.ms.median)
+            })
+            .collect();
+        (!v.is_empty()).then(|| median(v))
+    };
+    s.push_str(&format!(
+        "{:<12} {:>10} {:>12} {:>12}\n",
+        "pass", "with ms", "without ms", "difference"
+    ));
+    let mut all: Vec<&str> = with.passes.iter().map(|p| p.name).collect();
+    for p in &without.passes {
+        if !all.contains(&p.name) {
+            all.push(p.name);
+        }
+    }
+    let cell = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
+    for name in all {
+        let a = pass_ms(&|r| &r.0, name);
+        let b = pass_ms(&|r| &r.1, name);
+        s.push_str(&format!(
+            "{:<12} {:>10} {:>12} {:>+12.3}\n",
+            name,
+            cell(a),
+            cell(b),
+            a.unwrap_or(0.0) - b.unwrap_or(0.0)
+        ));
+    }
+    let ta = median(rounds.iter().map(|r| r.0.total_ms.median).collect());
+    let tb = median(rounds.iter().map(|r| r.1.total_ms.median).collect());
+    s.push_str(&format!(
+        "{:<12} {:>10.3} {:>12.3} {:>+12.3}\n",
+        "total",
+        ta,
+        tb,
+        ta - tb
+    ));
+    let ratios: Vec<f64> = rounds
+        .iter()
+        .map(|r| r.0.total_ms.median / r.1.total_ms.median.max(1e-9))
+        .collect();
+    let r = Stats::of(&ratios);
+    s.push_str(&format!(
+        "distance evaluations per pixel: {:.1} with, {:.1} without ({:.2}x)\n",
+        with.evals_per_pixel_mean,
+        without.evals_per_pixel_mean,
+        with.evals_per_pixel_mean / without.evals_per_pixel_mean.max(1e-9)
+    ));
+    s.push_str(&format!(
+        "the frame with {} takes {:.2}x its time without (rounds {:.2} to {:.2}; a range \
+         holding 1 is noise)\n",
+        names.join(", "),
+        r.median,
+        r.min,
+        r.max
+    ));
+    s
+}
+
 /// Pass times for several workgroup sizes side by side, the fastest total
 /// marked.
 pub fn workgroup_table(profiles: &[Profile]) -> String {

@@ -621,3 +621,61 @@ fn a_sweep_row_agrees_with_an_independent_computation() {
     assert!((cell("knob_ref_flip") - own).abs() < 1e-5, "own FLIP {own}");
     assert!(own > 0.01 && own != all, "own {own}, all {all}");
 }
+
+/// `profile --without` names what it left out and sets the scene as written
+/// beside it, pass by pass, with the difference and the ratio of the
+/// frames: the seed without its shadows has no shadow pass and fewer
+/// evaluations; an effect the scene does not list is refused with the
+/// ones it does.
+#[test]
+fn profile_without_shows_both_and_what_the_effect_costs() {
+    let o = marcher(&[
+        "profile",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--frames",
+        "3",
+        "--without",
+        "Shadows",
+    ]);
+    let out = common::stdout(&o);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    assert!(
+        out.contains("with and without Shadows (3 interleaved rounds"),
+        "{out}"
+    );
+    let shadow = out.lines().find(|l| l.starts_with("shadow ")).expect(&out);
+    let cols: Vec<&str> = shadow.split_whitespace().collect();
+    assert_eq!(cols[2], "-", "no shadow pass without shadows: {shadow}");
+    let with: f64 = cols[1].parse().unwrap();
+    let diff: f64 = cols[3].parse().unwrap();
+    assert!((with - diff).abs() < 1e-3, "{shadow}");
+    let evals = out
+        .lines()
+        .find(|l| l.starts_with("distance evaluations"))
+        .expect(&out);
+    let n: Vec<f64> = evals
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    assert!(n[0] > n[1], "{evals}");
+    assert!(out.contains("the frame with Shadows takes"), "{out}");
+    let o = marcher(&[
+        "profile",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--without",
+        "Fog",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        common::stderr(&o)
+            .contains("--without Fog: scenes/seed.ron lists no such effect; it lists"),
+        "{}",
+        common::stderr(&o)
+    );
+}
