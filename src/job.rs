@@ -303,6 +303,15 @@ pub fn run(
         done.rendered += 1;
         let what = match &clip {
             Some(_) => format!("frame {i} of {}", config.output.display()),
+            None if rendered.aov.is_some() => {
+                // The compositing passes' files with it, each named.
+                let exrs: Vec<String> = config
+                    .aov
+                    .iter()
+                    .map(|aov| aov.path_beside(&path).display().to_string())
+                    .collect();
+                format!("wrote {} and {}", path.display(), exrs.join(", "))
+            }
             None => format!("wrote {}", path.display()),
         };
         bar.suspend(|| {

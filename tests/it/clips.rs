@@ -164,7 +164,7 @@ fn the_compositing_passes_hold_depth_normal_and_albedo() {
     )
     .unwrap();
     let out = dir.path().join("ball.png");
-    ok(&marcher(&[
+    let said = ok(&marcher(&[
         "render",
         s(&file),
         "--width",
@@ -176,6 +176,10 @@ fn the_compositing_passes_hold_depth_normal_and_albedo() {
         "-o",
         s(&out),
     ]));
+    // The `wrote` line names every file the frame is.
+    for pass in ["depth", "normal", "albedo"] {
+        assert!(said.contains(&format!("ball.{pass}.exr")), "{said}");
+    }
     let read = |pass: &str| {
         let image = exr::prelude::read_first_flat_layer_from_file(
             dir.path().join(format!("ball.{pass}.exr")),
