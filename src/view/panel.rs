@@ -415,6 +415,18 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             Effect::AntiAliasing { samples } => ui
                 .add(egui::Slider::new(samples, 1..=16).text("samples per pixel"))
                 .changed(),
+            Effect::DepthOfField {
+                aperture, focus, ..
+            } => {
+                ui.add(egui::Slider::new(aperture, 0.0..=0.5).text("aperture"))
+                    .changed()
+                    | ui.add(
+                        egui::Slider::new(focus, 0.1..=50.0)
+                            .logarithmic(true)
+                            .text("focus distance"),
+                    )
+                    .changed()
+            }
             Effect::Sky { sun, glow, .. } => {
                 ui.add(egui::Slider::new(sun, 0.0..=5.0).text("sun (degrees)"))
                     .changed()

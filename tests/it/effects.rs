@@ -176,6 +176,66 @@ fn a_sky_has_its_colours_where_they_belong_and_its_sun_where_the_light_comes_fro
     common::assert_no_validation_errors(&device);
 }
 
+/// A lens: what is at the focus distance is as sharp as through a pinhole
+/// (taken with as many anti-aliasing samples), what is nearer blurs;
+/// compiled only when listed.
+#[test]
+fn depth_of_field_keeps_the_focus_sharp_and_blurs_the_rest() {
+    use marcher::scene::motion::View;
+    let device = common::device();
+    common::require_validation(&device);
+    let (w, h) = (160, 90);
+    let text = |effect: &str| {
+        format!(
+            "(camera: LookAt(eye: (0, 1, 0), target: (0, 1, -10), fov: 60),
+              lights: [Directional(direction: (-0.3, -1, -0.5))],
+              effects: [{effect}],
+              background: (0.5, 0.6, 0.75),
+              root: Union([
+                Translate(by: (-1.2, 1, -3), of: Color(color: (1, 0.2, 0.1), of: Sphere(radius: 0.5))),
+                Translate(by: (0.8, 1, -6), of: Color(color: (0.2, 0.8, 0.2), of: Sphere(radius: 0.8))),
+              ]))"
+        )
+    };
+    let lens = common::scene(&text("DepthOfField(aperture: 0.15, focus: 6, samples: 16)"));
+    let pinhole = common::scene(&text("AntiAliasing(samples: 16)"));
+    assert_eq!(lens.samples(), 16);
+    let a = common::render(&device, &lens, w, h, 1.0);
+    let b = common::render(&device, &pinhole, w, h, 1.0);
+    let view = View::look_at(
+        glam::DVec3::new(0.0, 1.0, 0.0),
+        glam::DVec3::new(0.0, 1.0, -10.0),
+        60.0,
+    );
+    // Each sphere's right edge, where a blur shows most.
+    let edge = |x: f64, z: f64| {
+        let (px, py) = view.project(glam::DVec3::new(x, 1.0, z), w, h).unwrap();
+        // The mean over the window of each pixel's difference.
+        let mut d = 0.0;
+        let mut n = 0.0;
+        for dy in -2..=2 {
+            for dx in -2..=2 {
+                let (x, y) = ((px as i32 + dx) as u32, (py as i32 + dy) as u32);
+                let (p, q) = (common::rgb(&a, x, y), common::rgb(&b, x, y));
+                d += (0..3).map(|k| (p[k] - q[k]).abs()).sum::<f32>() / 3.0;
+                n += 1.0;
+            }
+        }
+        d / n
+    };
+    let focused = edge(0.8 + 0.8, -6.0);
+    let near = edge(-1.2 + 0.5, -3.0);
+    println!("at the focus {focused:.1} levels off the pinhole, nearer {near:.1}");
+    assert!(near > 15.0, "the near sphere is not blurred: {near:.1}");
+    assert!(
+        focused < 0.25 * near,
+        "the sphere in focus blurred: {focused:.1} (near {near:.1})"
+    );
+    assert!(!pinhole.generate().source.contains("#define DOF 1"));
+    assert!(lens.generate().source.contains("#define DOF 1"));
+    common::assert_no_validation_errors(&device);
+}
+
 #[test]
 fn an_unlisted_effect_costs_no_evaluations() {
     let device = common::device();

@@ -22,6 +22,9 @@
 #ifndef AO_SAMPLES
 #define AO_SAMPLES 0
 #endif
+#ifndef DOF
+#define DOF 0
+#endif
 #ifndef SKY
 #define SKY 0
 #endif

@@ -14,7 +14,7 @@ void main() {
     if (!pixelOf(pixel, i)) {
         return;
     }
-    vec3 ro = P.eye;
+    vec3 ro = cameraOrigin(PC.sample_index);
     vec3 rd = cameraRay(pixel, PC.sample_index);
     March m = march(ro, rd);
     vec3 p = ro + rd * m.t;

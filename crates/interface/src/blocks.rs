@@ -143,6 +143,11 @@ shared_block! {
         pub sun_glow: f32,
         pub sky_ground: [f32; 3],
         pub sun_light: f32,
+        /// The lens (DepthOfField): its radius, and the distance along the
+        /// view to the plane in focus.
+        pub lens_radius: f32,
+        pub focus_distance: f32,
+        pub unused_lens: [f32; 2],
         /// The marching frame's origin in the world (rounded to f32).
         pub anchor: [f32; 3],
         /// The largest offset's largest coordinate: a point carries float32's

@@ -59,6 +59,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
     let mut aa = 1;
     let mut blur = 1;
     let mut sky = 0;
+    let mut lens = 0;
     for e in &scene.effects {
         match e {
             Effect::Shadows(s) => shadow_mode = s.method().shader_mode(),
@@ -70,6 +71,7 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
             Effect::AntiAliasing { samples } => aa = *samples,
             Effect::MotionBlur { samples, .. } => blur = *samples,
             Effect::Sky { .. } => sky = 1,
+            Effect::DepthOfField { samples, .. } => lens = *samples,
         }
     }
     // Glow with nothing to glow is no effect at all.
@@ -90,8 +92,9 @@ pub fn defines(scene: &SceneFile) -> Vec<(String, String)> {
         ("AO_SAMPLES", ao),
         // Every sample a pixel takes (anti-aliasing's at each of motion
         // blur's times), and how many of them are spread over the pixel.
-        ("AA_SAMPLES", aa * blur),
-        ("AA_JITTER", aa),
+        ("AA_SAMPLES", aa * lens.max(1) * blur),
+        ("AA_JITTER", aa * lens.max(1)),
+        ("DOF", u32::from(lens > 0)),
         ("SKY", sky),
         ("NORMAL_METHOD", normal),
         // A constant bound for the light loops: compilers unroll them, and

@@ -235,7 +235,16 @@ impl Scene {
                 _ => None,
             })
             .unwrap_or(1);
-        aa * self.shutter_times(0.0).len() as u32
+        let lens = self
+            .file
+            .effects
+            .iter()
+            .find_map(|e| match e {
+                Effect::DepthOfField { samples, .. } => Some(*samples),
+                _ => None,
+            })
+            .unwrap_or(1);
+        aa * lens * self.shutter_times(0.0).len() as u32
     }
 
     /// The times a frame at `t` is made of: `t` alone, or with motion blur

@@ -934,6 +934,13 @@ mod tests {
             "{e}"
         );
         let e = refused(&format!(
+            "({STILL_CAMERA} effects: [AntiAliasing(samples: 16), DepthOfField(aperture: 0.1, focus: 5, samples: 8), MotionBlur(shutter: 0.1, samples: 4)], root: Sphere(radius: 1))"
+        ));
+        assert!(
+            e.contains("take 512 samples a pixel together") && e.contains("more than 256"),
+            "{e}"
+        );
+        let e = refused(&format!(
             "({STILL_CAMERA} root: Scale(factor: Drift(from: 1, rate: -0.1), of: Sphere(radius: 1)))"
         ));
         assert!(e.contains("factor drifts without end"), "{e}");

@@ -474,6 +474,17 @@ pub enum Effect {
         #[serde(default = "sun_glow")]
         glow: f32,
     },
+    /// A lens instead of a pinhole: each of `samples` rays per pixel (per
+    /// anti-aliasing sample) starts at its own point of a disc of radius
+    /// `aperture` across the view and goes through the point the pinhole's
+    /// ray has at `focus` along the view, so the plane `focus` ahead is
+    /// sharp and what is nearer or farther blurs.
+    DepthOfField {
+        aperture: f32,
+        focus: f32,
+        #[serde(default = "sixteen")]
+        samples: u32,
+    },
     /// What moves smeared over the time the shutter is open: `samples`
     /// sharp frames (every pass) at the middles of equal parts of the
     /// `shutter` seconds centred on the frame's time, averaged.
@@ -514,6 +525,7 @@ pub enum EffectKind {
     AntiAliasing,
     MotionBlur,
     Sky,
+    DepthOfField,
 }
 
 impl EffectKind {
@@ -529,6 +541,7 @@ impl EffectKind {
             EffectKind::AntiAliasing => "AntiAliasing",
             EffectKind::MotionBlur => "MotionBlur",
             EffectKind::Sky => "Sky",
+            EffectKind::DepthOfField => "DepthOfField",
         }
     }
 }
@@ -545,6 +558,7 @@ impl Effect {
             Effect::AntiAliasing { .. } => EffectKind::AntiAliasing,
             Effect::MotionBlur { .. } => EffectKind::MotionBlur,
             Effect::Sky { .. } => EffectKind::Sky,
+            Effect::DepthOfField { .. } => EffectKind::DepthOfField,
         }
     }
 }
@@ -1088,6 +1102,9 @@ fn five() -> u32 {
 }
 fn white() -> V3 {
     [1.0; 3]
+}
+fn sixteen() -> u32 {
+    16
 }
 fn sun_degrees() -> f32 {
     0.6

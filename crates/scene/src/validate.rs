@@ -997,6 +997,13 @@ fn effects(list: &[Effect]) -> Check {
                     }
                 })
                 .and_then(|_| coefficient("glow", *glow)),
+            Effect::DepthOfField {
+                aperture,
+                focus,
+                samples,
+            } => at_most("samples", *samples, 1, MAX_BLUR_SAMPLES)
+                .and_then(|_| non_negative("aperture", *aperture))
+                .and_then(|_| positive("focus", *focus)),
             Effect::MotionBlur { shutter, samples } => {
                 at_most("samples", *samples, 1, MAX_BLUR_SAMPLES)
                     .and_then(|_| positive("shutter", *shutter))
@@ -1010,6 +1017,22 @@ fn effects(list: &[Effect]) -> Check {
             }
         };
         r.map_err(|m| format!("effect {name}: {m}"))?;
+    }
+    // Anti-aliasing, the lens and motion blur multiply a pixel's samples.
+    let total: u64 = list
+        .iter()
+        .map(|e| match e {
+            Effect::AntiAliasing { samples }
+            | Effect::DepthOfField { samples, .. }
+            | Effect::MotionBlur { samples, .. } => u64::from(*samples),
+            _ => 1,
+        })
+        .product();
+    if total > u64::from(MAX_PIXEL_SAMPLES) {
+        return Err(format!(
+            "AntiAliasing, DepthOfField and MotionBlur take {total} samples a pixel together \
+             (each one's samples times the others'), more than {MAX_PIXEL_SAMPLES}"
+        ));
     }
     Ok(())
 }

@@ -123,6 +123,12 @@ impl FromScene for Params {
                     p.sun_cos = (sun.to_radians() * 0.5).cos();
                     p.sun_glow = *glow;
                 }
+                Effect::DepthOfField {
+                    aperture, focus, ..
+                } => {
+                    p.lens_radius = *aperture;
+                    p.focus_distance = *focus;
+                }
                 Effect::Reflections { .. }
                 | Effect::AntiAliasing { .. }
                 | Effect::MotionBlur { .. } => {}

@@ -185,6 +185,11 @@ pub fn sorting(scene: &Scene) -> super::tiles::Sorting {
         Effect::Shadows(s) => Some(*s),
         _ => None,
     });
+    // Through a lens, a pixel's rays leave from across the aperture, not
+    // the eye the host sorts tiles from: every tile is marched.
+    if scene.has_effect(marcher_scene::types::EffectKind::DepthOfField) {
+        return super::tiles::Sorting::default();
+    }
     super::tiles::Sorting {
         regions: region_count(scene),
         shadow_lights: shadows.map_or(0, |_| scene.file.lights.len() as u32),

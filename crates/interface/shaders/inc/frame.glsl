@@ -50,9 +50,24 @@ bool pixelOf(out uvec2 pixel, out uint index) {
         && whole.x < P.image_width && whole.y < P.image_height;
 }
 
+// Where this sample's ray starts: the eye, or through a lens (DOF) a point
+// of the aperture's disc across the view, the spots on Vogel's spiral
+// (the golden angle apart, evenly over the disc for any count).
+vec3 cameraOrigin(uint sample_index) {
+#if DOF
+    uint spot = sample_index % uint(AA_JITTER);
+    float r = P.lens_radius * sqrt((float(spot) + 0.5) / float(AA_JITTER));
+    float a = float(spot) * 2.3999632;
+    return P.eye + r * (cos(a) * P.right + sin(a) * P.up);
+#else
+    return P.eye;
+#endif
+}
+
 // The camera ray through this sample of the pixel. Sample 0 is at the
 // pixel centre, the rest on the R2 sequence (Roberts 2018), which covers
-// the pixel evenly for any count.
+// the pixel evenly for any count. Through a lens, the ray from the
+// sample's origin to where the pinhole ray meets the plane in focus.
 vec3 cameraRay(uvec2 pixel, uint sample_index) {
     // A tile's pixel where it is in the whole image, whose size the rays span.
     pixel += uvec2(P.origin_x, P.origin_y);
@@ -65,7 +80,13 @@ vec3 cameraRay(uvec2 pixel, uint sample_index) {
     // [-1, 1] across the width, y up, square pixels.
     vec2 uv = (2.0 * (vec2(pixel) + jitter) - vec2(extent)) / float(extent.x);
     uv.y = -uv.y;
-    return normalize(P.forward + P.tan_half_fov * (uv.x * P.right + uv.y * P.up));
+    vec3 d = normalize(P.forward + P.tan_half_fov * (uv.x * P.right + uv.y * P.up));
+#if DOF
+    vec3 focused = P.eye + d * (P.focus_distance / dot(d, P.forward));
+    return normalize(focused - cameraOrigin(sample_index));
+#else
+    return d;
+#endif
 }
 
 // Octahedral unit vectors (Cigolle et al. 2014, "A Survey of Efficient
@@ -107,7 +128,7 @@ GPixel readGPixel(uvec2 pixel, uint index) {
     g.hit = v.w >= 0.0;
     g.t = max(v.w, 0.0);
     g.dir = cameraRay(pixel, PC.sample_index);
-    g.pos = P.eye + g.dir * g.t;
+    g.pos = cameraOrigin(PC.sample_index) + g.dir * g.t;
     g.normal = g.hit ? octDecode(v.xy) : vec3(0.0);
     g.glow = v.z;
     return g;
