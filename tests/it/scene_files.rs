@@ -601,6 +601,153 @@ fn every_example_in_the_docs_parses() {
     assert!(files >= 2);
 }
 
+/// Wrong forms of every kind of thing the format holds, each answered at
+/// its place with the right form: a number where fields are named, a name
+/// where a vector goes, a variant without its parentheses, a vector where a
+/// list goes, a misnamed variant (RON lists the right ones), a motion
+/// missing a field.
+#[test]
+fn wrong_forms_are_answered_with_the_right_one() {
+    let cases: &[(&str, &str, &[&str])] = &[
+        // nodes
+        (
+            "Scene(root: Sphere(1))",
+            "1:20",
+            &["expected a field's name, found `1`", "`Sphere(radius: 1)`"],
+        ),
+        (
+            "Scene(root: Torus(1, 0.2))",
+            "1:19",
+            &["`Torus(major: 1, minor: 0.25)`"],
+        ),
+        (
+            "Scene(root: Rotate(axis: Y, degrees: 10, of: Sphere(radius: 1)))",
+            "1:25",
+            &["for the Y axis write `(0, 1, 0)`"],
+        ),
+        (
+            "Scene(root: Mirror(axes: X, of: Sphere(radius: 1)))",
+            "1:25",
+            &["`axes` is a list in brackets, as in `[X]`"],
+        ),
+        (
+            "Scene(root: Sphre(radius: 1))",
+            "1:13",
+            &[
+                "`Sphre`",
+                "did you mean `Sphere`? as in `Sphere(radius: 1)`",
+            ],
+        ),
+        // effects
+        (
+            "Scene(effects: [Shadows(Soft(16))], root: Sphere(radius: 1))",
+            "1:30",
+            &["`Soft` takes named fields, as in `Soft(k: 32)`"],
+        ),
+        (
+            "Scene(effects: [Shadows], root: Sphere(radius: 1))",
+            "1:24",
+            &["`Shadows` takes its settings in parentheses, as in `Shadows(Soft(k: 32))`"],
+        ),
+        (
+            "Scene(effects: [AntiAliasing(4)], root: Sphere(radius: 1))",
+            "1:30",
+            &["`AntiAliasing(samples: 4)`"],
+        ),
+        (
+            "Scene(effects: [Fogg(density: 1)], root: Sphere(radius: 1))",
+            "1:17",
+            &["did you mean `Fog`? as in `Fog(density: 0.04)`"],
+        ),
+        // cameras and lights
+        (
+            "Scene(camera: Orbit(distance: 5, target: 0), root: Sphere(radius: 1))",
+            "1:41",
+            &["`target` is a vector, written `(x, y, z)`"],
+        ),
+        (
+            "Scene(camera: LookAt((0, 1, 5), (0, 0, 0)), root: Sphere(radius: 1))",
+            "1:22",
+            &["`LookAt(eye: (3, 2, 5)"],
+        ),
+        (
+            "Scene(lights: [Point((1, 2, 3))], root: Sphere(radius: 1))",
+            "1:22",
+            &["`Point(position: (5, 10, 5)"],
+        ),
+        // motions
+        (
+            "Scene(root: Translate(by: Swing(centre: (0, 0, 0)), of: Sphere(radius: 1)))",
+            "1:50",
+            &[
+                "`by` takes a vector `(x, y, z)` or a motion of one",
+                "missing field named `amplitude`",
+            ],
+        ),
+        (
+            "Scene(root: Rotate(axis: (0, 1, 0), degrees: Spin(90), of: Sphere(radius: 1)))",
+            "1:46",
+            &[
+                "`degrees` takes a number or a motion of one",
+                "`Drift(rate: 45)`",
+            ],
+        ),
+        // textures and enums of one word
+        (
+            "Scene(materials: { \"m\": (texture: Checker((0, 0, 0))) }, root: Sphere(radius: 1))",
+            "1:43",
+            &["`Checker(other: (0, 0, 0), scale: 1)`"],
+        ),
+        (
+            "Scene(march: (method: fast), root: Sphere(radius: 1))",
+            "1:23",
+            &["`Plain`, `Fast`, or `Relaxed`", "did you mean `Fast`?"],
+        ),
+        (
+            "Scene(march: (normal: Centered), root: Sphere(radius: 1))",
+            "1:23",
+            &["did you mean `Central`?"],
+        ),
+    ];
+    for (text, at, needles) in cases {
+        let e = error_of(text);
+        assert!(
+            e.starts_with(&format!("scene.ron:{at}: ")),
+            "{text}: at {at}? {e}"
+        );
+        for n in *needles {
+            assert!(e.contains(n), "{text}: expected `{n}` in `{e}`");
+        }
+        assert!(
+            !e.contains("r#"),
+            "{text}: RON's raw-identifier advice: {e}"
+        );
+    }
+    // Colours on a 0-255 scale are taken (above 1 is brighter than white)
+    // and said, with the colour they meant.
+    let scene = Scene::from_source(
+        "Scene(root: Color(color: (255, 128, 0), of: Sphere(radius: 1)))",
+        Path::new("scene.ron"),
+    )
+    .unwrap();
+    let note = scene
+        .notes
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(
+        note.contains("looks like a 0-255 colour") && note.contains("(1, 0.502, 0)"),
+        "{note}"
+    );
+    let plain = Scene::from_source(
+        "Scene(root: Color(color: (2, 2, 2), of: Sphere(radius: 1)))",
+        Path::new("scene.ron"),
+    )
+    .unwrap();
+    assert!(plain.notes.iter().all(|n| !n.to_string().contains("0-255")));
+}
+
 /// Every example of docs/scenes.md's "What moves" table is valid where it
 /// goes (a node as the root, a light in `lights`, a material in
 /// `materials`, a camera as the camera) and moves.

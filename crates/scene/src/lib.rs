@@ -9,6 +9,7 @@
 pub mod bounds;
 pub mod codegen;
 pub mod error;
+pub mod examples;
 pub mod frame;
 pub mod lipschitz;
 pub mod lower;

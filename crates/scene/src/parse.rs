@@ -36,15 +36,18 @@ pub fn parse(source: &str, file: &Path) -> Result<SceneFile, SceneError> {
                     "the scene is nested deeper than {} levels",
                     marcher_interface::limits::MAX_DEPTH
                 ),
+                // RON's advice to write `r#16` for a number where a
+                // field's name goes misleads: say what was there.
+                ron::Error::SuggestRawIdentifier(_) => "expected a field's name".to_string(),
                 code => quoted_shown(&code.to_string()),
             };
             if !found.is_empty() && !message.contains(&found) {
                 message.push_str(&format!(", found `{found}`"));
             }
             let (before, after) = source.split_at(byte_at(source, &start));
-            if let Some(hint) = hint(&message, after.trim_start().chars().next(), before) {
+            if let Some(hint) = hint(&message, after.trim_start(), before) {
                 message.push_str("; ");
-                message.push_str(hint);
+                message.push_str(&hint);
             }
             SceneError {
                 file: file.to_path_buf(),
@@ -151,7 +154,8 @@ fn anim_error(source: &str, file: &Path, end: &ron::error::Position) -> Option<S
 /// What a newcomer most likely meant, for the RON errors a scene written
 /// from other tools' habits runs into; `before` is the text before the
 /// error, `next` the first character from it on.
-fn hint(message: &str, next: Option<char>, before: &str) -> Option<&'static str> {
+fn hint(message: &str, after: &str, before: &str) -> Option<String> {
+    let next = after.chars().next();
     let field = before
         .trim_end()
         .strip_suffix(':')
@@ -161,18 +165,127 @@ fn hint(message: &str, next: Option<char>, before: &str) -> Option<&'static str>
                 .next()
         });
     if next == Some('[') && message.contains("Expected opening `(`") {
-        return Some("vectors and colours are written in parentheses: (x, y, z)");
+        return Some("vectors and colours are written in parentheses: (x, y, z)".into());
     }
     if next == Some('(') && message.contains("Expected float") {
-        return Some(match field {
-            Some("factor") => {
-                "`Scale` takes one number (a uniform scale, whose distance is exact); for a \
-                 factor on each axis use `Stretch(by: (x, y, z), of: ...)`"
+        return Some(
+            match field {
+                Some("factor") => {
+                    "`Scale` takes one number (a uniform scale, whose distance is exact); for a \
+                     factor on each axis use `Stretch(by: (x, y, z), of: ...)`"
+                }
+                _ => "this is one number, not a vector",
             }
-            _ => "this is one number, not a vector",
-        });
+            .into(),
+        );
+    }
+    // The variant whose parentheses the mistake is in (`Soft(` of
+    // `Shadows(Soft(16))`), or the one written just before it (`Shadows]`).
+    let open = before.trim_end().strip_suffix('(').map(|b| {
+        b.rsplit(|c: char| !(c.is_alphanumeric() || c == '_'))
+            .next()
+            .unwrap_or("")
+    });
+    let bare = before
+        .trim_end()
+        .rsplit(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .next()
+        .filter(|w| w.starts_with(|c: char| c.is_ascii_uppercase()));
+    let word: String = after
+        .chars()
+        .take_while(|c| c.is_alphanumeric() || *c == '_')
+        .collect();
+    // A number or a bare name where named fields go.
+    if message.contains("expected a field's name") || message.contains("Expected identifier") {
+        if let Some(e) = open.and_then(super::examples::example) {
+            return Some(format!(
+                "`{}` takes named fields, as in `{e}`",
+                open.unwrap_or_default()
+            ));
+        }
+    }
+    if message.contains("Expected opening `(`") {
+        // A name where a vector goes: `axis: Y`.
+        if word.starts_with(|c: char| c.is_ascii_uppercase()) && field.is_some() {
+            let f = field.unwrap_or_default();
+            let axis = match word.as_str() {
+                "X" => Some("(1, 0, 0)"),
+                "Y" => Some("(0, 1, 0)"),
+                "Z" => Some("(0, 0, 1)"),
+                _ => None,
+            };
+            return Some(match axis {
+                Some(v) => format!("`{f}` is a vector here: for the {word} axis write `{v}`"),
+                None => format!("`{f}` is a vector, written `(x, y, z)`"),
+            });
+        }
+        // A variant with its parentheses left out: `Shadows` alone.
+        if let Some(e) = bare.and_then(super::examples::example) {
+            return Some(format!(
+                "`{}` takes its settings in parentheses, as in `{e}`",
+                bare.unwrap_or_default()
+            ));
+        }
+        // A number or name where a vector goes.
+        if let Some(f) = field {
+            if next.is_some_and(|c| c.is_ascii_digit() || c == '-' || c == '.') {
+                return Some(format!("`{f}` is a vector, written `(x, y, z)`"));
+            }
+        }
+    }
+    if message.contains("Expected opening `[`") {
+        if let Some(f) = field {
+            return Some(match f {
+                "axes" => "`axes` is a list in brackets, as in `[X]` or `[X, Z]`".into(),
+                _ => format!("`{f}` is a list in brackets: `[...]`"),
+            });
+        }
+    }
+    // A misnamed variant: the one meant, where one is close, with its form.
+    if let Some(rest) = message.split("Unexpected variant named `").nth(1) {
+        let wrong = rest.split('`').next().unwrap_or("");
+        let listed = rest.split("expected one of").nth(1).unwrap_or("");
+        let names: Vec<&str> = listed.split('`').skip(1).step_by(2).collect();
+        let (w, lower) = (wrong.to_lowercase(), |n: &str| n.to_lowercase());
+        // Two edits away, or the same first four letters.
+        let close = |n: &str| {
+            let d = distance(&w, &lower(n));
+            let prefix = w.len() >= 4 && lower(n).starts_with(&w[..4]);
+            (d <= 2 && d < w.len()) || prefix
+        };
+        let best = names
+            .iter()
+            .filter(|n| close(n))
+            .map(|n| (distance(&w, &lower(n)), *n))
+            .min();
+        if let Some((_, name)) = best {
+            {
+                return Some(match super::examples::example(name) {
+                    Some(e) => format!("did you mean `{name}`? as in `{e}`"),
+                    None => format!("did you mean `{name}`?"),
+                });
+            }
+        }
     }
     None
+}
+
+/// The edit distance between two words (Levenshtein), for a misspelt name.
+fn distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, cb) in b.iter().enumerate() {
+            let here = row[j + 1];
+            row[j + 1] = (row[j + 1] + 1)
+                .min(row[j] + 1)
+                .min(prev + usize::from(ca != *cb));
+            prev = here;
+        }
+    }
+    row[b.len()]
 }
 
 /// The byte offset of a RON position (1-based line, column in characters).

@@ -223,6 +223,10 @@ impl Checker<'_> {
         if let Some(note) = note(node)
             .or_else(|| self.no_cell(node))
             .or_else(|| loop_jump(node))
+            .or_else(|| match node {
+                Node::Color { color, .. } => byte_scale("color", color),
+                _ => None,
+            })
         {
             let note = self.error_at(line, col, format!("{name}: {note}"));
             self.notes.push(note);
@@ -645,6 +649,25 @@ pub fn validate(
             checker.node(d, 1)?;
         }
     }
+    // Colours outside the tree written as bytes, each said at its section.
+    let mut byte_notes = Vec::new();
+    for (name, m) in &scene.materials {
+        if let Anim::Fixed(c) = &m.color {
+            if let Some(n) = byte_scale("color", c) {
+                byte_notes.push(top(format!("material `{}`: {n}", shown(name)), name));
+            }
+        }
+    }
+    if let Some(n) = byte_scale("background", &scene.background) {
+        byte_notes.push(top(n, "background"));
+    }
+    for l in &scene.lights {
+        let (Light::Point { color, .. } | Light::Directional { color, .. }) = l;
+        if let Some(n) = byte_scale("a light's color", color) {
+            byte_notes.push(top(n, "lights"));
+        }
+    }
+    checker.notes.extend(byte_notes);
     cycles(scene).map_err(|(from, to, message)| {
         let (line, col) = ref_position(source, def_position(source, &from), &to);
         SceneError {
@@ -846,6 +869,23 @@ fn stretch(what: &str, l: f32, fix: &str) -> Check {
             number(l)
         ))
     }
+}
+
+/// A colour that looks written on a 0-255 scale (whole numbers, one past
+/// 10: no light is meant ten times as bright as white): taken as asked,
+/// and said.
+fn byte_scale(field: &str, c: &V3) -> Option<String> {
+    let looks = c.iter().any(|&x| x > 10.0)
+        && c.iter()
+            .all(|&x| x.fract() == 0.0 && (0.0..=255.0).contains(&x));
+    looks.then(|| {
+        format!(
+            "{field} {} looks like a 0-255 colour; colours here go from 0 to 1 (above 1 is \
+             brighter than white): {} is the same colour",
+            vector(*c, 1),
+            vector(c.map(|x| x / 255.0), 3)
+        )
+    })
 }
 
 /// A looped track of keyframes whose last key is not its first jumps
