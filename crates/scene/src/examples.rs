@@ -112,7 +112,7 @@ mod tests {
             "Checker" | "Stripes" | "FractalLevel" | "PerCell" => format!(
                 "Scene(materials: {{ \"t\": (texture: {e}) }}, root: Repeat(period: (4, 0, 4), of: Material(name: \"t\", of: Sphere(radius: 1))))"
             ),
-            "Glsl" => return String::new(),
+            "Glsl" => String::new(),
             "Ref" => format!("Scene(defs: {{ \"name\": Sphere(radius: 1) }}, root: {e})"),
             _ => format!("Scene(materials: {{ \"red\": (color: (1, 0, 0)) }}, root: {e})"),
         }
