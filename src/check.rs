@@ -94,15 +94,24 @@ fn repetition(scene: &Scene) -> Finding {
     use crate::scene::bounds;
     let (mut crossing, mut unknown, mut too_far, mut all) = (0, 0, 0, 0);
     scene.file.root.walk(&mut |n| {
-        let (period, of) = match n {
-            Node::Repeat { period, of } | Node::RepeatBounded { period, of, .. } => (period, of),
+        let (needs, b) = match n {
+            Node::Repeat { period, of } | Node::RepeatBounded { period, of, .. } => {
+                let b = bounds::bounds(of);
+                (
+                    bounds::copies_needed(*period, b).map(|r| r.iter().any(|a| a != &[0, 0])),
+                    b,
+                )
+            }
+            Node::Polar { count, of } => {
+                let b = bounds::bounds(of);
+                (bounds::polar_copies_needed(*count, b).map(|r| r > 0), b)
+            }
             _ => return,
         };
         all += 1;
-        let b = bounds::bounds(of);
-        match bounds::copies_needed(*period, b) {
-            Some(r) if r.iter().any(|a| a != &[0, 0]) => crossing += 1,
-            Some(_) => {}
+        match needs {
+            Some(true) => crossing += 1,
+            Some(false) => {}
             None if b.is_none() => unknown += 1,
             None => too_far += 1,
         }
@@ -111,7 +120,7 @@ fn repetition(scene: &Scene) -> Finding {
     let (verdict, what, hint) = if too_far > 0 {
         (
             Verdict::Fail,
-            format!("{too_far} repeated children reach more than 3 cells past their own"),
+            format!("{too_far} repeated children reach more than 3 cells or wedges past their own"),
             "marcher evaluates one copy of them, and the copies they reach into are cut: a \
              larger period, or the copies as an explicit union"
                 .to_string(),
@@ -119,8 +128,8 @@ fn repetition(scene: &Scene) -> Finding {
     } else if crossing > 0 && !robust {
         (
             Verdict::Fail,
-            format!("{crossing} repeated children reach past their cells"),
-            "the naive march (`robust: false`) cuts them at the cell walls".to_string(),
+            format!("{crossing} repeated children reach past their cells or wedges"),
+            "the naive march (`robust: false`) cuts them at the walls".to_string(),
         )
     } else if unknown > 0 {
         (
@@ -135,15 +144,15 @@ fn repetition(scene: &Scene) -> Finding {
         (
             Verdict::Pass,
             format!(
-                "{crossing} of {all} repeated children reach past their cells: evaluated in the \
-                 neighbouring cells they reach"
+                "{crossing} of {all} repeated children reach past their cells or wedges: \
+                 evaluated in the neighbouring ones they reach"
             ),
             String::new(),
         )
     } else {
         (
             Verdict::Pass,
-            format!("{all} repetitions, each child inside its cell"),
+            format!("{all} repetitions (grids and polar), each child inside its cell or wedge"),
             String::new(),
         )
     };

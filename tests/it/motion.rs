@@ -359,3 +359,64 @@ fn copies_of_a_shape_draw_as_written_out() {
     }
     common::assert_no_validation_errors(&device);
 }
+
+/// `Polar` copies whose shape is wider than its wedge are seen in the
+/// wedges they reach, as a grid repetition's are in the cells they reach:
+/// the picture is the explicit union of the turned copies (it lost their
+/// corners before), and `check` and the load say so.
+#[test]
+fn polar_copies_wider_than_their_wedge_are_whole() {
+    let device = common::device();
+    common::require_validation(&device);
+    let frame = |root: &str| {
+        common::scene(&format!(
+            "(camera: LookAt(eye: (0, 8, 6), target: (0, 0, 0), fov: 60),
+              lights: [Point(position: (3, 8, 4))],
+              root: Union([Plane(normal: (0, 1, 0), offset: -0.3), {root}]))"
+        ))
+    };
+    // Squares set off their wedge's middle (17 degrees round, reaching 29,
+    // in wedges of 45): each one's far corner is in the next wedge, clear
+    // of the next square.
+    let shape = "Translate(by: (3, 0, 0.9), of: Box(size: (0.5, 0.3, 0.5)))";
+    let polar = frame(&format!("Polar(count: 8, of: {shape})"));
+    let copies: Vec<String> = (0..8)
+        .map(|j| format!("Rotate(axis: (0, 1, 0), degrees: {}, of: {shape})", 45 * j))
+        .collect();
+    let union = frame(&format!("Union([{}])", copies.join(", ")));
+    let a = common::render(&device, &polar, W, H, 1.0);
+    let b = common::render(&device, &union, W, H, 1.0);
+    let off = share_off(&a, &b, 8);
+    println!("polar against the explicit union: {off:.3}% of pixels off");
+    assert!(off <= 0.2, "{off:.3}% of pixels off the explicit union");
+    // The naive march keeps the one copy (and its cut corners): the test
+    // sees the difference.
+    let mut naive = polar.clone();
+    naive.file.march.robust = false;
+    let mut naive_union = union.clone();
+    naive_union.file.march.robust = false;
+    let c = common::render(&device, &naive, W, H, 1.0);
+    let d = common::render(&device, &naive_union, W, H, 1.0);
+    assert!(share_off(&c, &d, 8) > 0.5, "the cut corners do not show");
+    // The load's note and `check` name it.
+    let note = polar
+        .notes
+        .iter()
+        .map(|n| n.to_string())
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(note.contains("Polar") && note.contains("wedge"), "{note}");
+    use marcher::check::{check, CheckConfig};
+    let findings = check(
+        &device,
+        &polar,
+        &CheckConfig {
+            width: 64,
+            height: 36,
+            time: 1.0,
+        },
+    )
+    .unwrap();
+    let rep = findings.iter().find(|f| f.check == "repetition").unwrap();
+    assert!(rep.what.contains("wedge"), "{}", rep.what);
+}

@@ -260,6 +260,36 @@ pub fn copies_needed(period: [f32; 3], child: Option<Aabb>) -> Option<[[i32; 2];
     Some(out)
 }
 
+/// How many wedges either side a `Polar` copy must also be seen in: the
+/// folded point is in the wedge of angle 2 pi / count about +X, and the
+/// copy in wedge j spans the child's angles about Y turned by j wedges; it
+/// is needed where that meets the wedge and one wedge either side. 0 where
+/// the child stays in its wedge; `None` where its bounds are unknown or it
+/// reaches more than `MAX_POLAR_REACH` wedges away (and there are more
+/// copies than that either side).
+pub fn polar_copies_needed(count: u32, child: Option<Aabb>) -> Option<u32> {
+    const MAX_POLAR_REACH: u32 = 3;
+    let b = child?;
+    let wedge = std::f32::consts::TAU / count.max(1) as f32;
+    let half = 0.5 * wedge;
+    // The child's angles about Y: from its corners where it lies off the
+    // axis on the +X side, the whole turn where it reaches the axis.
+    let widest = if b.min.x <= 0.0 {
+        std::f32::consts::PI
+    } else {
+        [b.min.z, b.max.z]
+            .iter()
+            .map(|&z| z.atan2(b.min.x).abs())
+            .fold(0.0f32, f32::max)
+    };
+    if widest <= half {
+        return Some(0);
+    }
+    // Half the copies either side are all of them.
+    let n = (((widest + half) / wedge).ceil() as u32).min(count / 2);
+    (n <= MAX_POLAR_REACH).then_some(n)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

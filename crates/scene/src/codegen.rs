@@ -519,7 +519,28 @@ impl Gen<'_> {
             Node::Polar { count, of } => {
                 self.line(&format!("vec3 p{k} = {p};"));
                 self.line(&format!("pPolar(p{k}, {});", num(*count as f32)));
-                self.wrap(k, of, inherited, "")
+                let reach = if self.inputs.scene.march.robust {
+                    bounds::polar_copies_needed(*count, bounds::bounds(of)).unwrap_or(0)
+                } else {
+                    0
+                };
+                if reach == 0 {
+                    return self.wrap(k, of, inherited, "");
+                }
+                // A child wider than its wedge: the copies in the wedges it
+                // reaches, each at the folded point turned back by its turn.
+                let wedge = std::f32::consts::TAU / *count as f32;
+                let mut kids = Vec::new();
+                for j in -(reach as i32)..=reach as i32 {
+                    let (s, c) = (j as f32 * wedge).sin_cos();
+                    let (s, c) = (num(s), num(c));
+                    self.line(&format!(
+                        "vec3 w{k}_{} = vec3(({c}) * p{k}.x + ({s}) * p{k}.z, p{k}.y, -({s}) * p{k}.x + ({c}) * p{k}.z);",
+                        j + reach as i32
+                    ));
+                    kids.push(self.node(of, &format!("w{k}_{}", j + reach as i32), inherited));
+                }
+                self.fold_kids(k, &kids, Fold::Union)
             }
             Node::Material { name, of } => {
                 let index = (self.inputs.material_index)(name);

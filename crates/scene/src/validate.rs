@@ -919,6 +919,25 @@ fn contains_ref(node: &Node) -> bool {
 /// the neighbouring cells it reaches, which costs evaluations, or cut at
 /// the cell walls by the naive march).
 fn note(node: &Node) -> Option<String> {
+    if let Node::Polar { count, of } = node {
+        let b = super::bounds::bounds(of)?;
+        let reach = match super::bounds::polar_copies_needed(*count, Some(b)) {
+            Some(0) => return None,
+            Some(_) => {
+                "each copy is also evaluated in the neighbouring wedges it reaches (more \
+                 evaluations a step)"
+            }
+            None => "it reaches more than 3 wedges past its own, where it is cut",
+        };
+        return Some(format!(
+            "the repeated shape, from {} to {}, reaches past its wedge ({} degrees about +X): \
+             {reach}; the shape nearer its wedge's middle, or fewer copies, keeps \
+             them apart",
+            vector(b.min.to_array(), 3),
+            vector(b.max.to_array(), 3),
+            number(360.0 / *count as f32),
+        ));
+    }
     let (Node::Repeat { period, of } | Node::RepeatBounded { period, of, .. }) = node else {
         return None;
     };
