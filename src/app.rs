@@ -36,6 +36,7 @@ pub fn run(opts: Opts) -> Result<()> {
         Command::Tune(t) => tune(&t, opts.device.as_ref()),
         Command::Bench(b) => bench(&b, opts.device.as_ref()),
         Command::Check(c) => check(&c, opts.device.as_ref()),
+        Command::Diff(d) => diff(&d),
     }
 }
 
@@ -154,6 +155,97 @@ fn render(opts: crate::cli::RenderOpts, selector: Option<&DeviceSelector>) -> Re
     // (The job says what makes its frames less than trustworthy, also when
     // Ctrl-C stops it.)
     crate::job::run(&config, &scene, &mut renderer, &device.adapter.name).map(|_| ())
+}
+
+/// Compares two pictures; exit 1 (an error line) past the tolerance.
+fn diff(opts: &crate::cli::DiffOpts) -> Result<()> {
+    use crate::interface::limits::{MAX_JOIN_PIXELS, MAX_JOIN_SIDE};
+    for (what, v) in [("--max-mean", opts.max_mean), ("--max-p99", opts.max_p99)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(bad_input(format!("{what} {v}: give a number of levels, 0 or more")));
+        }
+    }
+    if let Some(h) = &opts.heatmap {
+        crate::output::check_writable(h, opts.force)?;
+    }
+    let read = |path: &std::path::Path| -> Result<crate::render::Frame> {
+        // The size from the header, before the picture is decoded.
+        let (w, h) = crate::output::image_size(path).map_err(bad_input)?;
+        if w > MAX_JOIN_SIDE || h > MAX_JOIN_SIDE || u64::from(w) * u64::from(h) > MAX_JOIN_PIXELS {
+            return Err(bad_input(format!(
+                "`{}` is {w}x{h}; at most {MAX_JOIN_SIDE} a side and {} million pixels",
+                path.display(),
+                MAX_JOIN_PIXELS / 1_000_000
+            )));
+        }
+        let image = image::open(path)
+            .map_err(|e| bad_input(format!("`{}`: {e}", path.display())))?
+            .to_rgba8();
+        let (width, height) = image.dimensions();
+        Ok(crate::render::Frame {
+            width,
+            height,
+            rgba: image.into_raw(),
+            gpu_ms: None,
+            passes: vec![],
+            tally: Default::default(),
+            evals: None,
+            depth: None,
+            aov: None,
+        })
+    };
+    let (a, b) = (read(&opts.test)?, read(&opts.reference)?);
+    if (a.width, a.height) != (b.width, b.height) {
+        return Err(bad_input(format!(
+            "`{}` is {}x{} and `{}` {}x{}: only pictures of one size compare",
+            opts.test.display(),
+            a.width,
+            a.height,
+            opts.reference.display(),
+            b.width,
+            b.height
+        )));
+    }
+    // Per pixel, the mean over RGB of the difference in levels.
+    let mut d: Vec<f64> = a
+        .rgba
+        .chunks(4)
+        .zip(b.rgba.chunks(4))
+        .map(|(p, q)| (0..3).map(|k| f64::from(p[k].abs_diff(q[k]))).sum::<f64>() / 3.0)
+        .collect();
+    let over2 = a
+        .rgba
+        .chunks(4)
+        .zip(b.rgba.chunks(4))
+        .filter(|(p, q)| p.iter().zip(q.iter()).any(|(x, y)| x.abs_diff(*y) > 2))
+        .count();
+    let mean = d.iter().sum::<f64>() / d.len().max(1) as f64;
+    d.sort_by(f64::total_cmp);
+    let p99 = d[((d.len() as f64 * 0.99) as usize).min(d.len() - 1)];
+    let (map, flip) = crate::profile::metrics::flip_map(&a, &b);
+    let pixels = d.len() as f64;
+    let line = format!(
+        "`{}` against `{}` ({}x{}): mean {mean:.3} levels, p99 {p99:.1}, {:.3}% of pixels more \
+         than 2 levels off, FLIP {flip:.4}",
+        opts.test.display(),
+        opts.reference.display(),
+        a.width,
+        a.height,
+        100.0 * over2 as f64 / pixels
+    );
+    println!("{line}");
+    if let Some(h) = &opts.heatmap {
+        let rgba = crate::profile::metrics::heatmap(&map, a.width, a.height);
+        crate::output::write_png(h, a.width, a.height, &rgba, opts.force)?;
+    }
+    if mean > opts.max_mean || p99 > opts.max_p99 {
+        anyhow::bail!(
+            "the pictures differ past the tolerance (mean at most {}, p99 at most {})",
+            opts.max_mean,
+            opts.max_p99
+        );
+    }
+    Ok(())
 }
 
 /// Joins PNG frames into a clip (its size the first frame's).

@@ -60,6 +60,29 @@ pub enum Command {
     /// Check a scene's invariants (Lipschitz bounds, finite values, exhausted rays, precision,
     /// stability): one line each, exit 1 when one fails.
     Check(CheckOpts),
+    /// Compare two PNGs of one size: mean and 99th-percentile difference in levels, the share
+    /// of pixels more than 2 levels off, FLIP; exit 1 past the tolerance.
+    Diff(DiffOpts),
+}
+
+#[derive(clap::Args, Debug)]
+pub struct DiffOpts {
+    /// The picture to judge.
+    pub test: PathBuf,
+    /// The picture it should be.
+    pub reference: PathBuf,
+    /// Write the FLIP heatmap of the difference here (a PNG, never over a file unless --force).
+    #[arg(long)]
+    pub heatmap: Option<PathBuf>,
+    /// The most mean difference allowed, in levels of 255 (the goldens' portable tolerance).
+    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+    pub max_mean: f64,
+    /// The most 99th-percentile difference allowed, in levels.
+    #[arg(long, default_value_t = 12.0, allow_negative_numbers = true)]
+    pub max_p99: f64,
+    /// Overwrite an existing heatmap.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(clap::Args, Debug)]

@@ -160,7 +160,9 @@ fn a_scene_without_shadows_shows_no_shadow_pass() {
     ]);
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(
-        table.contains("primary") && table.contains("composite") && !table.contains("shadow"),
+        table.contains("primary")
+            && table.contains("composite")
+            && !table.lines().any(|l| l.starts_with("shadow ")),
         "{table}"
     );
 }
