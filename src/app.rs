@@ -162,7 +162,9 @@ fn diff(opts: &crate::cli::DiffOpts) -> Result<()> {
     use crate::interface::limits::{MAX_JOIN_PIXELS, MAX_JOIN_SIDE};
     for (what, v) in [("--max-mean", opts.max_mean), ("--max-p99", opts.max_p99)] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err(bad_input(format!("{what} {v}: give a number of levels, 0 or more")));
+            return Err(bad_input(format!(
+                "{what} {v}: give a number of levels, 0 or more"
+            )));
         }
     }
     if let Some(h) = &opts.heatmap {
@@ -342,7 +344,7 @@ fn gallery(config: &GalleryConfig, selector: Option<&DeviceSelector>) -> Result<
         let frame = renderer
             .frame_at(&Params::shutter(scene, config.time, None))
             .with_context(|| format!("rendering {}", path.display()))?;
-        let pixels = u64::from(frame.width) * u64::from(frame.height);
+        let pixels = u64::from(frame.width) * u64::from(frame.height) * scene.tally_times();
         for w in frame.tally.warnings(pixels) {
             eprintln!("marcher: warning: {}: {w}", path.display());
         }

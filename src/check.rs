@@ -389,7 +389,8 @@ pub fn check(device: &Arc<Device>, scene: &Scene, cfg: &CheckConfig) -> Result<V
     let mut renderer = Renderer::new(device, &compiled, [w, h], DEFAULT_WORKGROUP)?;
     let params = Params::shutter(scene, cfg.time, None);
     let frame = renderer.frame_at(&params)?;
-    let pixels = u64::from(w) * u64::from(h);
+    // (Counted at each of motion blur's times.)
+    let pixels = u64::from(w) * u64::from(h) * scene.tally_times();
     let share = |n: u32| 100.0 * f64::from(n) / pixels as f64;
     let t: Tally = frame.tally;
     let bad = t.nonfinite_pixels + t.nonfinite_distances;

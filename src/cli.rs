@@ -635,10 +635,18 @@ impl RenderOpts {
             }
             (None, None, true) => {
                 let period = crate::scene::motion::period(&scene.file).map_err(|why| {
+                    let readers = scene.time_readers();
+                    let why = match (&why, readers.first()) {
+                        (crate::scene::motion::NoLoop::Still, Some(file)) => format!(
+                            "what moves in it is `{}`, which reads iTime, and the period of a \
+                             Glsl file's motion is not known",
+                            file.display()
+                        ),
+                        _ => why.describe(fps),
+                    };
                     bad_input(format!(
-                        "--loop: {} has no period to loop: {}; give --frames or --seconds",
+                        "--loop: {} has no period to loop: {why}; give --frames or --seconds",
                         scene.path.display(),
-                        why.describe(fps)
                     ))
                 })?;
                 for file in scene.time_readers() {
@@ -734,10 +742,16 @@ impl RenderOpts {
                 )));
             }
             // Frames a step apart must be different instants in float32,
-            // at the end as at the start (where it is coarsest).
+            // at the end as at the start (where it is coarsest), and evenly
+            // spaced: a step of at least four of float32's spacings there.
             let instant = |t: f64| t as f32;
             let same = |t: f64| instant(t) == instant(t - config.step);
-            if n > 1 && (same(f64::from(config.time) + config.step) || same(last)) {
+            let coarsest = last.abs().max(f64::from(config.time).abs());
+            if n > 1
+                && (same(f64::from(config.time) + config.step)
+                    || same(last)
+                    || config.step < 4.0 * f32_spacing(coarsest))
+            {
                 let at = if last.abs() > f64::from(config.time).abs() {
                     last
                 } else {
@@ -745,9 +759,31 @@ impl RenderOpts {
                 };
                 return Err(bad_input(format!(
                     "at t = {at:e} s, frames {:e} s apart (--fps {}) are the same instant in \
-                     float32; start nearer 0 (--time) or take fewer frames a second",
+                     float32, or unevenly apart (float32's spacing there is {:e} s); start nearer \
+                     0 (--time) or take fewer frames a second",
                     config.step,
-                    config.fps()
+                    config.fps(),
+                    f32_spacing(coarsest)
+                )));
+            }
+        }
+        // Motion blur's times, each frame's, must be apart in float32 too.
+        if let Some((shutter, samples)) = scene.file.effects.iter().find_map(|e| match e {
+            crate::scene::types::Effect::MotionBlur { shutter, samples } => {
+                Some((f64::from(*shutter), f64::from(*samples)))
+            }
+            _ => None,
+        }) {
+            let n = config.sequence.unwrap_or(1);
+            let last = f64::from(config.time) + f64::from(n.saturating_sub(1)) * config.step;
+            let coarsest = last.abs().max(f64::from(config.time).abs()) + shutter;
+            if shutter / samples < 4.0 * f32_spacing(coarsest) {
+                return Err(bad_input(format!(
+                    "at t = {coarsest:.3e} s, float32's spacing is {:e} s: motion blur's {samples} \
+                     times {:.3e} s apart would land on a few instants; start nearer 0 (--time) \
+                     or take a longer shutter or fewer samples",
+                    f32_spacing(coarsest),
+                    shutter / samples
                 )));
             }
         }
@@ -842,6 +878,12 @@ at_options! {
     At320x180: 320 x 180,
     At640x360: 640 x 360,
     At1280x720: 1280 x 720,
+}
+
+/// float32's spacing at `t`: the step to the next float32 above |t|.
+fn f32_spacing(t: f64) -> f64 {
+    let f = t.abs() as f32;
+    f64::from(f32::from_bits(f.to_bits() + 1) - f)
 }
 
 /// The scene time every command starts at unless `--time` says otherwise.

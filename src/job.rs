@@ -274,7 +274,7 @@ pub fn run(
             }
         };
         if config.tile.is_none() {
-            done.pixels += u64::from(config.width) * u64::from(config.height);
+            done.pixels += u64::from(config.width) * u64::from(config.height) * scene.tally_times();
         }
         // A resumed frame rendered again replaces what of it is there (the
         // early check found those files to be this sequence's).
@@ -328,17 +328,29 @@ pub fn run(
     say_warnings(&done);
     if let Some(c) = clip {
         c.finish()?;
-        // The rate in full: `marcher join --fps` with it makes the same clip.
         println!(
-            "wrote {} ({} frames, {}x{}, {} fps)",
+            "wrote {} ({} frames, {}x{}, {})",
             config.output.display(),
             done.rendered,
             config.width,
             config.height,
-            config.fps()
+            fps_text(config.fps())
         );
     }
     Ok(done)
+}
+
+/// A frame rate as a person reads it (to the thousandth), with the rate in
+/// full where that rounds it: `marcher join --fps` with the full one makes
+/// the same clip (a loop's rate is adjusted to fit its period).
+pub fn fps_text(fps: f64) -> String {
+    let short = format!("{fps:.3}");
+    let short = short.trim_end_matches('0').trim_end_matches('.');
+    if short.parse::<f64>().ok() == Some(fps) {
+        format!("{short} fps")
+    } else {
+        format!("{short} fps; exactly {fps} for `marcher join --fps`")
+    }
 }
 
 /// The size of a job's tiles of side `t`: no larger than the image.
@@ -405,7 +417,7 @@ fn render_tiled(
             let cols = tw.min(w - x0) as usize;
             // The pixels the tally counted over: the tile's own (an
             // interrupted poster's shares are of what was rendered).
-            done.pixels += (cols * rows) as u64;
+            done.pixels += (cols * rows) as u64 * params.len() as u64;
             match frame.gpu_ms {
                 Some(ms) => gpu_ms += ms,
                 None => timed = false,
@@ -448,4 +460,17 @@ fn render_tiled(
             )
         },
     })
+}
+
+#[cfg(test)]
+mod fps_tests {
+    #[test]
+    fn a_rate_reads_rounded_with_the_full_one_where_it_rounds() {
+        assert_eq!(super::fps_text(30.0), "30 fps");
+        assert_eq!(super::fps_text(23.976), "23.976 fps");
+        assert_eq!(
+            super::fps_text(12.000000333930421),
+            "12 fps; exactly 12.000000333930421 for `marcher join --fps`"
+        );
+    }
 }

@@ -266,7 +266,7 @@ pub fn profile(device: &Arc<Device>, scene: &Scene, cfg: &ProfileConfig) -> Resu
 
     let total_ms = Stats::of(&totals);
     let rays = f64::from(w) * f64::from(h) * f64::from(scene.samples());
-    let pixels = f64::from(w) * f64::from(h);
+    let pixels = f64::from(w) * f64::from(h) * scene.tally_times() as f64;
     let share = |n: u32| f64::from(n) / pixels;
     Ok(Profile {
         scene: scene.path.display().to_string(),

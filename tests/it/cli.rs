@@ -616,3 +616,22 @@ fn a_huge_sequence_allocates_nothing_per_frame() {
     // A 16x16 render holds about 140 MB (the driver, the compiler).
     assert!(rss_kib < 250 * 1024, "resident {rss_kib} KiB");
 }
+
+/// Standard output that cannot be written (a full disk, a closed pipe) is
+/// one line and exit 1, not a panic.
+#[test]
+fn an_unwritable_standard_output_is_one_line() {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args(["check", "--width", "16", "--height", "9"])
+        .stdout(full)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("could not write to standard output"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -420,3 +420,138 @@ fn polar_copies_wider_than_their_wedge_are_whole() {
     let rep = findings.iter().find(|f| f.check == "repetition").unwrap();
     assert!(rep.what.contains("wedge"), "{}", rep.what);
 }
+
+/// What a second adversarial pass over motion found, each held: a blurred
+/// frame's rays out of steps counted at every time, not the first alone; a
+/// spin past float32's degrees still turning; a light direction that
+/// passes through (0, 0, 0) refused; `--loop` on a scene whose motion is a
+/// Glsl file's said so; motion blur's times and sequence frames float32
+/// cannot tell apart refused; a smooth track of 20000 keys loaded in linear
+/// time (it took minutes).
+#[test]
+fn motion_holds_against_a_second_adversarial_pass() {
+    let device = common::device();
+    // The shape is away at the first of four times, there at the others.
+    let away = common::scene(
+        "(camera: LookAt(eye: (0, 1, 6), target: (0, 0, 0), fov: 60), march: (max_steps: 3),
+          effects: [MotionBlur(shutter: 0.2, samples: 4)],
+          root: Translate(by: Keyframes(keys: [(0.9, (0, 0, 0)), (0.96, (0, 0, 0)), (0.97, (100, 0, 0)),
+                                               (1.03, (100, 0, 0)), (1.04, (0, 0, 0)), (1.1, (0, 0, 0))]),
+                          of: Union([Sphere(radius: 1), Torus(major: 2, minor: 0.1)])))",
+    );
+    let f = common::render(&device, &away, 64, 36, 1.07);
+    let pixels = 64 * 36 * away.tally_times();
+    assert!(
+        !f.tally.warnings(pixels).is_empty(),
+        "no warning: {:?}",
+        f.tally
+    );
+    // A spin of 1e39 degrees is a spin (float32 would make it NaN).
+    let spin = common::scene(
+        "(camera: LookAt(eye: (0, 1, 5), target: (0, 0, 0)),
+          root: Rotate(axis: (0, 1, 0), degrees: Drift(rate: 1e38), of: Box(size: (1, 0.5, 0.5))))",
+    );
+    let f = common::render(&device, &spin, 64, 36, 10.0);
+    assert!(f.rgba.chunks(4).any(|p| p[0] > 40), "the box is gone");
+    // A light's direction through (0, 0, 0).
+    for d in [
+        "Drift(from: (1, -1, 0), rate: (-1, 1, 0))",
+        "Swing(centre: (0, 0, 0), amplitude: (0, 1, 0), rate: 1)",
+        "Keyframes(keys: [(0, (0, -1, 0)), (1, (0, 1, 0))])",
+    ] {
+        let text = format!("Scene(lights: [Directional(direction: {d})], root: Sphere(radius: 1))");
+        let e = marcher::scene::Scene::from_source(&text, Path::new("l.ron"))
+            .map(|_| ())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("where a light has no direction"), "{d}: {e}");
+    }
+    // A sun circling off the origin is taken.
+    common::scene("Scene(lights: [Directional(direction: Orbit(centre: (0, -1, 0), radius: 1, speed: 1))], root: Sphere(radius: 1))");
+    // 20000 smooth keys on a bounded value load in seconds.
+    let keys: Vec<String> = (0..20_000)
+        .map(|i| {
+            format!(
+                "({}, {:.3})",
+                f64::from(i) * 0.001,
+                1.0 + 0.5 * (f64::from(i) * 0.37).sin()
+            )
+        })
+        .collect();
+    let text = format!(
+        "Scene(root: Scale(factor: Keyframes(keys: [{}], interpolation: Smooth, looped: true), of: Sphere(radius: 1)))",
+        keys.join(", ")
+    );
+    let start = std::time::Instant::now();
+    marcher::scene::Scene::from_source(&text, Path::new("k.ron")).unwrap();
+    assert!(
+        start.elapsed().as_secs() < 20,
+        "{:?} to load",
+        start.elapsed()
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    // --loop where only a Glsl file moves.
+    std::fs::write(
+        dir.path().join("r.glsl"),
+        "float sdf(vec3 p) { return length(p) - 1.0 - 0.1 * sin(iTime); }\n",
+    )
+    .unwrap();
+    let scene = dir.path().join("r.ron");
+    std::fs::write(
+        &scene,
+        "Scene(camera: LookAt(eye: (0, 1, 5), target: (0, 0, 0)), root: Glsl(file: \"r.glsl\", lipschitz: 1))",
+    )
+    .unwrap();
+    let out = dir.path().join("r.gif");
+    let o = common::marcher(&[
+        "render",
+        scene.to_str().unwrap(),
+        "--loop",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    let e = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("`r.glsl`, which reads iTime"), "{e}");
+    // Times float32 cannot tell apart: blur at 1e7 s, frames 0.2 s apart at 2e6 s.
+    let blur = dir.path().join("b.ron");
+    std::fs::write(
+        &blur,
+        "Scene(effects: [MotionBlur(shutter: 0.1, samples: 8)], root: Sphere(radius: 1))",
+    )
+    .unwrap();
+    let png = dir.path().join("b.png");
+    let o = common::marcher(&[
+        "render",
+        blur.to_str().unwrap(),
+        "--time",
+        "10000013",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        common::stderr(&o).contains("would land on a few instants"),
+        "{}",
+        common::stderr(&o)
+    );
+    let o = common::marcher(&[
+        "render",
+        "--time",
+        "2097153",
+        "--frames",
+        "6",
+        "--fps",
+        "5",
+        "-o",
+        png.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        common::stderr(&o).contains("unevenly apart"),
+        "{}",
+        common::stderr(&o)
+    );
+    assert!(!png.exists());
+}

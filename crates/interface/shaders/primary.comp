@@ -28,13 +28,13 @@ void main() {
     m.glow = g_met_nonfinite ? 1.0 : 0.0;
 #endif
     writeGPixel(i, m.hit, m.t, n, m.glow);
-    if (m.exhausted && PC.sample_index == 0u) {
+    if (m.exhausted && countsTally()) {
         atomicAdd(tally[m.hit ? TALLY_EXHAUSTED_HITS : TALLY_EXHAUSTED_MISSES], 1u);
     }
-    if (m.hit && m.t == 0.0 && PC.sample_index == 0u) {
+    if (m.hit && m.t == 0.0 && countsTally()) {
         atomicAdd(tally[TALLY_HITS_AT_START], 1u);
     }
-    if (!stable && PC.sample_index == 0u) {
+    if (!stable && countsTally()) {
         atomicAdd(tally[TALLY_UNSTABLE_NORMALS], 1u);
     }
 #ifdef WRITE_DEPTH

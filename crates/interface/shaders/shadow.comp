@@ -20,7 +20,7 @@ void main() {
     if (g.hit) {
         bool exhausted;
         lightVisibility(g.pos, g.normal, visible, exhausted);
-        if (exhausted && PC.sample_index == 0u) {
+        if (exhausted && countsTally()) {
             atomicAdd(tally[TALLY_EXHAUSTED_SHADOWS], 1u);
         }
     }

@@ -28,8 +28,10 @@ pub const MAX_PIXEL_SAMPLES: u32 = 256;
 /// translation or a scale takes one, a rotation three.
 pub const MAX_MOTION_SLOTS: usize = 64;
 /// Uniform slots for the tables of the unions' loops over copies of one
-/// shape (`scene::codegen::instance_groups`): a copy takes one.
-pub const MAX_INSTANCE_SLOTS: usize = 1024;
+/// shape (`scene::codegen::instance_groups`): a copy takes one, a group in
+/// the marching frame three more. Room for every copy a scene of
+/// `MAX_NODES` nodes can hold (1023, each a translation and its shape).
+pub const MAX_INSTANCE_SLOTS: usize = 1032;
 pub const MAX_REPEAT_LIMIT: u32 = 1000;
 pub const MAX_POLAR_COUNT: u32 = 1024;
 /// The most steps a ray (camera or shadow) may be given.

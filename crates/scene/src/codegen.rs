@@ -871,10 +871,14 @@ impl Gen<'_> {
             .flat_map(|g| g.members.iter().map(|&m| self.order[m] as *const Node))
             .collect();
         let leave_out = self.leave_out;
+        // A member written twice, the same in every way, is one member: its
+        // distance, surface and glow are the other's.
+        let mut seen = std::collections::HashSet::new();
         let mut kids: Vec<(usize, Option<String>)> = v
             .iter()
             .filter(|n| !looped.contains(&(*n as *const Node)))
             .filter(|n| !leave_out.iter().any(|l| std::ptr::eq(*l, *n)))
+            .filter(|n| repeats_nothing(n) && seen.insert(format!("{n:?}")) || !repeats_nothing(n))
             .map(|n| self.node(n, p, inherited))
             .collect();
         for g in groups {
@@ -1228,6 +1232,13 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
         source: src,
         user_files,
     }
+}
+
+/// Whether a member may be dropped as the duplicate of another: not where
+/// its code counts on being emitted (a user's file, whose nodes are
+/// numbered in order; a moving value, whose slots are the node's).
+fn repeats_nothing(n: &Node) -> bool {
+    !n.any(&mut |m| matches!(m, Node::Glsl { .. }) || super::motion::node_moves(m))
 }
 
 /// How many copies of one shape a union's loop takes at the least (fewer

@@ -248,6 +248,12 @@ impl Scene {
         aa * lens * self.shutter_times(0.0).len() as u32
     }
 
+    /// How many times each pixel's rays are counted in a frame's tally
+    /// (`Tally`): once for each of motion blur's times.
+    pub fn tally_times(&self) -> u64 {
+        self.shutter_times(0.0).len() as u64
+    }
+
     /// The times a frame at `t` is made of: `t` alone, or with motion blur
     /// the middles of `samples` equal parts of the shutter centred on `t`
     /// (stratified, each part's middle: the same times every frame, so a

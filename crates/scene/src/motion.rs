@@ -179,6 +179,16 @@ pub fn at<T: Moves>(a: &Anim<T>, t: f32) -> T {
     }
 }
 
+/// An angle in degrees at time `t`, reduced to a turn in f64 first, so
+/// that a spin stays a spin however long it has turned (float32 would lose
+/// it past 1e38 degrees, and its precision long before).
+pub fn angle_at(a: &Anim<f32>, t: f32) -> f32 {
+    match a {
+        Anim::Fixed(v) => *v,
+        Anim::Moving(m) => track(m, t).x.rem_euclid(360.0) as f32,
+    }
+}
+
 /// A point or direction at time `t` (in f64, as the eye).
 pub fn position(a: &Anim<V3>, t: f32) -> DVec3 {
     match a {
@@ -221,26 +231,31 @@ pub fn track<T: Moves>(motion: &Motion<T>, t: f32) -> DVec3 {
             let u = f64::from(u);
             match interpolation {
                 Interpolation::Linear => keys[i].1.to_d().lerp(keys[i + 1].1.to_d(), u),
-                Interpolation::Smooth => {
-                    // Neighbours wrap round a loop (its last key is its
-                    // first again, so it is skipped) or stop at the ends.
-                    let closed = *looped && keys[0].1.to_d() == keys[n - 1].1.to_d();
-                    let cycle = if closed { n - 1 } else { n } as isize;
-                    let at = |j: isize| -> DVec3 {
-                        let j = if *looped {
-                            j.rem_euclid(cycle)
-                        } else {
-                            j.clamp(0, n as isize - 1)
-                        };
-                        keys[j as usize].1.to_d()
-                    };
-                    let i = i as isize;
-                    catmull_rom(at(i - 1), at(i), at(i + 1), at(i + 2), u)
-                }
+                Interpolation::Smooth => smooth_at(keys, *looped, i, u),
             }
         }
         Motion::Drift { from, rate } => from.to_d() + rate.to_d() * t64,
     }
+}
+
+/// A smooth track's value in segment `i` (from key i to key i + 1) at
+/// `u` of the way: Catmull-Rom through the keys, the neighbours wrapping
+/// round a loop (its last key is its first again, so it is skipped) or
+/// stopping at the ends.
+fn smooth_at<T: Moves>(keys: &[(f32, T)], looped: bool, i: usize, u: f64) -> DVec3 {
+    let n = keys.len();
+    let closed = looped && keys[0].1.to_d() == keys[n - 1].1.to_d();
+    let cycle = if closed { n - 1 } else { n } as isize;
+    let at = |j: isize| -> DVec3 {
+        let j = if looped {
+            j.rem_euclid(cycle)
+        } else {
+            j.clamp(0, n as isize - 1)
+        };
+        keys[j as usize].1.to_d()
+    };
+    let i = i as isize;
+    catmull_rom(at(i - 1), at(i), at(i + 1), at(i + 2), u)
 }
 
 /// The least and the most a number takes over all time (`None` for one
@@ -254,6 +269,16 @@ pub fn range(a: &Anim<f32>) -> Option<(f32, f32)> {
     };
     match m {
         Motion::Static(v) => Some((*v, *v)),
+        // A swing that does not swing is its one value.
+        Motion::Swing {
+            centre,
+            amplitude,
+            rate: 0.0,
+            phase,
+        } => {
+            let v = (f64::from(*centre) + f64::from(*amplitude) * f64::from(*phase).sin()) as f32;
+            Some((v, v))
+        }
         Motion::Swing {
             centre, amplitude, ..
         } => Some((centre - amplitude.abs(), centre + amplitude.abs())),
@@ -262,18 +287,18 @@ pub fn range(a: &Anim<f32>) -> Option<(f32, f32)> {
         Motion::Keyframes {
             keys,
             interpolation,
-            ..
+            looped,
         } => {
             let mut lo = keys.iter().map(|k| k.1).fold(f32::INFINITY, f32::min);
             let mut hi = keys.iter().map(|k| k.1).fold(f32::NEG_INFINITY, f32::max);
             if *interpolation == Interpolation::Smooth && keys.len() > 2 {
-                let (first, last) = (keys[0].0, keys[keys.len() - 1].0);
-                let samples = 64 * keys.len();
-                for s in 0..=samples {
-                    let t = first + (last - first) * s as f32 / samples as f32;
-                    let v = track(m, t).x as f32;
-                    lo = lo.min(v);
-                    hi = hi.max(v);
+                // Each segment sampled on its own: linear in the keys.
+                for i in 0..keys.len() - 1 {
+                    for s in 0..=64 {
+                        let v = smooth_at(keys, *looped, i, f64::from(s) / 64.0).x as f32;
+                        lo = lo.min(v);
+                        hi = hi.max(v);
+                    }
                 }
                 let hair = 1e-3 * (hi - lo);
                 lo -= hair;
@@ -443,7 +468,7 @@ pub fn slot_values(root: &Node, t: f32) -> Vec<[f32; 4]> {
                 out.push([v[0], v[1], v[2], v[0].min(v[1]).min(v[2])]);
             }
             Node::Rotate { axis, degrees, .. } => {
-                let m = super::frame::rotation(*axis, at(degrees, t));
+                let m = super::frame::rotation(*axis, angle_at(degrees, t));
                 for c in [m.x_axis, m.y_axis, m.z_axis] {
                     out.push(c.extend(0.0).to_array());
                 }
@@ -511,8 +536,8 @@ fn still(node: &mut Node, t: f32) {
     let fix = |a: &mut Anim<f32>| *a = Anim::Fixed(at(a, t));
     match node {
         Node::Translate { by, .. } | Node::Stretch { by, .. } => fix3(by),
-        Node::Rotate { degrees: a, .. }
-        | Node::Scale { factor: a, .. }
+        Node::Rotate { degrees, .. } => *degrees = Anim::Fixed(angle_at(degrees, t)),
+        Node::Scale { factor: a, .. }
         | Node::Twist { rate: a, .. }
         | Node::Bend { rate: a, .. }
         | Node::SmoothUnion { radius: a, .. }

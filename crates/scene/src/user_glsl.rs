@@ -418,6 +418,13 @@ pub fn confine(text: &str, file: usize) -> Result<Confined, SourceError> {
                     && tokens[k - 1].kind == Kind::Word
                     && keywords.contains(prev.0)
                     && !["return", "else", "case", "do"].contains(&prev.0));
+            if next.0 == "(" {
+                return Err(error_at(
+                    text,
+                    t.at,
+                    format!("`{TIME}` is a number (the scene's time in seconds), not a function: write `{TIME}`"),
+                ));
+            }
             if assigned {
                 return Err(error_at(
                     text,
@@ -833,22 +840,44 @@ pub fn check(original: &str, confined: &Confined, file: usize) -> Result<(), Sou
         include_name(file),
         sdf_name(file)
     );
-    let includes = |name: &str| match name {
-        "inc/sdf.glsl" => Some(prelude().to_string()),
-        n if n == include_name(file) => Some(confined.text.clone()),
-        _ => None,
-    };
-    match compile_compute(
-        &CompileRequest {
-            name: "check.comp",
-            source: &main,
-            defines: &[],
-            optimize: false,
-        },
-        &includes,
-    ) {
-        Ok(_) => Ok(()),
-        Err(message) => Err(located(original, &message, file)),
+    // On a thread of its own, bounded by the compile timeout as every
+    // run-time compile is (the compiler cannot be stopped: past the
+    // timeout its answer is dropped).
+    let timeout = marcher_interface::shaders::compile_timeout().map_err(|message| SourceError {
+        line: 1,
+        col: 1,
+        message,
+    })?;
+    let text = confined.text.clone();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let includes = |name: &str| match name {
+            "inc/sdf.glsl" => Some(prelude().to_string()),
+            n if n == include_name(file) => Some(text.clone()),
+            _ => None,
+        };
+        let _ = tx.send(compile_compute(
+            &CompileRequest {
+                name: "check.comp",
+                source: &main,
+                defines: &[],
+                optimize: false,
+            },
+            &includes,
+        ));
+    });
+    match rx.recv_timeout(timeout) {
+        Ok(Ok(_)) => Ok(()),
+        Ok(Err(message)) => Err(located(original, &message, file)),
+        Err(_) => Err(SourceError {
+            line: 1,
+            col: 1,
+            message: format!(
+                "the file took more than {} s to compile (MARCHER_COMPILE_TIMEOUT sets the most \
+                 a compile may take)",
+                timeout.as_secs_f64()
+            ),
+        }),
     }
 }
 
@@ -1105,11 +1134,13 @@ mod tests {
             "float sdf(vec3 p) { iTime += 1.0; return p.y; }\n",
             "float sdf(vec3 p) { iTime++; return p.y; }\n",
             "float sdf(vec3 p) { float iTime = 1.0; return p.y; }\n",
+            "float sdf(vec3 p) { return p.y - iTime(); }\n",
             "const float iTime = 1.0;\nfloat sdf(vec3 p) { return p.y; }\n",
         ] {
             let e = confine(bad, 0).map(|_| ()).unwrap_err();
             assert!(
-                e.message.contains("`iTime` is the scene's time"),
+                e.message.contains("`iTime` is the scene's time")
+                    || e.message.contains("not a function"),
                 "{bad}: {}",
                 e.message
             );

@@ -1309,8 +1309,57 @@ fn light(l: &Light) -> Check {
             intensity,
         } => {
             anim3("direction", direction, true, None)?;
-            if let Anim::Fixed(d) | Anim::Moving(Motion::Static(d)) = direction {
-                nonzero3("direction", *d)?;
+            match direction {
+                Anim::Fixed(d) | Anim::Moving(Motion::Static(d)) => nonzero3("direction", *d)?,
+                // A circle through the origin has no direction there.
+                Anim::Moving(Motion::Orbit { centre, radius, .. }) => {
+                    let off = (centre[0].hypot(centre[2]) - radius.abs()).abs();
+                    if centre[1] == 0.0 && off <= 1e-6 * radius.abs().max(1.0) {
+                        return Err(
+                            "direction: the orbit passes through (0, 0, 0), where a light has \
+                             no direction; move its centre off the plane or change its radius"
+                                .into(),
+                        );
+                    }
+                }
+                // A drift passes through it where every axis is 0 at once.
+                Anim::Moving(Motion::Drift { from, rate }) => {
+                    let mut at: Option<f64> = None;
+                    let mut through = true;
+                    for c in 0..3 {
+                        let (f, r) = (f64::from(from[c]), f64::from(rate[c]));
+                        if r == 0.0 {
+                            through &= f == 0.0;
+                        } else {
+                            let t = -f / r;
+                            through &= at.is_none_or(|a| (a - t).abs() <= 1e-9 * t.abs().max(1.0));
+                            at = Some(t);
+                        }
+                    }
+                    if through {
+                        return Err(format!(
+                            "direction: the drift passes through (0, 0, 0) (at t = {} s), where \
+                             a light has no direction",
+                            number(at.unwrap_or(0.0) as f32)
+                        ));
+                    }
+                }
+                // What moves otherwise stays within its range on each axis:
+                // a range holding (0, 0, 0) may pass through it.
+                moving => {
+                    if let Some((lo, hi)) = crate::motion::range3(moving) {
+                        if (0..3).all(|c| lo[c] <= 0.0 && hi[c] >= 0.0) {
+                            return Err(format!(
+                                "direction: it moves from {} to {} on its axes, a range that \
+                                 holds (0, 0, 0), where a light has no direction; keep one axis \
+                                 away from 0 (a sun that circles: `Orbit(centre: (0, -1, 0), \
+                                 radius: 1, speed: 0.2)`)",
+                                vector(lo, 3),
+                                vector(hi, 3)
+                            ));
+                        }
+                    }
+                }
             }
             light_colour("a light", color, *intensity)
         }

@@ -50,6 +50,13 @@ bool pixelOf(out uvec2 pixel, out uint index) {
         && whole.x < P.image_width && whole.y < P.image_height;
 }
 
+// Whether this sample's rays are counted in the tally: the first spot of
+// each of motion blur's times (with anti-aliasing or a lens, the others
+// are the same rays nearly), so what any time shows is counted.
+bool countsTally() {
+    return PC.sample_index % uint(AA_JITTER) == 0u;
+}
+
 // Where this sample's ray starts: the eye, or through a lens (DOF) a point
 // of the aperture's disc across the view, the spots on Vogel's spiral
 // (the golden angle apart, evenly over the disc for any count).
