@@ -89,9 +89,9 @@ for g in golden/*.png; do
     *) scene="scenes/$name.ron" ;;
   esac
   step "render-$base" golden_render "$scene" "$w" "$h" "$t" "$out/render/$base.png"
-  if grep -q "Vulkan validation error" "$out/steps/render-$base.txt"; then
+  if grep -q "Vulkan validation error\|validation requested but" "$out/steps/render-$base.txt"; then
     failed=$((failed + 1))
-    echo "  validation errors in render-$base"
+    echo "  validation errors (or no validation layer) in render-$base"
   fi
   step "golden-$base" "$m" diff "$out/render/$base.png" "$g" --heatmap "$out/diff/$base.png" --force
 done
