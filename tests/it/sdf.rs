@@ -650,3 +650,52 @@ fn per_cell_colours_each_cell_from_its_palette() {
         "colours {count:?} of {hits} hits"
     );
 }
+
+/// Revolved and extruded 2D profiles, each against the exact distance of
+/// the 3D shape it makes (a revolved rectangle is a capped cylinder, an
+/// offset circle a torus, an extruded rectangle a box) and against the
+/// formula for a polygon's prism; 2D operations too.
+#[test]
+fn profiles_revolved_and_extruded_match_their_shapes() {
+    let boxd = |q: DVec3, b: DVec3| {
+        let d = q.abs() - b;
+        d.max(DVec3::ZERO).length() + d.x.max(d.y.max(d.z)).min(0.0)
+    };
+    check(
+        "revolved rectangle",
+        "Revolve(of: Rect(size: (0.5, 1)))",
+        |p| {
+            let d = glam::DVec2::new(glam::DVec2::new(p.x, p.z).length() - 0.5, p.y.abs() - 1.0);
+            d.max(glam::DVec2::ZERO).length() + d.x.max(d.y).min(0.0)
+        },
+    );
+    check(
+        "revolved offset circle",
+        "Revolve(offset: 1, of: Circle(radius: 0.25))",
+        |p| glam::DVec2::new(glam::DVec2::new(p.x, p.z).length() - 1.0, p.y).length() - 0.25,
+    );
+    check(
+        "extruded rectangle",
+        "Extrude(height: 0.3, of: Rect(size: (0.8, 0.5)))",
+        |p| boxd(p, DVec3::new(0.8, 0.5, 0.3)),
+    );
+    // A square as a polygon, extruded: the box again.
+    check(
+        "extruded polygon",
+        "Extrude(height: 0.4, of: Polygon(points: [(-0.6, -0.6), (0.6, -0.6), (0.6, 0.6), (-0.6, 0.6)]))",
+        |p| boxd(p, DVec3::new(0.6, 0.6, 0.4)),
+    );
+    // 2D operations: a square minus a moved square, revolved.
+    check(
+        "revolved 2D subtraction",
+        "Revolve(of: Subtraction2D([Rect(size: (1, 1)), Translate2D(by: (1, 1), of: Rect(size: (0.5, 0.5)))]))",
+        |p| {
+            let q = glam::DVec2::new(glam::DVec2::new(p.x, p.z).length(), p.y);
+            let rect = |q: glam::DVec2, b: glam::DVec2| {
+                let d = q.abs() - b;
+                d.max(glam::DVec2::ZERO).length() + d.x.max(d.y).min(0.0)
+            };
+            rect(q, glam::DVec2::splat(1.0)).max(-rect(q - glam::DVec2::splat(1.0), glam::DVec2::splat(0.5)))
+        },
+    );
+}

@@ -116,6 +116,22 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
         Node::Menger { size, .. } => c(Vec3::splat(*size)),
         // Its distance estimate is the distance to this sphere outside it.
         Node::Mandelbulb { .. } => c(Vec3::splat(1.25)),
+        // The profile's x from the axis: out to offset + its largest x.
+        Node::Revolve { offset, of } => {
+            let ([_, y0], [x1, y1]) = bounds2(of)?;
+            let r = (offset + x1).max(0.0);
+            Aabb {
+                min: Vec3::new(-r, y0, -r),
+                max: Vec3::new(r, y1, r),
+            }
+        }
+        Node::Extrude { height, of } => {
+            let ([x0, y0], [x1, y1]) = bounds2(of)?;
+            Aabb {
+                min: Vec3::new(x0, y0, -height),
+                max: Vec3::new(x1, y1, *height),
+            }
+        }
         Node::Plane { .. } | Node::Cylinder { .. } | Node::Glsl { .. } | Node::Ref(_) => {
             return None
         }
@@ -258,6 +274,62 @@ pub fn copies_needed(period: [f32; 3], child: Option<Aabb>) -> Option<[[i32; 2];
         out[a] = [lo.min(0), hi.max(0)];
     }
     Some(out)
+}
+
+/// A 2D profile's box: its least and most (x, y). `None` for an empty one
+/// (an intersection with nothing in common).
+pub fn bounds2(s: &super::types::Shape2D) -> Option<([f32; 2], [f32; 2])> {
+    use super::types::Shape2D as S;
+    let grow = |b: ([f32; 2], [f32; 2]), r: f32| {
+        let r = r.abs();
+        ([b.0[0] - r, b.0[1] - r], [b.1[0] + r, b.1[1] + r])
+    };
+    Some(match s {
+        S::Circle { radius } => ([-radius.abs(); 2], [radius.abs(); 2]),
+        S::Rect { size } | S::RoundRect { size, .. } => (
+            [-size[0].abs(), -size[1].abs()],
+            [size[0].abs(), size[1].abs()],
+        ),
+        S::Polygon { points } => {
+            let mut lo = [f32::INFINITY; 2];
+            let mut hi = [f32::NEG_INFINITY; 2];
+            for p in points {
+                for a in 0..2 {
+                    lo[a] = lo[a].min(p[a]);
+                    hi[a] = hi[a].max(p[a]);
+                }
+            }
+            (lo, hi)
+        }
+        S::Union2D(v) => v.iter().filter_map(bounds2).reduce(|a, b| {
+            (
+                [a.0[0].min(b.0[0]), a.0[1].min(b.0[1])],
+                [a.1[0].max(b.1[0]), a.1[1].max(b.1[1])],
+            )
+        })?,
+        S::Subtraction2D(v) => bounds2(v.first()?)?,
+        S::Intersection2D(v) => {
+            let b = v.iter().filter_map(bounds2).reduce(|a, b| {
+                (
+                    [a.0[0].max(b.0[0]), a.0[1].max(b.0[1])],
+                    [a.1[0].min(b.1[0]), a.1[1].min(b.1[1])],
+                )
+            })?;
+            if b.0[0] > b.1[0] || b.0[1] > b.1[1] {
+                return None;
+            }
+            b
+        }
+        S::Translate2D { by, of } => {
+            let b = bounds2(of)?;
+            (
+                [b.0[0] + by[0], b.0[1] + by[1]],
+                [b.1[0] + by[0], b.1[1] + by[1]],
+            )
+        }
+        S::Round2D { radius, of } => grow(bounds2(of)?, *radius),
+        S::Onion2D { thickness, of } => grow(bounds2(of)?, *thickness),
+    })
 }
 
 /// How many wedges either side a `Polar` copy must also be seen in: the

@@ -157,6 +157,8 @@ struct Gen<'a> {
     surfaces: bool,
     /// Emit glow distances (for mapDG): the variable holding each node's.
     glow: bool,
+    /// The next 2D profile value's number (`shape2d`).
+    next2d: usize,
     /// The cell index (a vec3 expression) of the nearest repetition above
     /// the node being emitted, for `Pick`.
     cell: Option<String>,
@@ -327,6 +329,26 @@ impl Gen<'_> {
                 &format!("sdMandelbulb({p}, {}, {iterations})", num(*power)),
                 inherited,
             ),
+            Node::Revolve { offset, of } => {
+                self.line(&format!(
+                    "vec2 q{k} = vec2(length({p}.xz) - {}, {p}.y);",
+                    num(*offset)
+                ));
+                let e = self.shape2d(k, of, &format!("q{k}"));
+                self.leaf(k, &e, inherited)
+            }
+            Node::Extrude { height, of } => {
+                let e = self.shape2d(k, of, &format!("{p}.xy"));
+                self.line(&format!(
+                    "vec2 x{k} = vec2({e}, abs({p}.z) - {});",
+                    num(*height)
+                ));
+                self.leaf(
+                    k,
+                    &format!("min(max(x{k}.x, x{k}.y), 0.0) + length(max(x{k}, 0.0))"),
+                    inherited,
+                )
+            }
             Node::Ref(_) | Node::Color { .. } => {
                 unreachable!("a loaded scene's references and colours are expanded")
             }
@@ -567,6 +589,76 @@ impl Gen<'_> {
                 (k, g)
             }
         }
+    }
+
+    /// A 2D profile's distance at the 2D point `q`, as lines written and the
+    /// name of the value (`e{k}_{n}`): the helpers of sdf.glsl, a polygon's
+    /// edges written out (Quilez's winding test).
+    fn shape2d(&mut self, k: usize, s: &Shape2D, q: &str) -> String {
+        let n = self.next2d;
+        self.next2d += 1;
+        let e = format!("e{k}_{n}");
+        let v2 = |v: [f32; 2]| format!("vec2({}, {})", num(v[0]), num(v[1]));
+        match s {
+            Shape2D::Circle { radius } => {
+                self.line(&format!("float {e} = length({q}) - {};", num(*radius)));
+            }
+            Shape2D::Rect { size } => {
+                self.line(&format!("float {e} = sdRect({q}, {});", v2(*size)));
+            }
+            Shape2D::RoundRect { size, radius } => {
+                self.line(&format!(
+                    "float {e} = sdRoundRect({q}, {}, {});",
+                    v2(*size),
+                    num(*radius)
+                ));
+            }
+            Shape2D::Polygon { points } => {
+                let m = points.len();
+                self.line(&format!(
+                    "float {e}d = dot({q} - {}, {q} - {}); float {e}s = 1.0;",
+                    v2(points[0]),
+                    v2(points[0])
+                ));
+                for i in 0..m {
+                    let j = (i + m - 1) % m;
+                    let (vi, vj) = (v2(points[i]), v2(points[j]));
+                    self.line(&format!(
+                        "{{ vec2 ed = {vj} - {vi}; vec2 w = {q} - {vi}; \
+                         vec2 b = w - ed * clamp(dot(w, ed) / dot(ed, ed), 0.0, 1.0); \
+                         {e}d = min({e}d, dot(b, b)); \
+                         bvec3 c = bvec3({q}.y >= {vi}.y, {q}.y < {vj}.y, ed.x * w.y > ed.y * w.x); \
+                         if (all(c) || all(not(c))) {{ {e}s = -{e}s; }} }}"
+                    ));
+                }
+                self.line(&format!("float {e} = {e}s * sqrt({e}d);"));
+            }
+            Shape2D::Union2D(v) | Shape2D::Intersection2D(v) | Shape2D::Subtraction2D(v) => {
+                let parts: Vec<String> = v.iter().map(|c| self.shape2d(k, c, q)).collect();
+                let mut acc = parts[0].clone();
+                for p in &parts[1..] {
+                    acc = match s {
+                        Shape2D::Union2D(_) => format!("min({acc}, {p})"),
+                        Shape2D::Intersection2D(_) => format!("max({acc}, {p})"),
+                        _ => format!("max({acc}, -({p}))"),
+                    };
+                }
+                self.line(&format!("float {e} = {acc};"));
+            }
+            Shape2D::Translate2D { by, of } => {
+                let c = self.shape2d(k, of, &format!("({q} - {})", v2(*by)));
+                self.line(&format!("float {e} = {c};"));
+            }
+            Shape2D::Round2D { radius, of } => {
+                let c = self.shape2d(k, of, q);
+                self.line(&format!("float {e} = {c} - {};", num(*radius)));
+            }
+            Shape2D::Onion2D { thickness, of } => {
+                let c = self.shape2d(k, of, q);
+                self.line(&format!("float {e} = abs({c}) - {};", num(*thickness)));
+            }
+        }
+        e
     }
 
     /// The node's first uniform slot, where its values move.
@@ -1180,6 +1272,7 @@ pub fn generate(inputs: &Inputs<'_>) -> Generated {
             in_frame: true,
             out: String::new(),
             next: 0,
+            next2d: 0,
             user: 0,
             surfaces,
             glow,

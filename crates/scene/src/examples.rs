@@ -30,6 +30,8 @@ pub const EXAMPLES: &[(&str, &str)] = &[
     ("Ellipsoid", "Ellipsoid(radii: (1, 0.5, 0.7))"),
     ("Menger", "Menger(size: 1, iterations: 3)"),
     ("Mandelbulb", "Mandelbulb(power: 8, iterations: 10)"),
+    ("Revolve", "Revolve(offset: 0, of: Union2D([Rect(size: (0.3, 1)), Translate2D(by: (0, 1), of: Rect(size: (0.45, 0.1)))]))"),
+    ("Extrude", "Extrude(height: 0.2, of: Polygon(points: [(-1, -1), (1, -1), (0, 1)]))"),
     ("Glsl", "Glsl(file: \"shape.glsl\", lipschitz: 1)"),
     ("Ref", "Ref(\"name\")"),
     ("Union", "Union([Sphere(radius: 1), Box(size: (1, 1, 1))])"),

@@ -160,6 +160,8 @@ pub fn role(node: &Node) -> Role {
         | Node::Ellipsoid { .. }
         | Node::Menger { .. }
         | Node::Mandelbulb { .. }
+        | Node::Revolve { .. }
+        | Node::Extrude { .. }
         | Node::Glsl { .. }
         | Node::Ref(_)
         | Node::RepeatBounded { .. }

@@ -195,7 +195,9 @@ pub fn exact_outside(node: &Node) -> bool {
         | Node::Cone { .. }
         | Node::Octahedron { .. }
         | Node::HexPrism { .. }
-        | Node::Menger { .. } => true,
+        | Node::Menger { .. }
+        | Node::Revolve { .. }
+        | Node::Extrude { .. } => true,
         // Bounds of unknown looseness, or none.
         Node::Ellipsoid { .. }
         | Node::Mandelbulb { .. }

@@ -265,6 +265,49 @@ pub enum Interpolation {
     Smooth,
 }
 
+/// A shape in a plane, for `Revolve` and `Extrude`: its distance in the
+/// plane's two coordinates (x, y), exact for every one but `Round2D` of a
+/// shape whose distance is a bound.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub enum Shape2D {
+    Circle {
+        radius: f32,
+    },
+    /// `size` is the half extent on each axis.
+    Rect {
+        size: [f32; 2],
+    },
+    /// A rectangle of half extents `size` with its corners rounded by
+    /// `radius` (inside the size).
+    RoundRect {
+        size: [f32; 2],
+        radius: f32,
+    },
+    /// The polygon through `points` (3 to 64, in order, closed).
+    Polygon {
+        points: Vec<[f32; 2]>,
+    },
+    Union2D(Vec<Shape2D>),
+    /// The first minus all the others.
+    Subtraction2D(Vec<Shape2D>),
+    Intersection2D(Vec<Shape2D>),
+    Translate2D {
+        by: [f32; 2],
+        of: Box<Shape2D>,
+    },
+    /// Grown by `radius`, its corners rounded.
+    Round2D {
+        radius: f32,
+        of: Box<Shape2D>,
+    },
+    /// A band `thickness` wide about the outline.
+    Onion2D {
+        thickness: f32,
+        of: Box<Shape2D>,
+    },
+}
+
 // ---------------------------------------------------------------- materials
 
 /// A map of names (materials, definitions) where a name written twice is
@@ -807,6 +850,21 @@ pub enum Node {
         power: f32,
         iterations: u32,
     },
+    /// A 2D profile (in the plane of x and y) turned about the Y axis, its
+    /// x the distance from the axis less `offset`: columns, vases, rings
+    /// (Quilez's revolution; exact where the profile's distance is).
+    Revolve {
+        #[serde(default)]
+        offset: f32,
+        of: Shape2D,
+    },
+    /// A 2D profile (in the plane of x and y) pulled along Z, `height` its
+    /// half length: mouldings, lettering, gears (Quilez's extrusion; exact
+    /// where the profile's distance is).
+    Extrude {
+        height: f32,
+        of: Shape2D,
+    },
     /// A distance function of the user's: the file defines
     /// `float sdf(vec3 p)`, whose Lipschitz constant is at most `lipschitz`.
     Glsl {
@@ -1000,6 +1058,8 @@ macro_rules! children_of {
             | Node::Ellipsoid { .. }
             | Node::Menger { .. }
             | Node::Mandelbulb { .. }
+            | Node::Revolve { .. }
+            | Node::Extrude { .. }
             | Node::Glsl { .. }
             | Node::Ref(_) => vec![],
         }
@@ -1026,6 +1086,8 @@ impl Node {
             Node::Ellipsoid { .. } => "Ellipsoid",
             Node::Menger { .. } => "Menger",
             Node::Mandelbulb { .. } => "Mandelbulb",
+            Node::Revolve { .. } => "Revolve",
+            Node::Extrude { .. } => "Extrude",
             Node::Glsl { .. } => "Glsl",
             Node::Union(_) => "Union",
             Node::Intersection(_) => "Intersection",

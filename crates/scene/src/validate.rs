@@ -432,6 +432,14 @@ impl Checker<'_> {
                 }
                 at_most("iterations", *iterations, 1, MAX_MANDELBULB_ITERATIONS)
             }
+            Node::Revolve { offset, of } => {
+                non_negative("offset", *offset)?;
+                shape2d(of, 0)
+            }
+            Node::Extrude { height, of } => {
+                positive("height", *height)?;
+                shape2d(of, 0)
+            }
             Node::Glsl { lipschitz, .. } => positive("lipschitz", *lipschitz),
             Node::Ref(name) if !self.defs.contains(name) => Err(unknown(
                 "definition",
@@ -868,6 +876,65 @@ fn stretch(what: &str, l: f32, fix: &str) -> Check {
              the surface); {fix}",
             number(l)
         ))
+    }
+}
+
+/// A 2D profile's values: sizes positive, points finite, 3 to 64 of them,
+/// nested no deeper than the tree may be.
+fn shape2d(s: &Shape2D, depth: usize) -> Check {
+    if depth > MAX_DEPTH {
+        return Err(format!(
+            "the profile is nested deeper than {MAX_DEPTH} levels"
+        ));
+    }
+    let list = |v: &[Shape2D], what: &str, min: usize| -> Check {
+        if v.len() < min {
+            return Err(format!(
+                "{what} needs at least {min} shapes, it has {}",
+                v.len()
+            ));
+        }
+        v.iter().try_for_each(|c| shape2d(c, depth + 1))
+    };
+    match s {
+        Shape2D::Circle { radius } => positive("radius", *radius),
+        Shape2D::Rect { size } => positive("size", size[0]).and_then(|_| positive("size", size[1])),
+        Shape2D::RoundRect { size, radius } => {
+            positive("size", size[0])?;
+            positive("size", size[1])?;
+            non_negative("radius", *radius)?;
+            if *radius > size[0].min(size[1]) {
+                return Err(format!(
+                    "radius {radius} is more than the smaller half size {}",
+                    size[0].min(size[1])
+                ));
+            }
+            Ok(())
+        }
+        Shape2D::Polygon { points } => {
+            if !(3..=64).contains(&points.len()) {
+                return Err(format!(
+                    "a Polygon has 3 to 64 points, not {}",
+                    points.len()
+                ));
+            }
+            points.iter().try_for_each(|p| finite("a point", p))
+        }
+        Shape2D::Union2D(v) => list(v, "Union2D", 1),
+        Shape2D::Intersection2D(v) => list(v, "Intersection2D", 1),
+        Shape2D::Subtraction2D(v) => list(v, "Subtraction2D", 2),
+        Shape2D::Translate2D { by, of } => {
+            finite("by", by)?;
+            shape2d(of, depth + 1)
+        }
+        Shape2D::Round2D { radius, of } => {
+            non_negative("radius", *radius)?;
+            shape2d(of, depth + 1)
+        }
+        Shape2D::Onion2D { thickness, of } => {
+            positive("thickness", *thickness)?;
+            shape2d(of, depth + 1)
+        }
     }
 }
 

@@ -241,6 +241,19 @@ void pRepeatBounded(inout vec3 p, vec3 period, vec3 limit) {
 }
 
 // `count` copies around the Y axis, the first centred on +X.
+// ---- 2D profiles, for revolution and extrusion (exact)
+
+float sdRect(vec2 p, vec2 b) {
+    vec2 d = abs(p) - b;
+    return length(max(d, 0.0)) + min(max(d.x, d.y), 0.0);
+}
+
+// A rectangle of half extents b, its corners rounded by r inside it.
+float sdRoundRect(vec2 p, vec2 b, float r) {
+    vec2 d = abs(p) - b + r;
+    return length(max(d, 0.0)) + min(max(d.x, d.y), 0.0) - r;
+}
+
 void pPolar(inout vec3 p, float count) {
     float angle = 6.28318530718 / count;
     float a = atan(p.z, p.x) + angle * 0.5;
