@@ -41,6 +41,7 @@ fn the_gallery_has_every_scene_the_readme_shows() {
         "deform",
         "bounce",
         "pendulums",
+        "temple",
     ] {
         assert!(names.iter().any(|n| n == want), "no scenes/{want}.ron");
     }
