@@ -742,15 +742,15 @@ impl RenderOpts {
                 )));
             }
             // Frames a step apart must be different instants in float32,
-            // at the end as at the start (where it is coarsest), and evenly
-            // spaced: a step of at least four of float32's spacings there.
+            // at the end as at the start (where it is coarsest): a step of
+            // at least float32's spacing there (so no two frames are one).
             let instant = |t: f64| t as f32;
             let same = |t: f64| instant(t) == instant(t - config.step);
             let coarsest = last.abs().max(f64::from(config.time).abs());
             if n > 1
                 && (same(f64::from(config.time) + config.step)
                     || same(last)
-                    || config.step < 4.0 * f32_spacing(coarsest))
+                    || config.step < f32_spacing(coarsest))
             {
                 let at = if last.abs() > f64::from(config.time).abs() {
                     last

@@ -331,7 +331,7 @@ fn copies_of_a_shape_draw_as_written_out() {
             at + 2.0
         ))
     };
-    for (at, mirrored) in [(0.0, false), (1e5, false), (0.0, true)] {
+    for (at, mirrored) in [(0.0, false), (1e5, false), (1e7, false), (0.0, true)] {
         let looped = scene_of(at, false, mirrored);
         let written = scene_of(at, true, mirrored);
         let groups = marcher::scene::codegen::instance_groups(&looped.file.root);
@@ -554,4 +554,31 @@ fn motion_holds_against_a_second_adversarial_pass() {
         common::stderr(&o)
     );
     assert!(!png.exists());
+}
+
+/// A wide `Polar` child holding a `Glsl` node (with bounds, through an
+/// intersection) is emitted once per wedge it reaches, each copy with its
+/// own file (the counter of user files starts over for each).
+#[test]
+fn a_wide_polar_child_with_a_glsl_node_compiles_and_draws() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("b.glsl"),
+        "float sdf(vec3 p) { return length(p) - 0.6; }\n",
+    )
+    .unwrap();
+    let path = dir.path().join("p.ron");
+    std::fs::write(
+        &path,
+        "(camera: LookAt(eye: (0, 8, 6), target: (0, 0, 0), fov: 60),
+          root: Union([
+            Polar(count: 8, of: Translate(by: (3, 0, 0.9), of: Intersection([Glsl(file: \"b.glsl\", lipschitz: 1), Box(size: (0.5, 0.3, 0.5))]))),
+            Translate(by: (0, 0, 0), of: Glsl(file: \"b.glsl\", lipschitz: 1)),
+          ]))",
+    )
+    .unwrap();
+    let scene = Scene::load(&path).unwrap();
+    let device = common::device();
+    let f = common::render(&device, &scene, 64, 36, 1.0);
+    assert!(f.rgba.chunks(4).any(|p| p[0] > 30), "nothing drawn");
 }

@@ -553,7 +553,11 @@ impl Gen<'_> {
                 // reaches, each at the folded point turned back by its turn.
                 let wedge = std::f32::consts::TAU / *count as f32;
                 let mut kids = Vec::new();
+                // Each copy's user files are the same nodes' (as in
+                // `repeat_across`): the counter starts over for each.
+                let user = self.user;
                 for j in -(reach as i32)..=reach as i32 {
+                    self.user = user;
                     let (s, c) = (j as f32 * wedge).sin_cos();
                     let (s, c) = (num(s), num(c));
                     self.line(&format!(
@@ -994,17 +998,9 @@ impl Gen<'_> {
         let j = self.id();
         let n = g.members.len();
         let base = g.base;
-        let point = if g.in_frame {
-            let first = base + 3;
-            format!(
-                "({p} + (mat3(P.instances[{base}].xyz, P.instances[{}].xyz, P.instances[{}].xyz) \
-                 * P.anchor + P.instances[{first} + i{j}].xyz))",
-                base + 1,
-                base + 2
-            )
-        } else {
-            format!("({p} - P.instances[{base} + i{j}].xyz)")
-        };
+        // In the frame, each copy's offset from the frame's origin (f64 on
+        // the host, as an anchor's); outside it, the copy's translation.
+        let point = format!("({p} - P.instances[{base} + i{j}].xyz)");
         self.line(&format!("float d{j} = FAR;"));
         if self.surfaces {
             self.line(&format!("float t{j} = 0.0;"));
@@ -1377,9 +1373,9 @@ pub struct InstanceGroup {
 }
 
 impl InstanceGroup {
-    /// The slots it takes.
+    /// The slots it takes: one a copy.
     pub fn slots(&self) -> usize {
-        self.members.len() + if self.in_frame { 3 } else { 0 }
+        self.members.len()
     }
 }
 
@@ -1448,10 +1444,14 @@ pub fn instance_groups(root: &Node) -> Vec<InstanceGroup> {
 
 /// What `P.instances` holds for the groups of `instance_groups(root)`, from
 /// the tree at a frame's time (`still`, the same tree with every motion
-/// fixed): in the frame, the frame's matrix at the union (three columns)
-/// and each copy's offset `b` (`frame::Anchor`, from f64); outside it,
-/// each copy's offset.
-pub fn instance_values(still: &Node, groups: &[InstanceGroup]) -> Vec<[f32; 4]> {
+/// fixed) and the marching frame's origin `anchor`: in the frame, each
+/// copy's offset from that origin (`frame::Anchor::offset`, in f64, small
+/// where the copy is near the eye); outside it, each copy's translation.
+pub fn instance_values(
+    still: &Node,
+    groups: &[InstanceGroup],
+    anchor: glam::DVec3,
+) -> Vec<[f32; 4]> {
     let order = preorder(still);
     let frame = Frame::of(still);
     let mut out = Vec::new();
@@ -1463,11 +1463,11 @@ pub fn instance_values(still: &Node, groups: &[InstanceGroup]) -> Vec<[f32; 4]> 
                 .iter()
                 .map(|&m| frame.find(shape(m)).expect("a copy leaves the frame").1)
                 .collect();
-            let m = anchors[0].m.as_mat3();
-            for c in [m.x_axis, m.y_axis, m.z_axis] {
-                out.push(c.extend(0.0).to_array());
-            }
-            out.extend(anchors.iter().map(|a| a.b.as_vec3().extend(0.0).to_array()));
+            out.extend(
+                anchors
+                    .iter()
+                    .map(|a| a.offset(anchor).as_vec3().extend(0.0).to_array()),
+            );
         } else {
             out.extend(g.members.iter().map(|&m| match order[m] {
                 Node::Translate { by, .. } => {

@@ -959,6 +959,13 @@ mod tests {
             "{e}"
         );
         let e = refused(&format!(
+            "({STILL_CAMERA} root: Polar(count: 6, of: Translate(by: Swing(centre: (2, 0, 0), amplitude: (1, 0, 0), rate: 1), of: Sphere(radius: 0.5))))"
+        ));
+        assert!(e.contains("nothing may move inside a Polar"), "{e}");
+        // A misspelt name with a letter past ASCII is an error, not a panic.
+        let e = refused(&format!("({STILL_CAMERA} root: Sphére(radius: 1))"));
+        assert!(e.contains("did you mean `Sphere`"), "{e}");
+        let e = refused(&format!(
             "({STILL_CAMERA} effects: [AntiAliasing(samples: 16), DepthOfField(aperture: 0.1, focus: 5, samples: 8), MotionBlur(shutter: 0.1, samples: 4)], root: Sphere(radius: 1))"
         ));
         assert!(

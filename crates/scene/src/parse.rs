@@ -250,7 +250,8 @@ fn hint(message: &str, after: &str, before: &str) -> Option<String> {
         // Two edits away, or the same first four letters.
         let close = |n: &str| {
             let d = distance(&w, &lower(n));
-            let prefix = w.len() >= 4 && lower(n).starts_with(&w[..4]);
+            let head: String = w.chars().take(4).collect();
+            let prefix = head.chars().count() >= 4 && lower(n).starts_with(&head);
             (d <= 2 && d < w.len()) || prefix
         };
         let best = names

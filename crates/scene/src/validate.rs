@@ -254,6 +254,7 @@ impl Checker<'_> {
         let outer_frozen = self.frozen;
         if let Node::Repeat { .. }
         | Node::RepeatBounded { .. }
+        | Node::Polar { .. }
         | Node::Twist { .. }
         | Node::Bend { .. } = node
         {

@@ -220,7 +220,9 @@ impl FromScene for Params {
         for (slot, v) in p
             .instances
             .iter_mut()
-            .zip(marcher_scene::codegen::instance_values(&f.root, &groups))
+            .zip(marcher_scene::codegen::instance_values(
+                &f.root, &groups, anchor,
+            ))
         {
             *slot = v;
         }

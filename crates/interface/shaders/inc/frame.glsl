@@ -162,7 +162,10 @@ vec3 skyColour(vec3 rd) {
         float d = dot(rd, -normalize(sun.position));
         // The disc's edge: from its radius to 80% of it.
         float edge = 1.0 - P.sun_cos;
-        float disc = smoothstep(P.sun_cos - 0.25 * edge, P.sun_cos + 0.2 * edge, d);
+        // (No disc at all for a sun of no size: smoothstep's edges meet.)
+        float disc = edge > 0.0
+            ? smoothstep(P.sun_cos - 0.25 * edge, P.sun_cos + 0.2 * edge, d)
+            : 0.0;
         float halo = P.sun_glow * pow(max(d, 0.0), 256.0) + 0.25 * P.sun_glow * pow(max(d, 0.0), 8.0);
         c += sun.color * (disc + halo);
     }
