@@ -617,6 +617,23 @@ fn w_flies_the_eye_forward_along_the_view() {
         "W moved the eye by {moved:?}, not along the view {:?}",
         start.forward
     );
+    // The camera again as a `LookAt` to paste: a scene with it has the view.
+    let look = out
+        .lines()
+        .find(|l| l.starts_with("camera: LookAt("))
+        .unwrap_or_else(|| panic!("no LookAt in the report: {out}"));
+    let scene = marcher::scene::Scene::from_source(
+        &format!("Scene({look} root: Sphere(radius: 1))"),
+        std::path::Path::new("pasted.ron"),
+    )
+    .unwrap_or_else(|e| panic!("{look}: {e}"));
+    let pasted = scene.view(0.0);
+    assert!(
+        (pasted.forward - forward).length() < 1e-3
+            && (pasted.eye.as_vec3() - eye).length() < 1e-3
+            && (pasted.tan_half_fov - start.tan_half_fov).abs() < 1e-3,
+        "{look} is another view"
+    );
 }
 
 /// The last frame of a short fullscreen run (no --windowed) on an Xvfb
