@@ -138,7 +138,9 @@ fi
 # rate the loop has, which render reports in full).
 said=$("$marcher" render --loop --fps "$FPS" --time 0 --width "$WIDTH" --height "$HEIGHT" \
   -o "$work/whole.gif" 2>/dev/null | tail -1)
-rate=$(echo "$said" | sed -n 's/.*, \([0-9.]*\) fps)$/\1/p')
+# (`12 fps`, or where that rounds it `5.968 fps; exactly 5.968310365946075 ...`.)
+rate=$(echo "$said" | sed -n 's/.*exactly \([0-9.e+-]*\) for .*/\1/p')
+[ -n "$rate" ] || rate=$(echo "$said" | sed -n 's/.*, \([0-9.]*\) fps)$/\1/p')
 "$marcher" join --fps "$rate" -o "$work/farm.gif" "$work/frames"/orbit_*.png >/dev/null
 cmp "$work/farm.gif" "$work/whole.gif"
 echo "farm-test: Slurm: $shards tasks, $frames frames equal to the unsharded render, joined GIF equal"
