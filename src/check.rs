@@ -102,9 +102,12 @@ fn repetition(scene: &Scene) -> Finding {
                     b,
                 )
             }
-            Node::Polar { count, of } => {
+            Node::Polar { count, axis, of } => {
                 let b = bounds::bounds(of);
-                (bounds::polar_copies_needed(*count, b).map(|r| r > 0), b)
+                (
+                    bounds::polar_copies_needed(*count, *axis, b).map(|r| r > 0),
+                    b,
+                )
             }
             _ => return,
         };

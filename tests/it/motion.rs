@@ -582,3 +582,49 @@ fn a_wide_polar_child_with_a_glsl_node_compiles_and_draws() {
     let f = common::render(&device, &scene, 64, 36, 1.0);
     assert!(f.rgba.chunks(4).any(|p| p[0] > 30), "nothing drawn");
 }
+
+/// `Polar` about X and about Z: the explicit union of the copies turned
+/// about that axis, with a shape wider than its wedge (its neighbours'
+/// copies seen, as about Y).
+#[test]
+fn polar_about_every_axis_is_the_union_of_its_turned_copies() {
+    let device = common::device();
+    common::require_validation(&device);
+    for (axis, v, eye, shape) in [
+        (
+            "Z",
+            "(0, 0, 1)",
+            "(0.5, 0.7, 9)",
+            "Translate(by: (3, 0.9, 0), of: Box(size: (0.5, 0.5, 0.3)))",
+        ),
+        (
+            "X",
+            "(1, 0, 0)",
+            "(9, 0.5, 0.7)",
+            "Translate(by: (0, 3, 0.9), of: Box(size: (0.3, 0.5, 0.5)))",
+        ),
+    ] {
+        let frame = |root: &str| {
+            common::scene(&format!(
+                "(camera: LookAt(eye: {eye}, target: (0, 0, 0), fov: 60),
+                  lights: [Point(position: (3, 8, 6))],
+                  root: {root})"
+            ))
+        };
+        let polar = frame(&format!("Polar(count: 8, axis: {axis}, of: {shape})"));
+        let copies: Vec<String> = (0..8)
+            .map(|j| format!("Rotate(axis: {v}, degrees: {}, of: {shape})", 45 * j))
+            .collect();
+        let union = frame(&format!("Union([{}])", copies.join(", ")));
+        let a = common::render(&device, &polar, W, H, 1.0);
+        let b = common::render(&device, &union, W, H, 1.0);
+        let off = share_off(&a, &b, 8);
+        println!("polar about {axis} against the explicit union: {off:.3}% of pixels off");
+        assert!(off <= 0.2, "about {axis}: {off:.3}% off");
+        assert!(
+            a.rgba.chunks(4).any(|p| p[0] > 40),
+            "about {axis}: nothing drawn"
+        );
+    }
+    common::assert_no_validation_errors(&device);
+}

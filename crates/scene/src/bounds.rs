@@ -11,6 +11,7 @@
 use glam::{Mat3, Vec3};
 
 use super::types::Node;
+use crate::types::Axis;
 
 /// A box from `min` to `max`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -197,6 +198,22 @@ pub fn bounds(node: &Node) -> Option<Aabb> {
                 max: b.max + h,
             }
         }
+        // Turned about its axis: within the cylinder the child reaches.
+        Node::Polar {
+            of,
+            axis: axis @ (Axis::X | Axis::Z),
+            ..
+        } => {
+            let b = bounds(of)?;
+            let r = b.reach();
+            let (i, j, k) = polar_plane(*axis);
+            let reach = r[i].hypot(r[j]);
+            let mut min = Vec3::splat(-reach);
+            let mut max = Vec3::splat(reach);
+            min[k] = b.min[k];
+            max[k] = b.max[k];
+            Aabb { min, max }
+        }
         // Turned about Y: within the cylinder the child reaches.
         Node::Polar { of, .. } | Node::Twist { of, .. } => {
             let b = bounds(of)?;
@@ -332,6 +349,17 @@ pub fn bounds2(s: &super::types::Shape2D) -> Option<([f32; 2], [f32; 2])> {
     })
 }
 
+/// A `Polar` axis's plane, as the indices (a, b) of the coordinates its
+/// angle is atan(b, a) of, and the axis's own index: about Y (x, z), about
+/// X (y, z), about Z (x, y).
+pub fn polar_plane(axis: Axis) -> (usize, usize, usize) {
+    match axis {
+        Axis::Y => (0, 2, 1),
+        Axis::X => (1, 2, 0),
+        Axis::Z => (0, 1, 2),
+    }
+}
+
 /// How many wedges either side a `Polar` copy must also be seen in: the
 /// folded point is in the wedge of angle 2 pi / count about +X, and the
 /// copy in wedge j spans the child's angles about Y turned by j wedges; it
@@ -339,9 +367,15 @@ pub fn bounds2(s: &super::types::Shape2D) -> Option<([f32; 2], [f32; 2])> {
 /// the child stays in its wedge; `None` where its bounds are unknown or it
 /// reaches more than `MAX_POLAR_REACH` wedges away (and there are more
 /// copies than that either side).
-pub fn polar_copies_needed(count: u32, child: Option<Aabb>) -> Option<u32> {
+pub fn polar_copies_needed(count: u32, axis: Axis, child: Option<Aabb>) -> Option<u32> {
     const MAX_POLAR_REACH: u32 = 3;
-    let b = child?;
+    // The child's box in the plane's coordinates, as if about Y.
+    let c = child?;
+    let (i, j, _) = polar_plane(axis);
+    let b = Aabb {
+        min: Vec3::new(c.min[i], 0.0, c.min[j]),
+        max: Vec3::new(c.max[i], 0.0, c.max[j]),
+    };
     let wedge = std::f32::consts::TAU / count.max(1) as f32;
     let half = 0.5 * wedge;
     // The child's angles about Y: from its corners where it lies off the

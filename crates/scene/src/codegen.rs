@@ -538,11 +538,21 @@ impl Gen<'_> {
                 }
                 self.wrap(k, of, inherited, "")
             }
-            Node::Polar { count, of } => {
+            Node::Polar { count, axis, of } => {
                 self.line(&format!("vec3 p{k} = {p};"));
-                self.line(&format!("pPolar(p{k}, {});", num(*count as f32)));
+                // The plane the copies turn in, as a swizzle (a, b).
+                let (ia, ib, _) = bounds::polar_plane(*axis);
+                let (ca, cb) = (["x", "y", "z"][ia], ["x", "y", "z"][ib]);
+                if *axis == Axis::Y {
+                    self.line(&format!("pPolar(p{k}, {});", num(*count as f32)));
+                } else {
+                    self.line(&format!(
+                        "{{ vec2 q = p{k}.{ca}{cb}; pPolar2(q, {}); p{k}.{ca}{cb} = q; }}",
+                        num(*count as f32)
+                    ));
+                }
                 let reach = if self.inputs.scene.march.robust {
-                    bounds::polar_copies_needed(*count, bounds::bounds(of)).unwrap_or(0)
+                    bounds::polar_copies_needed(*count, *axis, bounds::bounds(of)).unwrap_or(0)
                 } else {
                     0
                 };
@@ -560,9 +570,10 @@ impl Gen<'_> {
                     self.user = user;
                     let (s, c) = (j as f32 * wedge).sin_cos();
                     let (s, c) = (num(s), num(c));
+                    let w = j + reach as i32;
+                    self.line(&format!("vec3 w{k}_{w} = p{k};"));
                     self.line(&format!(
-                        "vec3 w{k}_{} = vec3(({c}) * p{k}.x + ({s}) * p{k}.z, p{k}.y, -({s}) * p{k}.x + ({c}) * p{k}.z);",
-                        j + reach as i32
+                        "w{k}_{w}.{ca}{cb} = vec2(({c}) * p{k}.{ca} + ({s}) * p{k}.{cb}, -({s}) * p{k}.{ca} + ({c}) * p{k}.{cb});"
                     ));
                     kids.push(self.node(of, &format!("w{k}_{}", j + reach as i32), inherited));
                 }

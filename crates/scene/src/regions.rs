@@ -332,10 +332,12 @@ mod tests {
         }));
         assert!(exact_outside(&Node::Polar {
             count: 5,
+            axis: crate::types::Axis::Y,
             of: Box::new(sphere(1.0))
         }));
         assert!(!exact_outside(&Node::Polar {
             count: 5,
+            axis: crate::types::Axis::Y,
             of: Box::new(Node::Ellipsoid {
                 radii: [1.0, 2.0, 1.0]
             })

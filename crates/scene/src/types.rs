@@ -983,6 +983,10 @@ pub enum Node {
     /// `count` copies around the Y axis.
     Polar {
         count: u32,
+        /// The axis the copies turn about (Y by default): about Y the first
+        /// copy's wedge is about +X, about X about +Y, about Z about +X.
+        #[serde(default = "axis_y")]
+        axis: Axis,
         of: Box<Node>,
     },
     /// The child scaled in each cell of the nearest repetition above it by
@@ -1164,6 +1168,9 @@ fn five() -> u32 {
 }
 fn white() -> V3 {
     [1.0; 3]
+}
+fn axis_y() -> Axis {
+    Axis::Y
 }
 fn sixteen() -> u32 {
     16

@@ -987,9 +987,9 @@ fn contains_ref(node: &Node) -> bool {
 /// the neighbouring cells it reaches, which costs evaluations, or cut at
 /// the cell walls by the naive march).
 fn note(node: &Node) -> Option<String> {
-    if let Node::Polar { count, of } = node {
+    if let Node::Polar { count, axis, of } = node {
         let b = super::bounds::bounds(of)?;
-        let reach = match super::bounds::polar_copies_needed(*count, Some(b)) {
+        let reach = match super::bounds::polar_copies_needed(*count, *axis, Some(b)) {
             Some(0) => return None,
             Some(_) => {
                 "each copy is also evaluated in the neighbouring wedges it reaches (more \
@@ -998,7 +998,7 @@ fn note(node: &Node) -> Option<String> {
             None => "it reaches more than 3 wedges past its own, where it is cut",
         };
         return Some(format!(
-            "the repeated shape, from {} to {}, reaches past its wedge ({} degrees about +X): \
+            "the repeated shape, from {} to {}, reaches past its wedge ({} degrees): \
              {reach}; the shape nearer its wedge's middle, or fewer copies, keeps \
              them apart",
             vector(b.min.to_array(), 3),

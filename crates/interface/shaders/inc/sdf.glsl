@@ -254,6 +254,14 @@ float sdRoundRect(vec2 p, vec2 b, float r) {
     return length(max(d, 0.0)) + min(max(d.x, d.y), 0.0) - r;
 }
 
+// The same in any plane: q = (a, b), the wedge about +a.
+void pPolar2(inout vec2 q, float count) {
+    float angle = 6.28318530718 / count;
+    float a = atan(q.y, q.x) + angle * 0.5;
+    a = mod(a, angle) - angle * 0.5;
+    q = vec2(cos(a), sin(a)) * length(q);
+}
+
 void pPolar(inout vec3 p, float count) {
     float angle = 6.28318530718 / count;
     float a = atan(p.z, p.x) + angle * 0.5;
