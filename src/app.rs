@@ -157,9 +157,24 @@ fn render(opts: crate::cli::RenderOpts, selector: Option<&DeviceSelector>) -> Re
     crate::job::run(&config, &scene, &mut renderer, &device.adapter.name).map(|_| ())
 }
 
+/// A picture's size from its header, before it is decoded, refused past
+/// the limits on what marcher reads (`what` names the pictures in the
+/// message).
+fn size_within_limits(path: &std::path::Path, what: &str) -> Result<(u32, u32)> {
+    use crate::interface::limits::{MAX_JOIN_PIXELS, MAX_JOIN_SIDE};
+    let (w, h) = crate::output::image_size(path).map_err(bad_input)?;
+    if w > MAX_JOIN_SIDE || h > MAX_JOIN_SIDE || u64::from(w) * u64::from(h) > MAX_JOIN_PIXELS {
+        return Err(bad_input(format!(
+            "`{}` is {w}x{h}; {what} at most {MAX_JOIN_SIDE} a side and {} million pixels",
+            path.display(),
+            MAX_JOIN_PIXELS / 1_000_000
+        )));
+    }
+    Ok((w, h))
+}
+
 /// Compares two pictures; exit 1 (an error line) past the tolerance.
 fn diff(opts: &crate::cli::DiffOpts) -> Result<()> {
-    use crate::interface::limits::{MAX_JOIN_PIXELS, MAX_JOIN_SIDE};
     for (what, v) in [("--max-mean", opts.max_mean), ("--max-p99", opts.max_p99)] {
         if !(v.is_finite() && v >= 0.0) {
             return Err(bad_input(format!(
@@ -171,15 +186,7 @@ fn diff(opts: &crate::cli::DiffOpts) -> Result<()> {
         crate::output::check_writable(h, opts.force)?;
     }
     let read = |path: &std::path::Path| -> Result<crate::render::Frame> {
-        // The size from the header, before the picture is decoded.
-        let (w, h) = crate::output::image_size(path).map_err(bad_input)?;
-        if w > MAX_JOIN_SIDE || h > MAX_JOIN_SIDE || u64::from(w) * u64::from(h) > MAX_JOIN_PIXELS {
-            return Err(bad_input(format!(
-                "`{}` is {w}x{h}; at most {MAX_JOIN_SIDE} a side and {} million pixels",
-                path.display(),
-                MAX_JOIN_PIXELS / 1_000_000
-            )));
-        }
+        size_within_limits(path, "pictures compared are")?;
         let image = image::open(path)
             .map_err(|e| bad_input(format!("`{}`: {e}", path.display())))?
             .to_rgba8();
@@ -263,20 +270,7 @@ fn join(opts: &crate::cli::JoinOpts) -> Result<()> {
             ))
             .into());
         }
-        // The size from the header, before a frame is decoded.
-        let (fw, fh) = crate::output::image_size(path).map_err(bad_input)?;
-        use crate::interface::limits::{MAX_JOIN_PIXELS, MAX_JOIN_SIDE};
-        if fw > MAX_JOIN_SIDE
-            || fh > MAX_JOIN_SIDE
-            || u64::from(fw) * u64::from(fh) > MAX_JOIN_PIXELS
-        {
-            return Err(bad_input(format!(
-                "`{}` is {fw}x{fh}; a clip's frames are at most {MAX_JOIN_SIDE} a side and {} \
-                 million pixels",
-                path.display(),
-                MAX_JOIN_PIXELS / 1_000_000
-            )));
-        }
+        let (fw, fh) = size_within_limits(path, "a clip's frames are")?;
         if let Some((_, (w, h))) = &clip {
             if (fw, fh) != (*w, *h) {
                 return Err(bad_input(format!(

@@ -768,12 +768,8 @@ impl RenderOpts {
             }
         }
         // Motion blur's times, each frame's, must be apart in float32 too.
-        if let Some((shutter, samples)) = scene.file.effects.iter().find_map(|e| match e {
-            crate::scene::types::Effect::MotionBlur { shutter, samples } => {
-                Some((f64::from(*shutter), f64::from(*samples)))
-            }
-            _ => None,
-        }) {
+        if let Some((shutter, samples)) = scene.motion_blur() {
+            let (shutter, samples) = (f64::from(shutter), f64::from(samples));
             let n = config.sequence.unwrap_or(1);
             let last = f64::from(config.time) + f64::from(n.saturating_sub(1)) * config.step;
             let coarsest = last.abs().max(f64::from(config.time).abs()) + shutter;

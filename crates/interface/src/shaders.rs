@@ -64,8 +64,6 @@ pub fn compile(
     extra: &[(String, String)],
     defines: &[(&str, &str)],
 ) -> Result<Vec<u32>, String> {
-    let timeout = compile_timeout()?;
-    let (tx, rx) = std::sync::mpsc::channel();
     let owned = (
         name.to_string(),
         source_text.to_string(),
@@ -75,29 +73,56 @@ pub fn compile(
             .map(|(k, v)| (k.to_string(), v.to_string()))
             .collect::<Vec<_>>(),
     );
+    let compiled = within_compile_timeout(move || {
+        let (name, source, extra, defines) = owned;
+        let defines: Vec<(&str, &str)> = defines
+            .iter()
+            .map(|(k, v)| (k.as_str(), v.as_str()))
+            .collect();
+        compile_now(&name, &source, &extra, &defines)
+    });
+    match compiled {
+        Ok(result) => result,
+        Err(NoAnswer::Late(seconds)) => Err(format!(
+            "compiling `{name}` took more than {seconds} s (MARCHER_COMPILE_TIMEOUT sets the most \
+             a compile may take): the scene's code is too large to compile in time; fewer \
+             distinct shapes compile faster (copies of one shape compile as one loop)"
+        )),
+        Err(NoAnswer::Other(message)) => Err(message),
+    }
+}
+
+/// Why work bounded by the compile timeout gave no answer: past the
+/// timeout (its seconds), or another reason (said).
+pub enum NoAnswer {
+    Late(f64),
+    Other(String),
+}
+
+/// Runs `work` (a compile) on a thread of its own and waits for it at most
+/// the compile timeout. The compiler cannot be stopped: past the timeout
+/// its thread is left to finish and its answer dropped.
+pub fn within_compile_timeout<T: Send + 'static>(
+    work: impl FnOnce() -> T + Send + 'static,
+) -> Result<T, NoAnswer> {
+    let timeout = compile_timeout().map_err(NoAnswer::Other)?;
+    let (tx, rx) = std::sync::mpsc::channel();
     std::thread::Builder::new()
         .name("shader compile".into())
         .spawn(move || {
-            let (name, source, extra, defines) = owned;
-            let defines: Vec<(&str, &str)> = defines
-                .iter()
-                .map(|(k, v)| (k.as_str(), v.as_str()))
-                .collect();
-            let _ = tx.send(compile_now(&name, &source, &extra, &defines));
+            let _ = tx.send(work());
         })
-        .map_err(|e| format!("could not start a thread for the shader compiler: {e}"))?;
-    match rx.recv_timeout(timeout) {
-        Ok(result) => result,
-        Err(std::sync::mpsc::RecvTimeoutError::Timeout) => Err(format!(
-            "compiling `{name}` took more than {} s (MARCHER_COMPILE_TIMEOUT sets the most a \
-             compile may take): the scene's code is too large to compile in time; fewer \
-             distinct shapes compile faster (copies of one shape compile as one loop)",
-            timeout.as_secs_f64()
-        )),
-        Err(std::sync::mpsc::RecvTimeoutError::Disconnected) => {
-            Err("the shader compiler stopped without an answer".into())
+        .map_err(|e| {
+            NoAnswer::Other(format!(
+                "could not start a thread for the shader compiler: {e}"
+            ))
+        })?;
+    rx.recv_timeout(timeout).map_err(|e| match e {
+        std::sync::mpsc::RecvTimeoutError::Timeout => NoAnswer::Late(timeout.as_secs_f64()),
+        std::sync::mpsc::RecvTimeoutError::Disconnected => {
+            NoAnswer::Other("the shader compiler stopped without an answer".into())
         }
-    }
+    })
 }
 
 fn compile_now(

@@ -985,7 +985,7 @@ impl Gen<'_> {
             .iter()
             .filter(|n| !looped.contains(&(*n as *const Node)))
             .filter(|n| !leave_out.iter().any(|l| std::ptr::eq(*l, *n)))
-            .filter(|n| repeats_nothing(n) && seen.insert(format!("{n:?}")) || !repeats_nothing(n))
+            .filter(|n| !repeats_nothing(n) || seen.insert(format!("{n:?}")))
             .map(|n| self.node(n, p, inherited))
             .collect();
         for g in groups {

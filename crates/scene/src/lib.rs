@@ -254,16 +254,20 @@ impl Scene {
         self.shutter_times(0.0).len() as u64
     }
 
+    /// The motion blur the scene lists, as (shutter seconds, samples).
+    pub fn motion_blur(&self) -> Option<(f32, u32)> {
+        self.file.effects.iter().find_map(|e| match e {
+            Effect::MotionBlur { shutter, samples } => Some((*shutter, *samples)),
+            _ => None,
+        })
+    }
+
     /// The times a frame at `t` is made of: `t` alone, or with motion blur
     /// the middles of `samples` equal parts of the shutter centred on `t`
     /// (stratified, each part's middle: the same times every frame, so a
     /// still scene is unchanged and a clip does not flicker).
     pub fn shutter_times(&self, t: f32) -> Vec<f32> {
-        let blur = self.file.effects.iter().find_map(|e| match e {
-            Effect::MotionBlur { shutter, samples } => Some((*shutter, *samples)),
-            _ => None,
-        });
-        match blur {
+        match self.motion_blur() {
             None => vec![t],
             Some((shutter, n)) => (0..n)
                 .map(|i| {

@@ -840,23 +840,16 @@ pub fn check(original: &str, confined: &Confined, file: usize) -> Result<(), Sou
         include_name(file),
         sdf_name(file)
     );
-    // On a thread of its own, bounded by the compile timeout as every
-    // run-time compile is (the compiler cannot be stopped: past the
-    // timeout its answer is dropped).
-    let timeout = marcher_interface::shaders::compile_timeout().map_err(|message| SourceError {
-        line: 1,
-        col: 1,
-        message,
-    })?;
+    // Bounded by the compile timeout, as every run-time compile is.
+    use marcher_interface::shaders::{within_compile_timeout, NoAnswer};
     let text = confined.text.clone();
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
+    let compiled = within_compile_timeout(move || {
         let includes = |name: &str| match name {
             "inc/sdf.glsl" => Some(prelude().to_string()),
             n if n == include_name(file) => Some(text.clone()),
             _ => None,
         };
-        let _ = tx.send(compile_compute(
+        compile_compute(
             &CompileRequest {
                 name: "check.comp",
                 source: &main,
@@ -864,20 +857,21 @@ pub fn check(original: &str, confined: &Confined, file: usize) -> Result<(), Sou
                 optimize: false,
             },
             &includes,
-        ));
+        )
     });
-    match rx.recv_timeout(timeout) {
+    let whole = |message: String| SourceError {
+        line: 1,
+        col: 1,
+        message,
+    };
+    match compiled {
         Ok(Ok(_)) => Ok(()),
         Ok(Err(message)) => Err(located(original, &message, file)),
-        Err(_) => Err(SourceError {
-            line: 1,
-            col: 1,
-            message: format!(
-                "the file took more than {} s to compile (MARCHER_COMPILE_TIMEOUT sets the most \
-                 a compile may take)",
-                timeout.as_secs_f64()
-            ),
-        }),
+        Err(NoAnswer::Late(seconds)) => Err(whole(format!(
+            "the file took more than {seconds} s to compile (MARCHER_COMPILE_TIMEOUT sets the \
+             most a compile may take)"
+        ))),
+        Err(NoAnswer::Other(message)) => Err(whole(message)),
     }
 }
 

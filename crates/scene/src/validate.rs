@@ -1320,6 +1320,14 @@ fn motion<T: crate::motion::Moves>(field: &str, m: &Motion<T>, point: bool) -> C
     }
 }
 
+/// Why a value that drifts is refused where a bound applies.
+fn drifts(field: &str) -> String {
+    format!(
+        "{field} drifts without end, past the values it may take; a Swing or looped Keyframes \
+         keep it within them"
+    )
+}
+
 /// A number that may move and takes any finite value.
 fn anim(field: &str, a: &Anim<f32>) -> Check {
     match a {
@@ -1335,10 +1343,7 @@ fn over_time(field: &str, a: &Anim<f32>, check: impl Fn(&str, f32) -> Check) -> 
     anim(field, a)?;
     match crate::motion::range(a) {
         Some((lo, hi)) => check(field, lo).and_then(|_| check(field, hi)),
-        None => Err(format!(
-            "{field} drifts without end, past the values it may take; a Swing or looped \
-             Keyframes keep it within them"
-        )),
+        None => Err(drifts(field)),
     }
 }
 
@@ -1354,10 +1359,7 @@ fn anim3(field: &str, a: &Anim<V3>, point: bool, check: Option<fn(&str, V3) -> C
     };
     match crate::motion::range3(a) {
         Some((lo, hi)) => check(field, lo).and_then(|_| check(field, hi)),
-        None => Err(format!(
-            "{field} drifts without end, past the values it may take; a Swing or looped \
-             Keyframes keep it within them"
-        )),
+        None => Err(drifts(field)),
     }
 }
 

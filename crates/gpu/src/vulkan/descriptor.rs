@@ -117,17 +117,7 @@ impl DescriptorSet {
 
     /// Points `binding` at a whole buffer.
     pub fn bind_buffer(&self, binding: u32, ty: vk::DescriptorType, buffer: vk::Buffer) {
-        let info = [vk::DescriptorBufferInfo::default()
-            .buffer(buffer)
-            .offset(0)
-            .range(vk::WHOLE_SIZE)];
-        let write = vk::WriteDescriptorSet::default()
-            .dst_set(self.raw)
-            .dst_binding(binding)
-            .descriptor_type(ty)
-            .buffer_info(&info);
-        // SAFETY: the set is not in use by a pending submission.
-        unsafe { self.device.raw.update_descriptor_sets(&[write], &[]) };
+        self.bind_buffer_range(binding, ty, buffer, vk::WHOLE_SIZE);
     }
 }
 
