@@ -25,6 +25,8 @@ pub enum Action {
     ResetCamera,
     /// X: the error view (FLIP against a converged reference) on or off.
     ErrorView,
+    /// Ctrl+S: the scene as tuned, to a new file.
+    SaveScene,
 }
 
 impl Action {
@@ -38,10 +40,11 @@ impl Action {
     }
 }
 
-/// The action of a key press, or `None` for a key that is held (movement)
-/// or means nothing.
-pub fn action(code: KeyCode) -> Option<Action> {
+/// The action of a key press (`ctrl`: with Control held), or `None` for
+/// a key that is held (movement) or means nothing.
+pub fn action(code: KeyCode, ctrl: bool) -> Option<Action> {
     Some(match code {
+        KeyCode::KeyS if ctrl => Action::SaveScene,
         KeyCode::Tab | KeyCode::F1 => Action::TogglePanel,
         KeyCode::F11 => Action::ToggleFullscreen,
         KeyCode::F12 => Action::Screenshot,
@@ -95,13 +98,16 @@ mod tests {
             (KeyCode::KeyX, Action::ErrorView),
         ];
         for (key, want) in table {
-            assert_eq!(action(key), Some(want), "{key:?}");
+            assert_eq!(action(key, false), Some(want), "{key:?}");
         }
         // Movement keys are held, not actions; other keys do nothing.
         for (key, _, _) in MOVES {
-            assert_eq!(action(key), None, "{key:?}");
+            assert_eq!(action(key, false), None, "{key:?}");
         }
-        assert_eq!(action(KeyCode::KeyZ), None);
+        assert_eq!(action(KeyCode::KeyZ, false), None);
+        // S moves back; with Control it saves.
+        assert_eq!(action(KeyCode::KeyS, true), Some(Action::SaveScene));
+        assert_eq!(action(KeyCode::KeyR, true), Some(Action::ResetCamera));
         // While typing only the panel, fullscreen and screenshot keys act.
         let typing: Vec<Action> = table
             .iter()

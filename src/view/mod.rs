@@ -11,6 +11,7 @@ mod panel;
 mod present;
 mod reload;
 mod report;
+mod save;
 
 use crate::render::FromScene;
 use builds::{compile_if_changed, take_builds, watch_files, Builds};
@@ -146,6 +147,8 @@ struct Steering {
     held: std::collections::HashSet<KeyCode>,
     dragging: bool,
     last_cursor: Option<(f64, f64)>,
+    /// Control is held (Ctrl+S saves).
+    ctrl: bool,
 }
 
 /// The size to render a window at: `scale` of it, but no more pixels than
@@ -262,6 +265,7 @@ impl App {
         };
         let mut controls = Controls::new(scene, self.cfg.time, self.cfg.paused, self.cfg.scale);
         controls.camera = self.cfg.camera;
+        controls.builtin = self.cfg.scene.is_none();
         Ok(Running {
             screen: Screen {
                 renderer,
@@ -294,6 +298,7 @@ impl App {
                 held: Default::default(),
                 dragging: false,
                 last_cursor: None,
+                ctrl: false,
             },
             record: Record {
                 stats: Stats::new(),
@@ -362,7 +367,7 @@ impl ApplicationHandler for App {
                 if event.repeat {
                     return;
                 }
-                let Some(act) = input::action(code) else {
+                let Some(act) = input::action(code, r.steering.ctrl) else {
                     // Movement keys are held; a text field of the panel
                     // keeps them while it has the keyboard.
                     if !r.egui.text_edit_focused() {
@@ -391,8 +396,10 @@ impl ApplicationHandler for App {
                         r.steering.camera.mode = Mode::Scene;
                     }
                     Action::ErrorView => r.controls.error_view_requested = true,
+                    Action::SaveScene => r.controls.save_requested = true,
                 }
             }
+            WindowEvent::ModifiersChanged(m) => r.steering.ctrl = m.state().control_key(),
             WindowEvent::MouseInput {
                 state,
                 button: MouseButton::Left,
@@ -589,6 +596,10 @@ fn run_panel(r: &mut Running, panel: bool) -> Result<PanelFrame> {
     };
     r.egui_state
         .handle_platform_output(&r.window, output.platform_output);
+    if r.controls.save_requested {
+        r.controls.save_requested = false;
+        save_scene(r);
+    }
     if changed {
         compile_if_changed(r);
         if r.controls.scale != r.screen.made_scale {
@@ -605,6 +616,27 @@ fn run_panel(r: &mut Running, panel: bool) -> Result<PanelFrame> {
         pixels_per_point: output.pixels_per_point,
         textures,
     })
+}
+
+/// The save key: the tuned scene to a new file, the camera as the view on
+/// screen where it was flown or orbited; what happened is said on the
+/// terminal and in the panel.
+fn save_scene(r: &mut Running) {
+    let view = (r.controls.camera != Mode::Scene)
+        .then_some(r.record.last_view)
+        .flatten();
+    r.controls.saved = Some(
+        match save::save_tuned(&r.controls.scene, view, r.controls.builtin) {
+            Ok(path) => {
+                println!("wrote {}", path.display());
+                Ok(format!("saved {}", path.display()))
+            }
+            Err(e) => {
+                eprintln!("marcher: {e:#}");
+                Err(format!("{e:#}"))
+            }
+        },
+    );
 }
 
 /// Draws the frame with the panel over it, takes a screenshot where one

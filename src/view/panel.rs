@@ -7,7 +7,9 @@ use std::time::{Duration, Instant};
 use egui::{Color32, RichText};
 
 use super::camera::Mode;
-use crate::scene::types::{DebugView, Effect, EffectKind, NormalEstimator, ShadowMethod, Shadows};
+use crate::scene::types::{
+    Anim, DebugView, Effect, EffectKind, Light, NormalEstimator, ShadowMethod, Shadows,
+};
 use crate::scene::Scene;
 
 /// What the panel edits.
@@ -23,6 +25,13 @@ pub struct Controls {
     pub reset_camera: bool,
     /// The error view's button (or X) was pressed: switch it.
     pub error_view_requested: bool,
+    /// The save button (or Ctrl+S) was pressed: write the tuned scene.
+    pub save_requested: bool,
+    /// What the last save did: the file written, or why not.
+    pub saved: Option<Result<String, String>>,
+    /// The scene is the built-in one (no file named): saved in the
+    /// current folder.
+    pub builtin: bool,
 }
 
 impl Controls {
@@ -37,6 +46,9 @@ impl Controls {
             camera: Mode::Scene,
             reset_camera: false,
             error_view_requested: false,
+            save_requested: false,
+            saved: None,
+            builtin: false,
         };
         c.restock();
         c
@@ -254,11 +266,15 @@ pub fn show(
                 ui.separator();
                 changed |= lighting(ui, c);
                 ui.separator();
+                changed |= lights(ui, c);
+                ui.separator();
+                changed |= materials(ui, c);
+                ui.separator();
                 changed |= effects(ui, c);
                 ui.separator();
                 changed |= accuracy(ui, c);
                 ui.separator();
-                ui.label("Tab or F1 hides this panel; F11 fullscreen; F12 screenshot; Space pauses; R resets the camera; X the error view; Esc quits");
+                ui.label("Tab or F1 hides this panel; F11 fullscreen; F12 screenshot; Ctrl+S saves the scene as tuned; Space pauses; R resets the camera; X the error view; Esc quits");
                 // Last, so that its coming and going moves no control.
                 if let Some(hint) = slow_hint(stats.fps, c.scale) {
                     ui.separator();
@@ -290,9 +306,30 @@ fn time_and_camera(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             .radio_value(&mut c.camera, Mode::Orbit, "orbit")
             .changed();
     });
-    if ui.button("reset camera (R)").clicked() {
-        c.reset_camera = true;
-        changed = true;
+    ui.horizontal(|ui| {
+        if ui.button("reset camera (R)").clicked() {
+            c.reset_camera = true;
+            changed = true;
+        }
+        if ui
+            .button("save as new file (Ctrl+S)")
+            .on_hover_text(
+                "the scene with what you tuned here, beside it as <name>-tuned.ron (never over \
+                 a file); a flown or orbited camera as a LookAt",
+            )
+            .clicked()
+        {
+            c.save_requested = true;
+        }
+    });
+    match &c.saved {
+        Some(Ok(s)) => {
+            ui.label(RichText::new(s).color(Color32::LIGHT_GREEN));
+        }
+        Some(Err(e)) => {
+            ui.label(RichText::new(e).color(Color32::from_rgb(255, 110, 110)));
+        }
+        None => {}
     }
     changed |= ui
         .add(egui::Slider::new(&mut c.scale, 0.1..=1.0).text("render scale"))
@@ -320,6 +357,61 @@ fn lighting(ui: &mut egui::Ui, c: &mut Controls) -> bool {
                 .text("shininess"),
         )
         .changed();
+    changed
+}
+
+/// Each light's colour and intensity.
+fn lights(ui: &mut egui::Ui, c: &mut Controls) -> bool {
+    let mut changed = false;
+    ui.label("lights");
+    for (i, light) in c.scene.file.lights.iter_mut().enumerate() {
+        let (kind, color, intensity) = match light {
+            Light::Point {
+                color, intensity, ..
+            } => ("point", color, intensity),
+            Light::Directional {
+                color, intensity, ..
+            } => ("directional", color, intensity),
+        };
+        ui.horizontal(|ui| {
+            changed |= ui.color_edit_button_rgb(color).changed();
+            changed |= ui
+                .add(
+                    egui::Slider::new(intensity, 0.0..=8.0)
+                        .logarithmic(true)
+                        .smallest_positive(0.01)
+                        .text(format!("{kind} light {}", i + 1)),
+                )
+                .changed();
+        });
+    }
+    changed
+}
+
+/// Each material's colour (where it does not move), how much light it
+/// gives off, and how much it reflects (seen with Reflections on).
+fn materials(ui: &mut egui::Ui, c: &mut Controls) -> bool {
+    let mut changed = false;
+    ui.label("materials");
+    for (name, m) in &mut c.scene.file.materials {
+        ui.horizontal(|ui| {
+            match &mut m.color {
+                Anim::Fixed(color) => changed |= ui.color_edit_button_rgb(color).changed(),
+                Anim::Moving(_) => {
+                    ui.label("(moves)");
+                }
+            }
+            ui.label(name.as_str());
+        });
+        changed |= ui
+            .add(egui::Slider::new(&mut m.reflectivity, 0.0..=1.0).text("reflects"))
+            .changed();
+        if let Anim::Fixed(e) = &mut m.emission {
+            changed |= ui
+                .add(egui::Slider::new(e, 0.0..=4.0).text("emission"))
+                .changed();
+        }
+    }
     changed
 }
 
@@ -386,20 +478,9 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
                         .text("fog density"),
                 )
                 .changed(),
-            Effect::Reflections { bounces } => {
-                let mut ch = ui
-                    .add(egui::Slider::new(bounces, 1..=8).text("reflection bounces"))
-                    .changed();
-                for (name, m) in &mut file.materials {
-                    ch |= ui
-                        .add(
-                            egui::Slider::new(&mut m.reflectivity, 0.0..=1.0)
-                                .text(format!("{name} reflects")),
-                        )
-                        .changed();
-                }
-                ch
-            }
+            Effect::Reflections { bounces } => ui
+                .add(egui::Slider::new(bounces, 1..=8).text("reflection bounces"))
+                .changed(),
             Effect::AmbientOcclusion {
                 samples,
                 distance,

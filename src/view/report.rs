@@ -96,25 +96,14 @@ pub(super) fn print(r: &Running) {
         let [ex, ey, ez] = v.eye.to_array();
         let [fx, fy, fz] = v.forward.to_array();
         println!("camera: eye ({ex}, {ey}, {ez}), looking along ({fx}, {fy}, {fz})");
-        // The same view as a scene file writes it, ready to paste: a
-        // target along the view, the field of view the window had.
-        let target = v.eye + v.forward.as_dvec3() * 5.0;
-        let fov = (2.0 * v.tan_half_fov.atan()).to_degrees();
-        let r = |x: f64| {
-            format!("{:.4}", x)
-                .trim_end_matches('0')
-                .trim_end_matches('.')
-                .to_string()
-        };
-        println!(
-            "camera: LookAt(eye: ({}, {}, {}), target: ({}, {}, {}), fov: {}),",
-            r(v.eye.x),
-            r(v.eye.y),
-            r(v.eye.z),
-            r(target.x),
-            r(target.y),
-            r(target.z),
-            r(f64::from(fov))
-        );
+        // The same view as a scene file writes it, ready to paste.
+        if let crate::scene::types::Camera::LookAt { eye, target, fov } = v.to_look_at() {
+            let v3 = |p: [f32; 3]| format!("({}, {}, {})", p[0], p[1], p[2]);
+            println!(
+                "camera: LookAt(eye: {}, target: {}, fov: {fov}),",
+                v3(eye),
+                v3(target)
+            );
+        }
     }
 }

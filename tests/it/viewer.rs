@@ -840,3 +840,183 @@ fn the_error_view_shows_flip_against_a_reference() {
         "FLIP {flips:?}"
     );
 }
+
+/// Ctrl+S writes the scene as tuned to a new file beside it, never over
+/// one there: the flown camera as a `LookAt`, the rest of the file's text
+/// as it was; rendered headless, the saved scene is the view on screen.
+#[test]
+fn ctrl_s_saves_what_is_on_screen_to_a_new_file() {
+    let x = Xvfb::start();
+    let dir = tempfile::tempdir().unwrap();
+    let original =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron")).unwrap();
+    let scene = dir.path().join("seed.ron");
+    std::fs::write(&scene, &original).unwrap();
+    // Someone's file under the first name a save would take.
+    std::fs::write(dir.path().join("seed-tuned.ron"), "mine").unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .current_dir(dir.path())
+        .arg("view")
+        .arg(&scene)
+        .args([
+            "--windowed",
+            "320x180",
+            "--camera",
+            "fly",
+            "--time",
+            "1",
+            "--paused",
+            "--no-panel",
+        ])
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("MARCHER_VALIDATION", "0")
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let d = x.display.as_str();
+    focused_window(d, &mut child);
+    xdotool(d, &["keydown", "w"]);
+    std::thread::sleep(Duration::from_millis(800));
+    xdotool(d, &["keyup", "w"]);
+    std::thread::sleep(Duration::from_millis(300));
+    let shown = f12(d, dir.path());
+    let saved = dir.path().join("seed-tuned-2.ron");
+    xdotool(d, &["key", "ctrl+s"]);
+    let start = Instant::now();
+    while !saved.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "Ctrl+S wrote nothing"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // S alone moves the camera back; with Control it must not have.
+    std::thread::sleep(Duration::from_millis(300));
+    xdotool(d, &["key", "Escape"]);
+    let o = finish(child);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = text(&o.stdout);
+    assert!(out.contains("seed-tuned-2.ron"), "{out}");
+    assert_eq!(
+        std::fs::read_to_string(dir.path().join("seed-tuned.ron")).unwrap(),
+        "mine"
+    );
+    let written = std::fs::read_to_string(&saved).unwrap();
+    // The camera now a LookAt; the tree, its comments and the settings
+    // not tuned as the file had them.
+    assert!(written.contains("camera: LookAt("), "{written}");
+    let tree = &original[original.find("    lights:").unwrap()..];
+    assert!(written.ends_with(tree), "{written}");
+    let rendered = dir.path().join("saved.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render", "--width", "320", "--height", "180", "--time", "1", "-o",
+        ])
+        .arg(&rendered)
+        .arg(&saved)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let rendered = image::open(&rendered).unwrap().to_rgb8();
+    let (mean, p99) = mean_and_p99(&shown, &rendered);
+    assert!(
+        mean <= 1.0 && p99 <= 8.0,
+        "the saved scene against the view on screen: mean {mean}, p99 {p99}"
+    );
+    // And the view moved: the start's camera would not match.
+    let o = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .args([
+            "render", "--width", "320", "--height", "180", "--time", "1", "-o",
+        ])
+        .arg(dir.path().join("start.png"))
+        .arg(&scene)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let before = image::open(dir.path().join("start.png")).unwrap().to_rgb8();
+    let (moved, _) = mean_and_p99(&shown, &before);
+    assert!(moved > 2.0, "W did not move the view (mean {moved})");
+}
+
+/// The panel's light and material controls drive the picture, and what
+/// they tuned is what Ctrl+S writes.
+#[test]
+fn tuned_lights_and_materials_are_saved() {
+    let x = Xvfb::start();
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("seed.ron");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron"),
+        &scene,
+    )
+    .unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_marcher"))
+        .current_dir(dir.path())
+        .arg("view")
+        .arg(&scene)
+        .args(["--windowed", "640x600", "--time", "1", "--paused"])
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("MARCHER_VALIDATION", "0")
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let d = x.display.as_str();
+    let window = focused_window(d, &mut child);
+    // The passes' times show after a second and move what is below them.
+    std::thread::sleep(Duration::from_millis(1500));
+    let before = f12(d, dir.path());
+    let pause = || std::thread::sleep(Duration::from_millis(300));
+    let drag = |y: &str, from: &str, to: &str| {
+        xdotool(d, &["mousemove", "--window", &window, from, y]);
+        pause();
+        xdotool(d, &["mousedown", "1"]);
+        pause();
+        xdotool(d, &["mousemove", "--window", &window, to, y]);
+        pause();
+        xdotool(d, &["mouseup", "1"]);
+        pause();
+    };
+    // The point light's intensity (1 of a log scale to 8) at y = 431,
+    // then the ground's reflectivity (0) at y = 500, both to the right.
+    drag("431", "122", "150");
+    drag("500", "13", "60");
+    std::thread::sleep(Duration::from_millis(500));
+    let after = f12(d, dir.path());
+    let (b0, b1) = (brightness(&before, 320, 640), brightness(&after, 320, 640));
+    assert!(
+        b1 > b0 + 5.0,
+        "a brighter light: scene brightness {b0} -> {b1}"
+    );
+    xdotool(d, &["key", "ctrl+s"]);
+    let saved = dir.path().join("seed-tuned.ron");
+    let start = Instant::now();
+    while !saved.exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "Ctrl+S wrote nothing"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    xdotool(d, &["key", "Escape"]);
+    let o = finish(child);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let tuned = marcher::scene::Scene::load(&saved).unwrap();
+    let seed = marcher::scene::Scene::load(&scene).unwrap();
+    let marcher::scene::types::Light::Point { intensity, .. } = tuned.file.lights[0] else {
+        panic!("{:?}", tuned.file.lights)
+    };
+    assert!(intensity > 1.5, "intensity {intensity}");
+    let ground = tuned.file.materials["ground"].reflectivity;
+    assert!(ground > 0.2, "ground reflects {ground}");
+    // Nothing else tuned: the same camera, tree and other settings.
+    let mut expected = seed.file.clone();
+    expected.lights = tuned.file.lights.clone();
+    expected.materials.get_mut("ground").unwrap().reflectivity = ground;
+    assert_eq!(tuned.file, expected);
+}

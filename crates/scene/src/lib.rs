@@ -17,6 +17,7 @@ pub mod motion;
 pub mod parse;
 pub mod regions;
 pub mod source;
+pub mod tuned;
 pub mod types;
 pub mod user_glsl;
 pub mod validate;
@@ -54,6 +55,8 @@ pub struct Scene {
     pub file: SceneFile,
     /// Where it was read from (`<seed>` for the built-in one).
     pub path: PathBuf,
+    /// Its text as read (what a tuned scene is written back into).
+    pub source: String,
     /// The `Glsl` nodes' files, each once however many nodes use it.
     pub user_files: Vec<UserFile>,
     /// For each `Glsl` node in pre-order, its file's index in `user_files`.
@@ -143,6 +146,7 @@ impl Scene {
         Ok(Self {
             file,
             path: path.to_path_buf(),
+            source: source.to_string(),
             user_files,
             user_nodes,
             notes,

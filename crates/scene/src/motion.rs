@@ -38,6 +38,19 @@ impl View {
         }
     }
 
+    /// The view as a scene file writes it: a `LookAt` with a target 5
+    /// along the view and the view's field of view, each number to four
+    /// decimals (what `view --report` prints and the viewer's save writes).
+    pub fn to_look_at(&self) -> Camera {
+        let round = |x: f64| ((x * 1e4).round() / 1e4) as f32;
+        let v3 = |p: DVec3| [round(p.x), round(p.y), round(p.z)];
+        Camera::LookAt {
+            eye: v3(self.eye),
+            target: v3(self.eye + self.forward.as_dvec3() * 5.0),
+            fov: round(f64::from((2.0 * self.tan_half_fov.atan()).to_degrees())),
+        }
+    }
+
     /// The same view with another field of view.
     pub fn with_tan_half_fov(mut self, tan_half_fov: f32) -> Self {
         self.tan_half_fov = tan_half_fov;

@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 pub type V3 = [f32; 3];
 
@@ -81,7 +81,7 @@ fn default_lights() -> Vec<Light> {
 
 // ---------------------------------------------------------------- camera
 
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum Camera {
     /// Circles the Y axis around `target` (the seed's camera).
@@ -137,7 +137,7 @@ fn default_fov() -> f32 {
     90.0
 }
 
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct CameraKey {
     pub time: f32,
@@ -147,7 +147,7 @@ pub struct CameraKey {
 
 // ---------------------------------------------------------------- lights
 
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum Light {
     Point {
@@ -172,8 +172,14 @@ pub enum Light {
 /// vocabulary of what moves, for lights and the tree's transforms alike.
 /// Where the shape of the code depends on it (a repetition's neighbours, a
 /// twist's reach) a value may not move (`validate` says where).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(untagged, bound(deserialize = "T: Deserialize<'de> + Default"))]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
+#[serde(
+    untagged,
+    bound(
+        deserialize = "T: Deserialize<'de> + Default",
+        serialize = "T: Serialize"
+    )
+)]
 pub enum Anim<T> {
     Fixed(T),
     Moving(Motion<T>),
@@ -206,10 +212,13 @@ impl<T> From<T> for Anim<T> {
 }
 
 /// A value as a function of time (seconds).
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(
     deny_unknown_fields,
-    bound(deserialize = "T: Deserialize<'de> + Default")
+    bound(
+        deserialize = "T: Deserialize<'de> + Default",
+        serialize = "T: Serialize"
+    )
 )]
 pub enum Motion<T> {
     /// Where it does not move (a light's position may be written so).
@@ -255,7 +264,7 @@ pub enum Motion<T> {
 }
 
 /// How keyframes go from one key to the next.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 pub enum Interpolation {
     /// Straight, at a steady rate, turning at each key.
     #[default]
@@ -362,7 +371,7 @@ where
     unique_map(d, "definition")
 }
 
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Material {
     #[serde(default = "white_anim")]
@@ -375,7 +384,7 @@ pub struct Material {
     #[serde(default = "one")]
     pub specular: f32,
     /// Overrides the scene's shininess.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shininess: Option<f32>,
     /// Light the surface gives off by itself, as a share of its colour.
     #[serde(default = "zero_anim")]
@@ -386,7 +395,7 @@ pub struct Material {
     /// Whether the Glow effect gathers around surfaces of this material.
     #[serde(default)]
     pub glow: bool,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub texture: Option<Texture>,
 }
 
@@ -408,7 +417,7 @@ impl Material {
     }
 }
 
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum Texture {
     /// Alternates `color` and `other` in cubes of side `scale`.
@@ -439,7 +448,7 @@ pub enum Texture {
     PerCell { colors: Vec<V3> },
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 pub enum Space {
     #[default]
     World,
@@ -447,7 +456,7 @@ pub enum Space {
     Object,
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 pub enum Axis {
     #[default]
     X,
@@ -463,7 +472,7 @@ impl Axis {
 
 // ---------------------------------------------------------------- effects
 
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum Effect {
     Shadows(Shadows),
@@ -486,7 +495,7 @@ pub enum Effect {
     /// not given) as exp(-density * its distance along the camera ray),
     /// whatever lights it; a miss shows the fog as at the longest ray.
     Fog {
-        #[serde(default)]
+        #[serde(default, skip_serializing_if = "Option::is_none")]
         color: Option<V3>,
         density: f32,
     },
@@ -510,7 +519,7 @@ pub enum Effect {
     Sky {
         zenith: V3,
         horizon: V3,
-        #[serde(default)]
+        #[serde(default, skip_serializing_if = "Option::is_none")]
         ground: Option<V3>,
         #[serde(default = "sun_degrees")]
         sun: f32,
@@ -537,7 +546,7 @@ pub enum Effect {
     },
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub enum Shadows {
     Hard,
@@ -666,7 +675,7 @@ impl Shadows {
 
 // ---------------------------------------------------------------- knobs
 
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Lighting {
     pub ambient: f32,
@@ -686,7 +695,7 @@ impl Default for Lighting {
     }
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[cfg_attr(
     feature = "clap",
     derive(clap::ValueEnum),
@@ -703,7 +712,7 @@ pub enum NormalEstimator {
 }
 
 /// How the march finds its way.
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[cfg_attr(
     feature = "clap",
     derive(clap::ValueEnum),
@@ -727,7 +736,7 @@ pub enum Method {
     Relaxed,
 }
 
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct March {
     pub method: Method,
@@ -736,12 +745,14 @@ pub struct March {
     pub hit_epsilon: f32,
     pub normal: NormalEstimator,
     /// Offset of the normal estimate; the hit epsilon when absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub normal_epsilon: Option<f32>,
     /// A hit also when the distance is below this many pixel widths at the
     /// ray's distance (0: the absolute epsilon alone).
     pub relative_epsilon: f32,
     pub shadow_steps: u32,
     /// The shadow march's hit epsilon; the hit epsilon when absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub shadow_epsilon: Option<f32>,
     /// The safeguards that keep hard cases right (on by default): tolerances
     /// floored at the float spacing, rays out of steps next to a surface

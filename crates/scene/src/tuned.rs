@@ -1,0 +1,407 @@
+//! A scene written back with what was tuned (the viewer's save key): the
+//! file's own text, each top-level setting whose value changed written anew
+//! in the format's words, and everything else (the tree, the definitions,
+//! the comments, the settings left alone) exactly as it was.
+
+use std::ops::Range;
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::error::SceneError;
+use super::parse::parse;
+use super::types::SceneFile;
+
+/// The settings a tuned scene may change, in the order a new one is
+/// written (before `root`, where the file lacks it).
+const SETTINGS: [&str; 7] = [
+    "camera",
+    "lights",
+    "materials",
+    "effects",
+    "lighting",
+    "march",
+    "background",
+];
+
+/// `original` (the text of the file read from `path`) with the settings of
+/// `tuned` that differ from the file's written in their place. The result
+/// is read back and must give `tuned`'s settings and the file's tree: an
+/// error says where it does not (which would be marcher's bug).
+pub fn tuned_source(original: &str, path: &Path, tuned: &SceneFile) -> Result<String, SceneError> {
+    let before = parse(original, path)?;
+    // A `Color` node's material is made at load: it is written only where
+    // it was tuned (and then, being named, it overrides the colour's).
+    let mut lowered = before.clone();
+    super::lower::expand_refs(&mut lowered, original, path)?;
+    let mut tuned = tuned.clone();
+    tuned.materials.retain(|name, m| {
+        before.materials.contains_key(name) || lowered.materials.get(name) != Some(m)
+    });
+    let tuned = &tuned;
+    let fields = top_fields(original).ok_or_else(|| SceneError {
+        file: path.to_path_buf(),
+        line: 1,
+        col: 1,
+        message: "the scene's settings could not be found in its text to write them back".into(),
+    })?;
+    // (where, what): replacements of a value's text, or insertions.
+    let mut edits: Vec<(Range<usize>, String)> = Vec::new();
+    for name in SETTINGS {
+        let (now, was) = (setting(tuned, name), setting(&before, name));
+        if now == was {
+            continue;
+        }
+        match fields.iter().find(|f| f.name == name) {
+            Some(f) => edits.push((f.value.clone(), now)),
+            None => {
+                // On a line of its own before `root` (or the closing
+                // parenthesis where `root` comes first in the text).
+                let at = fields
+                    .iter()
+                    .find(|f| f.name == "root")
+                    .map_or(fields.close, |f| line_start(original, f.name_at));
+                edits.push((at..at, format!("    {name}: {now},\n")));
+            }
+        }
+    }
+    edits.sort_by_key(|(r, _)| std::cmp::Reverse(r.start));
+    let mut out = original.to_string();
+    for (range, text) in edits {
+        out.replace_range(range, &text);
+    }
+    let after = parse(&out, path)?;
+    let wrong = SETTINGS
+        .iter()
+        .find(|n| setting(&after, n) != setting(tuned, n))
+        .map(|n| n.to_string())
+        .or_else(|| {
+            (after.root != before.root || after.defs != before.defs).then(|| "root".into())
+        });
+    if let Some(name) = wrong {
+        return Err(SceneError {
+            file: path.to_path_buf(),
+            line: 1,
+            col: 1,
+            message: format!("written back, the scene's `{name}` read differently (marcher's bug)"),
+        });
+    }
+    Ok(out)
+}
+
+/// A setting of `file` as the format writes it, indented for a field of
+/// the top-level `Scene(...)`.
+fn setting(file: &SceneFile, name: &str) -> String {
+    match name {
+        "camera" => ron_text(&file.camera),
+        "lights" => ron_text(&file.lights),
+        "materials" => ron_text(&file.materials),
+        "effects" => ron_text(&file.effects),
+        "lighting" => ron_text(&file.lighting),
+        "march" => ron_text(&file.march),
+        "background" => ron_text(&file.background),
+        _ => unreachable!("one of SETTINGS"),
+    }
+}
+
+/// RON as a person writes it: optional values plainly, vectors on one
+/// line, nesting past two levels on one line, four spaces an indent, and
+/// whole numbers without a point.
+fn ron_text<T: Serialize>(value: &T) -> String {
+    let config = ron::ser::PrettyConfig::new()
+        .depth_limit(3)
+        .indentor("    ")
+        .new_line("\n")
+        .separate_tuple_members(false)
+        .compact_arrays(false)
+        .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+    let text = ron::ser::to_string_pretty(value, config).expect("settings always serialize");
+    // The extension is the reader's default: no header for it.
+    let text = match text.strip_prefix("#![enable(implicit_some)]") {
+        Some(rest) => rest.trim_start().to_string(),
+        None => text,
+    };
+    let text = whole_numbers(&text);
+    // Inside `Scene(`: every line after the first one level deeper.
+    text.replace('\n', "\n    ")
+}
+
+/// `1.0` as `1` (as the scene files are written), outside strings.
+fn whole_numbers(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut in_string = false;
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        if in_string {
+            if c == b'\\' && i + 1 < b.len() {
+                out.push_str(&text[i..i + 2]);
+                i += 2;
+                continue;
+            }
+            in_string = c != b'"';
+        } else if c == b'"' {
+            in_string = true;
+        } else if c == b'.'
+            && b.get(i + 1) == Some(&b'0')
+            && !b.get(i + 2).is_some_and(|d| d.is_ascii_alphanumeric())
+            && i > 0
+            && b[i - 1].is_ascii_digit()
+        {
+            i += 2;
+            continue;
+        }
+        out.push(c as char);
+        i += 1;
+    }
+    out
+}
+
+/// A field of the top-level `Scene(...)`: its name's offset and its
+/// value's text.
+struct Field {
+    name: String,
+    name_at: usize,
+    value: Range<usize>,
+}
+
+struct Fields {
+    list: Vec<Field>,
+    /// The offset of the closing parenthesis.
+    close: usize,
+}
+
+impl std::ops::Deref for Fields {
+    type Target = [Field];
+    fn deref(&self) -> &[Field] {
+        &self.list
+    }
+}
+
+/// The line's start at or before `at`.
+fn line_start(text: &str, at: usize) -> usize {
+    text[..at].rfind('\n').map_or(0, |i| i + 1)
+}
+
+/// The top-level fields of a RON scene (one that parses): a scan over its
+/// tokens that skips comments and strings and counts brackets.
+fn top_fields(text: &str) -> Option<Fields> {
+    let b = text.as_bytes();
+    let mut i = 0;
+    let mut depth = 0usize;
+    let mut list: Vec<Field> = Vec::new();
+    // In a value at depth 1: where it started and where its last token ended.
+    let mut value: Option<(usize, usize)> = None;
+    let mut name: Option<(String, usize)> = None;
+    while i < b.len() {
+        let c = b[i];
+        // Trivia: whitespace, comments and the extension attributes.
+        if c.is_ascii_whitespace() {
+            i += 1;
+            continue;
+        }
+        if text[i..].starts_with("//") {
+            i = text[i..].find('\n').map_or(b.len(), |n| i + n);
+            continue;
+        }
+        if text[i..].starts_with("/*") {
+            // RON's block comments nest.
+            let mut nest = 0usize;
+            while i < b.len() {
+                if text[i..].starts_with("/*") {
+                    nest += 1;
+                    i += 2;
+                } else if text[i..].starts_with("*/") {
+                    nest -= 1;
+                    i += 2;
+                    if nest == 0 {
+                        break;
+                    }
+                } else {
+                    i += 1;
+                }
+            }
+            continue;
+        }
+        if depth == 0 && text[i..].starts_with("#!") {
+            i += text[i..].find(']')? + 1;
+            continue;
+        }
+        let start = i;
+        // One token.
+        match c {
+            b'"' => i = string_end(b, i + 1)?,
+            b'r' if b.get(i + 1).is_some_and(|&n| n == b'"' || n == b'#') => {
+                let hashes = b[i + 1..].iter().take_while(|&&h| h == b'#').count();
+                let close = format!("\"{}", "#".repeat(hashes));
+                let body = i + 2 + hashes;
+                i = body + text.get(body..)?.find(&close)? + close.len();
+            }
+            b'\'' => {
+                i += 1;
+                if b.get(i) == Some(&b'\\') {
+                    i += 1;
+                }
+                i += text.get(i..)?.chars().next()?.len_utf8();
+                if b.get(i) != Some(&b'\'') {
+                    return None;
+                }
+                i += 1;
+            }
+            b'(' | b'[' | b'{' => {
+                depth += 1;
+                i += 1;
+            }
+            b')' | b']' | b'}' => {
+                if depth == 1 {
+                    if let (Some((n, at)), Some((v0, v1))) = (name.take(), value.take()) {
+                        list.push(Field {
+                            name: n,
+                            name_at: at,
+                            value: v0..v1,
+                        });
+                    }
+                    return Some(Fields { list, close: i });
+                }
+                depth = depth.checked_sub(1)?;
+                i += 1;
+            }
+            b',' if depth == 1 => {
+                if let (Some((n, at)), Some((v0, v1))) = (name.take(), value.take()) {
+                    list.push(Field {
+                        name: n,
+                        name_at: at,
+                        value: v0..v1,
+                    });
+                }
+                i += 1;
+                continue;
+            }
+            c if c.is_ascii_alphanumeric() || c == b'_' => {
+                while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+                    i += 1;
+                }
+                if depth == 1 && name.is_none() {
+                    // A field's name, then its colon.
+                    name = Some((text[start..i].to_string(), start));
+                    continue;
+                }
+            }
+            b':' if depth == 1 && value.is_none() => {
+                i += 1;
+                continue;
+            }
+            _ => i += text[i..].chars().next()?.len_utf8(),
+        }
+        if depth >= 1 && name.is_some() {
+            let v0 = value.map_or(start, |(v0, _)| v0);
+            value = Some((v0, i));
+        }
+    }
+    None
+}
+
+/// The offset after the closing quote of a string whose body starts at `i`.
+fn string_end(b: &[u8], mut i: usize) -> Option<usize> {
+    while i < b.len() {
+        match b[i] {
+            b'\\' => i += 2,
+            b'"' => return Some(i + 1),
+            _ => i += 1,
+        }
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::types::{Anim, Camera, Effect, Light};
+
+    const SEED: &str = include_str!("../../../scenes/seed.ron");
+
+    fn seed() -> SceneFile {
+        parse(SEED, Path::new("seed.ron")).unwrap()
+    }
+
+    #[test]
+    fn nothing_tuned_is_the_file_byte_for_byte() {
+        assert_eq!(
+            tuned_source(SEED, Path::new("seed.ron"), &seed()).unwrap(),
+            SEED
+        );
+    }
+
+    #[test]
+    fn tuned_settings_are_written_and_the_rest_kept() {
+        let mut f = seed();
+        let Light::Point {
+            color, intensity, ..
+        } = &mut f.lights[0]
+        else {
+            panic!("the seed's light is a point")
+        };
+        *color = [1.0, 0.5, 0.25];
+        *intensity = 2.5;
+        let m = f.materials.get_mut("ground").unwrap();
+        m.color = Anim::Fixed([0.2, 0.4, 0.6]);
+        m.reflectivity = 0.75;
+        f.lighting.ambient = 0.35;
+        f.effects.push(Effect::Fog {
+            color: None,
+            density: 0.1,
+        });
+        f.camera = Camera::LookAt {
+            eye: [1.5, 2.0, -3.0],
+            target: [0.0, 0.0, 0.0],
+            fov: 60.0,
+        };
+        f.background = [0.1, 0.2, 0.3];
+        let out = tuned_source(SEED, Path::new("seed.ron"), &f).unwrap();
+        let back = parse(&out, Path::new("seed.ron")).unwrap();
+        assert_eq!(back, f, "{out}");
+        // What was not tuned, and the comments in it, as it was.
+        assert!(out.contains(
+            "    root: Union([\n        Material(name: \"ground\", of: Plane(normal: (0, 1, 0), offset: -3)),"
+        ));
+        assert!(out.starts_with("// The seed scene"));
+        assert!(out.contains(
+            "    march: (max_steps: 100, max_distance: 40, hit_epsilon: 0.001, shadow_steps: 64),"
+        ));
+        // Readable: a plain camera, whole numbers without a point, a
+        // colour that is not `Some`, the background before `root`.
+        assert!(out.contains("LookAt(\n"), "{out}");
+        assert!(out.contains("eye: (1.5, 2, -3)"), "{out}");
+        assert!(out.contains("Fog(\n"), "{out}");
+        assert!(!out.contains("Some"), "{out}");
+        let bg = out.find("background: (0.1, 0.2, 0.3),").expect(&out);
+        assert!(bg < out.find("root:").unwrap());
+    }
+
+    #[test]
+    fn fields_are_found_past_comments_strings_and_brackets() {
+        let text = "#![enable(implicit_some)]\n/* a ( comment /* nested ) */ */\nScene(\n  \
+                    camera: LookAt(eye: (0, 0, 5), target: (0, 0, 0)), // ) ,\n  \
+                    materials: {\"a,)\": (color: (1, 1, 1))},\n  root: Sphere(radius: 1)\n)\n";
+        let f = top_fields(text).unwrap();
+        let names: Vec<&str> = f.iter().map(|f| f.name.as_str()).collect();
+        assert_eq!(names, ["camera", "materials", "root"]);
+        assert_eq!(
+            &text[f[0].value.clone()],
+            "LookAt(eye: (0, 0, 5), target: (0, 0, 0))"
+        );
+        assert_eq!(&text[f[1].value.clone()], "{\"a,)\": (color: (1, 1, 1))}");
+        assert_eq!(&text[f[2].value.clone()], "Sphere(radius: 1)");
+        assert_eq!(&text[f.close..], ")\n");
+    }
+
+    #[test]
+    fn whole_numbers_lose_their_point_and_strings_keep_theirs() {
+        assert_eq!(
+            whole_numbers("(1.0, -2.0, 0.05, 10.0e3)"),
+            "(1, -2, 0.05, 10.0e3)"
+        );
+        assert_eq!(whole_numbers("\"v1.0\": (x: 3.0)"), "\"v1.0\": (x: 3)");
+    }
+}
