@@ -360,6 +360,19 @@ fn lighting(ui: &mut egui::Ui, c: &mut Controls) -> bool {
     changed
 }
 
+/// A colour swatch that opens a picker. The renderer writes its colours
+/// to the image as they are (8-bit UNORM, no transfer curve), so a scene's
+/// colour is what a display shows for it: the picker's sRGB. Only a pick
+/// changes the value (to 1/255 steps); a colour above 1 shows clamped.
+fn color_button(ui: &mut egui::Ui, color: &mut [f32; 3]) -> bool {
+    let mut srgb = color.map(|c| (c.clamp(0.0, 1.0) * 255.0).round() as u8);
+    let changed = ui.color_edit_button_srgb(&mut srgb).changed();
+    if changed {
+        *color = srgb.map(|c| f32::from(c) / 255.0);
+    }
+    changed
+}
+
 /// Each light's colour and intensity.
 fn lights(ui: &mut egui::Ui, c: &mut Controls) -> bool {
     let mut changed = false;
@@ -374,7 +387,7 @@ fn lights(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             } => ("directional", color, intensity),
         };
         ui.horizontal(|ui| {
-            changed |= ui.color_edit_button_rgb(color).changed();
+            changed |= color_button(ui, color);
             changed |= ui
                 .add(
                     egui::Slider::new(intensity, 0.0..=8.0)
@@ -396,7 +409,7 @@ fn materials(ui: &mut egui::Ui, c: &mut Controls) -> bool {
     for (name, m) in &mut c.scene.file.materials {
         ui.horizontal(|ui| {
             match &mut m.color {
-                Anim::Fixed(color) => changed |= ui.color_edit_button_rgb(color).changed(),
+                Anim::Fixed(color) => changed |= color_button(ui, color),
                 Anim::Moving(_) => {
                     ui.label("(moves)");
                 }

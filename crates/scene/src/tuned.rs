@@ -55,13 +55,18 @@ pub fn tuned_source(original: &str, path: &Path, tuned: &SceneFile) -> Result<St
         match fields.iter().find(|f| f.name == name) {
             Some(f) => edits.push((f.value.clone(), now)),
             None => {
-                // On a line of its own before `root` (or the closing
-                // parenthesis where `root` comes first in the text).
+                // Before `root` (or the closing parenthesis): on a line
+                // of its own where `root` starts one, else beside it.
                 let at = fields
                     .iter()
                     .find(|f| f.name == "root")
-                    .map_or(fields.close, |f| line_start(original, f.name_at));
-                edits.push((at..at, format!("    {name}: {now},\n")));
+                    .map_or(fields.close, |f| f.name_at);
+                let line = line_start(original, at);
+                if original[line..at].trim().is_empty() {
+                    edits.push((line..line, format!("    {name}: {now},\n")));
+                } else {
+                    edits.push((at..at, format!("{name}: {now}, ")));
+                }
             }
         }
     }
@@ -394,6 +399,108 @@ mod tests {
         assert_eq!(&text[f[1].value.clone()], "{\"a,)\": (color: (1, 1, 1))}");
         assert_eq!(&text[f[2].value.clone()], "Sphere(radius: 1)");
         assert_eq!(&text[f.close..], ")\n");
+    }
+
+    #[test]
+    fn settings_go_in_on_one_line_too() {
+        let path = Path::new("one.ron");
+        for text in [
+            "Scene(root: Sphere(radius: 1))",
+            "Scene(root: Sphere(radius: 1), lighting: (ambient: 0.1))",
+            "Scene(\n    root: Sphere(radius: 1)\n)",
+        ] {
+            let mut f = parse(text, path).unwrap();
+            f.background = [0.5, 0.5, 0.5];
+            f.lighting.diffuse = 0.25;
+            let out = tuned_source(text, path, &f).unwrap();
+            assert_eq!(parse(&out, path).unwrap(), f, "{out}");
+        }
+    }
+
+    /// Every variant a setting can hold, from the format's examples, written
+    /// into a scene that lacked it and read back the same.
+    #[test]
+    fn every_variant_of_every_setting_is_written_as_it_reads() {
+        let path = Path::new("v.ron");
+        let base = "Scene(\n    root: Sphere(radius: 1),\n)\n";
+        let mut seen = 0;
+        for (name, e) in crate::examples::EXAMPLES {
+            let setting = match *name {
+                "Shadows" | "Hard" | "Reflections" | "Glow" | "Attenuation" | "Fog"
+                | "AmbientOcclusion" | "AntiAliasing" | "MotionBlur" | "Sky" | "DepthOfField" => {
+                    format!("effects: [{e}]")
+                }
+                "Soft" | "Improved" => format!("effects: [Shadows({e})]"),
+                "Orbit" | "LookAt" | "Path" => format!("camera: {e}"),
+                "Point" | "Directional" => format!("lights: [{e}]"),
+                "Static" | "Swing" | "Keyframes" | "Drift" => format!(
+                    "lights: [Point(position: {e})], materials: {{\"m\": (color: {e}, \
+                     emission: Swing(centre: 1, amplitude: 0.5, rate: 2, phase: 1))}}"
+                ),
+                "Checker" | "Stripes" | "FractalLevel" | "PerCell" => {
+                    format!("materials: {{\"t\": (shininess: 4, texture: {e})}}")
+                }
+                _ => continue,
+            };
+            seen += 1;
+            let want = parse(&format!("Scene({setting}, root: Sphere(radius: 1))"), path)
+                .unwrap_or_else(|err| panic!("{name}: {err}"));
+            let out = tuned_source(base, path, &want).unwrap_or_else(|err| panic!("{name}: {err}"));
+            assert_eq!(parse(&out, path).unwrap(), want, "{name}: {out}");
+        }
+        assert!(seen >= 25, "{seen}");
+    }
+
+    /// Each gallery scene written back untouched is itself, byte for byte;
+    /// with every setting changed it reads back as changed, its tree (Refs,
+    /// Glsl files, colours on shapes) the same.
+    #[test]
+    fn every_gallery_scene_is_written_back_as_tuned() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenes"));
+        let mut n = 0;
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_none_or(|e| e != "ron") {
+                continue;
+            }
+            n += 1;
+            let scene = crate::Scene::load(&path).unwrap();
+            let same = tuned_source(&scene.source, &path, &scene.file).unwrap();
+            assert_eq!(same, scene.source, "{}", path.display());
+            let mut f = scene.file.clone();
+            f.camera = Camera::LookAt {
+                eye: [1.25, 2.5, 7.0],
+                target: [0.0, 0.5, 0.0],
+                fov: 55.0,
+            };
+            for l in &mut f.lights {
+                let (Light::Point {
+                    intensity, color, ..
+                }
+                | Light::Directional {
+                    intensity, color, ..
+                }) = l;
+                *intensity *= 1.5;
+                *color = [0.9, 0.8, 0.7];
+            }
+            for m in f.materials.values_mut() {
+                m.reflectivity = 0.4;
+                if let Anim::Fixed(c) = &mut m.color {
+                    c[0] *= 0.5;
+                }
+            }
+            f.lighting.specular = 0.33;
+            f.march.max_steps += 7;
+            f.background = [0.05, 0.1, 0.2];
+            f.effects
+                .retain(|e| !matches!(e, Effect::Attenuation { .. }));
+            f.effects.push(Effect::Attenuation { coefficient: 0.02 });
+            let out = tuned_source(&scene.source, &path, &f).unwrap();
+            let back = crate::Scene::from_source(&out, &path)
+                .unwrap_or_else(|e| panic!("{}: {e}\n{out}", path.display()));
+            assert_eq!(back.file, f, "{}: {out}", path.display());
+        }
+        assert!(n >= 10, "{n} scenes");
     }
 
     #[test]
