@@ -290,11 +290,11 @@ fn time_and_camera(ui: &mut egui::Ui, c: &mut Controls) -> bool {
     ui.horizontal(|ui| {
         changed |= ui.checkbox(&mut c.paused, "paused").changed();
         changed |= ui
-            .add(egui::Slider::new(&mut c.speed, 0.0..=4.0).text("speed"))
+            .add(slider(&mut c.speed, 0.0..=4.0).text("speed"))
             .changed();
     });
     changed |= ui
-        .add(egui::Slider::new(&mut c.time, 0.0..=120.0).text("time s"))
+        .add(slider(&mut c.time, 0.0..=120.0).text("time s"))
         .changed();
     ui.horizontal(|ui| {
         ui.label("camera");
@@ -332,7 +332,7 @@ fn time_and_camera(ui: &mut egui::Ui, c: &mut Controls) -> bool {
         None => {}
     }
     changed |= ui
-        .add(egui::Slider::new(&mut c.scale, 0.1..=1.0).text("render scale"))
+        .add(slider(&mut c.scale, 0.1..=1.0).text("render scale"))
         .changed();
     changed
 }
@@ -342,22 +342,33 @@ fn lighting(ui: &mut egui::Ui, c: &mut Controls) -> bool {
     let mut changed = false;
     ui.label("lighting");
     changed |= ui
-        .add(egui::Slider::new(&mut l.ambient, 0.0..=1.0).text("ambient"))
+        .add(slider(&mut l.ambient, 0.0..=1.0).text("ambient"))
         .changed();
     changed |= ui
-        .add(egui::Slider::new(&mut l.diffuse, 0.0..=2.0).text("diffuse"))
+        .add(slider(&mut l.diffuse, 0.0..=2.0).text("diffuse"))
         .changed();
     changed |= ui
-        .add(egui::Slider::new(&mut l.specular, 0.0..=2.0).text("specular"))
+        .add(slider(&mut l.specular, 0.0..=2.0).text("specular"))
         .changed();
     changed |= ui
         .add(
-            egui::Slider::new(&mut l.shininess, 1.0..=256.0)
+            slider(&mut l.shininess, 1.0..=256.0)
                 .logarithmic(true)
                 .text("shininess"),
         )
         .changed();
     changed
+}
+
+/// A slider that never changes a value it is only showing: one outside
+/// its range (a light of intensity 20, a shininess of 500) stays as the
+/// scene has it until dragged, so that drawing the panel, and saving the
+/// scene, changes nothing not touched.
+fn slider<Num: egui::emath::Numeric>(
+    value: &mut Num,
+    range: std::ops::RangeInclusive<Num>,
+) -> egui::Slider<'_> {
+    egui::Slider::new(value, range).clamping(egui::SliderClamping::Edits)
 }
 
 /// A colour swatch that opens a picker. The renderer writes its colours
@@ -390,7 +401,7 @@ fn lights(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             changed |= color_button(ui, color);
             changed |= ui
                 .add(
-                    egui::Slider::new(intensity, 0.0..=8.0)
+                    slider(intensity, 0.0..=8.0)
                         .logarithmic(true)
                         .smallest_positive(0.01)
                         .text(format!("{kind} light {}", i + 1)),
@@ -417,12 +428,10 @@ fn materials(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             ui.label(name.as_str());
         });
         changed |= ui
-            .add(egui::Slider::new(&mut m.reflectivity, 0.0..=1.0).text("reflects"))
+            .add(slider(&mut m.reflectivity, 0.0..=1.0).text("reflects"))
             .changed();
         if let Anim::Fixed(e) = &mut m.emission {
-            changed |= ui
-                .add(egui::Slider::new(e, 0.0..=4.0).text("emission"))
-                .changed();
+            changed |= ui.add(slider(e, 0.0..=4.0).text("emission")).changed();
         }
     }
     changed
@@ -464,7 +473,7 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
                 if method != ShadowMethod::Hard {
                     ch |= ui
                         .add(
-                            egui::Slider::new(&mut k, 1.0..=128.0)
+                            slider(&mut k, 1.0..=128.0)
                                 .logarithmic(true)
                                 .text("penumbra k"),
                         )
@@ -476,65 +485,63 @@ fn effects(ui: &mut egui::Ui, c: &mut Controls) -> bool {
             Effect::Glow {
                 intensity, radius, ..
             } => {
-                ui.add(egui::Slider::new(intensity, 0.0..=4.0).text("glow intensity"))
+                ui.add(slider(intensity, 0.0..=4.0).text("glow intensity"))
                     .changed()
-                    | ui.add(egui::Slider::new(radius, 0.01..=2.0).text("glow radius"))
+                    | ui.add(slider(radius, 0.01..=2.0).text("glow radius"))
                         .changed()
             }
             Effect::Attenuation { coefficient } => ui
-                .add(egui::Slider::new(coefficient, 0.0..=0.5).text("attenuation"))
+                .add(slider(coefficient, 0.0..=0.5).text("attenuation"))
                 .changed(),
             Effect::Fog { density, .. } => ui
                 .add(
-                    egui::Slider::new(density, 0.001..=1.0)
+                    slider(density, 0.001..=1.0)
                         .logarithmic(true)
                         .text("fog density"),
                 )
                 .changed(),
             Effect::Reflections { bounces } => ui
-                .add(egui::Slider::new(bounces, 1..=8).text("reflection bounces"))
+                .add(slider(bounces, 1..=8).text("reflection bounces"))
                 .changed(),
             Effect::AmbientOcclusion {
                 samples,
                 distance,
                 strength,
             } => {
-                ui.add(egui::Slider::new(samples, 1..=32).text("AO samples"))
-                    .changed()
-                    | ui.add(egui::Slider::new(distance, 0.01..=2.0).text("AO distance"))
+                ui.add(slider(samples, 1..=32).text("AO samples")).changed()
+                    | ui.add(slider(distance, 0.01..=2.0).text("AO distance"))
                         .changed()
-                    | ui.add(egui::Slider::new(strength, 0.0..=4.0).text("AO strength"))
+                    | ui.add(slider(strength, 0.0..=4.0).text("AO strength"))
                         .changed()
             }
             Effect::AntiAliasing { samples } => ui
-                .add(egui::Slider::new(samples, 1..=16).text("samples per pixel"))
+                .add(slider(samples, 1..=16).text("samples per pixel"))
                 .changed(),
             Effect::DepthOfField {
                 aperture, focus, ..
             } => {
-                ui.add(egui::Slider::new(aperture, 0.0..=0.5).text("aperture"))
+                ui.add(slider(aperture, 0.0..=0.5).text("aperture"))
                     .changed()
                     | ui.add(
-                        egui::Slider::new(focus, 0.1..=50.0)
+                        slider(focus, 0.1..=50.0)
                             .logarithmic(true)
                             .text("focus distance"),
                     )
                     .changed()
             }
             Effect::Sky { sun, glow, .. } => {
-                ui.add(egui::Slider::new(sun, 0.0..=5.0).text("sun (degrees)"))
+                ui.add(slider(sun, 0.0..=5.0).text("sun (degrees)"))
                     .changed()
-                    | ui.add(egui::Slider::new(glow, 0.0..=2.0).text("sun glow"))
-                        .changed()
+                    | ui.add(slider(glow, 0.0..=2.0).text("sun glow")).changed()
             }
             Effect::MotionBlur { shutter, samples } => {
                 ui.add(
-                    egui::Slider::new(shutter, 0.001..=0.5)
+                    slider(shutter, 0.001..=0.5)
                         .logarithmic(true)
                         .text("shutter (s)"),
                 )
                 .changed()
-                    | ui.add(egui::Slider::new(samples, 1..=16).text("blur samples"))
+                    | ui.add(slider(samples, 1..=16).text("blur samples"))
                         .changed()
             }
         };
@@ -557,28 +564,28 @@ fn accuracy(ui: &mut egui::Ui, c: &mut Controls) -> bool {
     let m = &mut c.scene.file.march;
     changed |= ui
         .add(
-            egui::Slider::new(&mut m.hit_epsilon, 1e-5..=0.1)
+            slider(&mut m.hit_epsilon, 1e-5..=0.1)
                 .logarithmic(true)
                 .text("hit epsilon"),
         )
         .changed();
     changed |= ui
         .add(
-            egui::Slider::new(&mut m.max_steps, 8..=2000)
+            slider(&mut m.max_steps, 8..=2000)
                 .logarithmic(true)
                 .text("step cap"),
         )
         .changed();
     changed |= ui
         .add(
-            egui::Slider::new(&mut m.max_distance, 1.0..=500.0)
+            slider(&mut m.max_distance, 1.0..=500.0)
                 .logarithmic(true)
                 .text("ray length"),
         )
         .changed();
     changed |= ui
         .add(
-            egui::Slider::new(&mut m.shadow_steps, 4..=1024)
+            slider(&mut m.shadow_steps, 4..=1024)
                 .logarithmic(true)
                 .text("shadow steps"),
         )
@@ -622,6 +629,33 @@ fn accuracy(ui: &mut egui::Ui, c: &mut Controls) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Drawing the panel changes no value it shows, however far outside
+    /// its sliders' ranges (or the save key would write what was never
+    /// touched).
+    #[test]
+    fn drawing_the_panel_changes_nothing() {
+        let scene = Scene::from_source(
+            "Scene(lights: [Point(position: (0, 5, 3), intensity: 20)], \
+             materials: { \"m\": (emission: 6, reflectivity: 0) }, \
+             effects: [Fog(density: 3), Glow(intensity: 9, radius: 5), Reflections(bounces: 2)], \
+             lighting: (shininess: 500, ambient: 1.5), \
+             march: (max_steps: 5000, max_distance: 900, hit_epsilon: 0.5, shadow_steps: 2000), \
+             root: Material(name: \"m\", of: Sphere(radius: 1)))",
+            std::path::Path::new("wide.ron"),
+        )
+        .unwrap();
+        let before = scene.file.clone();
+        let mut c = Controls::new(scene, 1.0, true, 1.0);
+        let ctx = egui::Context::default();
+        for _ in 0..2 {
+            let mut out = ctx.run_ui(egui::RawInput::default(), |ui| {
+                show(ui, &mut c, &Stats::new(), &[], None);
+            });
+            out.textures_delta.clear();
+        }
+        assert_eq!(c.scene.file, before);
+    }
 
     #[test]
     fn slow_frames_name_the_scale_that_would_do() {

@@ -4,6 +4,7 @@
 //! panel changed is written in its place (`scene::tuned`); a camera that
 //! was flown or orbited is written as the `LookAt` of the view on screen.
 
+use std::ffi::OsString;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -31,13 +32,17 @@ pub fn save_tuned(scene: &Scene, view: Option<View>, builtin: bool) -> Result<Pa
         crate::output::folder_of(&scene.path)
     };
     let stem = base_stem(&scene.path);
-    for n in 1..=MAX_TRIES {
-        let name = if n == 1 {
-            format!("{stem}-tuned.ron")
+    let named = |n: u32| {
+        let mut name = stem.clone();
+        name.push(if n == 1 {
+            "-tuned.ron".to_string()
         } else {
-            format!("{stem}-tuned-{n}.ron")
-        };
-        let path = folder.join(name);
+            format!("-tuned-{n}.ron")
+        });
+        name
+    };
+    for n in 1..=MAX_TRIES {
+        let path = folder.join(named(n));
         if path.symlink_metadata().is_ok() {
             continue;
         }
@@ -56,7 +61,9 @@ pub fn save_tuned(scene: &Scene, view: Option<View>, builtin: bool) -> Result<Pa
         }
     }
     bail!(
-        "saving the tuned scene: `{stem}-tuned.ron` to `{stem}-tuned-{MAX_TRIES}.ron` all exist in `{}`",
+        "saving the tuned scene: `{}` to `{}` all exist in `{}`",
+        named(1).to_string_lossy(),
+        named(MAX_TRIES).to_string_lossy(),
         folder.display()
     )
 }
@@ -64,20 +71,23 @@ pub fn save_tuned(scene: &Scene, view: Option<View>, builtin: bool) -> Result<Pa
 /// The scene's file name without `.ron` and without the `-tuned` or
 /// `-tuned-N` an earlier save gave it (a tuned scene saved again is the
 /// next number, not `-tuned-tuned`).
-fn base_stem(path: &Path) -> String {
-    let stem = path
-        .file_stem()
-        .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
-    if let Some(i) = stem.rfind("-tuned") {
-        let rest = &stem[i + "-tuned".len()..];
-        let numbered = rest
-            .strip_prefix('-')
-            .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
-        if i > 0 && (rest.is_empty() || numbered) {
-            return stem[..i].to_string();
+fn base_stem(path: &Path) -> OsString {
+    let Some(stem) = path.file_stem() else {
+        return "scene".into();
+    };
+    // (A name that is not UTF-8 is kept as it is, its bytes and all.)
+    if let Some(text) = stem.to_str() {
+        if let Some(i) = text.rfind("-tuned") {
+            let rest = &text[i + "-tuned".len()..];
+            let numbered = rest
+                .strip_prefix('-')
+                .is_some_and(|d| !d.is_empty() && d.bytes().all(|b| b.is_ascii_digit()));
+            if i > 0 && (rest.is_empty() || numbered) {
+                return text[..i].into();
+            }
         }
     }
-    stem
+    stem.to_os_string()
 }
 
 #[cfg(test)]
@@ -86,6 +96,12 @@ mod tests {
 
     #[test]
     fn a_tuned_scene_saved_again_takes_the_next_number() {
+        use std::os::unix::ffi::OsStrExt as _;
+        let odd = std::ffi::OsStr::from_bytes(b"caf\xe9-tuned-3.ron");
+        assert_eq!(
+            base_stem(Path::new(odd)),
+            std::ffi::OsStr::from_bytes(b"caf\xe9-tuned-3")
+        );
         assert_eq!(base_stem(Path::new("scenes/seed.ron")), "seed");
         assert_eq!(base_stem(Path::new("seed-tuned.ron")), "seed");
         assert_eq!(base_stem(Path::new("a/seed-tuned-12.ron")), "seed");

@@ -39,15 +39,16 @@ impl View {
     }
 
     /// The view as a scene file writes it: a `LookAt` with a target 5
-    /// along the view and the view's field of view, each number to four
-    /// decimals (what `view --report` prints and the viewer's save writes).
+    /// along the view and the view's field of view, to float32's precision
+    /// (what `view --report` prints and the viewer's save writes: rounded
+    /// to a few decimals, an eye close to a fine surface would move by
+    /// about the hit tolerance).
     pub fn to_look_at(&self) -> Camera {
-        let round = |x: f64| ((x * 1e4).round() / 1e4) as f32;
-        let v3 = |p: DVec3| [round(p.x), round(p.y), round(p.z)];
+        let v3 = |p: DVec3| p.as_vec3().to_array();
         Camera::LookAt {
             eye: v3(self.eye),
             target: v3(self.eye + self.forward.as_dvec3() * 5.0),
-            fov: round(f64::from((2.0 * self.tan_half_fov.atan()).to_degrees())),
+            fov: (2.0 * self.tan_half_fov.atan()).to_degrees(),
         }
     }
 

@@ -45,6 +45,18 @@ pub fn tuned_source(original: &str, path: &Path, tuned: &SceneFile) -> Result<St
         col: 1,
         message: "the scene's settings could not be found in its text to write them back".into(),
     })?;
+    // Written as the file reads: with its extensions, its line endings.
+    let ext = fields.extensions;
+    let crlf = original.contains("\r\n");
+    let setting = |file: &SceneFile, name: &str| {
+        let text = setting(file, name, ext);
+        if crlf {
+            text.replace('\n', "\r\n")
+        } else {
+            text
+        }
+    };
+    let newline = if crlf { "\r\n" } else { "\n" };
     // (where, what): replacements of a value's text, or insertions.
     let mut edits: Vec<(Range<usize>, String)> = Vec::new();
     for name in SETTINGS {
@@ -63,16 +75,19 @@ pub fn tuned_source(original: &str, path: &Path, tuned: &SceneFile) -> Result<St
                     .map_or(fields.close, |f| f.name_at);
                 let line = line_start(original, at);
                 if original[line..at].trim().is_empty() {
-                    edits.push((line..line, format!("    {name}: {now},\n")));
+                    edits.push((line..line, format!("    {name}: {now},{newline}")));
                 } else {
                     edits.push((at..at, format!("{name}: {now}, ")));
                 }
             }
         }
     }
-    edits.sort_by_key(|(r, _)| std::cmp::Reverse(r.start));
+    // From the end, so that offsets hold; of insertions at one place the
+    // last first, so that they come out in SETTINGS' order.
+    let mut edits: Vec<(usize, (Range<usize>, String))> = edits.into_iter().enumerate().collect();
+    edits.sort_by_key(|(k, (r, _))| std::cmp::Reverse((r.start, *k)));
     let mut out = original.to_string();
-    for (range, text) in edits {
+    for (_, (range, text)) in edits {
         out.replace_range(range, &text);
     }
     let after = parse(&out, path)?;
@@ -96,15 +111,15 @@ pub fn tuned_source(original: &str, path: &Path, tuned: &SceneFile) -> Result<St
 
 /// A setting of `file` as the format writes it, indented for a field of
 /// the top-level `Scene(...)`.
-fn setting(file: &SceneFile, name: &str) -> String {
+fn setting(file: &SceneFile, name: &str, ext: ron::extensions::Extensions) -> String {
     match name {
-        "camera" => ron_text(&file.camera),
-        "lights" => ron_text(&file.lights),
-        "materials" => ron_text(&file.materials),
-        "effects" => ron_text(&file.effects),
-        "lighting" => ron_text(&file.lighting),
-        "march" => ron_text(&file.march),
-        "background" => ron_text(&file.background),
+        "camera" => ron_text(&file.camera, ext),
+        "lights" => ron_text(&file.lights, ext),
+        "materials" => ron_text(&file.materials, ext),
+        "effects" => ron_text(&file.effects, ext),
+        "lighting" => ron_text(&file.lighting, ext),
+        "march" => ron_text(&file.march, ext),
+        "background" => ron_text(&file.background, ext),
         _ => unreachable!("one of SETTINGS"),
     }
 }
@@ -112,36 +127,40 @@ fn setting(file: &SceneFile, name: &str) -> String {
 /// RON as a person writes it: optional values plainly, vectors on one
 /// line, nesting past two levels on one line, four spaces an indent, and
 /// whole numbers without a point.
-fn ron_text<T: Serialize>(value: &T) -> String {
+fn ron_text<T: Serialize>(value: &T, extensions: ron::extensions::Extensions) -> String {
     let config = ron::ser::PrettyConfig::new()
         .depth_limit(3)
         .indentor("    ")
         .new_line("\n")
         .separate_tuple_members(false)
         .compact_arrays(false)
-        .extensions(ron::extensions::Extensions::IMPLICIT_SOME);
+        .extensions(extensions | ron::extensions::Extensions::IMPLICIT_SOME);
     let text = ron::ser::to_string_pretty(value, config).expect("settings always serialize");
-    // The extension is the reader's default: no header for it.
-    let text = match text.strip_prefix("#![enable(implicit_some)]") {
-        Some(rest) => rest.trim_start().to_string(),
-        None => text,
-    };
+    // The file's own header says which extensions it reads with: none here.
+    let mut text = text.as_str();
+    while let Some(rest) = text.strip_prefix("#![enable(") {
+        text = rest.split_once(')').map_or("", |(_, r)| r);
+        text = text.strip_prefix(']').unwrap_or(text).trim_start();
+    }
+    let text = text.to_string();
     let text = whole_numbers(&text);
     // Inside `Scene(`: every line after the first one level deeper.
     text.replace('\n', "\n    ")
 }
 
-/// `1.0` as `1` (as the scene files are written), outside strings.
+/// `1.0` as `1` (as the scene files are written), outside strings; not
+/// `-0.0`, which as `-0` would read back as an integer's zero, unsigned.
 fn whole_numbers(text: &str) -> String {
     let b = text.as_bytes();
     let mut out = String::with_capacity(text.len());
+    // Copied in slices between the points dropped (whole characters).
+    let mut from = 0;
     let mut in_string = false;
     let mut i = 0;
     while i < b.len() {
         let c = b[i];
         if in_string {
-            if c == b'\\' && i + 1 < b.len() {
-                out.push_str(&text[i..i + 2]);
+            if c == b'\\' {
                 i += 2;
                 continue;
             }
@@ -150,17 +169,40 @@ fn whole_numbers(text: &str) -> String {
             in_string = true;
         } else if c == b'.'
             && b.get(i + 1) == Some(&b'0')
-            && !b.get(i + 2).is_some_and(|d| d.is_ascii_alphanumeric())
+            && !b
+                .get(i + 2)
+                .is_some_and(|d| d.is_ascii_alphanumeric() || *d == b'.')
             && i > 0
             && b[i - 1].is_ascii_digit()
+            && !in_identifier(b, i)
+            && !negative_zero(b, i)
         {
+            out.push_str(&text[from..i]);
+            from = i + 2;
             i += 2;
             continue;
         }
-        out.push(c as char);
         i += 1;
     }
+    out.push_str(&text[from.min(text.len())..]);
     out
+}
+
+/// Whether the digits before `point` end a name (`x0.0`), not a number.
+fn in_identifier(b: &[u8], point: usize) -> bool {
+    let start = b[..point]
+        .iter()
+        .rposition(|d| !d.is_ascii_digit())
+        .map_or(0, |k| k + 1);
+    start > 0 && (b[start - 1].is_ascii_alphabetic() || b[start - 1] == b'_')
+}
+
+/// Whether the number whose point is at `point` is `-0.0`.
+fn negative_zero(b: &[u8], point: usize) -> bool {
+    point >= 2
+        && b[point - 1] == b'0'
+        && b[point - 2] == b'-'
+        && !(point >= 3 && b[point - 3].is_ascii_alphanumeric())
 }
 
 /// A field of the top-level `Scene(...)`: its name's offset and its
@@ -175,6 +217,8 @@ struct Fields {
     list: Vec<Field>,
     /// The offset of the closing parenthesis.
     close: usize,
+    /// The extensions the file's `#![enable(...)]` header names.
+    extensions: ron::extensions::Extensions,
 }
 
 impl std::ops::Deref for Fields {
@@ -199,11 +243,14 @@ fn top_fields(text: &str) -> Option<Fields> {
     // In a value at depth 1: where it started and where its last token ended.
     let mut value: Option<(usize, usize)> = None;
     let mut name: Option<(String, usize)> = None;
+    let mut extensions = ron::extensions::Extensions::empty();
     while i < b.len() {
         let c = b[i];
-        // Trivia: whitespace, comments and the extension attributes.
-        if c.is_ascii_whitespace() {
-            i += 1;
+        // Trivia: whitespace (RON's: Unicode's pattern whitespace), comments
+        // and the extension attributes.
+        let ch = text[i..].chars().next()?;
+        if ch.is_whitespace() || matches!(ch, '\u{200E}' | '\u{200F}') {
+            i += ch.len_utf8();
             continue;
         }
         if text[i..].starts_with("//") {
@@ -230,13 +277,35 @@ fn top_fields(text: &str) -> Option<Fields> {
             continue;
         }
         if depth == 0 && text[i..].starts_with("#!") {
-            i += text[i..].find(']')? + 1;
+            let end = i + text[i..].find(']')? + 1;
+            let inside = text[i..end].split_once('(').map_or("", |(_, r)| r);
+            for ident in inside.trim_end_matches([')', ']']).split(',') {
+                if let Some(e) = ron::extensions::Extensions::from_ident(ident.trim()) {
+                    extensions |= e;
+                }
+            }
+            i = end;
             continue;
         }
         let start = i;
         // One token.
         match c {
             b'"' => i = string_end(b, i + 1)?,
+            // A raw identifier (`r#camera`): the name without its `r#`.
+            b'r' if b.get(i + 1) == Some(&b'#')
+                && b.get(i + 2)
+                    .is_some_and(|&n| n.is_ascii_alphanumeric() || n == b'_') =>
+            {
+                i += 2;
+                let from = i;
+                while i < b.len() && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+                    i += 1;
+                }
+                if depth == 1 && name.is_none() {
+                    name = Some((text[from..i].to_string(), start));
+                    continue;
+                }
+            }
             b'r' if b.get(i + 1).is_some_and(|&n| n == b'"' || n == b'#') => {
                 let hashes = b[i + 1..].iter().take_while(|&&h| h == b'#').count();
                 let close = format!("\"{}", "#".repeat(hashes));
@@ -267,7 +336,11 @@ fn top_fields(text: &str) -> Option<Fields> {
                             value: v0..v1,
                         });
                     }
-                    return Some(Fields { list, close: i });
+                    return Some(Fields {
+                        list,
+                        close: i,
+                        extensions,
+                    });
                 }
                 depth = depth.checked_sub(1)?;
                 i += 1;
@@ -503,6 +576,64 @@ mod tests {
         assert!(n >= 10, "{n} scenes");
     }
 
+    /// Files an adversarial pass wrote (each changed, written back and read
+    /// again as changed): non-ASCII names, a negative zero in a moving
+    /// value's place, raw identifiers, RON's Unicode whitespace, the
+    /// explicit-struct-names extension, CRLF line endings, and numbers at
+    /// float32's ends.
+    #[test]
+    fn hostile_files_are_written_back_as_they_read() {
+        let path = Path::new("h.ron");
+        let cases = [
+            "Scene(materials: {\"\u{e9}mail\u{1F600}\": (emission: 6)}, root: Sphere(radius: 1))",
+            "Scene(lights: [Point(position: (-0.0, 5, 3), intensity: 20)], root: Sphere(radius: 1))",
+            "Scene(r#camera: LookAt(eye: (0, 0, 5), target: (0, 0, 0)), r#root: Sphere(radius: 1))",
+            "Scene(camera\u{2028}: LookAt(eye: (0, 0, 5), target: (0, 0, 0)),\u{85}root\u{200E}: Sphere(radius: 1))",
+            "#![enable(explicit_struct_names)]\nScene(lighting: Lighting(shininess: 500), root: Sphere(radius: 1))",
+            "Scene(\r\n    lighting: (ambient: 0.1),\r\n    root: Sphere(radius: 1),\r\n)\r\n",
+            "Scene(lights: [Point(position: (1e30, -1e-30, 3.4028235e38))], root: Sphere(radius: 1))",
+        ];
+        for text in cases {
+            let mut f = parse(text, path).unwrap_or_else(|e| panic!("{text:?}: {e}"));
+            f.lighting.diffuse = 0.3;
+            for m in f.materials.values_mut() {
+                m.reflectivity = 0.5;
+            }
+            for l in &mut f.lights {
+                let (Light::Point { intensity, .. } | Light::Directional { intensity, .. }) = l;
+                *intensity = 7.0;
+            }
+            f.camera = Camera::LookAt {
+                eye: [0.0, -0.0, 4.0],
+                target: [0.0, 0.0, 0.0],
+                fov: 45.0,
+            };
+            let out = tuned_source(text, path, &f).unwrap_or_else(|e| panic!("{text:?}: {e}"));
+            assert_eq!(parse(&out, path).unwrap(), f, "{text:?} -> {out:?}");
+            if text.contains('\r') {
+                assert!(!out.replace("\r\n", "").contains('\n'), "{out:?}");
+            }
+        }
+        // Settings a file lacked go in in the format's order.
+        let text = "Scene(\n    root: Sphere(radius: 1),\n)\n";
+        let mut f = parse(text, path).unwrap();
+        f.camera = Camera::LookAt {
+            eye: [0.0, 0.0, 4.0],
+            target: [0.0, 0.0, 0.0],
+            fov: 45.0,
+        };
+        f.lights[0] = Light::Directional {
+            direction: Anim::Fixed([0.0, -1.0, 0.0]),
+            color: [1.0; 3],
+            intensity: 1.0,
+        };
+        let out = tuned_source(text, path, &f).unwrap();
+        assert!(
+            out.find("camera:").unwrap() < out.find("lights:").unwrap(),
+            "{out}"
+        );
+    }
+
     #[test]
     fn whole_numbers_lose_their_point_and_strings_keep_theirs() {
         assert_eq!(
@@ -510,5 +641,9 @@ mod tests {
             "(1, -2, 0.05, 10.0e3)"
         );
         assert_eq!(whole_numbers("\"v1.0\": (x: 3.0)"), "\"v1.0\": (x: 3)");
+        assert_eq!(
+            whole_numbers("(-0.0, 10.0, x0.0, \"\u{e9}1.0\", 2.0)"),
+            "(-0.0, 10, x0.0, \"\u{e9}1.0\", 2)"
+        );
     }
 }
