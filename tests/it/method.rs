@@ -69,10 +69,12 @@ fn the_fast_method_draws_the_plain_picture_with_fewer_evaluations() {
             "{name}: relaxed took {r:.1} evaluations, fast {f:.1}"
         );
     }
-    // The seed: its sky and the floor beside its sponges cost nothing.
+    // The seed: its sky and the floor beside its sponges cost nothing,
+    // the floor's rays and normals (an exact plane, nothing else near)
+    // next to nothing: at most a fifth of plain's evaluations (0.19).
     let (_, _, _, p, f, _, _) = report.iter().find(|r| r.0 == "seed").unwrap();
     assert!(
-        f / p < 0.6,
+        f / p <= 0.2,
         "seed: {f:.1} evaluations against plain's {p:.1}"
     );
 }
@@ -184,4 +186,50 @@ fn the_fast_method_follows_moving_shapes() {
         }
     }
     common::assert_no_validation_errors(&device);
+}
+
+/// On a floor with nothing else near, a camera ray of the fast method is
+/// one evaluation (it starts just under the hit tolerance above the exact
+/// plane) and its normal none (the plane's own): with the composite's one
+/// look-up of the material, two a pixel. Plain sphere tracing creeps down
+/// to the same floor, and the pictures agree.
+#[test]
+fn a_floor_alone_costs_two_evaluations_a_pixel() {
+    let device = common::device();
+    let text = |method: &str| {
+        format!(
+            "Scene(camera: LookAt(eye: (0, 2, 0), target: (0, 0, -6), fov: 80), \
+             background: (0, 1, 0), \
+             materials: {{ \"floor\": (color: (1, 0, 0)), \"ball\": (color: (0, 0, 1)) }}, \
+             march: (method: {method}), \
+             root: Union([Material(name: \"floor\", of: Plane(normal: (0, 1, 0), offset: 0)), \
+                          Material(name: \"ball\", of: Translate(by: (0, 1, -6), of: Sphere(radius: 1)))]))"
+        )
+    };
+    let fast = common::instrumented(&device, &common::scene(&text("Fast")), W, H);
+    let plain = common::instrumented(&device, &common::scene(&text("Plain")), W, H);
+    let evals = fast.evals.as_deref().unwrap();
+    let floor: Vec<usize> = fast
+        .rgba
+        .chunks(4)
+        .enumerate()
+        .filter(|(_, p)| p[0] > 100 && p[1] < 50 && p[2] < 50)
+        .map(|(i, _)| i)
+        .collect();
+    assert!(
+        floor.len() > (W * H / 3) as usize,
+        "{} floor pixels",
+        floor.len()
+    );
+    let two = floor.iter().filter(|&&i| evals[i] == 2).count();
+    // All but the floor around the ball, where its box is near.
+    assert!(
+        two * 10 >= floor.len() * 9,
+        "{two} of {} floor pixels at two evaluations",
+        floor.len()
+    );
+    let (f, p) = (mean_evals(&fast), mean_evals(&plain));
+    assert!(f * 3.0 < p, "fast {f:.1}, plain {p:.1}");
+    let off = common::pixels_differing(&plain.rgba, &fast.rgba, 2);
+    assert!(off * 500 <= (W * H) as usize, "{off} pixels off plain's");
 }

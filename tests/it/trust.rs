@@ -49,22 +49,34 @@ fn every_exhausted_ray_is_counted() {
     assert_eq!(tally(&enough, 40, 30).0, Tally::default());
 }
 
-/// A floor seen close to grazing, with too few steps: rays creep along it
-/// and run out next to it. Those are shaded as floor (not sky) and counted
-/// apart; with enough steps the same pixels hit outright.
+/// A floor seen close to grazing, with too few steps: plain sphere
+/// tracing's rays creep along it and run out next to it. Those are shaded
+/// as floor (not sky) and counted apart; with enough steps the same pixels
+/// hit outright. The fast method starts each ray just above the plane, an
+/// exact distance where nothing else is near, and finds the same floor with
+/// the few steps.
 #[test]
 fn rays_out_of_steps_next_to_a_surface_are_shaded_as_hits() {
-    let text = |steps: u32| {
+    let with = |method: &str, steps: u32| {
         format!(
             "Scene(camera: LookAt(eye: (0, 0.05, 0), target: (0, 0.02, -10), fov: 60), \
              background: (0, 0, 1), materials: {{ \"floor\": (color: (1, 0, 0)) }}, \
-             march: (max_steps: {steps}, max_distance: 30, hit_epsilon: 0.0005), \
+             march: (method: {method}, max_steps: {steps}, max_distance: 30, hit_epsilon: 0.0005), \
              root: Material(name: \"floor\", of: Plane(normal: (0, 1, 0), offset: 0)))"
         )
     };
+    let text = |steps: u32| with("Plain", steps);
     let (w, h) = (48, 32);
     let (few, few_rgba) = tally(&common::scene(&text(24)), w, h);
     let (many, many_rgba) = tally(&common::scene(&text(2000)), w, h);
+    let (fast, fast_rgba) = tally(&common::scene(&with("Fast", 24)), w, h);
+    assert_eq!(fast, Tally::default(), "{fast:?}");
+    let red = |rgba: &[u8]| rgba.chunks(4).filter(|p| p[0] > p[2]).count();
+    assert_eq!(
+        red(&fast_rgba),
+        red(&many_rgba),
+        "the fast method's floor, 24 steps"
+    );
     assert!(few.exhausted_hits > 20, "{few:?}");
     assert_eq!(many, Tally::default(), "{many:?}");
     // Sky is blue, floor red. Every pixel that is floor when converged is

@@ -59,8 +59,8 @@
 #include "inc/bounds.glsl"
 
 #if BOUNDS_COUNT > 0
-void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {
-    spans[0] = halfSpaceSpan(P.bounds[0], ro, rd, margin, true);
+void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, float inner, out vec2 spans[BOUNDS_COUNT]) {
+    spans[0] = halfSpaceSpan(P.bounds[0], ro, rd, halfSpaceMargin(P.bounds[0], margin, inner), true);
     vec3 inv = inverseDirection(rd);
     for (int i = 1; i < BOUNDS_COUNT; i++) {
         spans[i] = boxSpan(P.bounds[i], ro, inv, margin + glow);
@@ -69,6 +69,16 @@ void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUND
 
 float sceneLeftPenumbra(vec3 ro, vec3 rd, float len) {
     return leftPenumbra(P.bounds[0], ro, rd, len);
+}
+
+bool sceneAlonePlane(vec3 p, float reach, out vec3 n) {
+    int alone = 0;
+    n = vec3(0.0);
+    nearHalfSpace(P.bounds[0], p, reach, alone, n);
+    for (int i = 1; i < BOUNDS_COUNT; i++) {
+        nearBox(P.bounds[i], p, reach, alone);
+    }
+    return alone == 1;
 }
 #endif
 

@@ -1194,9 +1194,18 @@ fn material_fn(index: usize, m: &Material) -> String {
 fn spans_fn(regions: &[regions::Region]) -> String {
     let mut f = String::from(
         "#ifndef SEES_BOXES\n#define SEES_BOXES 1\n#endif\n\n\
-         // Each top-level region's stretch of ro + t rd; glowing ones within `glow` more.\n\
-         void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, out vec2 spans[BOUNDS_COUNT]) {\n    \
+         // Each top-level region's stretch of ro + t rd; glowing ones within `glow` more,\n\
+         // exact planes' from `inner` above them where it is not negative (halfSpaceMargin).\n\
+         void sceneSpans(vec3 ro, vec3 rd, float margin, float glow, float inner, out vec2 spans[BOUNDS_COUNT]) {\n    \
          vec3 inv = inverseDirection(rd);\n",
+    );
+    // The same in every pass's variant (SEES_BOXES or not): a normal taken
+    // from it is the same on every tile.
+    let mut alone = String::from(
+        "// Whether p is within `reach` of one exact plane and farther from every other\n\
+         // region (its normal in `n`): see nearHalfSpace.\n\
+         bool sceneAlonePlane(vec3 p, float reach, out vec3 n) {\n    \
+         int alone = 0;\n    n = vec3(0.0);\n",
     );
     let mut left = String::from(
         "// The least distance / t to the half-spaces sceneSpans drops, over 0 < t <= len.\n\
@@ -1207,24 +1216,36 @@ fn spans_fn(regions: &[regions::Region]) -> String {
         let span = match r {
             // (None in a pass's variant for tiles whose rays are known on
             // the host to pass every box: render::tiles.)
-            regions::Region::Box { .. } => format!(
-                "#if SEES_BOXES\n    spans[{i}] = boxSpan(P.bounds[{i}], ro, inv, {margin});\n\
-                 #else\n    spans[{i}] = vec2(1.0, 0.0);\n#endif"
-            ),
+            regions::Region::Box { .. } => {
+                let _ = writeln!(alone, "    nearBox(P.bounds[{i}], p, reach, alone);");
+                format!(
+                    "#if SEES_BOXES\n    spans[{i}] = boxSpan(P.bounds[{i}], ro, inv, {margin});\n\
+                     #else\n    spans[{i}] = vec2(1.0, 0.0);\n#endif"
+                )
+            }
             regions::Region::HalfSpace { .. } => {
                 let drop = if r.glows() { "glow == 0.0" } else { "true" };
                 let _ = writeln!(
                     left,
                     "    least = min(least, leftPenumbra(P.bounds[{i}], ro, rd, len));"
                 );
-                format!("    spans[{i}] = halfSpaceSpan(P.bounds[{i}], ro, rd, {margin}, {drop});")
+                let _ = writeln!(
+                    alone,
+                    "    nearHalfSpace(P.bounds[{i}], p, reach, alone, n);"
+                );
+                format!(
+                    "    spans[{i}] = halfSpaceSpan(P.bounds[{i}], ro, rd, \
+                     halfSpaceMargin(P.bounds[{i}], {margin}, inner), {drop});"
+                )
             }
         };
         let _ = writeln!(f, "{span}");
     }
     f.push_str("}\n\n");
     left.push_str("    return least;\n}\n\n");
+    alone.push_str("    return alone == 1;\n}\n\n");
     f.push_str(&left);
+    f.push_str(&alone);
     f
 }
 

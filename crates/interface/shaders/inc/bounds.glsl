@@ -48,6 +48,44 @@ vec2 halfSpaceSpan(BoundParams b, vec3 ro, vec3 rd, float margin, bool drop_left
     return s < 0.0 ? vec2(max(t, 0.0), FAR) : vec2(0.0, t);
 }
 
+// The margin a half-space's stretch starts at for a camera or reflection
+// ray: `inner` (the march's, under its hit tolerance) where the region is
+// an exact plane (no rounding, shell or blend above it: hi.y, its growth,
+// is 0) that gathers no glow, else `margin`. Outside every other region
+// nothing but that plane is near, and its distance there is exact: the
+// first step from a point `inner` above it is a hit where sphere tracing
+// would have crept down to it (ln 2 / sin(angle) steps from the margin,
+// 2 to 8 on the seed's floor).
+float halfSpaceMargin(BoundParams b, float margin, float inner) {
+    return inner >= 0.0 && b.hi.y == 0.0 && b.hi.w == 0.0 ? inner : margin;
+}
+
+// Whether p is within `reach` of an exact plane's region (as above) and
+// farther than `reach` from every other region: the distance about p is
+// then the plane's alone, and its gradient the plane's normal, `n`. Each
+// region's test, in sceneAlonePlane (scene::codegen), adds to `alone`: -1
+// once p is near anything else, else the count of planes p is near.
+void nearBox(BoundParams b, vec3 p, float reach, inout int alone) {
+    vec3 q = max(max(b.lo.xyz - p, p - b.hi.xyz), vec3(0.0));
+    if (dot(q, q) <= reach * reach) {
+        alone = -1;
+    }
+}
+
+void nearHalfSpace(BoundParams b, vec3 p, float reach, inout int alone, inout vec3 n) {
+    float a = dot(p, b.lo.xyz) - b.hi.x;
+    if (alone < 0 || a > reach) {
+        return;
+    }
+    // Deep inside (not at its surface), or not an exact plane: not alone.
+    if (a < -reach || b.hi.y != 0.0) {
+        alone = -1;
+        return;
+    }
+    alone += 1;
+    n = b.lo.xyz;
+}
+
 // The least distance / t over 0 < t <= len from a ray leaving the
 // half-space to it (FAR where the ray does not leave it): its distance
 // grows as a + t s, so the least is at the far end, a / len + s. A soft

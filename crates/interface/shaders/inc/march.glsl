@@ -137,7 +137,13 @@ March march(vec3 ro, vec3 rd) {
     vec2 spans[BOUNDS_COUNT];
     // Within a hit's tolerance of a region, or a glow's radius.
     float margin = 2.0 * max(P.hit_epsilon, footprint * max_t) + 4.0 * spacingAt(ro + rd * max_t);
-    sceneSpans(ro, rd, margin, GLOW == 1 ? P.glow_radius : 0.0, spans);
+    // An exact plane's stretch from just under the least hit tolerance
+    // above it: the first step there is a hit at the height plain sphere
+    // tracing's creeping steps stop at (between (1 - sin(angle)) and 1
+    // tolerance), so the point shaded, and a texture's colour there, is
+    // the one plain marching finds.
+    float inner = 0.99 * max(P.hit_epsilon, spacingAt(ro + rd * max_t));
+    sceneSpans(ro, rd, margin, GLOW == 1 ? P.glow_radius : 0.0, inner, spans);
     max_t = min(max_t, lastExit(spans));
     float end;
     m.t = nextStretch(spans, 0.0, end);
@@ -276,6 +282,15 @@ vec3 estimateNormal(vec3 p, float h, vec3 rd, float t, out bool stable) {
     float pixel = 2.0 * P.tan_half_fov / float(P.image_width);
     float finest = 2.0 * spacingAt(p);
     h = max(max(h, P.footprint_epsilon * pixel * t), finest);
+#if BOUNDS_COUNT > 0
+    // Where the only surface within the taps' reach is an exact plane's,
+    // its normal is known: no evaluation (the fast method's regions).
+    vec3 plane;
+    if (sceneAlonePlane(p, 2.0 * h, plane)) {
+        stable = true;
+        return plane;
+    }
+#endif
     // The first try and up to three closer ones in one loop: lavapipe runs
     // a loop's body at least once for every 8 pixels, even where none of
     // them enters it (a separate retry loop cost the seed's primary pass
@@ -347,7 +362,7 @@ float shadow(vec3 ro, vec3 rd, float max_t, inout bool exhausted) {
     // Within the hit tolerance of a region; for soft shadows, where the
     // penumbra can reach (k d / t < 1 needs d < t / k).
     float margin = 2.0 * max(eps, spacingAt(ro + rd * max_t)) + (SHADOW_MODE >= 2 ? max_t / max(k, 1e-6) : 0.0);
-    sceneSpans(ro, rd, margin, 0.0, spans);
+    sceneSpans(ro, rd, margin, 0.0, -1.0, spans);
 #if SHADOW_MODE >= 2
     // The half-spaces it leaves (the floor it starts on) are not marched;
     // their share of the penumbra is known without it.
