@@ -49,8 +49,9 @@ pub struct SceneBench {
     pub time_ratio: f64,
     pub evals_ratio: f64,
     /// The time ratio fast would have were its marching free: its passes
-    /// that march no ray (`Pass::marches`: the background, occlusion,
-    /// lighting), which no marching method changes, over plain's total.
+    /// that march no ray (`Pass::marches_in`: the background, occlusion,
+    /// and the composite where it marches no shadow ray), which no
+    /// marching method changes, over plain's total.
     /// No speed-up of the marching takes the time ratio below it.
     pub time_ratio_floor: f64,
 }
@@ -131,7 +132,7 @@ pub fn bench_scene(
     let unmarched: f64 = fast
         .passes
         .iter()
-        .filter(|(name, _)| pass(name).is_some_and(|p| !p.marches))
+        .filter(|(name, _)| pass(name).is_some_and(|p| !p.marches_in(&methods[1])))
         .map(|(_, ms)| ms)
         .sum();
     Ok(SceneBench {

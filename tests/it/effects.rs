@@ -57,17 +57,18 @@ fn a_scene_without_shadows_has_no_shadow_march() {
     let without = with.without_effect(EffectKind::Shadows);
     let (a, b) = (passes(&with), passes(&without));
     let names = |p: &[(&'static str, Vec<u32>)]| p.iter().map(|(n, _)| *n).collect::<Vec<&str>>();
-    assert_eq!(names(&a), ["background", "primary", "shadow", "composite"]);
+    assert_eq!(names(&a), ["background", "primary", "composite"]);
     assert_eq!(names(&b), ["background", "primary", "composite"]);
-    // The shadow march lives in the shadow pass: a loop bounded by a
-    // uniform (no optimiser can unroll it away) around an inlined copy of
-    // the sponge's own loop, inside the loop over lights. The other passes
+    // The shadow march lives in the composite where there are shadows: a
+    // loop bounded by a uniform (no optimiser can unroll it away) around
+    // an inlined copy of the sponge's own loop, inside the loop over
+    // lights, which the composite without shadows lacks. The other passes
     // have the same loops either way: no shadow march hides in them.
     let of = |p: &[(&'static str, Vec<u32>)], name: &str| -> Vec<u32> {
         p.iter().find(|(n, _)| *n == name).unwrap().1.clone()
     };
-    assert!(loops(&of(&a, "shadow")) >= 2);
-    for pass in ["background", "primary", "composite"] {
+    assert!(loops(&of(&a, "composite")) >= loops(&of(&b, "composite")) + 2);
+    for pass in ["background", "primary"] {
         assert_eq!(loops(&of(&a, pass)), loops(&of(&b, pass)), "{pass}");
     }
     // The primary pass is the very same code.

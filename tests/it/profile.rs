@@ -30,7 +30,7 @@ fn profile_json_lists_the_scenes_passes_and_they_add_up() {
         .iter()
         .map(|p| p["name"].as_str().unwrap())
         .collect();
-    assert_eq!(passes, ["background", "primary", "shadow", "composite"]);
+    assert_eq!(passes, ["background", "primary", "composite"]);
     let sum: f64 = v["passes"]
         .as_array()
         .unwrap()
@@ -80,11 +80,8 @@ fn bench_sets_plain_beside_fast_and_its_ratios_follow_from_them() {
             .collect()
     };
     // Only the fast method cuts rays to bounds, and so has empty tiles.
-    assert_eq!(names(plain), ["primary", "shadow", "composite"]);
-    assert_eq!(
-        names(fast),
-        ["background", "primary", "shadow", "composite"]
-    );
+    assert_eq!(names(plain), ["primary", "composite"]);
+    assert_eq!(names(fast), ["background", "primary", "composite"]);
     let total = |run: &serde_json::Value| run["total_ms"]["median"].as_f64().unwrap();
     let evals = |run: &serde_json::Value| run["evals_per_pixel"].as_f64().unwrap();
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
@@ -97,12 +94,13 @@ fn bench_sets_plain_beside_fast_and_its_ratios_follow_from_them() {
         evals(fast) / evals(plain)
     ));
     // The floor: the passes no marching method changes (here the
-    // background and the composite), over plain's total.
+    // background: the composite marches the shadow rays), over plain's
+    // total.
     let unmarched: f64 = fast["passes"]
         .as_array()
         .unwrap()
         .iter()
-        .filter(|p| matches!(p[0].as_str(), Some("background" | "composite")))
+        .filter(|p| matches!(p[0].as_str(), Some("background")))
         .map(|p| p[1].as_f64().unwrap())
         .sum();
     let floor = sc["time_ratio_floor"].as_f64().unwrap();
@@ -162,7 +160,7 @@ fn a_scene_without_shadows_shows_no_shadow_pass() {
     assert!(
         table.contains("primary")
             && table.contains("composite")
-            && !table.lines().any(|l| l.starts_with("shadow ")),
+            && !table.lines().any(|l| l.starts_with("shadow")),
         "{table}"
     );
 }
@@ -321,7 +319,7 @@ fn the_sweep_writes_a_csv_a_table_and_a_plot_that_parse() {
         ]
     );
     for column in [
-        "shadow_ms",
+        "composite_ms",
         "evals_per_pixel",
         "knob_ref_flip",
         "knob_ref_psnr_db",
@@ -648,12 +646,19 @@ fn profile_without_shows_both_and_what_the_effect_costs() {
         out.contains("with and without Shadows (3 interleaved rounds"),
         "{out}"
     );
-    let shadow = out.lines().find(|l| l.starts_with("shadow ")).expect(&out);
-    let cols: Vec<&str> = shadow.split_whitespace().collect();
-    assert_eq!(cols[2], "-", "no shadow pass without shadows: {shadow}");
-    let with: f64 = cols[1].parse().unwrap();
-    let diff: f64 = cols[3].parse().unwrap();
-    assert!((with - diff).abs() < 1e-3, "{shadow}");
+    // The shadow rays are marched in the composite: its row has both
+    // times and their difference.
+    let composite = out
+        .lines()
+        .find(|l| l.starts_with("composite "))
+        .expect(&out);
+    let cols: Vec<&str> = composite.split_whitespace().collect();
+    let (with, without, diff): (f64, f64, f64) = (
+        cols[1].parse().unwrap(),
+        cols[2].parse().unwrap(),
+        cols[3].parse().unwrap(),
+    );
+    assert!((with - without - diff).abs() < 2e-3, "{composite}");
     let evals = out
         .lines()
         .find(|l| l.starts_with("distance evaluations"))

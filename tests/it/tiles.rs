@@ -231,7 +231,7 @@ fn the_environment_turns_the_sorting_on_and_off() {
     };
     let (sorted, evals) = passes("1");
     let (unsorted, same) = passes("0");
-    assert_eq!(sorted, ["background", "primary", "shadow", "composite"]);
-    assert_eq!(unsorted, ["primary", "shadow", "composite"]);
+    assert_eq!(sorted, ["background", "primary", "composite"]);
+    assert_eq!(unsorted, ["primary", "composite"]);
     assert_eq!(evals, same);
 }

@@ -478,18 +478,18 @@ fn keys_and_the_mouse_drive_the_viewer() {
     // is below them down: the drag waits for them.
     std::thread::sleep(Duration::from_millis(1500));
     let before = f12(d, dir.path());
-    // The ambient slider (0.2 of 0..1) sits at y = 320 in the panel, below
-    // the four passes' times (background, primary, shadow, composite) once
-    // they show; drag its handle to the right end.
+    // The ambient slider (0.2 of 0..1) sits at y = 302 in the panel, below
+    // the three passes' times (background, primary, composite) once they
+    // show; drag its handle to the right end.
     // A pause after each step, so that egui sees them in separate frames.
     let pause = || std::thread::sleep(Duration::from_millis(300));
-    xdotool(d, &["mousemove", "--window", &window, "30", "320"]);
+    xdotool(d, &["mousemove", "--window", &window, "30", "302"]);
     pause();
     xdotool(d, &["mousedown", "1"]);
     pause();
-    xdotool(d, &["mousemove", "--window", &window, "70", "320"]);
+    xdotool(d, &["mousemove", "--window", &window, "70", "302"]);
     pause();
-    xdotool(d, &["mousemove", "--window", &window, "120", "320"]);
+    xdotool(d, &["mousemove", "--window", &window, "120", "302"]);
     pause();
     xdotool(d, &["mouseup", "1"]);
     std::thread::sleep(Duration::from_millis(500));
@@ -501,14 +501,14 @@ fn keys_and_the_mouse_drive_the_viewer() {
     );
     assert!(b1 > b0 + 5.0, "ambient up: scene brightness {b0} -> {b1}");
 
-    // The free camera: the panel's "fly" radio (y = 230, the times shown),
+    // The free camera: the panel's "fly" radio (y = 212, the times shown),
     // then W held down moves it;
     // R puts the scene's camera back (time is paused, so exactly).
     let scene_part = |a: &image::RgbImage, b: &image::RgbImage| {
         let crop = |i: &image::RgbImage| image::imageops::crop_imm(i, 320, 0, 320, 360).to_image();
         mean_and_p99(&crop(a), &crop(b)).0
     };
-    xdotool(d, &["mousemove", "--window", &window, "125", "230"]);
+    xdotool(d, &["mousemove", "--window", &window, "125", "212"]);
     pause();
     xdotool(d, &["click", "1"]);
     pause();
@@ -982,10 +982,10 @@ fn tuned_lights_and_materials_are_saved() {
         xdotool(d, &["mouseup", "1"]);
         pause();
     };
-    // The point light's intensity (1 of a log scale to 8) at y = 431,
-    // then the ground's reflectivity (0) at y = 500, both to the right.
-    drag("431", "122", "150");
-    drag("500", "13", "60");
+    // The point light's intensity (1 of a log scale to 8) at y = 413,
+    // then the ground's reflectivity (0) at y = 482, both to the right.
+    drag("413", "122", "150");
+    drag("482", "13", "60");
     std::thread::sleep(Duration::from_millis(500));
     let after = f12(d, dir.path());
     let (b0, b1) = (brightness(&before, 320, 640), brightness(&after, 320, 640));

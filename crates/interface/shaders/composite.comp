@@ -1,7 +1,11 @@
 #version 460
-// The composite pass: light each primary hit with the other passes'
-// results (shadows, occlusion, reflections), add the glow and the
+// The composite pass: light each primary hit, marching its shadow rays
+// toward every light that faces it where the scene has shadows, with the
+// other passes' results (occlusion, reflections), add the glow and the
 // background, accumulate the sample, and write the image after the last.
+// (The shadow rays were once a pass of their own, writing each light's
+// visibility for this one to read: on lavapipe the seed's frame took 25%
+// longer so, for the same rays.)
 
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 
@@ -55,13 +59,11 @@ void main() {
         s = mapM(g.pos).s;
         float visible[MAX_LIGHTS];
 #if SHADOW_MODE > 0
-        vec4 v0 = visibility[i];
-#if LIGHT_COUNT > 4
-        vec4 v1 = visibility2[i];
-#else
-        vec4 v1 = vec4(1.0);
-#endif
-        visible = float[MAX_LIGHTS](v0.x, v0.y, v0.z, v0.w, v1.x, v1.y, v1.z, v1.w);
+        bool exhausted;
+        lightVisibility(g.pos, g.normal, visible, exhausted);
+        if (exhausted && countsTally()) {
+            atomicAdd(tally[TALLY_EXHAUSTED_SHADOWS], 1u);
+        }
 #else
         visible = allVisible();
 #endif

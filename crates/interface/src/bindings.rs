@@ -31,8 +31,6 @@ pub enum Binding {
     Counts,
     /// One vec4 a pixel: the octahedral normal, the glow, the distance.
     GBuffer,
-    /// Each light's visibility from the primary hit, lights 0 to 3.
-    Visibility,
     Occlusion,
     /// The colour seen in the mirror direction, and how much shows.
     Reflected,
@@ -40,8 +38,6 @@ pub enum Binding {
     Accum,
     /// Distance along each pixel's centre ray (instrumented renderers only).
     Depth,
-    /// Visibility of lights 4 to 7.
-    Visibility2,
     /// What a frame counts that makes its picture less than trustworthy:
     /// exhausted rays, non-finite pixels.
     Tally,
@@ -58,17 +54,15 @@ pub enum Binding {
 }
 
 impl Binding {
-    pub const ALL: [Binding; 14] = [
+    pub const ALL: [Binding; 12] = [
         Binding::Output,
         Binding::Params,
         Binding::Counts,
         Binding::GBuffer,
-        Binding::Visibility,
         Binding::Occlusion,
         Binding::Reflected,
         Binding::Accum,
         Binding::Depth,
-        Binding::Visibility2,
         Binding::Tally,
         Binding::Albedo,
         Binding::Geometry,
@@ -94,12 +88,10 @@ impl Binding {
             Binding::Params => "BINDING_PARAMS",
             Binding::Counts => "BINDING_COUNTS",
             Binding::GBuffer => "BINDING_GBUFFER",
-            Binding::Visibility => "BINDING_VISIBILITY",
             Binding::Occlusion => "BINDING_OCCLUSION",
             Binding::Reflected => "BINDING_REFLECTED",
             Binding::Accum => "BINDING_ACCUM",
             Binding::Depth => "BINDING_DEPTH",
-            Binding::Visibility2 => "BINDING_VISIBILITY2",
             Binding::Tally => "BINDING_TALLY",
             Binding::Albedo => "BINDING_ALBEDO",
             Binding::Geometry => "BINDING_GEOMETRY",
@@ -114,12 +106,10 @@ impl Binding {
             Binding::Params => "params",
             Binding::Counts => "evaluation counts",
             Binding::GBuffer => "g-buffer",
-            Binding::Visibility => "visibility, lights 0-3",
             Binding::Occlusion => "occlusion",
             Binding::Reflected => "reflected",
             Binding::Accum => "accumulation",
             Binding::Depth => "depth",
-            Binding::Visibility2 => "visibility, lights 4-7",
             Binding::Tally => "tally",
             Binding::Albedo => "albedo",
             Binding::Geometry => "geometry",
@@ -148,14 +138,12 @@ const fn glsl_block(b: Binding) -> Option<&'static str> {
         // xy: the surface normal, octahedrally encoded; z: the glow
         // gathered along the ray; w: the distance along it, -1 for a miss.
         Binding::GBuffer => Some("buffer GBuffer { vec4 gbuf[]; }"),
-        Binding::Visibility => Some("buffer Visibility { vec4 visibility[]; }"),
         Binding::Occlusion => Some("buffer Occlusion { float occlusion[]; }"),
         // rgb: the colour seen in the mirror direction; a: how much shows.
         Binding::Reflected => Some("buffer Reflected { vec4 reflected[]; }"),
         // rgb: the sum of the samples so far; a: 1 once one was not finite.
         Binding::Accum => Some("buffer Accum { vec4 accum[]; }"),
         Binding::Depth => Some("writeonly buffer Depth { float depth[]; }"),
-        Binding::Visibility2 => Some("buffer Visibility2 { vec4 visibility2[]; }"),
         Binding::Albedo => Some("writeonly buffer Albedo { vec4 albedo[]; }"),
         Binding::Geometry => Some("writeonly buffer Geometry { vec4 geometry[]; }"),
         Binding::Tiles => Some("readonly buffer Tiles { uint tiles[]; }"),
@@ -239,10 +227,8 @@ const fn kind_of(b: Binding) -> Kind {
         Binding::Params => Kind::Uniform,
         Binding::Counts | Binding::Occlusion | Binding::Depth => Kind::PerPixel { bytes: 4 },
         Binding::GBuffer
-        | Binding::Visibility
         | Binding::Reflected
         | Binding::Accum
-        | Binding::Visibility2
         | Binding::Albedo
         | Binding::Geometry => Kind::PerPixel { bytes: 16 },
         Binding::Tally => Kind::Tally,

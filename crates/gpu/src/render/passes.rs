@@ -33,6 +33,30 @@ pub struct Pass {
     /// marching method changes. The others (the background, occlusion's
     /// few taps, lighting) do the same work a pixel under any method.
     pub marches: bool,
+    /// Whether it marches the shadow rays where the scene has shadows (the
+    /// composite: a pass of their own, writing each light's visibility for
+    /// the composite to read, made the seed's frame about a quarter slower
+    /// on lavapipe, for the same rays).
+    pub marches_shadows: bool,
+}
+
+impl Pass {
+    /// Whether it marches rays in this scene's frames.
+    pub fn marches_in(&self, scene: &Scene) -> bool {
+        self.marches || (self.marches_shadows && scene.has_effect(EffectKind::Shadows))
+    }
+
+    /// The tiles its variant serves in this scene's frames: where it
+    /// marches the shadow rays, only those whose shadow rays also keep
+    /// clear of every box.
+    pub fn variant_in(&self, scene: &Scene) -> Option<Variant> {
+        match self.variant {
+            Some(_) if self.marches_shadows && scene.has_effect(EffectKind::Shadows) => {
+                Some(Variant::ShadowRaysPassBoxes)
+            }
+            v => v,
+        }
+    }
 }
 
 /// Which tiles a pass's variant runs on (`render::tiles`).
@@ -64,6 +88,7 @@ pub enum Needs {
     Always,
     /// A scene that lists the effect.
     Effect(EffectKind),
+
     /// A render that writes passes for compositing (`--aov`).
     Aov,
     /// A scene whose rays are cut to its regions (`scene::bounds`), so
@@ -100,6 +125,7 @@ pub const PASSES: &[Pass] = &[
         tiles: Tiles::Empty,
         variant: None,
         marches: false,
+        marches_shadows: false,
     },
     Pass {
         name: "primary",
@@ -110,16 +136,7 @@ pub const PASSES: &[Pass] = &[
         tiles: Tiles::Marched,
         variant: Some(Variant::CameraRaysPassBoxes),
         marches: true,
-    },
-    Pass {
-        name: "shadow",
-        shader: "shadow.comp",
-        needs: Needs::Effect(EffectKind::Shadows),
-        reads: &[Binding::GBuffer],
-        writes: &[Binding::Visibility, Binding::Visibility2],
-        tiles: Tiles::Marched,
-        variant: Some(Variant::ShadowRaysPassBoxes),
-        marches: true,
+        marches_shadows: false,
     },
     Pass {
         name: "ao",
@@ -130,6 +147,7 @@ pub const PASSES: &[Pass] = &[
         tiles: Tiles::Marched,
         variant: None,
         marches: false,
+        marches_shadows: false,
     },
     Pass {
         name: "reflect",
@@ -140,22 +158,18 @@ pub const PASSES: &[Pass] = &[
         tiles: Tiles::Marched,
         variant: None,
         marches: true,
+        marches_shadows: false,
     },
     Pass {
         name: "composite",
         shader: "composite.comp",
         needs: Needs::Always,
-        reads: &[
-            Binding::GBuffer,
-            Binding::Visibility,
-            Binding::Visibility2,
-            Binding::Occlusion,
-            Binding::Reflected,
-        ],
+        reads: &[Binding::GBuffer, Binding::Occlusion, Binding::Reflected],
         writes: &[Binding::Accum, Binding::Output],
         tiles: Tiles::Marched,
         variant: Some(Variant::CameraRaysPassBoxes),
         marches: false,
+        marches_shadows: true,
     },
     Pass {
         name: "aov",
@@ -166,6 +180,7 @@ pub const PASSES: &[Pass] = &[
         tiles: Tiles::All,
         variant: None,
         marches: false,
+        marches_shadows: false,
     },
 ];
 
@@ -210,7 +225,8 @@ pub fn pass(name: &str) -> Option<&'static Pass> {
 pub struct PassShader {
     pub name: &'static str,
     pub spirv: Vec<u32>,
-    pub variant: Option<Vec<u32>>,
+    /// The variant's SPIR-V, and the tiles it serves in this scene.
+    pub variant: Option<(Vec<u32>, Variant)>,
 }
 
 /// Whether a scene's passes have their variants: where its tiles are
@@ -263,11 +279,13 @@ pub fn compile(scene: &Scene, instrumented: bool) -> Result<Vec<PassShader>> {
                     );
                     // A pass that marches leaves out the boxes' ray tests,
                     // one that does not only the members left out.
-                    let variant = match def.variant {
-                        Some(_) if variants && (def.marches || leaves_members_out) => {
+                    let variant = match def.variant_in(scene) {
+                        Some(tiles)
+                            if variants && (def.marches_in(scene) || leaves_members_out) =>
+                        {
                             let mut d = defines.to_vec();
                             d.push(("SEES_BOXES", "0"));
-                            Some(scene.compile(def.shader, &d)?)
+                            Some((scene.compile(def.shader, &d)?, tiles))
                         }
                         _ => None,
                     };

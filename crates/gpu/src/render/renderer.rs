@@ -138,8 +138,8 @@ impl Renderer {
                 );
                 made
             };
-            let variant = match (&p.variant, def.variant) {
-                (Some(spirv), Some(v)) if sorted => Some((pipeline(spirv)?, v)),
+            let variant = match &p.variant {
+                Some((spirv, tiles)) if sorted => Some((pipeline(spirv)?, *tiles)),
                 _ => None,
             };
             passes.push(Pass {

@@ -1,17 +1,18 @@
 // Phong lighting from every light, with distance attenuation where the
 // scene has it. Shadows and ambient occlusion come in as arguments: the
-// shadow and AO passes computed them for primary hits; reflected hits
-// compute their own (see reflect.comp).
+// composite pass marches the shadow rays of primary hits and the AO pass
+// computed their occlusion; reflected hits compute their own (see
+// reflect.comp).
 #ifndef SHADE_GLSL
 #define SHADE_GLSL
 
 #include "march.glsl"
 
-// Every light fully visible: the visibility without shadows.
-// Visibility lists one value per light, in two vec4 buffers (lights 0-3
-// and 4-7): a change of MAX_LIGHTS (crates/interface/src/limits.rs) must change them too.
+// Every light fully visible: the visibility without shadows. It lists
+// one value per light: a change of MAX_LIGHTS (crates/interface/src/limits.rs)
+// must change it too.
 #if MAX_LIGHTS != 8
-#error "MAX_LIGHTS changed: allVisible(), composite.comp and the visibility buffers list 8 lights"
+#error "MAX_LIGHTS changed: allVisible() lists 8 lights"
 #endif
 
 float[MAX_LIGHTS] allVisible() {
