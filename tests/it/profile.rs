@@ -624,8 +624,8 @@ fn a_sweep_row_agrees_with_an_independent_computation() {
 
 /// `profile --without` names what it left out and sets the scene as written
 /// beside it, pass by pass, with the difference and the ratio of the
-/// frames: the seed without its shadows has no shadow pass and fewer
-/// evaluations; an effect the scene does not list is refused with the
+/// frames: the seed without its shadows has a cheaper composite (which
+/// marched them) and fewer evaluations; an effect the scene does not list is refused with the
 /// ones it does.
 #[test]
 fn profile_without_shows_both_and_what_the_effect_costs() {

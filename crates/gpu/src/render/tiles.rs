@@ -18,7 +18,8 @@
 //!   nearer a half-space than the margin, and such a member farther, so the
 //!   least distance and the surface are a half-space's either way;
 //! - and where also every shadow ray from where those rays can stop passes
-//!   every box, the shadow pass's variant, built the same way.
+//!   every box, the variant of the composite, which marches the shadow
+//!   rays, built the same way.
 //!
 //! Each test is conservative, so a variant runs only where the full pass
 //! would have computed the same, to the bit. Camera rays: the convex hull
@@ -41,8 +42,8 @@ pub struct Sorting {
     /// How many of the uniform block's regions rays are cut to: 0 where
     /// every tile is marched (plain sphere tracing, a debug view).
     pub regions: u32,
-    /// How many lights the shadow pass marches toward: 0 where there is no
-    /// shadow pass.
+    /// How many lights the shadow rays are marched toward: 0 where the
+    /// scene has no shadows.
     pub shadow_lights: u32,
     /// Whether the shadows are soft (their rays kept farther from a box,
     /// by the penumbra's reach).
@@ -294,7 +295,7 @@ impl Sort<'_> {
     }
 }
 
-/// A light as the shadow pass marches toward it (`toLight`, frame.glsl).
+/// A light as the shadow rays are marched toward it (`toLight`, frame.glsl).
 enum Light {
     At(DVec3),
     /// The unit direction toward it.
@@ -942,7 +943,7 @@ mod tests {
             p.lights[1].position = [0.0, -0.5, -30.0];
         });
         assert!(two.marched - two.shadowed < unshadowed, "{two:?}");
-        // With no shadow pass, no floor tile is shadowed.
+        // With no shadows, no floor tile is shadowed.
         let none = floor_and_cube(|_, s| s.shadow_lights = 0);
         assert_eq!(none.shadowed, none.boxes, "{none:?}");
         // The eye below the floor, inside it: every ray hits where it
