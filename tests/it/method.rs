@@ -233,3 +233,35 @@ fn a_floor_alone_costs_two_evaluations_a_pixel() {
     let off = common::pixels_differing(&plain.rgba, &fast.rgba, 2);
     assert!(off * 500 <= (W * H) as usize, "{off} pixels off plain's");
 }
+
+/// A tilted floor far from the origin: float32's rounding of the floor's
+/// region (its normal and offset from a translation of 5e4) puts it
+/// millimetres from the plane the shaders evaluate from the eye, more than
+/// a hit tolerance. Without the region's slack the fast method started
+/// rays under the floor (2% of pixels off plain's, a checker in holes) and
+/// sorted tiles by the wrong plane; with it, the fast picture is plain's.
+#[test]
+fn a_tilted_floor_far_from_the_origin_draws_as_plain() {
+    let device = common::device();
+    let text = |method: &str| {
+        format!(
+            "Scene(camera: LookAt(eye: (12345.6, 54323.7, 33338.3), target: (12345.6, 54321.7, 33328.3), fov: 70), \
+             lights: [Directional(direction: (0.3, -1, 0.2))], \
+             materials: {{ \"floor\": (color: (0.8, 0.8, 0.8), texture: Checker(other: (0.2, 0.2, 0.3), scale: 0.5)), \
+                          \"ball\": (color: (0.9, 0.3, 0.2)) }}, \
+             effects: [Shadows(Soft(k: 16))], march: (method: {method}, max_steps: 400), \
+             root: Translate(by: (12345.6, 54321.7, 33333.3), of: Union([ \
+                 Material(name: \"floor\", of: Plane(normal: (0.3, 1, 0.2), offset: 0)), \
+                 Material(name: \"ball\", of: Translate(by: (0, 1, -5), of: Sphere(radius: 1)))])))"
+        )
+    };
+    let fast = common::instrumented(&device, &common::scene(&text("Fast")), W, H);
+    let plain = common::instrumented(&device, &common::scene(&text("Plain")), W, H);
+    let off = common::pixels_differing(&plain.rgba, &fast.rgba, 8);
+    assert!(
+        off * 500 <= (W * H) as usize,
+        "{off} of {} pixels off plain's",
+        W * H
+    );
+    assert!(mean_evals(&fast) < mean_evals(&plain));
+}

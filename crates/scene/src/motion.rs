@@ -39,15 +39,19 @@ impl View {
     }
 
     /// The view as a scene file writes it: a `LookAt` with a target 5
-    /// along the view and the view's field of view, to float32's precision
+    /// along the view (farther far from the origin) and the view's field of view, to float32's precision
     /// (what `view --report` prints and the viewer's save writes: rounded
     /// to a few decimals, an eye close to a fine surface would move by
     /// about the hit tolerance).
     pub fn to_look_at(&self) -> Camera {
         let v3 = |p: DVec3| p.as_vec3().to_array();
+        // Far from the origin the target goes farther out with the eye, so
+        // that float32's rounding of the two does not turn the view (at
+        // 1e6, 5 ahead would turn it by about 5 pixels).
+        let ahead = (self.eye.length() * 1e-2).max(5.0);
         Camera::LookAt {
             eye: v3(self.eye),
-            target: v3(self.eye + self.forward.as_dvec3() * 5.0),
+            target: v3(self.eye + self.forward.as_dvec3() * ahead),
             fov: (2.0 * self.tan_half_fov.atan()).to_degrees(),
         }
     }

@@ -24,6 +24,11 @@ pub enum Region {
         offset: f32,
         grown: f32,
         glows: bool,
+        /// How far float32's rounding of the frame's turns and moves can
+        /// have put this plane from the scene's own (which the shaders
+        /// evaluate with offsets from the eye in f64): its few ulps of the
+        /// offset and of the translation's reach, at most.
+        slack: f32,
     },
 }
 
@@ -140,11 +145,13 @@ fn collect(
             // dot(w, m n / |m n|) <= |m n| offset + dot(by, m n / |m n|).
             let mn = at.m * Vec3::from(*normal).normalize();
             let n = mn.try_normalize()?;
+            let offset = mn.length() * offset + n.dot(at.by) + grow;
             out.push(Region::HalfSpace {
                 normal: n,
-                offset: mn.length() * offset + n.dot(at.by) + grow,
+                offset,
                 grown: grow,
                 glows: glows || contains_glow(node, glowing),
+                slack: 8.0 * f32::EPSILON * (offset.abs() + at.by.abs().max_element() + grow),
             });
         }
         Node::RepeatBounded { period, limit, of }
@@ -355,7 +362,8 @@ mod tests {
                 normal: Vec3::Y,
                 offset: -3.0,
                 grown: 0.0,
-                glows: false
+                glows: false,
+                slack: 8.0 * f32::EPSILON * 3.0,
             }
         );
         for (k, x) in [-6.0, 0.0, 6.0].into_iter().enumerate() {

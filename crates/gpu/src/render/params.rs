@@ -244,16 +244,21 @@ impl FromScene for Params {
                     normal,
                     offset,
                     grown,
+                    slack,
                     ..
-                } => BoundParams {
-                    lo: normal.extend(1.0).to_array(),
-                    hi: [
-                        (f64::from(offset) - normal.as_dvec3().dot(anchor)) as f32,
-                        grown,
-                        0.0,
-                        glows,
-                    ],
-                },
+                } => {
+                    // Where the plane is in the marching frame, and how far
+                    // from the scene's own it may be: the region's slack, a
+                    // normal a few ulps off at the eye's and the rays'
+                    // distances from the origin, the frame's rounding.
+                    let near = (f64::from(offset) - normal.as_dvec3().dot(anchor)) as f32;
+                    let reach = anchor.length() as f32 + f.march.max_distance;
+                    let slack = slack + 4.0 * f32::EPSILON * (reach + near.abs());
+                    BoundParams {
+                        lo: normal.extend(1.0).to_array(),
+                        hi: [near, grown, slack, glows],
+                    }
+                }
             };
         }
         p

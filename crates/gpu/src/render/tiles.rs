@@ -471,8 +471,10 @@ impl Rays {
             if let Some((n, offset)) = half_space(b) {
                 // dot(p, n) <= offset: the hull meets it grown where its
                 // lowest corner does.
+                // (Its slack, hi[2], how far float32 may have put it from
+                // the scene's plane, as the shaders take it.)
                 let lowest = hull.iter().map(|p| p.dot(n)).fold(f64::INFINITY, f64::min);
-                return lowest.is_nan() || lowest <= offset + grow;
+                return lowest.is_nan() || lowest <= offset + grow + f64::from(b.hi[2]);
             }
             let (centre, half) = box_of(b, grow);
             !(separated(&hull, centre, half, DVec3::X)
@@ -520,8 +522,9 @@ impl Rays {
         let mut points = Vec::new();
         for b in planes {
             let (n, offset) = half_space(b)?;
-            let top = offset + self.hit_band;
-            let bottom = offset - 2.0 * f64::from(b.hi[1]).max(0.0) - self.hit_band;
+            let slack = f64::from(b.hi[2]).max(0.0);
+            let top = offset + self.hit_band + slack;
+            let bottom = offset - 2.0 * f64::from(b.hi[1]).max(0.0) - self.hit_band - slack;
             let eye = self.eye.dot(n);
             if eye.is_nan() || eye <= top {
                 return None;

@@ -34,12 +34,15 @@ bool leavesHalfSpace(BoundParams b, vec3 ro, vec3 rd) {
 }
 
 // The half-space dot(p, b.lo.xyz) <= b.hi.x: where the plane's distance is
-// at most the margin; nothing where `drop_left` and the ray leaves it.
+// at most the margin (and the plane's slack, b.hi.z: how far float32's
+// rounding of its frame can have put it from the scene's own, which far
+// from the origin and tilted is more than a hit tolerance); nothing where
+// `drop_left` and the ray leaves it.
 vec2 halfSpaceSpan(BoundParams b, vec3 ro, vec3 rd, float margin, bool drop_left) {
     if (drop_left && leavesHalfSpace(b, ro, rd)) {
         return vec2(1.0, 0.0);
     }
-    float a = dot(ro, b.lo.xyz) - b.hi.x - margin;
+    float a = dot(ro, b.lo.xyz) - b.hi.x - margin - b.hi.z;
     float s = dot(rd, b.lo.xyz);
     if (abs(s) < 1e-20) {
         return a <= 0.0 ? vec2(0.0, FAR) : vec2(1.0, 0.0);
@@ -49,15 +52,19 @@ vec2 halfSpaceSpan(BoundParams b, vec3 ro, vec3 rd, float margin, bool drop_left
 }
 
 // The margin a half-space's stretch starts at for a camera or reflection
-// ray: `inner` (the march's, under its hit tolerance) where the region is
-// an exact plane (no rounding, shell or blend above it: hi.y, its growth,
+// ray: about `inner` (the march's, under its hit tolerance) where the
+// region is an exact plane (no rounding, shell or blend above it: hi.y, its growth,
 // is 0) that gathers no glow, else `margin`. Outside every other region
 // nothing but that plane is near, and its distance there is exact: the
 // first step from a point `inner` above it is a hit where sphere tracing
 // would have crept down to it (ln 2 / sin(angle) steps from the margin,
 // 2 to 8 on the seed's floor).
 float halfSpaceMargin(BoundParams b, float margin, float inner) {
-    return inner >= 0.0 && b.hi.y == 0.0 && b.hi.w == 0.0 ? inner : margin;
+    // Less twice its slack, which halfSpaceSpan adds once: the ray starts
+    // between `inner` and 2 slack under it above the scene's plane (and
+    // never under the plane, where the slack is the larger).
+    return inner >= 0.0 && b.hi.y == 0.0 && b.hi.w == 0.0 ? max(inner - 2.0 * b.hi.z, 0.0)
+                                                          : margin;
 }
 
 // Whether p is within `reach` of an exact plane's region (as above) and
@@ -74,11 +81,11 @@ void nearBox(BoundParams b, vec3 p, float reach, inout int alone) {
 
 void nearHalfSpace(BoundParams b, vec3 p, float reach, inout int alone, inout vec3 n) {
     float a = dot(p, b.lo.xyz) - b.hi.x;
-    if (alone < 0 || a > reach) {
+    if (alone < 0 || a > reach + b.hi.z) {
         return;
     }
     // Deep inside (not at its surface), or not an exact plane: not alone.
-    if (a < -reach || b.hi.y != 0.0) {
+    if (a < -reach - b.hi.z || b.hi.y != 0.0) {
         alone = -1;
         return;
     }

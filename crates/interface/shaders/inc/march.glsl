@@ -141,7 +141,9 @@ March march(vec3 ro, vec3 rd) {
     // above it: the first step there is a hit at the height plain sphere
     // tracing's creeping steps stop at (between (1 - sin(angle)) and 1
     // tolerance), so the point shaded, and a texture's colour there, is
-    // the one plain marching finds.
+    // the one plain marching finds. (With a relative epsilon plain stops
+    // higher, up to a pixel's footprint above: this hit is then nearer the
+    // surface than plain's.)
     float inner = 0.99 * max(P.hit_epsilon, spacingAt(ro + rd * max_t));
     sceneSpans(ro, rd, margin, GLOW == 1 ? P.glow_radius : 0.0, inner, spans);
     max_t = min(max_t, lastExit(spans));
@@ -283,10 +285,13 @@ vec3 estimateNormal(vec3 p, float h, vec3 rd, float t, out bool stable) {
     float finest = 2.0 * spacingAt(p);
     h = max(max(h, P.footprint_epsilon * pixel * t), finest);
 #if BOUNDS_COUNT > 0
-    // Where the only surface within the taps' reach is an exact plane's,
-    // its normal is known: no evaluation (the fast method's regions).
+    // Where the only surface near the taps is an exact plane's, its normal
+    // is known: no evaluation (the fast method's regions). The taps are up
+    // to sqrt(3) h from p (tetrahedral), where the plane's distance is at
+    // most that and the hit's; a box farther than 4 h from p is farther
+    // than that from every tap, so the taps would have seen the plane alone.
     vec3 plane;
-    if (sceneAlonePlane(p, 2.0 * h, plane)) {
+    if (sceneAlonePlane(p, 4.0 * h, plane)) {
         stable = true;
         return plane;
     }
