@@ -65,7 +65,11 @@ impl Xvfb {
 
     fn view(&self, args: &[&str], env: &[(&str, &str)]) -> Child {
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
-        cmd.arg("view")
+        // Out of the repository: what a stray key or click saves (the
+        // built-in seed's tuned copy, a screenshot) goes to the temporary
+        // folder. (Every path these tests pass is absolute.)
+        cmd.current_dir(std::env::temp_dir())
+            .arg("view")
             .args(args)
             .env("DISPLAY", &self.display)
             .env_remove("WAYLAND_DISPLAY")
@@ -452,10 +456,18 @@ fn brightness(img: &image::RgbImage, x0: u32, x1: u32) -> f32 {
 fn keys_and_the_mouse_drive_the_viewer() {
     let x = Xvfb::start();
     let dir = tempfile::tempdir().unwrap();
+    // A copy, so that a click on the panel's save button saves beside it,
+    // not beside the repository's seed.
+    let seed = dir.path().join("seed.ron");
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron"),
+        &seed,
+    )
+    .unwrap();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
     cmd.current_dir(dir.path())
         .arg("view")
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron"))
+        .arg(&seed)
         .args([
             "--windowed",
             "640x360",

@@ -3,7 +3,7 @@
 //! to, and the members of the root union that the code for tiles seeing only
 //! a floor may leave out (`exact_outside`).
 
-use glam::{Mat3, Vec3};
+use glam::{DMat3, DVec3, Vec3};
 
 use super::bounds::{bounds, Aabb};
 use super::types::{Method, Node, SceneFile};
@@ -19,16 +19,14 @@ pub enum Region {
     /// how much of the offset the nodes above add (rounding, a shell, a
     /// smooth union's blend), so that the plane's surface, where no other
     /// shape is near, lies within `2 grown` below the offset.
+    /// (In f64: a plane far from the origin and tilted is placed to well
+    /// under a hit tolerance of the one the shaders evaluate from the eye,
+    /// which float32 world coordinates would miss by millimetres.)
     HalfSpace {
-        normal: Vec3,
-        offset: f32,
+        normal: DVec3,
+        offset: f64,
         grown: f32,
         glows: bool,
-        /// How far float32's rounding of the frame's turns and moves can
-        /// have put this plane from the scene's own (which the shaders
-        /// evaluate with offsets from the eye in f64): its few ulps of the
-        /// offset and of the translation's reach, at most.
-        slack: f32,
     },
 }
 
@@ -62,8 +60,8 @@ const MAX_SPLIT: u32 = 8;
 pub fn regions(root: &Node, glowing: &dyn Fn(&str) -> bool) -> Option<Vec<Region>> {
     let mut out = Vec::new();
     let to_world = Place {
-        m: Mat3::IDENTITY,
-        by: Vec3::ZERO,
+        m: DMat3::IDENTITY,
+        by: DVec3::ZERO,
     };
     collect(root, to_world, 0.0, false, glowing, &mut out)?;
     Some(out)
@@ -71,16 +69,16 @@ pub fn regions(root: &Node, glowing: &dyn Fn(&str) -> bool) -> Option<Vec<Region
 
 /// A node's frame in the world: `world = m * local + by` (rotations and
 /// uniform scales, so a box stays a box around the shape and a plane a
-/// plane). `grow` (world units) is what the nodes above add around it
-/// (rounding, a shell, a smooth union's blend).
+/// plane), in f64. `grow` (world units) is what the nodes above add around
+/// it (rounding, a shell, a smooth union's blend).
 #[derive(Clone, Copy)]
 struct Place {
-    m: Mat3,
-    by: Vec3,
+    m: DMat3,
+    by: DVec3,
 }
 
 impl Place {
-    fn then(self, m: Mat3, by: Vec3) -> Self {
+    fn then(self, m: DMat3, by: DVec3) -> Self {
         Place {
             m: self.m * m,
             by: self.by + self.m * by,
@@ -88,12 +86,14 @@ impl Place {
     }
 
     fn boxed(self, b: Aabb, grow: f32) -> Aabb {
-        b.turned(self.m).moved(self.by).grown(grow)
+        b.turned(self.m.as_mat3())
+            .moved(self.by.as_vec3())
+            .grown(grow)
     }
 
     /// A length in the node's frame, in the world's.
     fn world(self, length: f32) -> f32 {
-        (self.m * Vec3::X).length() * length
+        (self.m * DVec3::X).length() as f32 * length
     }
 }
 
@@ -125,33 +125,31 @@ fn collect(
         Node::Color { of, .. } => collect(of, at, grow, false, glowing, out)?,
         Node::Translate { by, of } => collect(
             of,
-            at.then(Mat3::IDENTITY, Vec3::from(by.value())),
+            at.then(DMat3::IDENTITY, Vec3::from(by.value()).as_dvec3()),
             grow,
             glows,
             glowing,
             out,
         )?,
         Node::Rotate { axis, degrees, of } => {
-            let axis = Vec3::from(*axis).try_normalize()?;
-            let r = Mat3::from_axis_angle(axis, degrees.value().to_radians());
-            collect(of, at.then(r, Vec3::ZERO), grow, glows, glowing, out)?
+            let axis = Vec3::from(*axis).as_dvec3().try_normalize()?;
+            let r = DMat3::from_axis_angle(axis, f64::from(degrees.value()).to_radians());
+            collect(of, at.then(r, DVec3::ZERO), grow, glows, glowing, out)?
         }
         Node::Scale { factor, of } => {
-            let f = Mat3::from_diagonal(Vec3::splat(factor.value()));
-            collect(of, at.then(f, Vec3::ZERO), grow, glows, glowing, out)?
+            let f = DMat3::from_diagonal(DVec3::splat(f64::from(factor.value())));
+            collect(of, at.then(f, DVec3::ZERO), grow, glows, glowing, out)?
         }
         Node::Plane { normal, offset } => {
             // dot(x, n) <= offset in the plane's frame is
             // dot(w, m n / |m n|) <= |m n| offset + dot(by, m n / |m n|).
-            let mn = at.m * Vec3::from(*normal).normalize();
+            let mn = at.m * Vec3::from(*normal).as_dvec3().try_normalize()?;
             let n = mn.try_normalize()?;
-            let offset = mn.length() * offset + n.dot(at.by) + grow;
             out.push(Region::HalfSpace {
                 normal: n,
-                offset,
+                offset: mn.length() * f64::from(*offset) + n.dot(at.by) + f64::from(grow),
                 grown: grow,
                 glows: glows || contains_glow(node, glowing),
-                slack: 8.0 * f32::EPSILON * (offset.abs() + at.by.abs().max_element() + grow),
             });
         }
         Node::RepeatBounded { period, limit, of }
@@ -359,11 +357,10 @@ mod tests {
         assert_eq!(
             r[0],
             Region::HalfSpace {
-                normal: Vec3::Y,
+                normal: DVec3::Y,
                 offset: -3.0,
                 grown: 0.0,
                 glows: false,
-                slack: 8.0 * f32::EPSILON * 3.0,
             }
         );
         for (k, x) in [-6.0, 0.0, 6.0].into_iter().enumerate() {

@@ -244,18 +244,18 @@ impl FromScene for Params {
                     normal,
                     offset,
                     grown,
-                    slack,
                     ..
                 } => {
-                    // Where the plane is in the marching frame, and how far
-                    // from the scene's own it may be: the region's slack, a
-                    // normal a few ulps off at the eye's and the rays'
-                    // distances from the origin, the frame's rounding.
-                    let near = (f64::from(offset) - normal.as_dvec3().dot(anchor)) as f32;
-                    let reach = anchor.length() as f32 + f.march.max_distance;
-                    let slack = slack + 4.0 * f32::EPSILON * (reach + near.abs());
+                    // Where the plane is in the marching frame (from the
+                    // region's f64 plane), and how far from it the shaders'
+                    // float32 may put the scene's: a normal a few ulps off
+                    // over a ray's length and the nodes' offsets from the
+                    // eye, and the frame's rounding of its distance.
+                    let near = (offset - normal.dot(anchor)) as f32;
+                    let reach = f.march.max_distance + p.anchor_reach;
+                    let slack = 4.0 * f32::EPSILON * (reach + near.abs());
                     BoundParams {
-                        lo: normal.extend(1.0).to_array(),
+                        lo: normal.as_vec3().extend(1.0).to_array(),
                         hi: [near, grown, slack, glows],
                     }
                 }
