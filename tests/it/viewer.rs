@@ -5,7 +5,7 @@
 
 use crate::common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
@@ -80,6 +80,33 @@ impl Xvfb {
             cmd.env(k, v);
         }
         cmd.spawn().unwrap()
+    }
+}
+
+impl Xvfb {
+    /// The viewer on a copy of the seed scene in `dir`, run from there: what
+    /// it saves (Ctrl+S, F12) goes beside the copy. Returns the copy's path.
+    fn view_seed_copy(&self, dir: &Path, args: &[&str]) -> (Child, PathBuf) {
+        let scene = dir.join("seed.ron");
+        std::fs::copy(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron"),
+            &scene,
+        )
+        .unwrap();
+        let child = Command::new(env!("CARGO_BIN_EXE_marcher"))
+            .current_dir(dir)
+            .arg("view")
+            .arg(&scene)
+            .args(args)
+            .env("DISPLAY", &self.display)
+            .env_remove("WAYLAND_DISPLAY")
+            .env("MARCHER_VALIDATION", "0")
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        (child, scene)
     }
 }
 
@@ -458,17 +485,9 @@ fn keys_and_the_mouse_drive_the_viewer() {
     let dir = tempfile::tempdir().unwrap();
     // A copy, so that a click on the panel's save button saves beside it,
     // not beside the repository's seed.
-    let seed = dir.path().join("seed.ron");
-    std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron"),
-        &seed,
-    )
-    .unwrap();
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_marcher"));
-    cmd.current_dir(dir.path())
-        .arg("view")
-        .arg(&seed)
-        .args([
+    let (mut child, _) = x.view_seed_copy(
+        dir.path(),
+        &[
             "--windowed",
             "640x360",
             "--frames",
@@ -476,13 +495,8 @@ fn keys_and_the_mouse_drive_the_viewer() {
             "--time",
             "1",
             "--paused",
-        ])
-        .env("DISPLAY", &x.display)
-        .env_remove("WAYLAND_DISPLAY")
-        .env("MARCHER_VALIDATION", "0")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
-    let mut child = cmd.spawn().unwrap();
+        ],
+    );
     let d = x.display.as_str();
     let window = focused_window(d, &mut child);
 
@@ -862,15 +876,11 @@ fn ctrl_s_saves_what_is_on_screen_to_a_new_file() {
     let dir = tempfile::tempdir().unwrap();
     let original =
         std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron")).unwrap();
-    let scene = dir.path().join("seed.ron");
-    std::fs::write(&scene, &original).unwrap();
     // Someone's file under the first name a save would take.
     std::fs::write(dir.path().join("seed-tuned.ron"), "mine").unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_marcher"))
-        .current_dir(dir.path())
-        .arg("view")
-        .arg(&scene)
-        .args([
+    let (mut child, scene) = x.view_seed_copy(
+        dir.path(),
+        &[
             "--windowed",
             "320x180",
             "--camera",
@@ -879,15 +889,8 @@ fn ctrl_s_saves_what_is_on_screen_to_a_new_file() {
             "1",
             "--paused",
             "--no-panel",
-        ])
-        .env("DISPLAY", &x.display)
-        .env_remove("WAYLAND_DISPLAY")
-        .env("MARCHER_VALIDATION", "0")
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+        ],
+    );
     let d = x.display.as_str();
     focused_window(d, &mut child);
     xdotool(d, &["keydown", "w"]);
@@ -959,25 +962,10 @@ fn ctrl_s_saves_what_is_on_screen_to_a_new_file() {
 fn tuned_lights_and_materials_are_saved() {
     let x = Xvfb::start();
     let dir = tempfile::tempdir().unwrap();
-    let scene = dir.path().join("seed.ron");
-    std::fs::copy(
-        concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/seed.ron"),
-        &scene,
-    )
-    .unwrap();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_marcher"))
-        .current_dir(dir.path())
-        .arg("view")
-        .arg(&scene)
-        .args(["--windowed", "640x600", "--time", "1", "--paused"])
-        .env("DISPLAY", &x.display)
-        .env_remove("WAYLAND_DISPLAY")
-        .env("MARCHER_VALIDATION", "0")
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let (mut child, scene) = x.view_seed_copy(
+        dir.path(),
+        &["--windowed", "640x600", "--time", "1", "--paused"],
+    );
     let d = x.display.as_str();
     let window = focused_window(d, &mut child);
     // The passes' times show after a second and move what is below them.
