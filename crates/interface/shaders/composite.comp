@@ -4,8 +4,8 @@
 // other passes' results (occlusion, reflections), add the glow and the
 // background, accumulate the sample, and write the image after the last.
 // (The shadow rays were once a pass of their own, writing each light's
-// visibility for this one to read: on lavapipe the seed's frame took 25%
-// longer so, for the same rays.)
+// visibility for this one to read: on lavapipe the seed's frame took a
+// third longer so, for the same rays.)
 
 layout(local_size_x_id = 0, local_size_y_id = 1, local_size_z = 1) in;
 

@@ -35,7 +35,7 @@ pub struct Pass {
     pub marches: bool,
     /// Whether it marches the shadow rays where the scene has shadows (the
     /// composite: a pass of their own, writing each light's visibility for
-    /// the composite to read, made the seed's frame about a quarter slower
+    /// the composite to read, made the seed's frame about a third longer
     /// on lavapipe, for the same rays).
     pub marches_shadows: bool,
 }
@@ -88,7 +88,6 @@ pub enum Needs {
     Always,
     /// A scene that lists the effect.
     Effect(EffectKind),
-
     /// A render that writes passes for compositing (`--aov`).
     Aov,
     /// A scene whose rays are cut to its regions (`scene::bounds`), so
