@@ -41,15 +41,15 @@ pub fn save_tuned(scene: &Scene, view: Option<View>, builtin: bool) -> Result<Pa
         });
         name
     };
+    // Read as the new file will be, once (its `Glsl` files are looked up
+    // from its folder, the same whichever name it gets).
+    Scene::from_source(&text, &folder.join(named(1)))
+        .map_err(|e| anyhow::anyhow!("the tuned scene does not read back (marcher's bug): {e}"))?;
     for n in 1..=MAX_TRIES {
         let path = folder.join(named(n));
         if path.symlink_metadata().is_ok() {
             continue;
         }
-        // Read as the new file will be (its `Glsl` files from its folder).
-        Scene::from_source(&text, &path).map_err(|e| {
-            anyhow::anyhow!("the tuned scene does not read back (marcher's bug): {e}")
-        })?;
         match crate::output::write_atomically(&path, false, |w| {
             w.write_all(text.as_bytes())?;
             Ok(())
